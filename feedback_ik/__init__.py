@@ -1,0 +1,90 @@
+"""feedback-ik: inverse kinematics solved online, as a feedback control loop.
+
+The desired end-effector trajectory is the set point; a task-space feedback law (the
+paper's PD + sliding mode by default) acts on the error, and the joint trajectory is what
+the integrated loop produces. No Jacobian inverse is needed. This is the method of Kara &
+Mary, "Feedback-based IKP solution with SMC for robotic manipulators: the SCARA example".
+
+Compose a robot, a task, a law and a map, then track a trajectory::
+
+    import feedback_ik as fik
+
+    robot = fik.load_robot("scara")
+    solver = fik.FeedbackIK(robot, fik.PositionYawTask("tool"), fik.PDSMCLaw(), fik.JacobianTranspose(), dt=1e-3)
+    result = solver.track(fik.PaperTrajectory(reachable=True))
+    print(result.iae)
+"""
+
+from .exceptions import (
+    FeedbackIKError,
+    FrameNotFoundError,
+    InvalidParameterError,
+    JointLimitError,
+    NonFiniteStateError,
+    RobotNotFoundError,
+    ShapeMismatchError,
+    SolverError,
+    URDFError,
+)
+from .integrator import FeedbackIK, track
+from .laws import FeedbackLaw, PDLaw, PDSMCLaw, ProportionalLaw
+from .maps import DampedLeastSquares, JacobianTranspose, JointMap
+from .results import TrackingResult
+from .robot import Robot, load_urdf
+from .robots import RobotDescriptor, list_robots, load_robot
+from .tasks import PoseTask, PositionTask, PositionYawTask, Task
+from .trajectories import (
+    CirclePoseTrajectory,
+    FunctionTrajectory,
+    PaperTrajectory,
+    PoseFunctionTrajectory,
+    PoseTrajectory,
+    Trajectory,
+    VectorTrajectory,
+    WaypointTrajectory,
+)
+from .workspace import Ball, CylindricalShell, Workspace
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Ball",
+    "CirclePoseTrajectory",
+    "CylindricalShell",
+    "DampedLeastSquares",
+    "FeedbackIK",
+    "FeedbackIKError",
+    "FeedbackLaw",
+    "FrameNotFoundError",
+    "FunctionTrajectory",
+    "InvalidParameterError",
+    "JacobianTranspose",
+    "JointLimitError",
+    "JointMap",
+    "NonFiniteStateError",
+    "PDLaw",
+    "PDSMCLaw",
+    "PaperTrajectory",
+    "PoseFunctionTrajectory",
+    "PoseTask",
+    "PoseTrajectory",
+    "PositionTask",
+    "PositionYawTask",
+    "ProportionalLaw",
+    "Robot",
+    "RobotDescriptor",
+    "RobotNotFoundError",
+    "ShapeMismatchError",
+    "SolverError",
+    "Task",
+    "TrackingResult",
+    "Trajectory",
+    "URDFError",
+    "VectorTrajectory",
+    "WaypointTrajectory",
+    "Workspace",
+    "list_robots",
+    "load_robot",
+    "load_urdf",
+    "track",
+]

@@ -1,0 +1,219 @@
+"""The ``feedback-ik`` command line.
+
+``feedback-ik track`` runs the feedback IK loop. Its default is the paper's experiment: the
+SCARA on the trajectory of eq. (20)-(22), with the paper's PD+SMC gains and the Jacobian
+transpose map at dt = 1 ms, printed beside the paper's Table 2 together with the
+reachable variant of the same trajectory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from .exceptions import FeedbackIKError
+from .integrator import FeedbackIK
+from .laws import LAWS, FeedbackLaw
+from .maps import MAPS, JointMap
+from .results import TrackingResult
+from .robot import Robot
+from .robots import list_robots, load_robot
+from .tasks import make_task
+from .trajectories import CirclePoseTrajectory, PaperTrajectory, Trajectory
+
+#: The paper's Table 2 (IAE over [0, 10 s]); "~0" is reported as 0.
+PAPER_TABLE_2 = {"proposed": {"x": 0.0014, "y": 0.0020, "z": 0.0}, "nn": {"x": 0.0097, "y": 0.0048, "z": 0.0}}
+
+TRAJECTORIES = ("paper", "paper-reachable", "circle")
+
+
+def build_trajectory(name: str, robot: Robot, task_kind: str, duration: float | None) -> Trajectory:
+    """The trajectory called ``name`` for a robot and task kind."""
+    if name in ("paper", "paper-reachable"):
+        if task_kind == "pose":
+            raise FeedbackIKError(
+                f"trajectory {name!r} is a position (+ yaw) path; use --task position or position_yaw, "
+                "or --trajectory circle for a pose task"
+            )
+        yaw = 0.0 if task_kind == "position_yaw" else None
+        return PaperTrajectory(reachable=name == "paper-reachable", yaw=yaw, duration=duration or 10.0)
+    if name == "circle":
+        if task_kind != "pose":
+            raise FeedbackIKError("trajectory 'circle' is an SE3 path; use --task pose")
+        start = robot.transform_frame_to_world(robot.home)
+        return CirclePoseTrajectory(start, duration=duration or 10.0)
+    raise FeedbackIKError(f"unknown trajectory {name!r}; expected one of {', '.join(TRAJECTORIES)}")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="feedback-ik",
+        description="Inverse kinematics solved online as a feedback loop (Kara & Mary's PD + sliding mode).",
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    track = commands.add_parser(
+        "track",
+        help="track a trajectory with the feedback loop (default: the paper's SCARA run and Table 2)",
+        description=(
+            "Run the feedback IK loop along a trajectory and print its per-axis IAE (eq. 23-26), "
+            "RMS and max error. With the defaults it reproduces the paper's SCARA experiment and "
+            "prints Table 2 beside our figures, on the literal trajectory and its reachable variant."
+        ),
+    )
+    track.add_argument("--robot", default="scara", help="stock robot name (see `feedback-ik robots`); default: scara")
+    track.add_argument(
+        "--task",
+        choices=("position", "position_yaw", "pose"),
+        help="task-space error: position (3), position + yaw (4) or full SE3 pose (6); default: the robot's own",
+    )
+    track.add_argument(
+        "--trajectory",
+        choices=TRAJECTORIES,
+        help=(
+            "reference: 'paper' is eq. (20)-(22) as printed (it leaves the SCARA's reach), 'paper-reachable' "
+            "drops its 0.1 cos t offset, 'circle' is an SE3 circle around the home pose; "
+            "default: paper for position tasks, circle for pose tasks"
+        ),
+    )
+    track.add_argument(
+        "--law",
+        choices=tuple(LAWS),
+        default="pd-smc",
+        help="feedback law: pd-smc (the paper's, eq. 14-19, with its gains), pd, or p; default: pd-smc",
+    )
+    track.add_argument(
+        "--map",
+        choices=tuple(MAPS),
+        default="jt",
+        help="joint map: jt (Jacobian transpose, inversion-free) or dls (adaptive damped least squares); default: jt",
+    )
+    track.add_argument("--dt", type=float, default=1e-3, help="control period in seconds; default: 0.001")
+    track.add_argument("--duration", type=float, help="trajectory length in seconds; default: 10")
+    track.add_argument("--json", action="store_true", help="print the run's summary as one JSON object")
+    track.add_argument("--save", metavar="FILE", help="write t, q, x, x_d and e to FILE (.npz or .csv)")
+
+    robots = commands.add_parser("robots", help="list the stock robots")
+    robots.add_argument("--json", action="store_true", help="print the list as JSON")
+    return parser
+
+
+def run_track(args: argparse.Namespace) -> dict[str, Any]:
+    """Run ``feedback-ik track`` and return its JSON summary."""
+    robot = load_robot(args.robot)
+    task_kind = args.task or robot.default_task
+    trajectory_name = args.trajectory or ("circle" if task_kind == "pose" else "paper")
+    law: FeedbackLaw = LAWS[args.law]()
+    joint_map: JointMap = MAPS[args.map]()
+
+    def run(name: str) -> TrackingResult:
+        trajectory = build_trajectory(name, robot, task_kind, args.duration)
+        solver = FeedbackIK(robot, make_task(task_kind, robot.end_effector), law, joint_map, dt=args.dt)
+        return solver.track(trajectory)
+
+    result = run(trajectory_name)
+    summary = result.summary()
+    if args.save:
+        result.save(args.save)
+        summary["saved"] = args.save
+    if robot.name == "scara" and trajectory_name == "paper":
+        summary["reachable_variant"] = run("paper-reachable").summary()
+        summary["paper_table_2"] = PAPER_TABLE_2
+    return summary
+
+
+def _format_figure(value: float) -> str:
+    return f"{value:.2e}" if value != 0.0 else "0"
+
+
+def format_track(summary: dict[str, Any]) -> str:
+    """The human-readable report of a ``track`` run."""
+    lines = [
+        f"feedback-ik track: robot {summary['robot']}, task {summary['task']}, law {summary['law']}, "
+        f"map {summary['map']}, dt = {summary['dt'] * 1e3:g} ms, {summary['steps']} steps",
+        "",
+    ]
+    reachable = summary.get("reachable_variant")
+    if reachable is not None:
+        lines.append("Table 2: IAE = integral of |e| over [0, 10 s] (eq. 23-26)")
+        lines.append(f"{'':8}{'paper PD+SMC':>14}{'paper NN':>12}{'ours, literal':>16}{'ours, reachable':>18}")
+        for axis in ("x", "y", "z"):
+            lines.append(
+                f"{'Err_' + axis:8}{PAPER_TABLE_2['proposed'][axis]:>14.4f}{PAPER_TABLE_2['nn'][axis]:>12.4f}"
+                f"{_format_figure(summary['iae'][axis]):>16}{_format_figure(reachable['iae'][axis]):>18}"
+            )
+        total = sum(summary["iae"][axis] for axis in ("x", "y", "z"))
+        intervals = " and ".join(f"[{a:.3f}, {b:.3f}]" for a, b in summary["out_of_reach"])
+        share = sum(b - a for a, b in summary["out_of_reach"]) / (summary["dt"] * (summary["steps"] - 1))
+        lines += [
+            "",
+            f"The literal trajectory is out of reach for t in {intervals} s ({100 * share:.1f} % of the run).",
+            f"Those intervals alone force IAE_x + IAE_y + IAE_z >= {summary['reach_lower_bound']:.4f} for any "
+            f"method (ours: {total:.4f}; the paper's Table 2 sums to 0.0034).",
+            f"Worst distance from the nearest reachable point of the reference: {summary['max_projected_error']:.4f}.",
+            f"Reachable variant: max error {max(reachable['max'][a] for a in ('x', 'y', 'z')):.2e} m, "
+            f"{reachable['us_per_step']:.1f} us per step.",
+        ]
+    else:
+        lines.append(f"{'axis':10}{'IAE':>12}{'RMS':>12}{'max':>12}")
+        for axis in summary["axes"]:
+            lines.append(
+                f"{axis:10}{summary['iae'][axis]:>12.3e}{summary['rms'][axis]:>12.3e}{summary['max'][axis]:>12.3e}"
+            )
+        if summary["out_of_reach"]:
+            intervals = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in summary["out_of_reach"])
+            lines.append(f"Out of reach for t in {intervals} s; reach lower bound {summary['reach_lower_bound']:.4g}.")
+    lines.append(
+        f"Speed: {summary['us_per_step']:.1f} us per step; {summary['solver_iterations_per_step']:.3f} "
+        "loop-solve iterations per step."
+    )
+    if "saved" in summary:
+        lines.append(f"Saved the run's arrays to {summary['saved']}.")
+    return "\n".join(lines)
+
+
+def run_robots(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """List the stock robots with their DOF, end-effector frame and default task."""
+    rows = []
+    for descriptor in list_robots():
+        robot = load_robot(descriptor.name)
+        rows.append(
+            {
+                "name": descriptor.name,
+                "dof": robot.nv,
+                "end_effector": descriptor.end_effector,
+                "task": descriptor.task,
+                "description": descriptor.description,
+            }
+        )
+    return rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``feedback-ik``; returns the exit code."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "track":
+            summary = run_track(args)
+            print(json.dumps(summary) if args.json else format_track(summary))
+        elif args.command == "robots":
+            rows = run_robots(args)
+            if args.json:
+                print(json.dumps(rows))
+            else:
+                for row in rows:
+                    print(
+                        f"{row['name']:10}{row['dof']:>4} DOF  frame {row['end_effector']:18} task {row['task']:13}"
+                        f" {row['description']}"
+                    )
+    except FeedbackIKError as error:
+        print(f"feedback-ik: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

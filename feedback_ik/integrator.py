@@ -1,0 +1,265 @@
+"""The feedback integrator: inverse kinematics as a discretised closed loop.
+
+The continuous-time loop of the paper (Fig. 4) is
+
+    e = x_d(t) - x(q),     u = law(e, de/dt),     dq/dt = M(q) u,     de/dt = dx_d/dt - J_x(q) dq/dt,
+
+with the algebraic loop in ``de/dt`` resolved exactly by the law (:mod:`feedback_ik.laws`).
+It is discretised at the control period ``dt`` as follows. At step ``k``, from ``q_k``:
+
+1. ``e_k = x_d(t_k) - x(q_k)``, with ``x`` from Pinocchio's forward kinematics;
+2. the reference rate is the secant ``c_k = (x_d(t_{k+1}) - x_d(t_k)) / dt`` (for SE3, the
+   secant of the error at fixed ``q_k``), so the feed-forward moves the set point exactly
+   to where the reference will be at the end of the step;
+3. ``J_x`` is evaluated at the predicted midpoint of the step,
+   ``q_mid = q_k (+) (q_k (-) q_{k-1}) / 2`` (Pinocchio's ``interpolate``), so that
+   ``x(q_{k+1}) - x(q_k) = J_x(q_mid) (q_{k+1} - q_k) + O(dt^3)``: the chord, not the tangent;
+4. ``M, A = map(J_x)``, ``u_k = law.resolve(e_k, c_k, A)``;
+5. ``q_{k+1} = integrate(q_k, M u_k dt)`` on the configuration manifold, then clamped to
+   the joint position limits, which are therefore never violated.
+
+As ``dt -> 0`` the scheme converges to the continuous loop; the tests compare it with an
+RK4 integration at ``dt = 1e-5`` s.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import (
+    FeedbackIKError,
+    InvalidParameterError,
+    NonFiniteStateError,
+    ShapeMismatchError,
+)
+from .laws import BoundLaw, FeedbackLaw, PDSMCLaw
+from .maps import JacobianTranspose, JointMap
+from .results import TrackingResult
+from .robot import Robot
+from .tasks import PoseTask, Task
+from .trajectories import PoseTrajectory, Trajectory, VectorTrajectory
+
+FloatArray = NDArray[np.float64]
+
+_FINITE_CHECK_EVERY = 512  # steps between checks that the state is still finite
+
+
+def clamp_bounds(model: pin.Model) -> tuple[FloatArray, FloatArray]:
+    """Position bounds to clamp each configuration entry to.
+
+    Joints whose configuration is a plain vector (revolute, prismatic, ...) get their URDF
+    limits; entries of other joints (continuous joints stored as cos/sin, free flyers,
+    spherical joints) are left free (``-inf, inf``).
+    """
+    lower = np.full(model.nq, -np.inf)
+    upper = np.full(model.nq, np.inf)
+    for joint in model.joints[1:]:
+        if joint.nq == joint.nv:
+            span = slice(joint.idx_q, joint.idx_q + joint.nq)
+            lower[span] = model.lowerPositionLimit[span]
+            upper[span] = model.upperPositionLimit[span]
+    return lower, upper
+
+
+@dataclass
+class FeedbackIK:
+    """A robot, a task, a law and a map, composed into one feedback IK solver.
+
+    Attributes:
+        robot: The robot; its ``data`` buffer is used by the loop.
+        task: The task-space error extractor.
+        law: The feedback law; the paper's PD+SMC by default.
+        joint_map: The joint-space map; the Jacobian transpose by default.
+        dt: Control period [s].
+    """
+
+    robot: Robot
+    task: Task
+    law: FeedbackLaw = field(default_factory=PDSMCLaw)
+    joint_map: JointMap = field(default_factory=JacobianTranspose)
+    dt: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.dt, int | float) or not math.isfinite(self.dt) or self.dt <= 0.0:
+            raise InvalidParameterError(f"dt must be a positive number of seconds, got {self.dt!r}")
+        self.dt = float(self.dt)
+        self.frame_id = self.robot.frame_id(self.task.frame)
+        self.bound_law: BoundLaw = self.law.bind(self.task.dim, self.dt)
+        self._lower, self._upper = clamp_bounds(self.robot.model)
+
+    def _targets(self, trajectory: Trajectory, t: FloatArray) -> tuple[Any, FloatArray | None]:
+        """Sample a trajectory that matches the task: its targets and, for vector tasks,
+        the secant rates."""
+        if isinstance(self.task, PoseTask):
+            if not isinstance(trajectory, PoseTrajectory):
+                raise ShapeMismatchError(
+                    f"a pose task needs a PoseTrajectory (SE3 targets), got {type(trajectory).__name__}"
+                )
+            return trajectory.poses(t), None
+        if not isinstance(trajectory, VectorTrajectory):
+            raise ShapeMismatchError(
+                f"a {self.task.kind} task needs a VectorTrajectory of dimension "
+                f"{self.task.coordinate_dim}, got {type(trajectory).__name__}"
+            )
+        if trajectory.dim != self.task.coordinate_dim:
+            raise ShapeMismatchError(
+                f"trajectory {trajectory.name!r} has {trajectory.dim} coordinates, but the "
+                f"{self.task.kind} task needs {self.task.coordinate_dim} ({', '.join(self.task.axis_labels)})"
+            )
+        targets = np.asarray(trajectory.positions(t), dtype=float)
+        finite = np.isfinite(targets)
+        if not np.all(finite):
+            index = int(np.argwhere(~finite)[0][0])
+            raise InvalidParameterError(
+                f"reference {trajectory.name!r} is not finite at t = {t[index]:.6g} s "
+                f"(sample {index}): {targets[index]}"
+            )
+        return targets, self.task.target_rates(targets, self.dt)
+
+    def track(self, trajectory: Trajectory, q0: ArrayLike | None = None) -> TrackingResult:
+        """Run the loop along a trajectory.
+
+        Args:
+            trajectory: The reference, matching the task (vector or pose).
+            q0: The start configuration; the robot's home by default.
+
+        Returns:
+            The sampled run and its metrics.
+
+        Raises:
+            ShapeMismatchError: if the trajectory does not match the task.
+            InvalidParameterError: if the reference is not finite.
+            JointLimitError: if ``q0`` is outside the joint limits.
+            NonFiniteStateError: if the state stops being finite (names the step and time).
+        """
+        robot = self.robot
+        q = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
+        t = trajectory.sample_times(self.dt)
+        targets, rates = self._targets(trajectory, t)
+        count = t.size
+        model, data, frame_id = robot.model, robot.data, self.frame_id
+        task, dt = self.task, self.dt
+        q_log = np.empty((count, robot.nq))
+        e_log = np.empty((count, task.dim))
+        pose_log = np.empty((count, 7)) if rates is None else None
+        frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
+        forward, integrate, interpolate = pin.forwardKinematics, pin.integrate, pin.interpolate
+        task_jacobian, task_error, reference_rate = task.jacobian, task.error, task.reference_rate
+        resolve, compute_map = self.bound_law.resolve, self.joint_map.compute
+        reference_frame, lower, upper = task.reference_frame, self._lower, self._upper
+        minimum, maximum, dot = np.minimum, np.maximum, np.dot
+        iterations_before = getattr(self.bound_law, "total_iterations", 0)
+
+        q_mid = q
+        start = time.perf_counter()
+        k = 0
+        try:
+            for k in range(count - 1):
+                target = targets[k]
+                jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
+                jacobian = task_jacobian(frame_placement(model, data, frame_id), jacobian_frame, target)
+                forward(model, data, q)
+                placement = frame_placement(model, data, frame_id)
+                e = task_error(placement, target)
+                if rates is None:
+                    c = reference_rate(placement, target, targets[k + 1], dt)
+                    pose_log[k] = pin.SE3ToXYZQUAT(placement)
+                else:
+                    c = rates[k]
+                M, A = compute_map(jacobian)
+                u = resolve(e, c, A)
+                q_next = minimum(maximum(integrate(model, q, dot(M, u) * dt), lower), upper)
+                q_mid = interpolate(model, q, q_next, 1.5)
+                q_log[k] = q
+                e_log[k] = e
+                q = q_next
+                if k % _FINITE_CHECK_EVERY == 0 and not math.isfinite(float(q_next.sum())):
+                    break
+        except FeedbackIKError as error:
+            raise type(error)(f"at step {k} (t = {t[k]:.6g} s): {error}") from error
+        loop_seconds = time.perf_counter() - start
+        self._check_finite(q_log, e_log, q, t, k)
+
+        forward(model, data, q)
+        placement = frame_placement(model, data, frame_id)
+        q_log[-1] = q
+        e_log[-1] = task_error(placement, targets[-1])
+        if pose_log is not None:
+            pose_log[-1] = pin.SE3ToXYZQUAT(placement)
+            x = pose_log
+            x_d = np.array([pin.SE3ToXYZQUAT(target) for target in targets])
+            position, position_d = x[:, :3], x_d[:, :3]
+        else:
+            x_d = targets
+            x = task.coordinates_from_errors(targets, e_log)
+            position, position_d = x[:, :3], x_d[:, :3]
+        return TrackingResult(
+            t=t,
+            q=q_log,
+            x=x,
+            x_d=x_d,
+            e=e_log,
+            axis_labels=task.axis_labels,
+            position=np.array(position),
+            position_d=np.array(position_d),
+            robot=robot.name,
+            task=task.kind,
+            law=self.law.name,
+            joint_map=self.joint_map.name,
+            trajectory=trajectory.name,
+            dt=dt,
+            loop_seconds=loop_seconds,
+            solver_iterations=getattr(self.bound_law, "total_iterations", 0) - iterations_before,
+            workspace=robot.workspace,
+        )
+
+    @staticmethod
+    def _check_finite(q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, t: FloatArray, k: int) -> None:
+        """Stop with the first non-finite step, rather than return NaN."""
+        finite = np.isfinite(q_log[: k + 1]).all(axis=1) & np.isfinite(e_log[: k + 1]).all(axis=1)
+        if not finite.all() or not np.isfinite(q_last).all():
+            bad = int(np.argmin(finite)) if not finite.all() else k + 1
+            raise NonFiniteStateError(
+                f"the loop produced a non-finite state at step {bad} (t = {t[min(bad, t.size - 1)]:.6g} s); "
+                "the run was stopped. Check the gains, dt and the reference."
+            )
+
+
+def track(
+    robot: Robot,
+    task: Task,
+    trajectory: Trajectory,
+    law: FeedbackLaw | None = None,
+    joint_map: JointMap | None = None,
+    dt: float = 1e-3,
+    q0: ArrayLike | None = None,
+) -> TrackingResult:
+    """Track a trajectory with feedback IK: :class:`FeedbackIK` in one call.
+
+    Args:
+        robot: The robot.
+        task: The task (position, position + yaw or pose).
+        trajectory: The reference.
+        law: The feedback law; the paper's PD+SMC by default.
+        joint_map: The joint-space map; the Jacobian transpose by default.
+        dt: Control period [s].
+        q0: Start configuration; the robot's home by default.
+
+    Returns:
+        The run, with its metrics.
+    """
+    solver = FeedbackIK(
+        robot=robot,
+        task=task,
+        law=law if law is not None else PDSMCLaw(),
+        joint_map=joint_map if joint_map is not None else JacobianTranspose(),
+        dt=dt,
+    )
+    return solver.track(trajectory, q0)

@@ -1,0 +1,169 @@
+"""The result of a tracking run, its metrics (the paper's IAE, eq. 23-26), and saving it."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .exceptions import InvalidParameterError
+from .workspace import Workspace, out_of_reach_intervals
+
+FloatArray = NDArray[np.float64]
+
+
+def integral(t: FloatArray, values: FloatArray) -> FloatArray:
+    """Trapezoidal integral over ``t`` of each column of ``values``."""
+    values = np.asarray(values, dtype=float)
+    widths = np.diff(t)
+    if values.ndim == 1:
+        return np.asarray(np.sum(0.5 * (values[1:] + values[:-1]) * widths))
+    return np.sum(0.5 * (values[1:] + values[:-1]) * widths[:, None], axis=0)
+
+
+@dataclass
+class TrackingResult:
+    """Everything a run produced, sampled at the loop's times ``t_k = k dt``.
+
+    Attributes:
+        t: Sample times [s], shape ``(N,)``.
+        q: Joint configurations, ``(N, nq)``.
+        x: Task coordinates of the frame, ``(N, coordinate_dim)``.
+        x_d: Task coordinates of the reference, ``(N, coordinate_dim)``.
+        e: Errors ``x_d - x`` (eq. 17), ``(N, m)``.
+        axis_labels: Names and units of the error components.
+        position: Frame origin in the world [m], ``(N, 3)``.
+        position_d: Reference origin in the world [m], ``(N, 3)``.
+        robot, task, law, joint_map, trajectory: What was run, by name.
+        dt: Control period [s].
+        loop_seconds: Wall time of the loop alone [s].
+        solver_iterations: Newton iterations of the law's loop solve, summed over the run.
+        workspace: The reach model used for the out-of-reach analysis, if any.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    x: FloatArray
+    x_d: FloatArray
+    e: FloatArray
+    axis_labels: tuple[str, ...]
+    position: FloatArray
+    position_d: FloatArray
+    robot: str
+    task: str
+    law: str
+    joint_map: str
+    trajectory: str
+    dt: float
+    loop_seconds: float = 0.0
+    solver_iterations: int = 0
+    workspace: Workspace | None = field(default=None, repr=False)
+
+    @property
+    def steps(self) -> int:
+        """Number of samples ``N`` (the loop takes ``N - 1`` steps)."""
+        return int(self.t.size)
+
+    @property
+    def us_per_step(self) -> float:
+        """Mean wall time of one loop step [us]."""
+        return 1e6 * self.loop_seconds / max(self.steps - 1, 1)
+
+    @property
+    def iae(self) -> FloatArray:
+        """Integral of the absolute error per axis, eq. (23)-(26) [axis unit * s]."""
+        return integral(self.t, np.abs(self.e))
+
+    @property
+    def rms(self) -> FloatArray:
+        """Root-mean-square error per axis, over the samples."""
+        return np.sqrt(np.mean(self.e**2, axis=0))
+
+    @property
+    def max_error(self) -> FloatArray:
+        """Largest absolute error per axis."""
+        return np.abs(self.e).max(axis=0)
+
+    @property
+    def reach_distance(self) -> FloatArray:
+        """Distance of the reference position from the reachable workspace [m], ``(N,)``."""
+        if self.workspace is None:
+            return np.zeros(self.steps)
+        return self.workspace.distance(self.position_d)
+
+    @property
+    def out_of_reach(self) -> list[tuple[float, float]]:
+        """Time intervals ``[(start, end)]`` [s] where the reference was out of reach."""
+        return out_of_reach_intervals(self.t, self.reach_distance > 1e-9)
+
+    @property
+    def reach_lower_bound(self) -> float:
+        """``int ||p_d - proj_W(p_d)|| dt`` [m s]: no method can do better than this on
+        ``int ||p_d - p|| dt``, and so on the sum of the position axes' IAE."""
+        return float(integral(self.t, self.reach_distance))
+
+    @property
+    def projected_error(self) -> FloatArray:
+        """``||p - proj_W(p_d)||`` [m], ``(N,)``: the error against the nearest reachable
+        point of the reference (the reference itself while it is in reach)."""
+        target = self.position_d if self.workspace is None else self.workspace.project(self.position_d)
+        return np.linalg.norm(self.position - target, axis=1)
+
+    def summary(self) -> dict[str, Any]:
+        """The run's figures as plain JSON-ready values."""
+        axes = [label.split(" ")[0] for label in self.axis_labels]
+        return {
+            "robot": self.robot,
+            "trajectory": self.trajectory,
+            "task": self.task,
+            "law": self.law,
+            "map": self.joint_map,
+            "dt": self.dt,
+            "steps": self.steps,
+            "axes": axes,
+            "iae": dict(zip(axes, self.iae.tolist(), strict=True)),
+            "rms": dict(zip(axes, self.rms.tolist(), strict=True)),
+            "max": dict(zip(axes, self.max_error.tolist(), strict=True)),
+            "out_of_reach": [list(interval) for interval in self.out_of_reach],
+            "reach_lower_bound": self.reach_lower_bound,
+            "max_projected_error": float(self.projected_error.max()),
+            "us_per_step": self.us_per_step,
+            "solver_iterations_per_step": self.solver_iterations / max(self.steps - 1, 1),
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the arrays ``t, q, x, x_d, e`` to ``.npz`` (with the summary as JSON in
+        ``summary``) or to ``.csv`` (one row per sample, one column per component)."""
+        path = Path(path)
+        if path.suffix == ".npz":
+            np.savez(
+                path,
+                t=self.t,
+                q=self.q,
+                x=self.x,
+                x_d=self.x_d,
+                e=self.e,
+                position=self.position,
+                position_d=self.position_d,
+                summary=np.array(json.dumps(self.summary())),
+            )
+        elif path.suffix == ".csv":
+            with path.open("w", newline="", encoding="utf-8") as stream:
+                writer = csv.writer(stream)
+                names = (
+                    ["t"]
+                    + [f"q{i}" for i in range(self.q.shape[1])]
+                    + [f"x{i}" for i in range(self.x.shape[1])]
+                    + [f"x_d{i}" for i in range(self.x_d.shape[1])]
+                    + [f"e{i}" for i in range(self.e.shape[1])]
+                )
+                writer.writerow(names)
+                writer.writerows(np.column_stack([self.t, self.q, self.x, self.x_d, self.e]).tolist())
+        else:
+            raise InvalidParameterError(f"cannot save to {path}: expected a .npz or .csv file name")
+        return path

@@ -1,0 +1,429 @@
+"""Reference trajectories: the set point of the feedback loop.
+
+Two families, matching the two kinds of task:
+
+* :class:`VectorTrajectory` gives task coordinates ``x_d(t)`` and their rate, for the
+  position (3) and position + yaw (4) tasks: the paper's eq. (20)-(22), any callable of
+  ``t``, or time-stamped waypoints joined by a cubic spline.
+* :class:`PoseTrajectory` gives SE3 poses ``T_d(t)`` (``transform_target_to_world``) and
+  their body twists, for the full pose task.
+
+Times are in seconds, positions in metres, angles in radians. Every trajectory is defined
+on ``[0, duration]``.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import InvalidParameterError, ShapeMismatchError
+
+FloatArray = NDArray[np.float64]
+
+
+def _check_duration(duration: float) -> float:
+    duration = float(duration)
+    if not math.isfinite(duration) or duration <= 0.0:
+        raise InvalidParameterError(f"trajectory duration must be a positive number of seconds, got {duration}")
+    return duration
+
+
+def _check_finite(name: str, values: FloatArray, t: FloatArray | None = None) -> FloatArray:
+    """Reject NaN and inf, naming the first bad sample (and its time, if known)."""
+    finite = np.isfinite(values)
+    if not np.all(finite):
+        index = int(np.argwhere(~finite)[0][0])
+        when = f" at t = {t[index]:.6g} s" if t is not None and t.ndim == 1 else ""
+        raise InvalidParameterError(f"{name} has a non-finite value (sample {index}{when}): {values[index]}")
+    return values
+
+
+class Trajectory(ABC):
+    """A reference defined on ``[0, duration]`` [s].
+
+    Attributes:
+        duration: Length of the trajectory [s].
+        name: A short name for tables and files.
+    """
+
+    duration: float
+    name: str = "trajectory"
+
+    def sample_times(self, dt: float) -> FloatArray:
+        """The loop's sample times ``t_k = k dt`` for ``k = 0 .. floor(duration / dt)``."""
+        dt = float(dt)
+        if not math.isfinite(dt) or dt <= 0.0:
+            raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt}")
+        steps = math.floor(self.duration / dt + 1e-9)
+        if steps < 1:
+            raise InvalidParameterError(f"dt = {dt} s is longer than the trajectory ({self.duration} s)")
+        return np.arange(steps + 1) * dt
+
+
+class VectorTrajectory(Trajectory):
+    """Task coordinates ``x_d(t)`` in R^dim and their rate ``dx_d/dt``.
+
+    Attributes:
+        dim: Number of coordinates (3 for position, 4 for position + yaw).
+    """
+
+    dim: int
+
+    @abstractmethod
+    def positions(self, t: FloatArray) -> FloatArray:
+        """``x_d`` at each time, shape ``(N, dim)``."""
+
+    @abstractmethod
+    def velocities(self, t: FloatArray) -> FloatArray:
+        """``dx_d/dt`` at each time, shape ``(N, dim)``."""
+
+
+class PoseTrajectory(Trajectory):
+    """SE3 poses ``T_d(t)`` (target frame to world) and their body twists."""
+
+    dim = 6
+
+    @abstractmethod
+    def poses(self, t: FloatArray) -> list[pin.SE3]:
+        """``T_d`` at each time."""
+
+    @abstractmethod
+    def twists(self, t: FloatArray) -> FloatArray:
+        """Body twist ``(v, omega)`` of ``T_d`` in the target frame at each time, ``(N, 6)``."""
+
+
+class PaperTrajectory(VectorTrajectory):
+    """The paper's SCARA reference, eq. (20)-(22):
+
+        x_d = cos(pi/3 + 0.1 sin 7t) + cos(pi/2 + 0.1 sin 7t) + a cos t,
+        y_d = sin(pi/3 + 0.1 sin 7t) + sin(pi/2 + 0.1 sin 7t) + a cos t,
+        z_d = 1 + 0.1 t,          0 <= t <= 10 s,
+
+    with ``a = 0.1`` as printed. As printed it leaves the SCARA's reach (``|p_xy|`` up to
+    2.059 > L11 + L2 = 2) for about 29 % of the run. ``reachable=True`` drops the offset
+    (``a = 0``): the path is then the forward kinematics of
+    ``theta1 = pi/3 + 0.1 sin 7t, theta2 = pi/6``, inside the workspace at all times.
+
+    The paper gives no yaw reference. Here the yaw is held constant, ``yaw_d = yaw``
+    (default 0: the tool x axis along world x), as a pick-and-place SCARA would hold its
+    tool; ``theta4`` then follows ``theta1 + theta2``.
+
+    Args:
+        reachable: Drop the ``0.1 cos t`` offset.
+        yaw: The constant yaw reference [rad]; ``None`` gives a 3-D position trajectory.
+        duration: Length [s]; the paper's is 10 s.
+    """
+
+    def __init__(self, reachable: bool = False, yaw: float | None = 0.0, duration: float = 10.0) -> None:
+        self.duration = _check_duration(duration)
+        self.offset = 0.0 if reachable else 0.1
+        self.reachable = reachable
+        self.yaw = None if yaw is None else float(yaw)
+        if self.yaw is not None and not math.isfinite(self.yaw):
+            raise InvalidParameterError(f"yaw reference must be finite, got {yaw}")
+        self.dim = 3 if yaw is None else 4
+        self.name = "paper-reachable" if reachable else "paper"
+
+    def positions(self, t: FloatArray) -> FloatArray:
+        t = np.asarray(t, dtype=float)
+        wobble = 0.1 * np.sin(7.0 * t)
+        a1, a2 = np.pi / 3.0 + wobble, np.pi / 2.0 + wobble
+        columns = [
+            np.cos(a1) + np.cos(a2) + self.offset * np.cos(t),
+            np.sin(a1) + np.sin(a2) + self.offset * np.cos(t),
+            1.0 + 0.1 * t,
+        ]
+        if self.yaw is not None:
+            columns.append(np.full_like(t, self.yaw))
+        return np.stack(columns, axis=1)
+
+    def velocities(self, t: FloatArray) -> FloatArray:
+        t = np.asarray(t, dtype=float)
+        wobble = 0.1 * np.sin(7.0 * t)
+        wobble_rate = 0.7 * np.cos(7.0 * t)
+        a1, a2 = np.pi / 3.0 + wobble, np.pi / 2.0 + wobble
+        columns = [
+            -(np.sin(a1) + np.sin(a2)) * wobble_rate - self.offset * np.sin(t),
+            (np.cos(a1) + np.cos(a2)) * wobble_rate - self.offset * np.sin(t),
+            np.full_like(t, 0.1),
+        ]
+        if self.yaw is not None:
+            columns.append(np.zeros_like(t))
+        return np.stack(columns, axis=1)
+
+
+class FunctionTrajectory(VectorTrajectory):
+    """Any callable of time, ``position(t) -> (dim,)``.
+
+    Args:
+        position: ``x_d(t)`` for a scalar ``t`` [s].
+        duration: Length [s].
+        velocity: ``dx_d/dt(t)``; by default a central finite difference of ``position``
+            with step ``step``.
+        step: Finite-difference step [s].
+        name: A short name.
+    """
+
+    def __init__(
+        self,
+        position: Callable[[float], ArrayLike],
+        duration: float,
+        velocity: Callable[[float], ArrayLike] | None = None,
+        step: float = 1e-6,
+        name: str = "function",
+    ) -> None:
+        if not callable(position) or (velocity is not None and not callable(velocity)):
+            raise InvalidParameterError("FunctionTrajectory needs callables of t for position (and velocity)")
+        self.duration = _check_duration(duration)
+        self._position, self._velocity, self._step = position, velocity, float(step)
+        first = np.asarray(position(0.0), dtype=float)
+        if first.ndim != 1 or first.size == 0:
+            raise ShapeMismatchError(f"position(t) must return a 1-D array, got shape {first.shape} at t = 0")
+        self.dim = first.size
+        self.name = name
+
+    def _evaluate(self, function: Callable[[float], ArrayLike], t: FloatArray, what: str) -> FloatArray:
+        rows = [np.asarray(function(float(time)), dtype=float) for time in np.atleast_1d(t)]
+        for time, row in zip(np.atleast_1d(t), rows, strict=True):
+            if row.shape != (self.dim,):
+                raise ShapeMismatchError(
+                    f"{what}(t) returned shape {row.shape} at t = {time:.6g} s, expected ({self.dim},)"
+                )
+        return _check_finite(what, np.array(rows), np.atleast_1d(t))
+
+    def positions(self, t: FloatArray) -> FloatArray:
+        return self._evaluate(self._position, t, "position")
+
+    def velocities(self, t: FloatArray) -> FloatArray:
+        if self._velocity is not None:
+            return self._evaluate(self._velocity, t, "velocity")
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        h = self._step
+        return (self.positions(t + h) - self.positions(t - h)) / (2.0 * h)
+
+
+class CubicSpline:
+    """A C2 cubic spline through ``(times[i], values[i])``, per column.
+
+    Args:
+        times: Knot times, strictly increasing, shape ``(n,)``, ``n >= 2``.
+        values: Knot values, shape ``(n, d)``.
+        boundary: ``"natural"`` (zero second derivative at the ends) or ``"clamped"``
+            (zero first derivative at the ends: starts and stops at rest).
+    """
+
+    def __init__(self, times: ArrayLike, values: ArrayLike, boundary: str = "natural") -> None:
+        t = np.asarray(times, dtype=float)
+        y = np.asarray(values, dtype=float)
+        if y.ndim == 1:
+            y = y[:, None]
+        if t.ndim != 1 or t.size < 2:
+            raise ShapeMismatchError(f"waypoint times must be a 1-D array of at least 2 times, got shape {t.shape}")
+        if y.ndim != 2 or y.shape[0] != t.size:
+            raise ShapeMismatchError(
+                f"waypoints have shape {y.shape}; expected ({t.size}, dim) to match {t.size} times"
+            )
+        _check_finite("waypoint times", t)
+        _check_finite("waypoints", y, t)
+        steps = np.diff(t)
+        if np.any(steps <= 0.0):
+            index = int(np.argmax(steps <= 0.0))
+            raise InvalidParameterError(
+                f"waypoint times must be strictly increasing; times[{index}] = {t[index]} and "
+                f"times[{index + 1}] = {t[index + 1]}"
+            )
+        if boundary not in ("natural", "clamped"):
+            raise InvalidParameterError(f"spline boundary must be 'natural' or 'clamped', got {boundary!r}")
+        self.times, self.values = t, y
+        self._second = self._second_derivatives(t, y, steps, boundary)
+
+    @staticmethod
+    def _second_derivatives(t: FloatArray, y: FloatArray, h: FloatArray, boundary: str) -> FloatArray:
+        """Solve the tridiagonal system for the knots' second derivatives (Thomas algorithm)."""
+        n = t.size
+        slopes = np.diff(y, axis=0) / h[:, None]
+        lower = np.zeros(n)
+        diagonal = np.ones(n)
+        upper = np.zeros(n)
+        rhs = np.zeros_like(y)
+        lower[1:-1], diagonal[1:-1], upper[1:-1] = h[:-1], 2.0 * (h[:-1] + h[1:]), h[1:]
+        rhs[1:-1] = 6.0 * (slopes[1:] - slopes[:-1])
+        if boundary == "clamped":
+            diagonal[0], upper[0], rhs[0] = 2.0 * h[0], h[0], 6.0 * slopes[0]
+            lower[-1], diagonal[-1], rhs[-1] = h[-1], 2.0 * h[-1], -6.0 * slopes[-1]
+        for i in range(1, n):
+            w = lower[i] / diagonal[i - 1]
+            diagonal[i] -= w * upper[i - 1]
+            rhs[i] -= w * rhs[i - 1]
+        second = np.zeros_like(y)
+        second[-1] = rhs[-1] / diagonal[-1]
+        for i in range(n - 2, -1, -1):
+            second[i] = (rhs[i] - upper[i] * second[i + 1]) / diagonal[i]
+        return second
+
+    def __call__(self, t: ArrayLike, derivative: int = 0) -> FloatArray:
+        """Value (``derivative=0``) or rate (``1``) at each time; clamped to the knot range."""
+        time = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.times[0], self.times[-1])
+        i = np.clip(np.searchsorted(self.times, time, side="right") - 1, 0, self.times.size - 2)
+        h = (self.times[i + 1] - self.times[i])[:, None]
+        a = (self.times[i + 1][:, None] - time[:, None]) / h
+        b = 1.0 - a
+        y0, y1 = self.values[i], self.values[i + 1]
+        m0, m1 = self._second[i], self._second[i + 1]
+        if derivative == 0:
+            return a * y0 + b * y1 + ((a**3 - a) * m0 + (b**3 - b) * m1) * h * h / 6.0
+        if derivative == 1:
+            return (y1 - y0) / h + ((1.0 - 3.0 * a * a) * m0 + (3.0 * b * b - 1.0) * m1) * h / 6.0
+        raise InvalidParameterError(f"spline derivative must be 0 or 1, got {derivative}")
+
+
+class WaypointTrajectory(VectorTrajectory):
+    """Time-stamped waypoints joined by a C2 cubic spline, whose rate is its exact derivative.
+
+    Args:
+        times: Waypoint times [s], strictly increasing; the trajectory runs from
+            ``times[0]`` (shifted to 0) to ``times[-1]``.
+        points: Waypoints, shape ``(n, dim)``.
+        boundary: Spline end condition, ``"natural"`` or ``"clamped"`` (start and stop at rest).
+        angle_columns: Columns that hold angles (such as the yaw); they are unwrapped
+            before interpolation so the path never jumps by 2 pi.
+    """
+
+    def __init__(
+        self,
+        times: ArrayLike,
+        points: ArrayLike,
+        boundary: str = "natural",
+        angle_columns: Sequence[int] = (),
+        name: str = "waypoints",
+    ) -> None:
+        t = np.asarray(times, dtype=float)
+        values = np.array(points, dtype=float)
+        if values.ndim == 2 and len(angle_columns):
+            values[:, list(angle_columns)] = np.unwrap(values[:, list(angle_columns)], axis=0)
+        self._spline = CubicSpline(t - (t[0] if t.size else 0.0), values, boundary)
+        self.dim = self._spline.values.shape[1]
+        self.duration = _check_duration(self._spline.times[-1])
+        self.name = name
+
+    def positions(self, t: FloatArray) -> FloatArray:
+        return self._spline(t)
+
+    def velocities(self, t: FloatArray) -> FloatArray:
+        return self._spline(t, derivative=1)
+
+
+class CirclePoseTrajectory(PoseTrajectory):
+    """A circle in a plane of the start pose's frame, with a small orientation wobble.
+
+    ``T_d(t) = T_0 * SE3(exp3(w(t)), p(t))`` with, in the start frame,
+    ``p(t) = radius (cos(wt) - 1, sin(wt), 0)`` in the plane spanned by ``plane_axes``
+    (so the circle passes through the start pose at ``t = 0``) and
+    ``w(t) = wobble * (sin(wt), sin(2wt), 0)`` [rad].
+
+    Args:
+        start: The pose at ``t = 0`` (``transform_start_to_world``).
+        radius: Circle radius [m].
+        period: Time for one turn [s].
+        wobble: Amplitude of the orientation wobble [rad].
+        duration: Length [s].
+        plane_axes: The two axes of the start frame that span the circle's plane.
+    """
+
+    def __init__(
+        self,
+        start: pin.SE3,
+        radius: float = 0.05,
+        period: float = 5.0,
+        wobble: float = 0.1,
+        duration: float = 10.0,
+        plane_axes: tuple[int, int] = (1, 2),
+        name: str = "circle",
+    ) -> None:
+        if not isinstance(start, pin.SE3):
+            raise InvalidParameterError(f"start must be a pinocchio.SE3, got {type(start).__name__}")
+        for label, value in (("radius", radius), ("period", period), ("wobble", wobble)):
+            if not math.isfinite(value) or value < 0.0 or (label == "period" and value == 0.0):
+                raise InvalidParameterError(f"circle {label} must be finite and positive, got {value}")
+        if len(set(plane_axes)) != 2 or not set(plane_axes) <= {0, 1, 2}:
+            raise InvalidParameterError(f"plane_axes must be two different axes among 0, 1, 2, got {plane_axes}")
+        self.start, self.radius, self.wobble = start.copy(), float(radius), float(wobble)
+        self.omega = 2.0 * math.pi / float(period)
+        self.duration = _check_duration(duration)
+        self.plane_axes = plane_axes
+        self.name = name
+
+    def _local(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        w = self.omega
+        u, v = self.plane_axes
+        p = np.zeros(3)
+        dp = np.zeros(3)
+        p[u], p[v] = self.radius * (math.cos(w * t) - 1.0), self.radius * math.sin(w * t)
+        dp[u], dp[v] = -self.radius * w * math.sin(w * t), self.radius * w * math.cos(w * t)
+        rot = self.wobble * np.array([math.sin(w * t), math.sin(2.0 * w * t), 0.0])
+        drot = self.wobble * np.array([w * math.cos(w * t), 2.0 * w * math.cos(2.0 * w * t), 0.0])
+        return p, dp, rot, drot
+
+    def poses(self, t: FloatArray) -> list[pin.SE3]:
+        poses = []
+        for time in np.atleast_1d(t):
+            p, _, rot, _ = self._local(float(time))
+            poses.append(self.start * pin.SE3(pin.exp3(rot), p))
+        return poses
+
+    def twists(self, t: FloatArray) -> FloatArray:
+        rows = []
+        for time in np.atleast_1d(t):
+            _p, dp, rot, drot = self._local(float(time))
+            rotation = pin.exp3(rot)
+            # Body twist of T_0 * (R(t), p(t)): v = R^T dp, omega = Jexp3(rot) drot.
+            rows.append(np.concatenate([rotation.T @ dp, pin.Jexp3(rot) @ drot]))
+        return np.array(rows)
+
+
+class PoseFunctionTrajectory(PoseTrajectory):
+    """Any callable of time returning an SE3 pose; twists by a central difference on SE3.
+
+    Args:
+        pose: ``T_d(t)`` for a scalar ``t`` [s], a ``pinocchio.SE3``.
+        duration: Length [s].
+        step: Finite-difference step [s].
+    """
+
+    def __init__(
+        self, pose: Callable[[float], pin.SE3], duration: float, step: float = 1e-6, name: str = "pose-function"
+    ) -> None:
+        if not callable(pose):
+            raise InvalidParameterError("PoseFunctionTrajectory needs a callable of t returning pinocchio.SE3")
+        self._pose, self._step = pose, float(step)
+        self.duration = _check_duration(duration)
+        self.name = name
+        self._checked(0.0)
+
+    def _checked(self, t: float) -> pin.SE3:
+        pose = self._pose(t)
+        if not isinstance(pose, pin.SE3):
+            raise InvalidParameterError(
+                f"pose(t) must return pinocchio.SE3, got {type(pose).__name__} at t = {t:.6g} s"
+            )
+        if not (np.all(np.isfinite(pose.translation)) and np.all(np.isfinite(pose.rotation))):
+            raise InvalidParameterError(f"pose(t) is not finite at t = {t:.6g} s")
+        return pose
+
+    def poses(self, t: FloatArray) -> list[pin.SE3]:
+        return [self._checked(float(time)) for time in np.atleast_1d(t)]
+
+    def twists(self, t: FloatArray) -> FloatArray:
+        h = self._step
+        return np.array(
+            [
+                pin.log6(self._checked(float(time) - h).actInv(self._checked(float(time) + h))).vector / (2.0 * h)
+                for time in np.atleast_1d(t)
+            ]
+        )

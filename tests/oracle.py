@@ -1,0 +1,64 @@
+"""The test oracle: the continuous-time closed loop, integrated by classic RK4 at a fine step.
+
+It shares nothing with the discrete scheme of :mod:`feedback_ik.integrator` but the law's
+exact loop solve: it uses the tangent Jacobian at each stage and the analytic reference
+rate ``dx_d/dt``, so its only error is RK4's, ``O(dt^4)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from feedback_ik import FeedbackLaw, JointMap, Robot, Task, VectorTrajectory
+
+
+def continuous_loop(
+    robot: Robot,
+    task: Task,
+    law: FeedbackLaw,
+    joint_map: JointMap,
+    trajectory: VectorTrajectory,
+    q0: np.ndarray,
+    dt: float,
+    sample_every: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Integrate ``dq/dt = M(q) u*(q, t)`` with RK4; return ``(t, q, e)`` every ``sample_every`` steps."""
+    model, data = robot.model, robot.data
+    frame_id = robot.frame_id(task.frame)
+    resolver = law.bind(task.dim)
+    steps = round(trajectory.duration / dt)
+    times = np.arange(steps + 1) * dt
+    positions = trajectory.positions(times)
+    velocities = trajectory.velocities(times)
+    half_times = times[:-1] + 0.5 * dt
+    half_positions = trajectory.positions(half_times)
+    half_velocities = trajectory.velocities(half_times)
+
+    def error(q: np.ndarray, target: np.ndarray) -> np.ndarray:
+        pin.forwardKinematics(model, data, q)
+        return task.error(pin.updateFramePlacement(model, data, frame_id), target)
+
+    def rate(q: np.ndarray, target: np.ndarray, target_rate: np.ndarray) -> np.ndarray:
+        jacobian_frame = pin.computeFrameJacobian(model, data, q, frame_id, task.reference_frame)
+        placement = pin.updateFramePlacement(model, data, frame_id)
+        jacobian = task.jacobian(placement, jacobian_frame, target)
+        e = task.error(placement, target)
+        M, A = joint_map.compute(jacobian)
+        return M @ resolver.resolve(e, target_rate, A)
+
+    q = np.array(q0, dtype=float)
+    samples_t, samples_q, samples_e = [], [], []
+    for k in range(steps + 1):
+        if k % sample_every == 0:
+            samples_t.append(times[k])
+            samples_q.append(q.copy())
+            samples_e.append(error(q, positions[k]))
+        if k == steps:
+            break
+        k1 = rate(q, positions[k], velocities[k])
+        k2 = rate(pin.integrate(model, q, 0.5 * dt * k1), half_positions[k], half_velocities[k])
+        k3 = rate(pin.integrate(model, q, 0.5 * dt * k2), half_positions[k], half_velocities[k])
+        k4 = rate(pin.integrate(model, q, dt * k3), positions[k + 1], velocities[k + 1])
+        q = pin.integrate(model, q, dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4))
+    return np.array(samples_t), np.array(samples_q), np.array(samples_e)
