@@ -126,12 +126,16 @@ class ProportionalLaw(FeedbackLaw):
     With the damped least-squares map and feed-forward this is the classic closed-loop
     inverse kinematics (CLIK) ``dq/dt = J^+ (dx_d/dt + kp e)``.
 
+    The default ``kp = 200`` [1/s] gives a 5 ms time constant with the DLS map (``A = I``)
+    and keeps the Jacobian transpose map (``A = J J^T``) converging along its weak
+    directions; the midpoint discretisation keeps it stable at any ``dt``.
+
     Attributes:
         kp: Proportional gain [1/s].
         feedforward: Whether to add the reference rate ``c``.
     """
 
-    kp: GainLike = 100.0
+    kp: GainLike = 200.0
     feedforward: bool = True
     name: str = "p"
 
@@ -158,14 +162,16 @@ class PDLaw(FeedbackLaw):
 
         (I + K_d A) u = kp e + kd c (+ c).
 
+    The defaults are the PD part of the paper's PD+SMC law, ``kp = 500 I``, ``kd = 10 I``.
+
     Attributes:
         kp: Proportional gain [1/s].
         kd: Derivative gain [-].
         feedforward: Whether to add the reference rate ``c``.
     """
 
-    kp: GainLike = 100.0
-    kd: GainLike = 1.0
+    kp: GainLike = 500.0
+    kd: GainLike = 10.0
     feedforward: bool = True
     name: str = "pd"
 

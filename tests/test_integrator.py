@@ -1,0 +1,181 @@
+"""The discrete feedback loop: the paper's SCARA figures, convergence to the continuous
+loop, stability, limits and the literal (partly unreachable) trajectory."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from oracle import continuous_loop
+
+import feedback_ik as fik
+
+
+@pytest.fixture(scope="module")
+def paper_runs(scara: fik.Robot) -> dict[str, fik.TrackingResult]:
+    """The paper's experiment (gains, J^T map, dt = 1 ms, 10 s), on both trajectories."""
+    solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), fik.PDSMCLaw(), fik.JacobianTranspose(), dt=1e-3)
+    return {
+        "reachable": solver.track(fik.PaperTrajectory(reachable=True)),
+        "literal": solver.track(fik.PaperTrajectory(reachable=False)),
+    }
+
+
+def test_paper_run_has_10001_samples(paper_runs: dict[str, fik.TrackingResult]) -> None:
+    result = paper_runs["reachable"]
+    assert result.steps == 10001
+    assert result.t[-1] == pytest.approx(10.0)
+
+
+def test_table2_reachable_variant_beats_bounds(paper_runs: dict[str, fik.TrackingResult]) -> None:
+    """Issue bounds: IAE x, y <= 1e-4 and z <= 1e-5 (the paper reports 0.0014, 0.0020, ~0)."""
+    iae = paper_runs["reachable"].iae
+    assert iae[0] <= 1e-4
+    assert iae[1] <= 1e-4
+    assert iae[2] <= 1e-5
+    assert np.all(np.isfinite(paper_runs["reachable"].q))
+
+
+def test_literal_trajectory_out_of_reach_intervals(paper_runs: dict[str, fik.TrackingResult]) -> None:
+    intervals = paper_runs["literal"].out_of_reach
+    assert len(intervals) == 2
+    (a0, b0), (a1, b1) = intervals
+    assert a0 == pytest.approx(0.0, abs=1e-3) and b0 == pytest.approx(0.966, abs=2e-3)
+    assert a1 == pytest.approx(5.276, abs=2e-3) and b1 == pytest.approx(7.249, abs=2e-3)
+    # The radial shortfall alone integrates to about 0.106 over the run.
+    assert paper_runs["literal"].reach_lower_bound == pytest.approx(0.106, abs=2e-3)
+
+
+def test_literal_trajectory_stays_near_reach_and_recovers(paper_runs: dict[str, fik.TrackingResult]) -> None:
+    """No NaN; the error against the reference projected onto the workspace stays <= 0.1,
+    and within 0.2 s of re-entering the workspace it is back below 1e-4."""
+    result = paper_runs["literal"]
+    assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.e))
+    projected = result.projected_error
+    assert projected.max() <= 0.1
+    for _, end in result.out_of_reach:
+        if end >= result.t[-1] - 1e-9:
+            continue
+        next_starts = [start for start, _ in result.out_of_reach if start > end]
+        window_end = min(next_starts) if next_starts else result.t[-1]
+        window = (result.t >= end + 0.2) & (result.t < window_end)
+        assert window.any()
+        assert projected[window].max() < 1e-4
+
+
+def test_joint_limits_hold_on_literal_trajectory(scara: fik.Robot, paper_runs: dict[str, fik.TrackingResult]) -> None:
+    q = paper_runs["literal"].q
+    assert np.all(q >= scara.lower_limits - 1e-12)
+    assert np.all(q <= scara.upper_limits + 1e-12)
+
+
+@pytest.fixture(scope="module")
+def oracle_run(scara: fik.Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The continuous loop by RK4 at dt = 1e-5 s over 1 s, from an offset start so that the
+    transient (through the saturated, outside-the-layer regime) is compared too."""
+    q0 = scara.home + np.array([0.02, -0.03, 0.01, 0.02])
+    return continuous_loop(
+        scara,
+        fik.PositionYawTask("tool"),
+        fik.PDSMCLaw(),
+        fik.JacobianTranspose(),
+        fik.PaperTrajectory(reachable=True, duration=1.0),
+        q0,
+        dt=1e-5,
+        sample_every=50,
+    )
+
+
+def test_discrete_loop_converges_to_continuous_loop(scara: fik.Robot, oracle_run) -> None:
+    """At dt = 4, 2, 1, 0.5 ms the max difference in e falls at least in proportion to dt."""
+    t_ref, _, e_ref = oracle_run
+    q0 = scara.home + np.array([0.02, -0.03, 0.01, 0.02])
+    trajectory = fik.PaperTrajectory(reachable=True, duration=1.0)
+    differences = []
+    for dt in (4e-3, 2e-3, 1e-3, 5e-4):
+        result = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), dt=dt).track(trajectory, q0)
+        stride = round(dt / (t_ref[1] - t_ref[0]))
+        reference = e_ref[::stride]
+        assert reference.shape == result.e.shape
+        np.testing.assert_allclose(t_ref[::stride], result.t, atol=1e-12)
+        differences.append(float(np.abs(result.e - reference).max()))
+    for coarse, fine in itertools.pairwise(differences):
+        assert fine <= 0.5 * coarse, differences
+    # The scheme is second order: at 1 ms it is within a few microns of the continuous loop
+    # even through a 3 cm transient.
+    assert differences[2] < 1e-5, differences
+
+
+def test_oracle_itself_converges(oracle_run) -> None:
+    """Sanity of the oracle: the transient decays to the loop's tiny steady error."""
+    _, _, e_ref = oracle_run
+    assert np.abs(e_ref[0]).max() > 1e-2
+    assert np.abs(e_ref[-1]).max() < 1e-5
+
+
+@pytest.mark.parametrize("dt", [1e-3, 4e-3, 1e-2, 2e-2])
+def test_stable_at_paper_gains_and_larger_steps(scara: fik.Robot, dt: float) -> None:
+    """The paper's gains at dt up to 20 ms: no divergence, the error converges."""
+    q0 = scara.home + np.array([0.05, -0.05, 0.05, 0.1])
+    result = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), dt=dt).track(
+        fik.PaperTrajectory(reachable=True, duration=2.0), q0
+    )
+    assert np.all(np.isfinite(result.e))
+    late = result.t > 1.0
+    assert np.abs(result.e[late]).max() < 1e-3
+    assert np.abs(result.e[-1]).max() < np.abs(result.e[0]).max() * 1e-2
+
+
+@pytest.mark.parametrize(
+    ("law", "joint_map"),
+    [
+        (fik.PDSMCLaw(), fik.JacobianTranspose()),
+        (fik.PDSMCLaw(), fik.DampedLeastSquares()),
+        (fik.PDLaw(), fik.JacobianTranspose()),
+        (fik.PDLaw(), fik.DampedLeastSquares()),
+        (fik.ProportionalLaw(), fik.JacobianTranspose()),
+        (fik.ProportionalLaw(), fik.DampedLeastSquares()),
+    ],
+    ids=lambda value: value.name,
+)
+def test_every_law_with_every_map_converges(scara: fik.Robot, law: fik.FeedbackLaw, joint_map: fik.JointMap) -> None:
+    """Regulation to a fixed target: the error shrinks from a 5 cm / 0.1 rad offset, never
+    grows, and is down by 1e3 within 1 s."""
+    task = fik.PositionYawTask("tool")
+    target = task.coordinates(scara.transform_frame_to_world(scara.home))
+    q0 = scara.home + np.array([0.05, -0.05, 0.05, 0.1])
+    trajectory = fik.FunctionTrajectory(lambda t: target, duration=1.5, velocity=lambda t: np.zeros(4))
+    result = fik.FeedbackIK(scara, task, law, joint_map, dt=1e-3).track(trajectory, q0)
+    norms = np.linalg.norm(result.e, axis=1)
+    assert np.all(np.diff(norms) <= 1e-12)
+    assert norms[result.t >= 1.0].max() < 1e-3 * norms[0]
+    assert np.all(result.q >= scara.lower_limits - 1e-12) and np.all(result.q <= scara.upper_limits + 1e-12)
+
+
+def test_satisfied_task_stays_put(scara: fik.Robot) -> None:
+    """A constant reference already met gives zero velocity: the joints do not move."""
+    target = fik.PositionYawTask("tool").coordinates(scara.transform_frame_to_world(scara.home))
+    trajectory = fik.FunctionTrajectory(lambda t: target, duration=0.2, velocity=lambda t: np.zeros(4))
+    result = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), dt=1e-3).track(trajectory)
+    assert np.abs(result.q - scara.home).max() < 1e-12
+    assert np.abs(result.e).max() < 1e-12
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_pose_tracking_on_stock_arms(name: str, request: pytest.FixtureRequest) -> None:
+    """The same loop, unchanged, tracks a full SE3 circle on 6- and 7-DOF arms."""
+    robot: fik.Robot = request.getfixturevalue(name)
+    start = robot.transform_frame_to_world(robot.home)
+    trajectory = fik.CirclePoseTrajectory(start, radius=0.05, period=2.0, duration=2.0)
+    result = fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), dt=1e-3).track(trajectory)
+    assert np.all(np.isfinite(result.e))
+    assert np.abs(result.e).max() < 1e-5
+    assert np.all(result.q >= robot.lower_limits - 1e-12) and np.all(result.q <= robot.upper_limits + 1e-12)
+
+
+def test_arbitrary_urdf_string_tracks_position(scara: fik.Robot) -> None:
+    """Any URDF, passed as a string, goes through the same code path."""
+    robot = fik.load_urdf(scara.urdf_xml, end_effector="tool", home=scara.home)
+    result = fik.track(robot, fik.PositionTask("tool"), fik.PaperTrajectory(reachable=True, yaw=None, duration=1.0))
+    assert result.iae.max() < 1e-5
