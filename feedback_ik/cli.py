@@ -140,9 +140,13 @@ def format_track(summary: dict[str, Any]) -> str:
     if reachable is not None:
         lines.append("Table 2: IAE = integral of |e| over [0, 10 s] (eq. 23-26)")
         lines.append(f"{'':8}{'paper PD+SMC':>14}{'paper NN':>12}{'ours, literal':>16}{'ours, reachable':>18}")
+
+        def paper(value: float) -> str:
+            return f"{value:.4f}" if value else "~0"
+
         for axis in ("x", "y", "z"):
             lines.append(
-                f"{'Err_' + axis:8}{PAPER_TABLE_2['proposed'][axis]:>14.4f}{PAPER_TABLE_2['nn'][axis]:>12.4f}"
+                f"{'Err_' + axis:8}{paper(PAPER_TABLE_2['proposed'][axis]):>14}{paper(PAPER_TABLE_2['nn'][axis]):>12}"
                 f"{_format_figure(summary['iae'][axis]):>16}{_format_figure(reachable['iae'][axis]):>18}"
             )
         total = sum(summary["iae"][axis] for axis in ("x", "y", "z"))

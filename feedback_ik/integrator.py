@@ -33,17 +33,19 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from . import _compiled
+from ._compiled import piece_step
 from .exceptions import (
     FeedbackIKError,
     InvalidParameterError,
     NonFiniteStateError,
     ShapeMismatchError,
 )
-from .laws import BoundLaw, FeedbackLaw, PDSMCLaw
+from .laws import BoundLaw, FeedbackLaw, PDSMCLaw, SlidingModeResolver
 from .maps import JacobianTranspose, JointMap
 from .results import TrackingResult
 from .robot import Robot
-from .tasks import PoseTask, Task
+from .tasks import PoseTask, PositionTask, PositionYawTask, Task
 from .trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 
 FloatArray = NDArray[np.float64]
@@ -78,6 +80,8 @@ class FeedbackIK:
         law: The feedback law; the paper's PD+SMC by default.
         joint_map: The joint-space map; the Jacobian transpose by default.
         dt: Control period [s].
+        compiled: Whether to use the compiled step (numba, the ``fast`` extra) where it
+            applies; the results are the same to round-off either way.
     """
 
     robot: Robot
@@ -85,6 +89,7 @@ class FeedbackIK:
     law: FeedbackLaw = field(default_factory=PDSMCLaw)
     joint_map: JointMap = field(default_factory=JacobianTranspose)
     dt: float = 1e-3
+    compiled: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.dt, int | float) or not math.isfinite(self.dt) or self.dt <= 0.0:
@@ -93,6 +98,23 @@ class FeedbackIK:
         self.frame_id = self.robot.frame_id(self.task.frame)
         self.bound_law: BoundLaw = self.law.bind(self.task.dim, self.dt)
         self._lower, self._upper = clamp_bounds(self.robot.model)
+
+    def _compiled_applies(self) -> bool:
+        """Whether the compiled step applies to this solver.
+
+        It applies to the paper's configuration: a position or position + yaw task, the
+        Jacobian transpose map and the PD+SMC law with ``beta = kp / kd`` and no
+        feed-forward, when numba is installed and :attr:`compiled` is true.
+        """
+        resolver = self.bound_law
+        return (
+            self.compiled
+            and _compiled.AVAILABLE
+            and type(self.task) in (PositionTask, PositionYawTask)
+            and type(self.joint_map) is JacobianTranspose
+            and isinstance(resolver, SlidingModeResolver)
+            and resolver.is_pure_sliding
+        )
 
     def _targets(self, trajectory: Trajectory, t: FloatArray) -> tuple[Any, FloatArray | None]:
         """Sample a trajectory that matches the task: its targets and, for vector tasks,
@@ -156,12 +178,40 @@ class FeedbackIK:
         reference_frame, lower, upper = task.reference_frame, self._lower, self._upper
         minimum, maximum, dot = np.minimum, np.maximum, np.dot
         iterations_before = getattr(self.bound_law, "total_iterations", 0)
+        fast_resolver = self.bound_law
 
+        compiled = rates is not None and self._compiled_applies()
+        increment = np.empty(robot.nv)
         q_mid = q
         start = time.perf_counter()
         k = 0
         try:
             for k in range(count - 1):
+                if compiled:
+                    # The compiled step on the law's current piece (see _compiled); it
+                    # declines when the piece changes, and the generic step below takes over.
+                    jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
+                    homogeneous_mid = frame_placement(model, data, frame_id).homogeneous
+                    forward(model, data, q)
+                    homogeneous = frame_placement(model, data, frame_id).homogeneous
+                    if piece_step(
+                        jacobian_frame,
+                        homogeneous_mid,
+                        homogeneous,
+                        targets,
+                        rates,
+                        k,
+                        fast_resolver.piece,
+                        dt,
+                        e_log,
+                        increment,
+                    ):
+                        fast_resolver.total_iterations += 1
+                        q_next = minimum(maximum(integrate(model, q, increment), lower), upper)
+                        q_mid = interpolate(model, q, q_next, 1.5)
+                        q_log[k] = q
+                        q = q_next
+                        continue
                 target = targets[k]
                 jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
                 jacobian = task_jacobian(frame_placement(model, data, frame_id), jacobian_frame, target)

@@ -294,11 +294,28 @@ class SlidingModeResolver(BoundLaw):
         self._y_edge = kd * phi + H  # f(phi): |y| <= y_edge  <=>  |s| <= phi
         self._y_edge_list = self._y_edge.tolist()
         self._inverse_edge = 1.0 / self._y_edge
+        self._piece = np.empty((5, self.dim))
         self._offset_unit = H / kd  # f^-1(y) = y / kd - sign(y) H / kd outside the layer
         self._regions: tuple[int, ...] = (0,) * self.dim  # -1, 0, +1 per axis
         self._set_piece(self._regions)
         self.iterations = 0
         self.total_iterations = 0
+
+    @property
+    def is_pure_sliding(self) -> bool:
+        """Whether ``u`` depends on ``e`` only through ``s`` (``r = 0``: ``beta = kp / kd`` and
+        no feed-forward), so that ``u = y`` solves ``(P + A) u = beta e + c + o`` on a piece."""
+        return self._r_zero
+
+    @property
+    def piece(self) -> FloatArray:
+        """The current linear piece as a ``(5, m)`` array, for the compiled step.
+
+        Rows: the diagonal of ``P``, the offset ``o`` (so that ``(P + A) y = b + o`` on the
+        piece), the region per axis (-1, 0 or +1), ``1 / (kd phi + H)`` (the inverse of the
+        layer's edge in ``y``) and ``beta``.
+        """
+        return self._piece
 
     def _set_piece(self, regions: tuple[int, ...]) -> None:
         """Cache the linear piece ``f^-1(y) = P y - o`` of a region pattern."""
@@ -308,6 +325,7 @@ class SlidingModeResolver(BoundLaw):
         self._o = z * self._offset_unit
         self._o_zero = bool(np.all(inside))
         self._regions = regions
+        self._piece = np.ascontiguousarray(np.stack([np.diag(self._P), self._o, z, self._inverse_edge, self.beta]))
 
     def _classify(self, y: list[float]) -> tuple[int, ...]:
         return tuple(

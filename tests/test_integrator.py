@@ -7,9 +7,8 @@ import itertools
 
 import numpy as np
 import pytest
-from oracle import continuous_loop
-
 import feedback_ik as fik
+from feedback_ik.continuous import continuous_loop
 
 
 @pytest.fixture(scope="module")
@@ -179,3 +178,22 @@ def test_arbitrary_urdf_string_tracks_position(scara: fik.Robot) -> None:
     robot = fik.load_urdf(scara.urdf_xml, end_effector="tool", home=scara.home)
     result = fik.track(robot, fik.PositionTask("tool"), fik.PaperTrajectory(reachable=True, yaw=None, duration=1.0))
     assert result.iae.max() < 1e-5
+
+
+@pytest.mark.parametrize("reachable", [True, False], ids=["reachable", "literal"])
+def test_compiled_step_matches_generic_step(scara: fik.Robot, reachable: bool) -> None:
+    """The compiled fast path (numba) and the generic numpy path give the same run.
+
+    To round-off on the reachable variant. On the literal trajectory the arm is driven into
+    its stretched-elbow singularity (theta2 -> 1e-9) and leaves it on whichever side
+    round-off picks, which amplifies the last-bit differences of the two Cholesky solves to
+    about 1e-8 rad, then no further."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    trajectory = fik.PaperTrajectory(reachable=reachable, duration=3.0)
+    runs = [
+        fik.FeedbackIK(scara, fik.PositionYawTask("tool"), compiled=compiled).track(trajectory)
+        for compiled in (True, False)
+    ]
+    tolerance = 1e-11 if reachable else 1e-7
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=tolerance)
+    np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=tolerance)

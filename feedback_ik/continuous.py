@@ -1,8 +1,9 @@
-"""The test oracle: the continuous-time closed loop, integrated by classic RK4 at a fine step.
+"""The continuous-time closed loop, integrated by classic RK4 at a fine step: the reference
+that the discrete loop of :mod:`feedback_ik.integrator` converges to, and the tests' oracle.
 
-It shares nothing with the discrete scheme of :mod:`feedback_ik.integrator` but the law's
-exact loop solve: it uses the tangent Jacobian at each stage and the analytic reference
-rate ``dx_d/dt``, so its only error is RK4's, ``O(dt^4)``.
+It shares nothing with the discrete scheme but the law's exact loop solve: it uses the
+continuous-time law (no midpoint correction), the tangent Jacobian at each RK4 stage and
+the analytic reference rate ``dx_d/dt``, so its only error is RK4's, ``O(dt^4)``.
 """
 
 from __future__ import annotations
@@ -10,7 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from feedback_ik import FeedbackLaw, JointMap, Robot, Task, VectorTrajectory
+from .laws import FeedbackLaw
+from .maps import JointMap
+from .robot import Robot
+from .tasks import Task
+from .trajectories import VectorTrajectory
 
 
 def continuous_loop(
@@ -23,7 +28,17 @@ def continuous_loop(
     dt: float,
     sample_every: int,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Integrate ``dq/dt = M(q) u*(q, t)`` with RK4; return ``(t, q, e)`` every ``sample_every`` steps."""
+    """Integrate ``dq/dt = M(q) u*(q, t)`` with RK4, where ``u*`` solves the law exactly.
+
+    Args:
+        robot, task, law, joint_map, trajectory: As for :class:`~feedback_ik.FeedbackIK`.
+        q0: Start configuration.
+        dt: RK4 step [s]; 1e-5 makes it exact to plotting and testing precision.
+        sample_every: Keep one sample every this many steps.
+
+    Returns:
+        ``(t, q, e)`` at the kept samples.
+    """
     model, data = robot.model, robot.data
     frame_id = robot.frame_id(task.frame)
     resolver = law.bind(task.dim)

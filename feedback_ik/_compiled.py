@@ -1,0 +1,129 @@
+"""A compiled step for the paper's configuration, with numba (the optional ``fast`` extra).
+
+The generic loop in :mod:`feedback_ik.integrator` calls a task, a map and a law per step,
+about twenty small numpy operations that cost about 0.5 us each in Python. For the
+configuration the paper uses, a position or position + yaw task with the Jacobian
+transpose map and the PD+SMC law, this module computes the same step in one compiled call:
+the error (eq. 17), the task Jacobian rows, ``A = J J^T``, the loop solve on the law's
+current linear piece (see :class:`~feedback_ik.laws.SlidingModeResolver`) and the joint
+increment ``J^T u dt``.
+
+It is a fast path, not a second method. It declines whenever the solution leaves the
+current piece (it enters or leaves the boundary layer on some axis), and the integrator
+then redoes that step with the generic code, whose globalised Newton is the reference and
+moves the law to its new piece. The tests check that both paths give the same
+run to round-off.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+try:  # numba is optional: without it the generic loop runs.
+    import numba
+except ImportError:  # pragma: no cover - exercised only where numba is absent
+    numba = None
+
+AVAILABLE = numba is not None
+
+
+def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
+    return numba.njit(cache=True, nogil=True)(function) if numba is not None else function
+
+
+@_jit
+def piece_step(
+    jacobian_frame: np.ndarray,
+    homogeneous_mid: np.ndarray,
+    homogeneous: np.ndarray,
+    targets: np.ndarray,
+    rates: np.ndarray,
+    k: int,
+    piece: np.ndarray,
+    dt: float,
+    e_log: np.ndarray,
+    increment: np.ndarray,
+) -> bool:
+    """One step of the PD+SMC loop with the J^T map, on the law's current linear piece.
+
+    Args:
+        jacobian_frame: 6 x nv world-aligned frame Jacobian at the step's midpoint.
+        homogeneous_mid: 4 x 4 frame pose at the midpoint (for the yaw row).
+        homogeneous: 4 x 4 frame pose at ``q_k``.
+        targets: ``(N, m)`` reference, ``m = 3`` (position) or 4 (position + yaw).
+        rates: ``(N - 1, m)`` secant rates of the reference.
+        k: The step.
+        piece: ``(5, m)``, the discretised law's current piece
+            (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`): the diagonal of ``P``,
+            the offset ``o``, the region (-1, 0, +1), the inverse layer edge and ``beta``.
+        dt: Control period [s].
+        e_log: ``(N, m)`` error log; row ``k`` receives ``e_k``.
+        increment: ``(nv,)`` output, receives the joint increment ``J^T u dt``.
+
+    Returns:
+        Whether the solution lies on the piece on every axis (inside the layer where the
+        region is 0, beyond its edge on the region's side otherwise); when it does not,
+        the increment must not be used and the piece must change. (Outputs go to arrays: returning a new array from
+        compiled code costs more than the whole step.)
+    """
+    m = targets.shape[1]
+    nv = jacobian_frame.shape[1]
+    jacobian = np.empty((m, nv))
+    for j in range(nv):
+        jacobian[0, j] = jacobian_frame[0, j]
+        jacobian[1, j] = jacobian_frame[1, j]
+        jacobian[2, j] = jacobian_frame[2, j]
+    for i in range(3):
+        e_log[k, i] = targets[k, i] - homogeneous[i, 3]
+    if m == 4:
+        ax, ay, az = homogeneous_mid[0, 0], homogeneous_mid[1, 0], homogeneous_mid[2, 0]
+        scale = 0.0 if az == 0.0 else -az / max(ax * ax + ay * ay, 1e-12)
+        for j in range(nv):
+            jacobian[3, j] = jacobian_frame[5, j] + scale * (ax * jacobian_frame[3, j] + ay * jacobian_frame[4, j])
+        difference = targets[k, 3] - math.atan2(homogeneous[1, 0], homogeneous[0, 0])
+        wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
+        e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
+    # (P + J J^T) y = beta e + c + o, by an in-place Cholesky factorisation: the matrix is
+    # symmetric positive definite. Plain loops: m <= 6, where BLAS and LAPACK calls cost more
+    # than the arithmetic.
+    system = np.empty((m, m))
+    y = np.empty(m)
+    for i in range(m):
+        for j in range(i + 1):
+            total = 0.0
+            for n in range(nv):
+                total += jacobian[i, n] * jacobian[j, n]
+            system[i, j] = total
+        system[i, i] += piece[0, i]
+        y[i] = piece[4, i] * e_log[k, i] + rates[k, i] + piece[1, i]
+    for i in range(m):
+        for j in range(i + 1):
+            total = system[i, j]
+            for n in range(j):
+                total -= system[i, n] * system[j, n]
+            system[i, j] = math.sqrt(total) if i == j else total / system[j, j]
+    for i in range(m):
+        total = y[i]
+        for j in range(i):
+            total -= system[i, j] * y[j]
+        y[i] = total / system[i, i]
+    for i in range(m - 1, -1, -1):
+        total = y[i]
+        for j in range(i + 1, m):
+            total -= system[j, i] * y[j]
+        y[i] = total / system[i, i]
+    for i in range(m):
+        scaled = y[i] * piece[3, i]  # y over the layer's edge
+        region = piece[2, i]
+        if (region == 0.0 and abs(scaled) > 1.0) or (region > 0.0 and scaled < 1.0) or (region < 0.0 and scaled > -1.0):
+            return False
+    for j in range(nv):
+        total = 0.0
+        for i in range(m):
+            total += jacobian[i, j] * y[i]
+        increment[j] = total * dt
+    return True
