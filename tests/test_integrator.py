@@ -7,6 +7,7 @@ import itertools
 
 import numpy as np
 import pytest
+
 import feedback_ik as fik
 from feedback_ik.continuous import continuous_loop
 
