@@ -17,7 +17,7 @@ from .exceptions import (
     ShapeMismatchError,
     unknown_name_message,
 )
-from .urdf import UrdfSource, build_model, read_urdf
+from .urdf import UrdfDocument, UrdfSource, build_model, build_visual_model, default_package_dirs, read_urdf
 from .workspace import Ball, Workspace
 
 FloatArray = NDArray[np.float64]
@@ -38,6 +38,9 @@ class Robot:
         workspace_model: A reach model from the descriptor, or ``None`` to estimate one.
         default_task: The descriptor's default task kind (``"position"``, ``"position_yaw"``
             or ``"pose"``).
+        description: One line for humans.
+        locked_joints: URDF joints removed from the model (fixed, such as gripper fingers).
+        locked_configuration: The full URDF configuration they are fixed at.
     """
 
     model: pin.Model
@@ -50,6 +53,8 @@ class Robot:
     workspace_model: Workspace | None = None
     default_task: str = "pose"
     description: str = ""
+    locked_joints: tuple[str, ...] = ()
+    locked_configuration: FloatArray | None = None
     _frame_names: tuple[str, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -147,6 +152,31 @@ class Robot:
             # Non-Euclidean joints (continuous, free-flyer): let Pinocchio draw them.
             return np.array(pin.randomConfiguration(self.model, low, high))
         return rng.uniform(low, high)
+
+    @property
+    def document(self) -> UrdfDocument:
+        """The URDF this robot was built from."""
+        return UrdfDocument(xml=self.urdf_xml, path=self.urdf_path)
+
+    def visual_model(self, package_dirs: list[Path] | None = None) -> pin.GeometryModel:
+        """The robot's visual geometry, with ``package://`` mesh URIs resolved.
+
+        Args:
+            package_dirs: Folders to look for mesh packages in; by default those of
+                :func:`~feedback_ik.urdf.default_package_dirs`.
+
+        Raises:
+            URDFError: if a mesh file cannot be found.
+        """
+        document = self.document
+        folders = default_package_dirs(document) if package_dirs is None else [Path(p) for p in package_dirs]
+        if not self.locked_joints:
+            return build_visual_model(self.model, document, folders)
+        full_model = build_model(document)
+        geometry = build_visual_model(full_model, document, folders)
+        locked = [full_model.getJointId(name) for name in self.locked_joints]
+        _, reduced = pin.buildReducedModel(full_model, geometry, locked, self.locked_configuration)
+        return reduced
 
     @cached_property
     def workspace(self) -> Workspace:

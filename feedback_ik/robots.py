@@ -165,6 +165,7 @@ def load_robot(name: str) -> Robot:
         raise FeedbackIKError(
             f"robot descriptor {descriptor.file}: home has {home.size} values, the URDF's model has nq = {model.nq}"
         )
+    full_home = home
     if descriptor.locked_joints:
         missing = [j for j in descriptor.locked_joints if not model.existJointName(j)]
         if missing:
@@ -190,4 +191,6 @@ def load_robot(name: str) -> Robot:
         workspace_model=_workspace(descriptor.workspace),
         default_task=descriptor.task,
         description=descriptor.description,
+        locked_joints=descriptor.locked_joints,
+        locked_configuration=full_home,
     )

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import os
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import pinocchio as pin
 
+from ._resources import mesh_package_dirs
 from .exceptions import URDFError
 
 UrdfSource = str | os.PathLike[str]
@@ -93,3 +95,69 @@ def build_model(document: UrdfDocument) -> pin.Model:
         return pin.buildModelFromXML(document.xml)
     except (ValueError, RuntimeError) as error:
         raise URDFError(f"Pinocchio could not build a model from {document.origin}: {error}") from error
+
+
+_PACKAGE_URI = re.compile(r"^package://([^/]+)/(.+)$")
+
+
+def default_package_dirs(document: UrdfDocument) -> list[Path]:
+    """Folders in which ``package://NAME/...`` mesh URIs are looked up, in order.
+
+    The share folder of example-robot-data (which holds ``example-robot-data/``), then the
+    folders of ``$ROS_PACKAGE_PATH``, then the URDF's own folder and its ancestors, so that
+    a ROS-style ``<pkg>/urdf/robot.urdf`` finds ``package://<pkg>/meshes/...``.
+    """
+    folders = list(mesh_package_dirs())
+    folders += [Path(p) for p in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if p]
+    if document.path is not None:
+        folders += list(document.path.parents)[:4]
+    return folders
+
+
+def resolve_mesh_uri(uri: str, package_dirs: list[Path], base: Path | None = None) -> Path | None:
+    """The file a mesh URI names, or ``None`` if no such file exists.
+
+    Args:
+        uri: ``package://NAME/rest``, ``file://path`` or a plain path (relative to ``base``).
+        package_dirs: Folders that may hold the package ``NAME``.
+        base: The URDF's folder, for relative paths.
+    """
+    match = _PACKAGE_URI.match(uri)
+    if match:
+        package, rest = match.groups()
+        for folder in package_dirs:
+            candidate = folder / package / rest
+            if candidate.is_file():
+                return candidate
+        return None
+    path = Path(uri[len("file://") :] if uri.startswith("file://") else uri)
+    if not path.is_absolute() and base is not None:
+        path = base / path
+    return path if path.is_file() else None
+
+
+def mesh_uris(document: UrdfDocument) -> list[str]:
+    """Every ``<mesh filename>`` of the URDF, in document order."""
+    root = ET.fromstring(document.xml)
+    return [mesh.get("filename", "") for mesh in root.iter("mesh")]
+
+
+def build_visual_model(model: pin.Model, document: UrdfDocument, package_dirs: list[Path]) -> pin.GeometryModel:
+    """The visual geometry of a URDF, for the model built from that same URDF.
+
+    Raises:
+        URDFError: if a mesh file cannot be found; the message names the URI and the
+            folders searched.
+    """
+    base = document.path.parent if document.path is not None else None
+    for uri in mesh_uris(document):
+        if resolve_mesh_uri(uri, package_dirs, base) is None:
+            raise URDFError(
+                f"{document.origin}: mesh {uri!r} not found; searched {', '.join(map(str, package_dirs)) or 'nothing'}"
+            )
+    try:
+        return pin.buildGeomFromUrdfString(
+            model, document.xml, pin.GeometryType.VISUAL, package_dirs=[str(d) for d in package_dirs]
+        )
+    except (ValueError, RuntimeError) as error:
+        raise URDFError(f"Pinocchio could not build the visual model of {document.origin}: {error}") from error
