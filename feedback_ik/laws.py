@@ -60,6 +60,8 @@ def per_axis(name: str, value: GainLike, dim: int, minimum: float = 0.0, strict:
         InvalidParameterError: if a value is not finite or is below ``minimum``.
     """
     array = np.array(value, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise InvalidParameterError(f"gain {name} has non-finite values: {array}")
     if array.ndim == 0:
         array = np.full(dim, float(array))
     elif array.shape == (dim, dim):
@@ -75,13 +77,17 @@ def per_axis(name: str, value: GainLike, dim: int, minimum: float = 0.0, strict:
             f"gain {name} has shape {array.shape}; expected a scalar, ({dim},) or ({dim}, {dim}) "
             f"for a task of dimension {dim}"
         )
-    if not np.all(np.isfinite(array)):
-        raise InvalidParameterError(f"gain {name} has non-finite values: {array}")
     bad = array <= minimum if strict else array < minimum
     if np.any(bad):
         relation = ">" if strict else ">="
         raise InvalidParameterError(f"gain {name} must be {relation} {minimum} on every axis, got {array}")
     return array
+
+
+def _solve_spd(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
+    """Solve a small symmetric positive-definite system by Eigen's Cholesky (through eigenpy,
+    which Pinocchio ships): a few times cheaper than ``numpy.linalg.solve`` at this size."""
+    return eigenpy.LLT(matrix).solve(rhs).reshape(-1)
 
 
 class BoundLaw(ABC):
@@ -192,7 +198,7 @@ class _BoundPD(BoundLaw):
             rhs = rhs + c
         if self._positive_kd:
             # (I + K_d A) u = rhs  <=>  (K_d^-1 + A) u = K_d^-1 rhs, symmetric positive definite.
-            return eigenpy.LLT(self._inverse_kd + A).solve(rhs / self.kd)
+            return _solve_spd(self._inverse_kd + A, rhs / self.kd)
         return np.linalg.solve(np.eye(self.dim) + self.kd[:, None] * A, rhs)
 
 
@@ -357,7 +363,7 @@ class SlidingModeResolver(BoundLaw):
                 r = r + c
             b = self.beta * e + c - np.dot(A, r)
         # Newton on the piece guessed from the previous call; accept it if the guess holds.
-        y = eigenpy.LLT(self._P + A).solve(b if self._o_zero else b + self._o)
+        y = _solve_spd(self._P + A, b if self._o_zero else b + self._o)
         if self._o_zero:
             scaled = (y * self._inverse_edge).tolist()
             holds = max(scaled) <= 1.0 and min(scaled) >= -1.0
@@ -381,7 +387,7 @@ class SlidingModeResolver(BoundLaw):
             gradient = self._inverse_f(y) + A @ y - b
             if float(np.abs(gradient).max()) <= 1e-13 * scale:
                 return y, iteration
-            candidate = eigenpy.LLT(self._P + A).solve(b + self._o)
+            candidate = _solve_spd(self._P + A, b + self._o)
             if self._classify(candidate.tolist()) == regions:
                 return candidate, iteration
             direction = candidate - y

@@ -54,8 +54,10 @@ class DampedLeastSquares(JointMap):
         lambda^2 = max_damping^2 (1 - (sigma_min / threshold)^2)   if sigma_min < threshold,
         lambda^2 = min_damping^2                                     otherwise,
 
-    so far from singularities ``M`` is the pseudo-inverse ``J^+`` and ``A = I``, while the
-    joint velocity per unit command stays below ``1 / (2 max_damping)`` everywhere.
+    so far from singularities ``M`` is the pseudo-inverse ``J^+`` and ``A = I``. Each
+    singular direction maps a unit command to ``sigma / (sigma^2 + lambda^2)``, which stays
+    below ``1 / min(threshold, max_damping)`` everywhere and is ``1 / (2 max_damping)`` at
+    most at an exact singularity: joint velocities stay bounded.
 
     Attributes:
         max_damping: Damping at a singularity [task units].
@@ -85,11 +87,12 @@ class DampedLeastSquares(JointMap):
 
     def compute(self, jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:
         eigenvalues, eigenvectors = np.linalg.eigh(jacobian @ jacobian.T)
-        eigenvalues = np.maximum(eigenvalues, 0.0)
+        # Eigenvalues below round-off of the largest are zero: J lost those directions.
+        eigenvalues = np.where(eigenvalues > 1e-12 * max(float(eigenvalues[-1]), 1e-300), eigenvalues, 0.0)
         damping = self.damping_squared(float(np.sqrt(eigenvalues[0])))
         denominator = eigenvalues + damping
         # A rank-deficient J with no damping: treat zero directions as absent (pseudo-inverse).
-        inverse = np.divide(1.0, denominator, out=np.zeros_like(denominator), where=denominator > 1e-300)
+        inverse = np.divide(1.0, denominator, out=np.zeros_like(denominator), where=denominator > 0.0)
         M = jacobian.T @ (eigenvectors * inverse) @ eigenvectors.T
         A = (eigenvectors * (eigenvalues * inverse)) @ eigenvectors.T
         return M, A

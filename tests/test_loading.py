@@ -1,0 +1,200 @@
+"""Loading robots: from a URDF path, from URDF text, by stock name; and the errors of each."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from feedback_ik import (
+    FeedbackIKError,
+    FrameNotFoundError,
+    RobotNotFoundError,
+    URDFError,
+    list_robots,
+    load_robot,
+    load_urdf,
+)
+
+SCARA_URDF = Path(__file__).resolve().parents[1] / "urdf" / "scara.urdf"
+
+
+@pytest.fixture(scope="module")
+def scara_xml() -> str:
+    return SCARA_URDF.read_text(encoding="utf-8")
+
+
+def test_load_by_path(scara_xml):
+    robot = load_urdf(SCARA_URDF)
+    assert robot.name == "scara"
+    assert robot.nq == 4
+    assert robot.urdf_path == SCARA_URDF
+    assert robot.urdf_xml == scara_xml
+
+
+def test_load_by_path_given_as_string():
+    robot = load_urdf(str(SCARA_URDF))
+    assert robot.nq == 4
+    assert robot.urdf_path == SCARA_URDF
+
+
+def test_load_by_xml_string(scara_xml):
+    robot = load_urdf(scara_xml)
+    assert robot.name == "scara"
+    assert robot.joint_names == ("theta1", "theta2", "d3", "theta4")
+    assert robot.urdf_path is None
+    assert robot.urdf_xml == scara_xml
+
+
+def test_default_end_effector_is_the_tip_link():
+    assert load_urdf(SCARA_URDF).end_effector == "tool"
+
+
+def test_default_home_is_within_limits():
+    robot = load_urdf(SCARA_URDF)
+    assert np.all(robot.home >= robot.lower_limits)
+    assert np.all(robot.home <= robot.upper_limits)
+
+
+def test_models_from_string_and_path_agree_on_fk(scara_xml, rng):
+    from_path, from_string = load_urdf(SCARA_URDF), load_urdf(scara_xml)
+    for _ in range(50):
+        q = from_path.random_configuration(rng)
+        for frame in ("tool", "link2", "link4"):
+            a = from_path.transform_frame_to_world(q, frame)
+            b = from_string.transform_frame_to_world(q, frame)
+            np.testing.assert_array_equal(a.homogeneous, b.homogeneous)
+
+
+def test_stock_scara_matches_its_urdf(scara, rng):
+    direct = load_urdf(SCARA_URDF)
+    for _ in range(20):
+        q = scara.random_configuration(rng)
+        np.testing.assert_allclose(
+            scara.transform_frame_to_world(q).homogeneous,
+            direct.transform_frame_to_world(q, "tool").homogeneous,
+            atol=1e-15,
+        )
+
+
+@pytest.mark.parametrize(
+    ("name", "dof", "end_effector"),
+    [("scara", 4, "tool"), ("ur5", 6, "tool0"), ("panda", 7, "panda_hand_tcp")],
+)
+def test_load_by_name(name, dof, end_effector):
+    robot = load_robot(name)
+    assert robot.name == name
+    assert robot.nq == robot.nv == dof
+    assert robot.end_effector == end_effector
+    assert robot.end_effector in robot.frame_names
+    assert robot.home.shape == (dof,)
+
+
+def test_each_load_gets_its_own_data_buffer():
+    first, second = load_robot("scara"), load_robot("scara")
+    assert first.data is not second.data
+
+
+def test_panda_fingers_are_locked(panda):
+    assert panda.nq == panda.nv == 7
+    assert not any("finger" in joint for joint in panda.joint_names)
+    assert panda.joint_names == tuple(f"panda_joint{i}" for i in range(1, 8))
+
+
+def test_robot_list_contains_the_stock_robots():
+    names = [descriptor.name for descriptor in list_robots()]
+    assert {"scara", "ur5", "panda"} <= set(names)
+    assert names == sorted(names)
+
+
+def test_descriptors_point_at_existing_urdfs():
+    for descriptor in list_robots():
+        assert descriptor.urdf_path.is_file(), descriptor
+
+
+def test_unknown_robot_name_lists_known_robots():
+    with pytest.raises(RobotNotFoundError) as excinfo:
+        load_robot("nope")
+    message = str(excinfo.value)
+    assert "'nope'" in message
+    for name in ("scara", "ur5", "panda"):
+        assert name in message
+    assert isinstance(excinfo.value, FeedbackIKError)
+    assert isinstance(excinfo.value, KeyError)
+
+
+def test_unknown_robot_name_suggests_a_close_match():
+    with pytest.raises(RobotNotFoundError, match=r"did you mean 'scara'\?"):
+        load_robot("scar")
+
+
+def test_unknown_frame_suggests_close_match_and_lists_frames(scara):
+    with pytest.raises(FrameNotFoundError) as excinfo:
+        scara.frame_id("tol")
+    message = str(excinfo.value)
+    assert "unknown frame 'tol'" in message
+    assert "did you mean 'tool'?" in message
+    assert "Known frames:" in message
+    for frame in ("base_link", "link1", "link4", "tool"):
+        assert frame in message
+    assert isinstance(excinfo.value, FeedbackIKError)
+
+
+def test_unknown_end_effector_at_load_raises_frame_not_found():
+    with pytest.raises(FrameNotFoundError, match="did you mean 'tool'"):
+        load_urdf(SCARA_URDF, end_effector="tol")
+
+
+def test_missing_file_raises_urdf_error(tmp_path):
+    missing = tmp_path / "missing.urdf"
+    with pytest.raises(URDFError, match="not found") as excinfo:
+        load_urdf(missing)
+    assert str(missing) in str(excinfo.value)
+
+
+@pytest.mark.parametrize("text", ["", "   \n\t"])
+def test_empty_string_raises_urdf_error(text):
+    with pytest.raises(URDFError, match="empty URDF"):
+        load_urdf(text)
+
+
+def test_empty_file_raises_urdf_error(tmp_path):
+    path = tmp_path / "empty.urdf"
+    path.write_text("   \n", encoding="utf-8")
+    with pytest.raises(URDFError, match="empty URDF file") as excinfo:
+        load_urdf(path)
+    assert "empty.urdf" in str(excinfo.value)
+
+
+def test_malformed_xml_string_raises_urdf_error():
+    with pytest.raises(URDFError, match="not valid XML"):
+        load_urdf('<robot name="r"><link name="a"></robot>')
+
+
+def test_non_xml_file_raises_urdf_error(tmp_path):
+    path = tmp_path / "notes.urdf"
+    path.write_text("hello, this is not XML\n", encoding="utf-8")
+    with pytest.raises(URDFError, match="not valid XML") as excinfo:
+        load_urdf(path)
+    assert "notes.urdf" in str(excinfo.value)
+
+
+def test_wrong_root_element_raises_urdf_error():
+    with pytest.raises(URDFError, match=r"root element is <model>, expected <robot>"):
+        load_urdf('<model name="r"><link name="a"/></model>')
+
+
+def test_robot_without_links_raises_urdf_error():
+    with pytest.raises(URDFError, match="no <link>"):
+        load_urdf('<robot name="r"/>')
+
+
+def test_broken_kinematic_tree_raises_urdf_error():
+    xml = (
+        '<robot name="r"><link name="a"/>'
+        '<joint name="j" type="revolute"><parent link="a"/><child link="missing"/>'
+        '<axis xyz="0 0 1"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    with pytest.raises(URDFError, match="Pinocchio could not build a model"):
+        load_urdf(xml)
