@@ -14,7 +14,7 @@ import pinocchio as pin
 from .laws import FeedbackLaw
 from .maps import JointMap
 from .robot import Robot
-from .tasks import Task
+from .tasks import FRAME_JACOBIAN_REFERENCE, Task
 from .trajectories import VectorTrajectory
 
 
@@ -55,7 +55,7 @@ def continuous_loop(
         return task.error(pin.updateFramePlacement(model, data, frame_id), target)
 
     def rate(q: np.ndarray, target: np.ndarray, target_rate: np.ndarray) -> np.ndarray:
-        jacobian_frame = pin.computeFrameJacobian(model, data, q, frame_id, task.reference_frame)
+        jacobian_frame = pin.computeFrameJacobian(model, data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
         placement = pin.updateFramePlacement(model, data, frame_id)
         jacobian = task.jacobian(placement, jacobian_frame, target)
         e = task.error(placement, target)

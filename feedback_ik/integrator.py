@@ -45,7 +45,7 @@ from .laws import BoundLaw, FeedbackLaw, PDSMCLaw, SlidingModeResolver
 from .maps import JacobianTranspose, JointMap
 from .results import TrackingResult
 from .robot import Robot
-from .tasks import PoseTask, PositionTask, PositionYawTask, Task
+from .tasks import FRAME_JACOBIAN_REFERENCE, PoseTask, PositionTask, PositionYawTask, Task
 from .trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 
 FloatArray = NDArray[np.float64]
@@ -175,7 +175,7 @@ class FeedbackIK:
         forward, integrate, interpolate = pin.forwardKinematics, pin.integrate, pin.interpolate
         task_jacobian, task_error, reference_rate = task.jacobian, task.error, task.reference_rate
         resolve, compute_map = self.bound_law.resolve, self.joint_map.compute
-        reference_frame, lower, upper = task.reference_frame, self._lower, self._upper
+        reference_frame, lower, upper = FRAME_JACOBIAN_REFERENCE, self._lower, self._upper
         minimum, maximum, dot = np.minimum, np.maximum, np.dot
         iterations_before = getattr(self.bound_law, "total_iterations", 0)
         fast_resolver = self.bound_law

@@ -9,9 +9,10 @@ A task turns the pose of one frame, ``transform_frame_to_world``, and a target i
 The feedback loop needs nothing else from a robot: this is what makes the method
 independent of the number of DOF and of the geometry. Tasks hold no robot-specific code.
 
-Frame Jacobians come from Pinocchio: ``jacobian_frame_world_aligned`` is the 6 x nv
-Jacobian of the frame's spatial velocity (linear part first) expressed in the
-``LOCAL_WORLD_ALIGNED`` frame; ``jacobian_frame_local`` is the same in the ``LOCAL`` frame.
+Every task takes the frame Jacobian from Pinocchio in :data:`FRAME_JACOBIAN_REFERENCE`,
+``LOCAL_WORLD_ALIGNED``: the 6 x nv Jacobian of the frame's velocity (linear part first)
+at the frame's origin, in world axes. (``computeFrameJacobian`` in that frame also updates
+the frame's placement, which the ``LOCAL`` variant does not.)
 """
 
 from __future__ import annotations
@@ -29,6 +30,9 @@ from .exceptions import InvalidParameterError
 FloatArray = NDArray[np.float64]
 
 _TWO_PI = 2.0 * math.pi
+
+#: The Pinocchio frame in which every task wants the frame Jacobian.
+FRAME_JACOBIAN_REFERENCE = pin.LOCAL_WORLD_ALIGNED
 
 
 def wrap_angle(angle: float) -> float:
@@ -59,7 +63,6 @@ class Task(ABC):
         dim: Size ``m`` of the error ``e`` (and number of rows of ``J_x``).
         coordinate_dim: Size of the task coordinates ``x`` stored in results.
         axis_labels: Names of the error components, with units.
-        reference_frame: The Pinocchio frame the task wants its frame Jacobian in.
         rate_depends_on_state: Whether the reference rate term depends on ``q`` (true for
             SE3, whose error lives in the tool frame).
     """
@@ -68,7 +71,6 @@ class Task(ABC):
     coordinate_dim: ClassVar[int]
     axis_labels: ClassVar[tuple[str, ...]]
     kind: ClassVar[str]
-    reference_frame: ClassVar[pin.ReferenceFrame] = pin.LOCAL_WORLD_ALIGNED
     rate_depends_on_state: ClassVar[bool] = False
 
     def __init__(self, frame: str) -> None:
@@ -91,7 +93,7 @@ class Task(ABC):
 
         Args:
             transform_frame_to_world: The frame's pose at the configuration.
-            frame_jacobian: The 6 x nv frame Jacobian in :attr:`reference_frame`.
+            frame_jacobian: The 6 x nv frame Jacobian in :data:`FRAME_JACOBIAN_REFERENCE`.
             target: The target (used by the SE3 task only).
         """
 
@@ -208,7 +210,8 @@ class PoseTask(Task):
 
     With ``X = T^-1 T_d``, a joint motion moves ``T`` by ``T exp(J_local dq)``, and
     ``log6(X^-1 exp(xi)) = log6(X^-1) + Jlog6(X^-1) xi + O(xi^2)`` gives
-    ``J_x = Jlog6(X^-1) J_local``. Both ``log6`` and ``Jlog6`` are Pinocchio's.
+    ``J_x = Jlog6(X^-1) J_local``, with ``J_local = diag(R^T, R^T) J_world_aligned``. Both
+    ``log6`` and ``Jlog6`` are Pinocchio's.
     Task coordinates are ``[p, quaternion (x, y, z, w)]``.
     """
 
@@ -216,8 +219,11 @@ class PoseTask(Task):
     coordinate_dim = 7
     axis_labels = ("vx [m]", "vy [m]", "vz [m]", "wx [rad]", "wy [rad]", "wz [rad]")
     kind = "pose"
-    reference_frame = pin.LOCAL
     rate_depends_on_state = True
+
+    def __init__(self, frame: str) -> None:
+        super().__init__(frame)
+        self._world_to_local = np.zeros((6, 6))
 
     def coordinates(self, transform_frame_to_world: pin.SE3) -> FloatArray:
         return pin.SE3ToXYZQUAT(transform_frame_to_world)
@@ -226,7 +232,11 @@ class PoseTask(Task):
         return pin.log6(transform_frame_to_world.actInv(target)).vector
 
     def jacobian(self, transform_frame_to_world: pin.SE3, frame_jacobian: FloatArray, target: pin.SE3) -> FloatArray:
-        return pin.Jlog6(target.actInv(transform_frame_to_world)) @ frame_jacobian
+        rotation_world_to_frame = transform_frame_to_world.rotation.T
+        self._world_to_local[:3, :3] = rotation_world_to_frame
+        self._world_to_local[3:, 3:] = rotation_world_to_frame
+        jlog = pin.Jlog6(target.actInv(transform_frame_to_world))
+        return np.dot(np.dot(jlog, self._world_to_local), frame_jacobian)
 
 
 TASKS: dict[str, type[Task]] = {cls.kind: cls for cls in (PositionTask, PositionYawTask, PoseTask)}

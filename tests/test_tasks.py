@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 
 from feedback_ik import InvalidParameterError, PoseTask, PositionTask, PositionYawTask, Robot, Task
-from feedback_ik.tasks import make_task, wrap_angle, wrap_angles, yaw_of
+from feedback_ik.tasks import FRAME_JACOBIAN_REFERENCE, make_task, wrap_angle, wrap_angles, yaw_of
 
 ROBOTS = ("scara", "ur5", "panda")
 TASK_TYPES = (PositionTask, PositionYawTask, PoseTask)
@@ -30,7 +30,7 @@ def placement(robot: Robot, q: np.ndarray, frame_id: int) -> pin.SE3:
 def task_jacobian(robot: Robot, task: Task, q: np.ndarray, target) -> np.ndarray:
     """``J_x`` exactly as the loop builds it: frame Jacobian, then the frame's placement."""
     frame_id = robot.frame_id(task.frame)
-    frame_jacobian = pin.computeFrameJacobian(robot.model, robot.data, q, frame_id, task.reference_frame)
+    frame_jacobian = pin.computeFrameJacobian(robot.model, robot.data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
     transform = pin.updateFramePlacement(robot.model, robot.data, frame_id)
     return np.asarray(task.jacobian(transform, frame_jacobian, target))
 
@@ -200,10 +200,16 @@ def test_pose_jacobian_at_the_target_is_the_local_frame_jacobian(ur5, rng):
     np.testing.assert_allclose(task_jacobian(ur5, task, q, target), local, atol=1e-12)
 
 
-def test_reference_frames():
-    assert PositionTask("f").reference_frame == pin.LOCAL_WORLD_ALIGNED
-    assert PositionYawTask("f").reference_frame == pin.LOCAL_WORLD_ALIGNED
-    assert PoseTask("f").reference_frame == pin.LOCAL
+def test_frame_jacobian_reference_updates_the_placement(ur5):
+    """The integrator reads the frame pose right after the Jacobian call: the reference
+    frame must be one for which Pinocchio updates it (LOCAL does not)."""
+    frame_id = ur5.frame_id("tool0")
+    q = ur5.random_configuration(np.random.default_rng(3))
+    data = ur5.model.createData()
+    pin.computeFrameJacobian(ur5.model, data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
+    placement = pin.updateFramePlacement(ur5.model, data, frame_id)
+    expected = ur5.transform_frame_to_world(q)
+    assert np.allclose(placement.homogeneous, expected.homogeneous, atol=1e-12)
 
 
 @pytest.mark.parametrize(
