@@ -36,6 +36,89 @@ def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
 
 
 @_jit
+def cholesky_solve(system: np.ndarray, rhs: np.ndarray) -> None:
+    """Solve ``system x = rhs`` in place for a small symmetric positive-definite matrix.
+
+    Only the lower triangle of ``system`` is read; it is overwritten by the Cholesky factor
+    ``L`` (``system = L L^T``), and ``rhs`` by the solution. Plain loops: at ``m <= 6`` a
+    LAPACK call costs more than the arithmetic.
+    """
+    m = rhs.shape[0]
+    for i in range(m):
+        for j in range(i + 1):
+            total = system[i, j]
+            for n in range(j):
+                total -= system[i, n] * system[j, n]
+            system[i, j] = math.sqrt(total) if i == j else total / system[j, j]
+    for i in range(m):
+        total = rhs[i]
+        for j in range(i):
+            total -= system[i, j] * rhs[j]
+        rhs[i] = total / system[i, i]
+    for i in range(m - 1, -1, -1):
+        total = rhs[i]
+        for j in range(i + 1, m):
+            total -= system[j, i] * rhs[j]
+        rhs[i] = total / system[i, i]
+
+
+@_jit
+def damped_pose_step(
+    jlog: np.ndarray,
+    rotation_frame_to_world: np.ndarray,
+    jacobian_world: np.ndarray,
+    e: np.ndarray,
+    damping_squared: float,
+    step: np.ndarray,
+) -> None:
+    """The damped Newton step of :func:`feedback_ik.solve.solve`, in one compiled call.
+
+    ``J_x = Jlog6 diag(R^T, R^T) J_world``, then ``step = J_x^T (J_x J_x^T + lambda^2 I)^-1 e``.
+
+    Args:
+        jlog: ``Jlog6(T_d^-1 T)``, 6 x 6.
+        rotation_frame_to_world: ``R`` of the frame pose ``T``.
+        jacobian_world: 6 x nv world-aligned frame Jacobian.
+        e: The pose error ``log6(T^-1 T_d)``.
+        damping_squared: ``lambda^2``.
+        step: ``(nv,)`` output, the joint increment.
+    """
+    nv = jacobian_world.shape[1]
+    local = np.empty((6, nv))
+    for n in range(nv):
+        for a in range(3):
+            linear = 0.0
+            angular = 0.0
+            for b in range(3):
+                linear += rotation_frame_to_world[b, a] * jacobian_world[b, n]
+                angular += rotation_frame_to_world[b, a] * jacobian_world[b + 3, n]
+            local[a, n] = linear
+            local[a + 3, n] = angular
+    jacobian = np.empty((6, nv))
+    for i in range(6):
+        for n in range(nv):
+            total = 0.0
+            for j in range(6):
+                total += jlog[i, j] * local[j, n]
+            jacobian[i, n] = total
+    system = np.empty((6, 6))
+    y = e.copy()
+    for i in range(6):
+        for j in range(i + 1):
+            total = 0.0
+            for n in range(nv):
+                total += jacobian[i, n] * jacobian[j, n]
+            system[i, j] = total
+        system[i, i] += damping_squared
+    cholesky_solve(system, y)
+    for n in range(nv):
+        total = 0.0
+        for i in range(6):
+            total += jacobian[i, n] * y[i]
+        step[n] = total
+
+
+@_jit
 def piece_step(
     jacobian_frame: np.ndarray,
     homogeneous_mid: np.ndarray,
@@ -87,9 +170,7 @@ def piece_step(
         difference = targets[k, 3] - math.atan2(homogeneous[1, 0], homogeneous[0, 0])
         wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
         e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
-    # (P + J J^T) y = beta e + c + o, by an in-place Cholesky factorisation: the matrix is
-    # symmetric positive definite. Plain loops: m <= 6, where BLAS and LAPACK calls cost more
-    # than the arithmetic.
+    # (P + J J^T) y = beta e + c + o; the matrix is symmetric positive definite.
     system = np.empty((m, m))
     y = np.empty(m)
     for i in range(m):
@@ -100,22 +181,7 @@ def piece_step(
             system[i, j] = total
         system[i, i] += piece[0, i]
         y[i] = piece[4, i] * e_log[k, i] + rates[k, i] + piece[1, i]
-    for i in range(m):
-        for j in range(i + 1):
-            total = system[i, j]
-            for n in range(j):
-                total -= system[i, n] * system[j, n]
-            system[i, j] = math.sqrt(total) if i == j else total / system[j, j]
-    for i in range(m):
-        total = y[i]
-        for j in range(i):
-            total -= system[i, j] * y[j]
-        y[i] = total / system[i, i]
-    for i in range(m - 1, -1, -1):
-        total = y[i]
-        for j in range(i + 1, m):
-            total -= system[j, i] * y[j]
-        y[i] = total / system[i, i]
+    cholesky_solve(system, y)
     for i in range(m):
         scaled = y[i] * piece[3, i]  # y over the layer's edge
         region = piece[2, i]

@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from .bench import bench_solve, bench_step, format_solve, format_step
 from .exceptions import FeedbackIKError
 from .integrator import FeedbackIK
 from .laws import LAWS, FeedbackLaw
@@ -95,6 +96,23 @@ def _parser() -> argparse.ArgumentParser:
     track.add_argument("--duration", type=float, help="trajectory length in seconds; default: 10")
     track.add_argument("--json", action="store_true", help="print the run's summary as one JSON object")
     track.add_argument("--save", metavar="FILE", help="write t, q, x, x_d and e to FILE (.npz or .csv)")
+
+    bench = commands.add_parser(
+        "bench",
+        help="measure speed: the loop's step against bare Pinocchio, or the one-call pose solve",
+        description=(
+            "Without --solve: time the SCARA paper run's step against a bare Pinocchio "
+            "framesForwardKinematics + computeFrameJacobian pair, measured in the same run. "
+            "With --solve: TRAC-IK's protocol for the pose solve (random configurations, FK targets, "
+            "mid-limit seed, success at a 1e-5 pose error within 5 ms, failures' time included)."
+        ),
+    )
+    bench.add_argument("--solve", action="store_true", help="benchmark the one-call pose solve")
+    bench.add_argument("--robot", action="append", help="robot for --solve (repeatable); default: ur5 and panda")
+    bench.add_argument("--samples", type=int, default=10_000, help="targets per robot for --solve; default: 10000")
+    bench.add_argument("--repeats", type=int, default=7, help="runs of the step benchmark; the median is kept")
+    bench.add_argument("--numpy", action="store_true", help="time the plain numpy step, not the compiled one")
+    bench.add_argument("--json", action="store_true", help="print the figures as JSON")
 
     robots = commands.add_parser("robots", help="list the stock robots")
     robots.add_argument("--json", action="store_true", help="print the list as JSON")
@@ -203,6 +221,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "track":
             summary = run_track(args)
             print(json.dumps(summary) if args.json else format_track(summary))
+        elif args.command == "bench":
+            if args.samples < 1 or args.repeats < 1:
+                raise FeedbackIKError(f"--samples and --repeats must be >= 1, got {args.samples} and {args.repeats}")
+            if args.solve:
+                rows = [bench_solve(name, samples=args.samples) for name in (args.robot or ["ur5", "panda"])]
+                print(json.dumps(rows) if args.json else "\n".join(format_solve(row) for row in rows))
+            else:
+                figures = bench_step(repeats=args.repeats, compiled=not args.numpy)
+                print(json.dumps(figures) if args.json else format_step(figures))
         elif args.command == "robots":
             rows = run_robots(args)
             if args.json:

@@ -99,8 +99,9 @@ class FeedbackIK:
         self.bound_law: BoundLaw = self.law.bind(self.task.dim, self.dt)
         self._lower, self._upper = clamp_bounds(self.robot.model)
 
-    def _compiled_applies(self) -> bool:
-        """Whether the compiled step applies to this solver.
+    @property
+    def uses_compiled_step(self) -> bool:
+        """Whether :meth:`track` runs the compiled step (see :mod:`feedback_ik._compiled`).
 
         It applies to the paper's configuration: a position or position + yaw task, the
         Jacobian transpose map and the PD+SMC law with ``beta = kp / kd`` and no
@@ -180,7 +181,7 @@ class FeedbackIK:
         iterations_before = getattr(self.bound_law, "total_iterations", 0)
         fast_resolver = self.bound_law
 
-        compiled = rates is not None and self._compiled_applies()
+        compiled = rates is not None and self.uses_compiled_step
         increment = np.empty(robot.nv)
         q_mid = q
         start = time.perf_counter()

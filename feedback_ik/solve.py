@@ -1,0 +1,182 @@
+"""A one-call pose solve: the feedback loop run against a constant target until it converges.
+
+For a constant target the reference rate is zero, and the loop of
+:mod:`feedback_ik.integrator` with the proportional law and a damped least-squares map,
+iterated with ``kp * dt = 1``, is the damped Newton iteration
+
+    q <- q (+) J_x^T (J_x J_x^T + lambda^2 I)^-1 e,      e = log6(T(q)^-1 T_d),
+
+with ``J_x = Jlog6(T_d^-1 T) J_local`` (see :class:`~feedback_ik.tasks.PoseTask`). The
+damping follows Levenberg-Marquardt (Sugihara's choice): ``lambda^2 = damping * E + lambda_0^2``
+with ``E = |e|^2 / 2``. It is large far from the target, where the linear model is poor,
+and vanishes at the solution, where the iteration converges quadratically. Joint limits
+are enforced by clamping after each step. When a seed stalls (no progress, or too many
+iterations) the solve restarts from a random configuration within the limits.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import eigenpy
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from . import _compiled
+from ._compiled import damped_pose_step
+from .exceptions import InvalidParameterError, ShapeMismatchError
+from .integrator import clamp_bounds
+from .robot import Robot
+from .tasks import FRAME_JACOBIAN_REFERENCE
+
+FloatArray = NDArray[np.float64]
+
+#: A seed is abandoned when its error has not halved over this many iterations.
+_STALL_WINDOW = 6
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """The outcome of :func:`solve`.
+
+    Attributes:
+        q: The best configuration found (the solution when ``success``).
+        error: ``|log6(T(q)^-1 T_d)|`` at ``q`` [m and rad, as one 6-vector norm].
+        iterations: Loop iterations over all seeds.
+        seeds: Seeds tried (1 means no restart).
+        success: Whether ``error <= tolerance``.
+        seconds: Wall time of the solve [s].
+    """
+
+    q: FloatArray
+    error: float
+    iterations: int
+    seeds: int
+    success: bool
+    seconds: float
+
+
+def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
+    if isinstance(target, pin.SE3):
+        pose = target
+    else:
+        matrix = np.asarray(target, dtype=float)
+        if matrix.shape != (4, 4):
+            raise ShapeMismatchError(
+                f"target must be a pinocchio.SE3 or a 4x4 homogeneous matrix, got shape {matrix.shape}"
+            )
+        pose = pin.SE3(matrix)
+    if not (np.all(np.isfinite(pose.translation)) and np.all(np.isfinite(pose.rotation))):
+        raise InvalidParameterError(f"target pose is not finite: {pose}")
+    return pose
+
+
+def solve(
+    robot: Robot,
+    target: pin.SE3 | ArrayLike,
+    q0: ArrayLike | None = None,
+    frame: str | None = None,
+    tolerance: float = 1e-5,
+    iterations_per_seed: int = 30,
+    max_seeds: int = 50,
+    timeout: float | None = None,
+    damping: float = 0.1,
+    rng: np.random.Generator | None = None,
+    compiled: bool = True,
+) -> SolveResult:
+    """Solve for a configuration whose ``frame`` reaches ``target``.
+
+    Args:
+        robot: The robot.
+        target: The desired pose of ``frame`` in the world (``transform_frame_to_world``),
+            a ``pinocchio.SE3`` or a 4 x 4 matrix.
+        q0: The first seed; the middle of the joint limits by default.
+        frame: The frame to place; the robot's end effector by default.
+        tolerance: Success threshold on ``|log6(T^-1 T_d)|``.
+        iterations_per_seed: Iterations before a seed counts as stalled.
+        max_seeds: Seeds to try at most (the first is ``q0``, the rest random).
+        timeout: Wall-time budget [s], checked between iterations; ``None`` for none.
+        damping: The Levenberg-Marquardt factor on ``E = |e|^2 / 2`` [-].
+        rng: Random generator for the restarts; a fixed-seed one by default.
+        compiled: Whether to take the Newton step in compiled code (numba, the ``fast``
+            extra) when it is installed; the iterates are the same to round-off.
+
+    Returns:
+        The best configuration and how it was found. ``success`` is false, with the best
+        residual in ``error``, when no seed converged: a failure is never reported as a
+        success.
+    """
+    target_pose = _target_pose(target)
+    for name, value in (("tolerance", tolerance), ("damping", damping)):
+        if not math.isfinite(value) or value <= 0.0:
+            raise InvalidParameterError(f"solve {name} must be positive and finite, got {value}")
+    if iterations_per_seed < 1 or max_seeds < 1:
+        raise InvalidParameterError(
+            f"solve needs iterations_per_seed >= 1 and max_seeds >= 1, got {iterations_per_seed} and {max_seeds}"
+        )
+    model, data = robot.model, robot.data
+    frame_id = robot.frame_id(frame or robot.end_effector)
+    lower, upper = clamp_bounds(model)
+    q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
+    rng = rng or np.random.default_rng(0)
+    deadline = None if timeout is None else time.perf_counter() + timeout
+
+    frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
+    log6, jlog6, integrate = pin.log6, pin.Jlog6, pin.integrate
+    dot, minimum, maximum = np.dot, np.minimum, np.maximum
+    compiled = compiled and _compiled.AVAILABLE
+    step = np.empty(robot.nv)
+    world_to_local = np.zeros((6, 6))
+    identity = np.eye(6)
+    half_damping = 0.5 * damping
+    tolerance_squared = tolerance * tolerance
+    start = time.perf_counter()
+    best_q, best_error_squared = q, math.inf
+    iterations = 0
+    seed = 0
+    for seed in range(1, max_seeds + 1):
+        history = [math.inf] * _STALL_WINDOW
+        for iteration in range(iterations_per_seed):
+            jacobian_world = frame_jacobian(model, data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
+            placement = frame_placement(model, data, frame_id)
+            target_to_frame = target_pose.actInv(placement)  # X^-1 = T_d^-1 T
+            e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(X^-1)
+            error_squared = float(dot(e, e))
+            iterations += 1
+            if error_squared < best_error_squared:
+                best_q, best_error_squared = q, error_squared
+            if error_squared <= tolerance_squared:
+                return SolveResult(q, math.sqrt(error_squared), iterations, seed, True, time.perf_counter() - start)
+            # Stalled: the error did not halve over the last few iterations (squared: quarter).
+            if error_squared > 0.25 * history[iteration % _STALL_WINDOW]:
+                break
+            history[iteration % _STALL_WINDOW] = error_squared
+            damping_squared = half_damping * error_squared + 1e-12
+            if compiled:
+                damped_pose_step(jlog6(target_to_frame), placement.rotation, jacobian_world, e, damping_squared, step)
+            else:
+                rotation_world_to_frame = placement.rotation.T
+                world_to_local[:3, :3] = rotation_world_to_frame
+                world_to_local[3:, 3:] = rotation_world_to_frame
+                jacobian = dot(dot(jlog6(target_to_frame), world_to_local), jacobian_world)
+                system = dot(jacobian, jacobian.T) + damping_squared * identity
+                step = dot(jacobian.T, eigenpy.LLT(system).solve(e).reshape(-1))
+            q = minimum(maximum(integrate(model, q, step), lower), upper)
+            if deadline is not None and time.perf_counter() > deadline:
+                break
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        q = robot.random_configuration(rng)
+    return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, time.perf_counter() - start)
+
+
+def nominal_configuration(robot: Robot) -> FloatArray:
+    """The middle of the joint limits (TRAC-IK's nominal seed); continuous joints at 0."""
+    model = robot.model
+    lower, upper = clamp_bounds(model)
+    middle = np.where(np.isfinite(lower) & np.isfinite(upper), 0.5 * (lower + upper), 0.0)
+    neutral = np.array(pin.neutral(model))
+    return np.where(np.isfinite(lower) & np.isfinite(upper), middle, neutral)
