@@ -21,9 +21,9 @@ from .laws import LAWS, FeedbackLaw
 from .maps import MAPS, JointMap
 from .results import TrackingResult
 from .robot import Robot
-from .robots import list_robots, load_robot
+from .robots import list_robots, load_robot, test_path
 from .tasks import make_task
-from .trajectories import CirclePoseTrajectory, PaperTrajectory, Trajectory
+from .trajectories import PaperTrajectory, Trajectory
 
 #: The paper's Table 2 (IAE over [0, 10 s]); "~0" is reported as 0.
 PAPER_TABLE_2 = {"proposed": {"x": 0.0014, "y": 0.0020, "z": 0.0}, "nn": {"x": 0.0097, "y": 0.0048, "z": 0.0}}
@@ -44,8 +44,7 @@ def build_trajectory(name: str, robot: Robot, task_kind: str, duration: float | 
     if name == "circle":
         if task_kind != "pose":
             raise FeedbackIKError("trajectory 'circle' is an SE3 path; use --task pose")
-        start = robot.transform_frame_to_world(robot.home)
-        return CirclePoseTrajectory(start, duration=duration or 10.0)
+        return test_path(robot, duration=duration or 10.0)
     raise FeedbackIKError(f"unknown trajectory {name!r}; expected one of {', '.join(TRAJECTORIES)}")
 
 
@@ -76,7 +75,7 @@ def _parser() -> argparse.ArgumentParser:
         choices=TRAJECTORIES,
         help=(
             "reference: 'paper' is eq. (20)-(22) as printed (it leaves the SCARA's reach), 'paper-reachable' "
-            "drops its 0.1 cos t offset, 'circle' is an SE3 circle around the home pose; "
+            "drops its 0.1 cos t offset, 'circle' is the robot's SE3 test circle in front of its home pose; "
             "default: paper for position tasks, circle for pose tasks"
         ),
     )

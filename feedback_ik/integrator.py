@@ -247,10 +247,17 @@ class FeedbackIK:
             x = pose_log
             x_d = np.array([pin.SE3ToXYZQUAT(target) for target in targets])
             position, position_d = x[:, :3], x_d[:, :3]
+            orientation_error = np.array(
+                [
+                    pin.log3(pin.XYZQUATToSE3(row).rotation.T @ target.rotation)
+                    for row, target in zip(x, targets, strict=True)
+                ]
+            )
         else:
             x_d = targets
             x = task.coordinates_from_errors(targets, e_log)
             position, position_d = x[:, :3], x_d[:, :3]
+            orientation_error = None
         return TrackingResult(
             t=t,
             q=q_log,
@@ -269,6 +276,7 @@ class FeedbackIK:
             loop_seconds=loop_seconds,
             solver_iterations=getattr(self.bound_law, "total_iterations", 0) - iterations_before,
             workspace=robot.workspace,
+            orientation_error=orientation_error,
         )
 
     @staticmethod

@@ -44,6 +44,8 @@ class TrackingResult:
         loop_seconds: Wall time of the loop alone [s].
         solver_iterations: Newton iterations of the law's loop solve, summed over the run.
         workspace: The reach model used for the out-of-reach analysis, if any.
+        orientation_error: For pose runs, ``log3(R^T R_d)`` [rad], ``(N, 3)``: the rotation
+            that takes the frame to the target, in the frame's axes.
     """
 
     t: FloatArray
@@ -63,6 +65,7 @@ class TrackingResult:
     loop_seconds: float = 0.0
     solver_iterations: int = 0
     workspace: Workspace | None = field(default=None, repr=False)
+    orientation_error: FloatArray | None = field(default=None, repr=False)
 
     @property
     def steps(self) -> int:
@@ -88,6 +91,16 @@ class TrackingResult:
     def max_error(self) -> FloatArray:
         """Largest absolute error per axis."""
         return np.abs(self.e).max(axis=0)
+
+    @property
+    def position_iae(self) -> FloatArray:
+        """``int |p_d - p| dt`` per world axis [m s]."""
+        return integral(self.t, np.abs(self.position_d - self.position))
+
+    @property
+    def orientation_iae(self) -> FloatArray | None:
+        """``int |log3(R^T R_d)| dt`` per frame axis [rad s], for pose runs."""
+        return None if self.orientation_error is None else integral(self.t, np.abs(self.orientation_error))
 
     @property
     def reach_distance(self) -> FloatArray:
@@ -132,6 +145,10 @@ class TrackingResult:
             "out_of_reach": [list(interval) for interval in self.out_of_reach],
             "reach_lower_bound": self.reach_lower_bound,
             "max_projected_error": float(self.projected_error.max()),
+            "position_iae": dict(zip("xyz", self.position_iae.tolist(), strict=True)),
+            "orientation_iae": None
+            if self.orientation_iae is None
+            else dict(zip("xyz", self.orientation_iae.tolist(), strict=True)),
             "us_per_step": self.us_per_step,
             "solver_iterations_per_step": self.solver_iterations / max(self.steps - 1, 1),
         }

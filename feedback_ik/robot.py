@@ -99,9 +99,14 @@ class Robot:
             FrameNotFoundError: if the model has no such frame; the message lists the
                 frames that exist and the closest names.
         """
-        if not isinstance(frame, str) or not self.model.existFrame(frame):
+        matches = [i for i, name in enumerate(self._frame_names) if name == frame]
+        if not matches:
             raise FrameNotFoundError(unknown_name_message("frame", str(frame), self._frame_names))
-        return int(self.model.getFrameId(frame))
+        if len(matches) > 1:
+            # A URDF link and a fixed joint may share a name; the link (BODY frame) is meant.
+            bodies = [i for i in matches if self.model.frames[i].type == pin.FrameType.BODY]
+            matches = bodies or matches
+        return matches[0]
 
     def check_configuration(self, q: ArrayLike, what: str = "configuration") -> FloatArray:
         """Validate a configuration: its size, finiteness and joint limits.

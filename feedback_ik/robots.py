@@ -6,7 +6,7 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     description = "Universal Robots UR5, 6-DOF arm"
     end_effector = "tool0"          # frame the default task drives
     task = "pose"                   # position | position_yaw | pose
-    home = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]
+    home = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]   # nq values, or nv joint angles
     locked_joints = []              # joints fixed at their home value (grippers)
 
     [urdf]
@@ -16,6 +16,13 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     [workspace]                     # optional; a ball is estimated when absent
     kind = "cylindrical_shell"
     ...
+
+    [test_path]                     # optional: the SE3 circle of `feedback-ik track`
+    radius = 0.05                   # [m]
+    period = 5.0                    # [s]
+    wobble = 0.1                    # [rad]
+    plane_axes = [0, 1]             # tool-frame axes spanning the circle's plane
+    feasible = false                # true: keep the orientation the arm can reach
 """
 
 from __future__ import annotations
@@ -31,7 +38,10 @@ import tomllib
 
 from ._resources import descriptor_dir, example_robot_data_dir, urdf_dir
 from .exceptions import FeedbackIKError, RobotNotFoundError, unknown_name_message
+from .integrator import FeedbackIK
 from .robot import Robot
+from .tasks import PositionTask
+from .trajectories import CirclePoseTrajectory, PoseTrajectory, SampledPoseTrajectory, WaypointTrajectory
 from .urdf import build_model, read_urdf
 from .workspace import Ball, CylindricalShell, Workspace
 
@@ -52,6 +62,7 @@ class RobotDescriptor:
         home: The home configuration, before joints are locked.
         locked_joints: Joints removed from the model, fixed at their home value.
         workspace: The reach model's parameters, or ``None``.
+        test_path: Parameters of the robot's SE3 test circle (see :func:`test_path`).
     """
 
     name: str
@@ -63,6 +74,7 @@ class RobotDescriptor:
     home: tuple[float, ...]
     locked_joints: tuple[str, ...] = ()
     workspace: dict[str, Any] | None = field(default=None, hash=False, compare=False)
+    test_path: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
     file: Path | None = None
 
     @property
@@ -89,6 +101,7 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             home=tuple(float(v) for v in raw["home"]),
             locked_joints=tuple(str(j) for j in raw.get("locked_joints", ())),
             workspace=raw.get("workspace"),
+            test_path=dict(raw.get("test_path", {})),
             file=file,
         )
     except (KeyError, TypeError, ValueError) as error:
@@ -161,9 +174,13 @@ def load_robot(name: str) -> Robot:
     document = read_urdf(descriptor.urdf_path)
     model = build_model(document)
     home = np.array(descriptor.home, dtype=float)
+    if home.shape == (model.nv,) and model.nv != model.nq:
+        # Joint angles, for models with continuous joints (stored as cos, sin).
+        home = np.array(pin.integrate(model, pin.neutral(model), home))
     if home.shape != (model.nq,):
         raise FeedbackIKError(
-            f"robot descriptor {descriptor.file}: home has {home.size} values, the URDF's model has nq = {model.nq}"
+            f"robot descriptor {descriptor.file}: home has {home.size} values, the URDF's "
+            f"model has nq = {model.nq} (or give nv = {model.nv} joint angles)"
         )
     full_home = home
     if descriptor.locked_joints:
@@ -194,3 +211,36 @@ def load_robot(name: str) -> Robot:
         locked_joints=descriptor.locked_joints,
         locked_configuration=full_home,
     )
+
+
+def test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:
+    """The robot's standard SE3 test path: a circle in front of its home pose.
+
+    The circle lies in the plane of two axes of the tool frame at home (by default x and
+    y, the plane facing the tool's approach axis z), passes through the home pose and turns
+    once per ``period``, while the orientation wobbles by ``wobble`` rad; the descriptor's
+    ``[test_path]`` table sets these. For an arm with fewer than 6 DOF a 6-D path is
+    generally not reachable; with ``feasible = true`` the position circle is tracked first
+    (position task) and the path keeps the orientations the arm reached, so that the pose
+    path is feasible by construction.
+    """
+    descriptor = _descriptors().get(robot.name)
+    spec = dict(descriptor.test_path) if descriptor is not None else {}
+    start = robot.transform_frame_to_world(robot.home)
+    circle = CirclePoseTrajectory(
+        start,
+        radius=float(spec.get("radius", 0.05)),
+        period=float(spec.get("period", 5.0)),
+        wobble=0.0 if spec.get("feasible", False) else float(spec.get("wobble", 0.1)),
+        duration=duration,
+        plane_axes=tuple(spec.get("plane_axes", (0, 1))),
+        name="circle",
+    )
+    if not spec.get("feasible", False):
+        return circle
+    times = circle.sample_times(1e-3)
+    positions = np.array([pose.translation for pose in circle.poses(times)])
+    reference = WaypointTrajectory(times, positions, name="circle-position")
+    run = FeedbackIK(robot, PositionTask(robot.end_effector), dt=1e-3).track(reference)
+    poses = [robot.transform_frame_to_world(q) for q in run.q]
+    return SampledPoseTrajectory(run.t, poses, name="circle-feasible")

@@ -427,3 +427,49 @@ class PoseFunctionTrajectory(PoseTrajectory):
                 for time in np.atleast_1d(t)
             ]
         )
+
+
+class SampledPoseTrajectory(PoseTrajectory):
+    """SE3 poses at time stamps, joined by geodesics (constant body twist between samples).
+
+    Args:
+        times: Sample times [s], strictly increasing, starting anywhere (shifted to 0).
+        poses: One ``pinocchio.SE3`` per time.
+    """
+
+    def __init__(self, times: ArrayLike, poses: Sequence[pin.SE3], name: str = "sampled-poses") -> None:
+        t = _check_finite("pose sample times", np.asarray(times, dtype=float))
+        if t.ndim != 1 or t.size < 2 or len(poses) != t.size:
+            raise ShapeMismatchError(
+                f"need at least 2 times and one pose per time, got {t.size} times and {len(poses)} poses"
+            )
+        if np.any(np.diff(t) <= 0.0):
+            raise InvalidParameterError("pose sample times must be strictly increasing")
+        if not all(isinstance(pose, pin.SE3) for pose in poses):
+            raise InvalidParameterError("poses must be pinocchio.SE3 objects")
+        self._times = t - t[0]
+        self._poses = [pose.copy() for pose in poses]
+        self._twists = np.array(
+            [
+                pin.log6(a.actInv(b)).vector / (t1 - t0)
+                for a, b, t0, t1 in zip(
+                    self._poses[:-1], self._poses[1:], self._times[:-1], self._times[1:], strict=True
+                )
+            ]
+        )
+        self.duration = _check_duration(self._times[-1])
+        self.name = name
+
+    def _segment(self, time: float) -> tuple[int, float]:
+        i = int(np.clip(np.searchsorted(self._times, time, side="right") - 1, 0, self._times.size - 2))
+        return i, float(np.clip(time, self._times[0], self._times[-1]) - self._times[i])
+
+    def poses(self, t: FloatArray) -> list[pin.SE3]:
+        poses = []
+        for time in np.atleast_1d(t):
+            i, offset = self._segment(float(time))
+            poses.append(self._poses[i] * pin.exp6(self._twists[i] * offset))
+        return poses
+
+    def twists(self, t: FloatArray) -> FloatArray:
+        return np.array([self._twists[self._segment(float(time))[0]] for time in np.atleast_1d(t)])
