@@ -43,6 +43,7 @@ from .exceptions import (
 )
 from .laws import BoundLaw, FeedbackLaw, PDSMCLaw, SlidingModeResolver
 from .maps import JacobianTranspose, JointMap
+from .posture import Posture
 from .results import TrackingResult
 from .robot import Robot
 from .tasks import FRAME_JACOBIAN_REFERENCE, PoseTask, PositionTask, PositionYawTask, Task
@@ -51,6 +52,12 @@ from .trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 FloatArray = NDArray[np.float64]
 
 _FINITE_CHECK_EVERY = 512  # steps between checks that the state is still finite
+
+
+def within_velocity_limits(step: FloatArray, limit: FloatArray) -> FloatArray:
+    """Scale a joint step down as a whole so that no joint exceeds its limit, ``|step_i| <= limit_i``."""
+    ratio = float(np.max(np.abs(step) / limit))
+    return step / ratio if ratio > 1.0 else step
 
 
 def clamp_bounds(model: pin.Model) -> tuple[FloatArray, FloatArray]:
@@ -82,6 +89,11 @@ class FeedbackIK:
         dt: Control period [s].
         compiled: Whether to use the compiled step (numba, the ``fast`` extra) where it
             applies; the results are the same to round-off either way.
+        posture: The null-space posture objective (:class:`~feedback_ik.posture.Posture`);
+            ``"auto"`` turns it on, toward the robot's home, when the arm has more DOF than
+            the task has dimensions, and ``None`` turns it off.
+        velocity_limits: Whether to honour the URDF's joint velocity limits: a step whose
+            joint velocity exceeds one is scaled down as a whole, keeping its direction.
     """
 
     robot: Robot
@@ -90,6 +102,8 @@ class FeedbackIK:
     joint_map: JointMap = field(default_factory=JacobianTranspose)
     dt: float = 1e-3
     compiled: bool = True
+    posture: Posture | str | None = "auto"
+    velocity_limits: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.dt, int | float) or not math.isfinite(self.dt) or self.dt <= 0.0:
@@ -98,6 +112,27 @@ class FeedbackIK:
         self.frame_id = self.robot.frame_id(self.task.frame)
         self.bound_law: BoundLaw = self.law.bind(self.task.dim, self.dt)
         self._lower, self._upper = clamp_bounds(self.robot.model)
+        if self.posture == "auto":
+            self.posture = Posture() if self.robot.nv > self.task.dim else None
+        elif self.posture is not None and not isinstance(self.posture, Posture):
+            raise InvalidParameterError(f"posture must be a Posture, 'auto' or None, got {self.posture!r}")
+        self._posture_reference = (
+            None
+            if self.posture is None
+            else self.robot.check_configuration(
+                self.robot.home if self.posture.configuration is None else self.posture.configuration,
+                what="posture configuration",
+            )
+        )
+        self._velocity_limit = None
+        if self.velocity_limits:
+            limit = np.array(self.robot.model.velocityLimit, dtype=float)
+            if not np.all(np.isfinite(limit) & (limit > 0.0)):
+                raise InvalidParameterError(
+                    f"velocity_limits=True needs a positive, finite velocity limit on every joint of "
+                    f"{self.robot.name!r}; the URDF gives {limit}"
+                )
+            self._velocity_limit = limit
 
     @property
     def uses_compiled_step(self) -> bool:
@@ -111,6 +146,7 @@ class FeedbackIK:
         return (
             self.compiled
             and _compiled.AVAILABLE
+            and self.posture is None
             and type(self.task) in (PositionTask, PositionYawTask)
             and type(self.joint_map) is JacobianTranspose
             and isinstance(resolver, SlidingModeResolver)
@@ -180,6 +216,7 @@ class FeedbackIK:
         minimum, maximum, dot = np.minimum, np.maximum, np.dot
         iterations_before = getattr(self.bound_law, "total_iterations", 0)
         fast_resolver = self.bound_law
+        posture, posture_reference, velocity_limit = self.posture, self._posture_reference, self._velocity_limit
 
         compiled = rates is not None and self.uses_compiled_step
         increment = np.empty(robot.nv)
@@ -208,6 +245,8 @@ class FeedbackIK:
                         increment,
                     ):
                         fast_resolver.total_iterations += 1
+                        if velocity_limit is not None:
+                            increment = within_velocity_limits(increment, velocity_limit * dt)
                         q_next = minimum(maximum(integrate(model, q, increment), lower), upper)
                         q_mid = interpolate(model, q, q_next, 1.5)
                         q_log[k] = q
@@ -225,8 +264,17 @@ class FeedbackIK:
                 else:
                     c = rates[k]
                 M, A = compute_map(jacobian)
-                u = resolve(e, c, A)
-                q_next = minimum(maximum(integrate(model, q, dot(M, u) * dt), lower), upper)
+                if posture is not None:
+                    null_velocity, task_leak = posture.null_space_velocity(model, q, posture_reference, jacobian)
+                    c = c - task_leak
+                    u = resolve(e, c, A)
+                    step = (dot(M, u) + null_velocity) * dt
+                else:
+                    u = resolve(e, c, A)
+                    step = dot(M, u) * dt
+                if velocity_limit is not None:
+                    step = within_velocity_limits(step, velocity_limit * dt)
+                q_next = minimum(maximum(integrate(model, q, step), lower), upper)
                 q_mid = interpolate(model, q, q_next, 1.5)
                 q_log[k] = q
                 e_log[k] = e

@@ -84,7 +84,7 @@ def per_axis(name: str, value: GainLike, dim: int, minimum: float = 0.0, strict:
     return array
 
 
-def _solve_spd(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
+def solve_spd(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
     """Solve a small symmetric positive-definite system by Eigen's Cholesky (through eigenpy,
     which Pinocchio ships): a few times cheaper than ``numpy.linalg.solve`` at this size."""
     return eigenpy.LLT(matrix).solve(rhs).reshape(-1)
@@ -198,7 +198,7 @@ class _BoundPD(BoundLaw):
             rhs = rhs + c
         if self._positive_kd:
             # (I + K_d A) u = rhs  <=>  (K_d^-1 + A) u = K_d^-1 rhs, symmetric positive definite.
-            return _solve_spd(self._inverse_kd + A, rhs / self.kd)
+            return solve_spd(self._inverse_kd + A, rhs / self.kd)
         return np.linalg.solve(np.eye(self.dim) + self.kd[:, None] * A, rhs)
 
 
@@ -363,7 +363,7 @@ class SlidingModeResolver(BoundLaw):
                 r = r + c
             b = self.beta * e + c - np.dot(A, r)
         # Newton on the piece guessed from the previous call; accept it if the guess holds.
-        y = _solve_spd(self._P + A, b if self._o_zero else b + self._o)
+        y = solve_spd(self._P + A, b if self._o_zero else b + self._o)
         if self._o_zero:
             scaled = (y * self._inverse_edge).tolist()
             holds = max(scaled) <= 1.0 and min(scaled) >= -1.0
@@ -387,7 +387,7 @@ class SlidingModeResolver(BoundLaw):
             gradient = self._inverse_f(y) + A @ y - b
             if float(np.abs(gradient).max()) <= 1e-13 * scale:
                 return y, iteration
-            candidate = _solve_spd(self._P + A, b + self._o)
+            candidate = solve_spd(self._P + A, b + self._o)
             if self._classify(candidate.tolist()) == regions:
                 return candidate, iteration
             direction = candidate - y
