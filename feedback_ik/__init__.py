@@ -13,6 +13,10 @@ Compose a robot, a task, a law and a map, then track a trajectory::
     solver = fik.FeedbackIK(robot, fik.PositionYawTask("tool"), fik.PDSMCLaw(), fik.JacobianTranspose(), dt=1e-3)
     result = solver.track(fik.PaperTrajectory(reachable=True))
     print(result.iae)
+
+or solve for one pose in one call::
+
+    q = fik.solve(fik.load_robot("ur5"), target_pose).q
 """
 
 from .exceptions import (
@@ -29,9 +33,11 @@ from .exceptions import (
 from .integrator import FeedbackIK, track
 from .laws import FeedbackLaw, PDLaw, PDSMCLaw, ProportionalLaw
 from .maps import DampedLeastSquares, JacobianTranspose, JointMap
+from .posture import Posture
 from .results import TrackingResult
 from .robot import Robot, load_urdf
-from .robots import RobotDescriptor, list_robots, load_robot
+from .robots import RobotDescriptor, list_robots, load_robot, test_path
+from .solve import SolveResult, solve
 from .tasks import PoseTask, PositionTask, PositionYawTask, Task
 from .trajectories import (
     CirclePoseTrajectory,
@@ -39,6 +45,7 @@ from .trajectories import (
     PaperTrajectory,
     PoseFunctionTrajectory,
     PoseTrajectory,
+    SampledPoseTrajectory,
     Trajectory,
     VectorTrajectory,
     WaypointTrajectory,
@@ -70,11 +77,14 @@ __all__ = [
     "PoseTrajectory",
     "PositionTask",
     "PositionYawTask",
+    "Posture",
     "ProportionalLaw",
     "Robot",
     "RobotDescriptor",
     "RobotNotFoundError",
+    "SampledPoseTrajectory",
     "ShapeMismatchError",
+    "SolveResult",
     "SolverError",
     "Task",
     "TrackingResult",
@@ -86,5 +96,7 @@ __all__ = [
     "list_robots",
     "load_robot",
     "load_urdf",
+    "solve",
+    "test_path",
     "track",
 ]

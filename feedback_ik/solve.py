@@ -177,6 +177,7 @@ def nominal_configuration(robot: Robot) -> FloatArray:
     """The middle of the joint limits (TRAC-IK's nominal seed); continuous joints at 0."""
     model = robot.model
     lower, upper = clamp_bounds(model)
-    middle = np.where(np.isfinite(lower) & np.isfinite(upper), 0.5 * (lower + upper), 0.0)
-    neutral = np.array(pin.neutral(model))
-    return np.where(np.isfinite(lower) & np.isfinite(upper), middle, neutral)
+    bounded = np.isfinite(lower) & np.isfinite(upper)
+    nominal = np.array(pin.neutral(model))
+    nominal[bounded] = 0.5 * (lower[bounded] + upper[bounded])
+    return nominal
