@@ -14,7 +14,7 @@ import argparse
 import json
 
 import feedback_ik as fik
-from feedback_ik.robots import test_path
+from feedback_ik.robots import se3_test_path
 
 METHODS = {
     "pd-smc + jt (paper)": (fik.PDSMCLaw, fik.JacobianTranspose),
@@ -34,7 +34,7 @@ def main() -> None:
         if descriptor.task != "pose":
             continue
         robot = fik.load_robot(descriptor.name)
-        trajectory = test_path(robot, duration=args.duration)
+        trajectory = se3_test_path(robot, duration=args.duration)
         for method, (law, joint_map) in METHODS.items():
             result = fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), law(), joint_map()).track(trajectory)
             rows.append(

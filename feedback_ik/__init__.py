@@ -36,7 +36,7 @@ from .maps import DampedLeastSquares, JacobianTranspose, JointMap
 from .posture import Posture
 from .results import TrackingResult
 from .robot import Robot, load_urdf
-from .robots import RobotDescriptor, list_robots, load_robot, test_path
+from .robots import RobotDescriptor, list_robots, load_robot, se3_test_path
 from .solve import SolveResult, solve
 from .tasks import PoseTask, PositionTask, PositionYawTask, Task
 from .trajectories import (
@@ -96,7 +96,7 @@ __all__ = [
     "list_robots",
     "load_robot",
     "load_urdf",
+    "se3_test_path",
     "solve",
-    "test_path",
     "track",
 ]

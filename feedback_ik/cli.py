@@ -21,7 +21,7 @@ from .laws import LAWS, FeedbackLaw
 from .maps import MAPS, JointMap
 from .results import TrackingResult
 from .robot import Robot
-from .robots import list_robots, load_robot, test_path
+from .robots import list_robots, load_robot, se3_test_path
 from .tasks import make_task
 from .trajectories import PaperTrajectory, Trajectory
 
@@ -44,7 +44,7 @@ def build_trajectory(name: str, robot: Robot, task_kind: str, duration: float | 
     if name == "circle":
         if task_kind != "pose":
             raise FeedbackIKError("trajectory 'circle' is an SE3 path; use --task pose")
-        return test_path(robot, duration=duration or 10.0)
+        return se3_test_path(robot, duration=duration or 10.0)
     raise FeedbackIKError(f"unknown trajectory {name!r}; expected one of {', '.join(TRAJECTORIES)}")
 
 

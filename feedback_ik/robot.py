@@ -146,17 +146,26 @@ class Robot:
         return pin.updateFramePlacement(self.model, self.data, frame_id).copy()
 
     def random_configuration(self, rng: np.random.Generator | None = None) -> FloatArray:
-        """A configuration drawn uniformly within the joint limits.
+        """A configuration drawn uniformly within the joint limits, from ``rng`` alone.
 
-        Joints with infinite limits (continuous joints) are drawn in ``[-pi, pi]``.
+        Joints whose configuration is a vector (revolute, prismatic) are drawn within their
+        limits; the others (continuous joints stored as cos, sin) get an angle drawn in
+        ``[-pi, pi]`` and are placed by Pinocchio's ``integrate`` from neutral.
         """
         rng = rng or np.random.default_rng()
+        model = self.model
+        velocity = np.zeros(model.nv)
+        bounded = np.zeros(model.nq, dtype=bool)
+        for joint in model.joints[1:]:
+            if joint.nq == joint.nv:
+                bounded[joint.idx_q : joint.idx_q + joint.nq] = True
+            else:
+                velocity[joint.idx_v : joint.idx_v + joint.nv] = rng.uniform(-np.pi, np.pi, joint.nv)
+        q = np.array(pin.integrate(model, pin.neutral(model), velocity))
         low = np.where(np.isfinite(self.lower_limits), self.lower_limits, -np.pi)
         high = np.where(np.isfinite(self.upper_limits), self.upper_limits, np.pi)
-        if self.model.nq != self.model.nv:
-            # Non-Euclidean joints (continuous, free-flyer): let Pinocchio draw them.
-            return np.array(pin.randomConfiguration(self.model, low, high))
-        return rng.uniform(low, high)
+        q[bounded] = rng.uniform(low[bounded], high[bounded])
+        return q
 
     @property
     def document(self) -> UrdfDocument:

@@ -62,7 +62,7 @@ class RobotDescriptor:
         home: The home configuration, before joints are locked.
         locked_joints: Joints removed from the model, fixed at their home value.
         workspace: The reach model's parameters, or ``None``.
-        test_path: Parameters of the robot's SE3 test circle (see :func:`test_path`).
+        test_path: Parameters of the robot's SE3 test circle (see :func:`se3_test_path`).
     """
 
     name: str
@@ -213,7 +213,7 @@ def load_robot(name: str) -> Robot:
     )
 
 
-def test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:
+def se3_test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:
     """The robot's standard SE3 test path: a circle in front of its home pose.
 
     The circle lies in the plane of two axes of the tool frame at home (by default x and

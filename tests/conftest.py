@@ -33,3 +33,49 @@ def panda() -> Robot:
 def rng() -> np.random.Generator:
     """A generator seeded afresh for every test, so each test is reproducible alone."""
     return np.random.default_rng(0)
+
+
+#: Every stock arm of example-robot-data (the SCARA is this project's own URDF).
+ARM_NAMES = ("ur5", "ur10", "panda", "xarm7", "kinova", "z1", "so101", "talos_arm")
+
+
+@pytest.fixture(scope="session")
+def ur10() -> Robot:
+    """The 6-DOF UR10 of example-robot-data."""
+    return feedback_ik.load_robot("ur10")
+
+
+@pytest.fixture(scope="session")
+def xarm7() -> Robot:
+    """The 7-DOF xArm7 of example-robot-data."""
+    return feedback_ik.load_robot("xarm7")
+
+
+@pytest.fixture(scope="session")
+def kinova() -> Robot:
+    """The 6-DOF Kinova JACO2 of example-robot-data; joints 1, 4 and 6 are continuous (nq = 9)."""
+    return feedback_ik.load_robot("kinova")
+
+
+@pytest.fixture(scope="session")
+def z1() -> Robot:
+    """The 6-DOF Unitree Z1 of example-robot-data, gripper locked."""
+    return feedback_ik.load_robot("z1")
+
+
+@pytest.fixture(scope="session")
+def so101() -> Robot:
+    """The 5-DOF SO-101 of example-robot-data, gripper locked."""
+    return feedback_ik.load_robot("so101")
+
+
+@pytest.fixture(scope="session")
+def talos_arm() -> Robot:
+    """The 6-DOF left arm of Talos from example-robot-data, gripper locked."""
+    return feedback_ik.load_robot("talos_arm")
+
+
+@pytest.fixture(scope="session", params=ARM_NAMES)
+def arm(request: pytest.FixtureRequest) -> Robot:
+    """Each stock arm in turn; the same object as its own session fixture, so loaded once."""
+    return request.getfixturevalue(request.param)

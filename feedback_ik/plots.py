@@ -1,0 +1,96 @@
+"""The paper's three figures for any run, with matplotlib (the optional ``plot`` extra).
+
+* Fig. 5: the path in 3-D, desired against actual;
+* Fig. 6: the yaw (position + yaw tasks) or each orientation error axis (pose tasks)
+  against time;
+* Fig. 7: the error along each axis against time, with the intervals where the reference
+  was out of reach shaded.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .exceptions import FeedbackIKError
+from .results import TrackingResult
+
+
+def _pyplot() -> Any:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as pyplot
+    except ImportError as error:
+        raise FeedbackIKError(
+            "plots need matplotlib: install the 'plot' extra, pip install 'feedback-ik[plot]'"
+        ) from error
+    return pyplot
+
+
+def plot_result(result: TrackingResult, path: str | Path, title: str | None = None) -> Path:
+    """Draw the paper's Fig. 5-7 for a run into one image file (PNG, SVG or PDF).
+
+    Args:
+        result: The run.
+        path: The image file to write; its suffix picks the format.
+        title: A title; by default the robot, trajectory, law and map.
+
+    Returns:
+        The path written.
+    """
+    pyplot = _pyplot()
+    path = Path(path)
+    figure = pyplot.figure(figsize=(15, 4.8), constrained_layout=True)
+    figure.suptitle(
+        title or f"{result.robot}: {result.trajectory}, law {result.law}, map {result.joint_map}, dt = {result.dt:g} s"
+    )
+
+    path_axes = figure.add_subplot(1, 3, 1, projection="3d")
+    path_axes.plot(*result.position_d.T, color="tab:green", linewidth=2.0, label="desired")
+    path_axes.plot(*result.position.T, color="tab:red", linewidth=1.0, linestyle="--", label="actual")
+    path_axes.set_xlabel("x [m]")
+    path_axes.set_ylabel("y [m]")
+    path_axes.set_zlabel("z [m]")
+    path_axes.set_title("end-effector path (Fig. 5)")
+    path_axes.legend(loc="upper left")
+
+    angle_axes = figure.add_subplot(1, 3, 2)
+    if result.task == "position_yaw":
+        angle_axes.plot(result.t, result.x_d[:, 3], color="tab:green", linewidth=2.0, label="desired yaw")
+        angle_axes.plot(result.t, result.x[:, 3], color="tab:red", linestyle="--", label="actual yaw")
+        angle_axes.set_ylabel("yaw [rad]")
+        angle_axes.set_title("tool yaw (Fig. 6)")
+    elif result.orientation_error is not None:
+        for axis, label in enumerate("xyz"):
+            angle_axes.plot(result.t, result.orientation_error[:, axis], label=f"rotation error {label}")
+        angle_axes.set_ylabel("log3(R^T R_d) [rad]")
+        angle_axes.set_title("orientation error (Fig. 6)")
+    else:
+        angle_axes.text(0.5, 0.5, "position task: no orientation", ha="center", transform=angle_axes.transAxes)
+        angle_axes.set_title("orientation (Fig. 6)")
+    angle_axes.set_xlabel("t [s]")
+    angle_axes.legend(loc="best")
+
+    error_axes = figure.add_subplot(1, 3, 3)
+    errors = result.position_d - result.position
+    for axis, label in enumerate("xyz"):
+        error_axes.plot(result.t, errors[:, axis], label=f"e_{label}")
+    for start, end in result.out_of_reach:
+        error_axes.axvspan(start, end, color="tab:gray", alpha=0.25, linewidth=0)
+    if result.out_of_reach:
+        error_axes.axvspan(0, 0, color="tab:gray", alpha=0.25, label="out of reach")
+    error_axes.set_xlabel("t [s]")
+    error_axes.set_ylabel("x_d - x [m]")
+    error_axes.set_title("position error per axis (Fig. 7)")
+    spread = float(np.abs(errors).max())
+    if spread > 0.0:
+        error_axes.set_ylim(-1.1 * spread, 1.1 * spread)
+    error_axes.legend(loc="best")
+
+    figure.savefig(path, dpi=110)
+    pyplot.close(figure)
+    return path

@@ -1,0 +1,187 @@
+"""Meshcat playback of a run: live in a browser, or exported as one self-contained HTML file.
+
+A :class:`Viewer` starts a meshcat server on loopback (meshcat picks free ports and
+reports them through :meth:`Viewer.url`), loads the robot's visual geometry through
+Pinocchio's ``MeshcatVisualizer`` (example-robot-data meshes, or the SCARA's primitives),
+and draws the desired path and the end-effector's actual trace as lines. It plays a
+:class:`~feedback_ik.results.TrackingResult` in real time (:meth:`Viewer.play`), or records
+it as a meshcat animation and writes the scene as a static page that plays offline, with
+no server (:meth:`Viewer.save_html`; the viewer's JavaScript is inside the page).
+
+The server is a subprocess: :meth:`Viewer.close` (or a ``with`` block) stops it.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from types import TracebackType
+
+import meshcat
+import meshcat.animation
+import meshcat.geometry as geometry
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+from pinocchio.visualize import MeshcatVisualizer
+
+from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
+from .results import TrackingResult
+from .robot import Robot
+
+FloatArray = NDArray[np.float64]
+
+DESIRED_PATH_COLOR = 0x22AA44  # green
+ACTUAL_TRACE_COLOR = 0xDD2222  # red
+
+
+class Viewer:
+    """A meshcat scene of one robot.
+
+    Args:
+        robot: The robot to show.
+        zmq_url: Connect to a running ``meshcat-server`` instead of starting one.
+    """
+
+    def __init__(self, robot: Robot, zmq_url: str | None = None) -> None:
+        self.robot = robot
+        try:
+            self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+        except Exception as error:  # meshcat raises plain exceptions from zmq and its server
+            raise FeedbackIKError(f"could not start or reach a meshcat server: {error}") from error
+        self._owns_server = zmq_url is None
+        self.visual_model = robot.visual_model()
+        self._pinocchio_viewer = MeshcatVisualizer(robot.model, None, self.visual_model)
+        self._pinocchio_viewer.initViewer(viewer=self.visualizer)
+        self._pinocchio_viewer.loadViewerModel(rootNodeName=robot.name)
+        self.visual_data = self._pinocchio_viewer.visual_data
+        self._data = robot.model.createData()
+        self.display(robot.home)
+        self.look_at(robot.transform_frame_to_world(robot.home).translation)
+
+    def url(self) -> str:
+        """The page to open in a browser."""
+        return str(self.visualizer.url())
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, value: BaseException | None, traceback: TracebackType | None
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the meshcat server this viewer started (idempotent)."""
+        window = getattr(self.visualizer, "window", None)
+        process = getattr(window, "server_proc", None)
+        if self._owns_server and process is not None and process.poll() is None:
+            process.terminate()
+            try:
+                process.wait(timeout=5)
+            except Exception:
+                process.kill()
+        if window is not None:
+            for socket_name in ("zmq_socket",):
+                socket = getattr(window, socket_name, None)
+                if socket is not None:
+                    socket.close(linger=0)
+
+    def look_at(self, target_in_world: ArrayLike, distance: float = 2.5) -> None:
+        """Point the default camera at a world point, from the front-right and above [m]."""
+        target = np.asarray(target_in_world, dtype=float)
+        camera = self.visualizer["/Cameras/default"]
+        camera.set_transform(pin.SE3(np.eye(3), target).homogeneous)
+        # meshcat's camera object lives in a y-up frame under /Cameras/default.
+        offset = distance * np.array([0.75, 0.55, 0.65]) / np.linalg.norm([0.75, 0.55, 0.65])
+        camera["rotated/<object>"].set_property("position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+
+    def _placements(self, q: FloatArray) -> list[tuple[str, FloatArray]]:
+        """The viewer node and 4 x 4 transform of each visual geometry at ``q``."""
+        pin.forwardKinematics(self.robot.model, self._data, q)
+        pin.updateGeometryPlacements(self.robot.model, self._data, self.visual_model, self.visual_data)
+        nodes = []
+        for index, visual in enumerate(self.visual_model.geometryObjects):
+            transform = np.array(self.visual_data.oMg[index].homogeneous)
+            scale = np.asarray(visual.meshScale, dtype=float)
+            transform[:3, :3] = transform[:3, :3] * scale[None, :]
+            nodes.append((self._pinocchio_viewer.getViewerNodeName(visual, pin.GeometryType.VISUAL), transform))
+        return nodes
+
+    def display(self, q: ArrayLike) -> None:
+        """Show the robot at configuration ``q``."""
+        q_array = self.robot.check_configuration(q)
+        for node, transform in self._placements(q_array):
+            self.visualizer[node].set_transform(transform)
+
+    def draw_path(self, name: str, points_in_world: ArrayLike, color: int) -> None:
+        """Draw a polyline through ``(N, 3)`` world points [m] under ``paths/<name>``."""
+        points = np.asarray(points_in_world, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 2:
+            raise ShapeMismatchError(f"a path needs an (N >= 2, 3) array of points, got shape {points.shape}")
+        self.visualizer["paths"][name].set_object(
+            geometry.Line(geometry.PointsGeometry(points.T.copy()), geometry.LineBasicMaterial(color=color))
+        )
+
+    def show_result(self, result: TrackingResult) -> None:
+        """Draw a run's desired path and actual trace, and show its first configuration."""
+        self._check_result(result)
+        self.draw_path("desired", result.position_d, DESIRED_PATH_COLOR)
+        self.draw_path("actual", result.position, ACTUAL_TRACE_COLOR)
+        self.display(result.q[0])
+
+    def play(self, result: TrackingResult, loop: bool = False, speed: float = 1.0, fps: float = 30.0) -> None:
+        """Play a run in real time (scaled by ``speed``); ``loop`` replays it until interrupted."""
+        if not np.isfinite(speed) or speed <= 0.0 or not np.isfinite(fps) or fps <= 0.0:
+            raise InvalidParameterError(f"speed and fps must be positive, got {speed} and {fps}")
+        self.show_result(result)
+        frames = _frame_indices(result.t, fps)
+        while True:
+            start = time.perf_counter()
+            for index in frames:
+                delay = result.t[index] / speed - (time.perf_counter() - start)
+                if delay > 0.0:
+                    time.sleep(delay)
+                for node, transform in self._placements(result.q[index]):
+                    self.visualizer[node].set_transform(transform)
+            if not loop:
+                return
+
+    def record(self, result: TrackingResult, fps: float = 30.0) -> meshcat.animation.Animation:
+        """Record a run as a meshcat animation at ``fps`` frames per second of run time."""
+        if not np.isfinite(fps) or fps <= 0.0:
+            raise InvalidParameterError(f"fps must be positive, got {fps}")
+        self.show_result(result)
+        animation = meshcat.animation.Animation(default_framerate=fps)
+        for frame, index in enumerate(_frame_indices(result.t, fps)):
+            with animation.at_frame(self.visualizer, frame) as frame_visualizer:
+                for node, transform in self._placements(result.q[index]):
+                    frame_visualizer[node].set_transform(transform)
+        return animation
+
+    def save_html(self, result: TrackingResult, path: str | Path, fps: float = 30.0) -> Path:
+        """Write one self-contained HTML page that plays the run offline, with no server."""
+        path = Path(path)
+        animation = self.record(result, fps)
+        self.visualizer.set_animation(animation, play=True, repetitions=10_000)
+        path.write_text(self.visualizer.static_html(), encoding="utf-8")
+        return path
+
+    def _check_result(self, result: TrackingResult) -> None:
+        if result.q.shape[1] != self.robot.nq:
+            raise ShapeMismatchError(
+                f"the result has configurations of size {result.q.shape[1]}, the viewer's robot "
+                f"{self.robot.name!r} has nq = {self.robot.nq}"
+            )
+
+
+def _frame_indices(t: FloatArray, fps: float) -> list[int]:
+    """Indices of the samples nearest to ``0, 1/fps, 2/fps, ...`` up to the end of ``t``."""
+    times = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
+    return [int(i) for i in np.clip(np.searchsorted(t, times), 0, t.size - 1)]
+
+
+def save_html(robot: Robot, result: TrackingResult, path: str | Path, fps: float = 30.0) -> Path:
+    """Export a run as a self-contained HTML animation (starts and stops its own server)."""
+    with Viewer(robot) as viewer:
+        return viewer.save_html(result, path, fps)
