@@ -95,6 +95,20 @@ def _parser() -> argparse.ArgumentParser:
     track.add_argument("--duration", type=float, help="trajectory length in seconds; default: 10")
     track.add_argument("--json", action="store_true", help="print the run's summary as one JSON object")
     track.add_argument("--save", metavar="FILE", help="write t, q, x, x_d and e to FILE (.npz or .csv)")
+    track.add_argument(
+        "--view",
+        action="store_true",
+        help="play the run in a meshcat viewer: starts a server on loopback and prints its URL",
+    )
+    track.add_argument("--loop", action="store_true", help="with --view: replay until interrupted (Ctrl-C)")
+    track.add_argument(
+        "--html", metavar="FILE", help="write the animated scene to one self-contained HTML file that plays offline"
+    )
+    track.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="draw the paper's Fig. 5-7 for the run to FILE (.png, .svg, .pdf; needs matplotlib)",
+    )
 
     bench = commands.add_parser(
         "bench",
@@ -136,10 +150,30 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
     if args.save:
         result.save(args.save)
         summary["saved"] = args.save
+    if args.html:
+        summary["html"] = {"file": args.html, "bytes": result.to_html(args.html).stat().st_size}
+    if args.plot:
+        summary["plot"] = str(result.plot(args.plot))
+    if args.view:
+        _view(result, loop=args.loop)
     if robot.name == "scara" and trajectory_name == "paper":
         summary["reachable_variant"] = run("paper-reachable").summary()
         summary["paper_table_2"] = PAPER_TABLE_2
     return summary
+
+
+def _view(result: TrackingResult, loop: bool) -> None:
+    """Play a run live until it ends (or, with ``loop``, until Ctrl-C); always stop the server."""
+    from .viewer import Viewer
+
+    viewer = Viewer(result.source_robot)
+    try:
+        print(f"meshcat viewer: {viewer.url()}", file=sys.stderr, flush=True)
+        viewer.play(result, loop=loop)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        viewer.close()
 
 
 def _format_figure(value: float) -> str:
@@ -193,6 +227,12 @@ def format_track(summary: dict[str, Any]) -> str:
     )
     if "saved" in summary:
         lines.append(f"Saved the run's arrays to {summary['saved']}.")
+    if "html" in summary:
+        lines.append(
+            f"Wrote the animated scene to {summary['html']['file']} ({summary['html']['bytes'] / 1e6:.1f} MB)."
+        )
+    if "plot" in summary:
+        lines.append(f"Drew the paper's Fig. 5-7 to {summary['plot']}.")
     return "\n".join(lines)
 
 

@@ -44,6 +44,7 @@ from .exceptions import (
 from .laws import BoundLaw, FeedbackLaw, PDSMCLaw, SlidingModeResolver
 from .maps import JacobianTranspose, JointMap
 from .posture import Posture
+from .progress import ProgressBar
 from .results import TrackingResult
 from .robot import Robot
 from .tasks import FRAME_JACOBIAN_REFERENCE, PoseTask, PositionTask, PositionYawTask, Task
@@ -182,12 +183,16 @@ class FeedbackIK:
             )
         return targets, self.task.target_rates(targets, self.dt)
 
-    def track(self, trajectory: Trajectory, q0: ArrayLike | None = None) -> TrackingResult:
+    def track(
+        self, trajectory: Trajectory, q0: ArrayLike | None = None, progress: ProgressBar | bool | None = None
+    ) -> TrackingResult:
         """Run the loop along a trajectory.
 
         Args:
             trajectory: The reference, matching the task (vector or pose).
             q0: The start configuration; the robot's home by default.
+            progress: A progress bar; by default one on standard error, which draws only on
+                a terminal and only for runs longer than about a second; ``False`` for none.
 
         Returns:
             The sampled run and its metrics.
@@ -216,15 +221,32 @@ class FeedbackIK:
         minimum, maximum, dot = np.minimum, np.maximum, np.dot
         iterations_before = getattr(self.bound_law, "total_iterations", 0)
         fast_resolver = self.bound_law
+        if progress is None or progress is True:
+            progress = ProgressBar(count - 1)
+        bar = progress if isinstance(progress, ProgressBar) else None
         posture, posture_reference, velocity_limit = self.posture, self._posture_reference, self._velocity_limit
 
         compiled = rates is not None and self.uses_compiled_step
         increment = np.empty(robot.nv)
+        if compiled:  # load the compiled step (numba's cache) before the clock starts
+            piece_step(
+                np.zeros((6, robot.nv)),
+                np.eye(4),
+                np.eye(4),
+                targets,
+                rates,
+                0,
+                fast_resolver.piece,
+                dt,
+                e_log,
+                increment,
+            )
         q_mid = q
         start = time.perf_counter()
         k = 0
         try:
             for k in range(count - 1):
+                step = None
                 if compiled:
                     # The compiled step on the law's current piece (see _compiled); it
                     # declines when the piece changes, and the generic step below takes over.
@@ -245,44 +267,41 @@ class FeedbackIK:
                         increment,
                     ):
                         fast_resolver.total_iterations += 1
-                        if velocity_limit is not None:
-                            increment = within_velocity_limits(increment, velocity_limit * dt)
-                        q_next = minimum(maximum(integrate(model, q, increment), lower), upper)
-                        q_mid = interpolate(model, q, q_next, 1.5)
-                        q_log[k] = q
-                        q = q_next
-                        continue
-                target = targets[k]
-                jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
-                jacobian = task_jacobian(frame_placement(model, data, frame_id), jacobian_frame, target)
-                forward(model, data, q)
-                placement = frame_placement(model, data, frame_id)
-                e = task_error(placement, target)
-                if rates is None:
-                    c = reference_rate(placement, target, targets[k + 1], dt)
-                    pose_log[k] = pin.SE3ToXYZQUAT(placement)
-                else:
-                    c = rates[k]
-                M, A = compute_map(jacobian)
-                if posture is not None:
-                    null_velocity, task_leak = posture.null_space_velocity(model, q, posture_reference, jacobian)
-                    c = c - task_leak
-                    u = resolve(e, c, A)
-                    step = (dot(M, u) + null_velocity) * dt
-                else:
-                    u = resolve(e, c, A)
-                    step = dot(M, u) * dt
+                        step = increment
+                if step is None:
+                    target = targets[k]
+                    jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
+                    jacobian = task_jacobian(frame_placement(model, data, frame_id), jacobian_frame, target)
+                    forward(model, data, q)
+                    placement = frame_placement(model, data, frame_id)
+                    e_log[k] = e = task_error(placement, target)
+                    if rates is None:
+                        c = reference_rate(placement, target, targets[k + 1], dt)
+                        pose_log[k] = pin.SE3ToXYZQUAT(placement)
+                    else:
+                        c = rates[k]
+                    M, A = compute_map(jacobian)
+                    if posture is not None:
+                        null_velocity, task_leak = posture.null_space_velocity(model, q, posture_reference, jacobian)
+                        step = (dot(M, resolve(e, c - task_leak, A)) + null_velocity) * dt
+                    else:
+                        step = dot(M, resolve(e, c, A)) * dt
                 if velocity_limit is not None:
                     step = within_velocity_limits(step, velocity_limit * dt)
                 q_next = minimum(maximum(integrate(model, q, step), lower), upper)
                 q_mid = interpolate(model, q, q_next, 1.5)
                 q_log[k] = q
-                e_log[k] = e
                 q = q_next
-                if k % _FINITE_CHECK_EVERY == 0 and not math.isfinite(float(q_next.sum())):
-                    break
+                if k % _FINITE_CHECK_EVERY == 0:
+                    if not math.isfinite(float(q_next.sum())):
+                        break
+                    if bar is not None:
+                        bar.update(k)
         except FeedbackIKError as error:
             raise type(error)(f"at step {k} (t = {t[k]:.6g} s): {error}") from error
+        finally:
+            if bar is not None:
+                bar.close()
         loop_seconds = time.perf_counter() - start
         self._check_finite(q_log, e_log, q, t, k)
 
@@ -325,6 +344,7 @@ class FeedbackIK:
             solver_iterations=getattr(self.bound_law, "total_iterations", 0) - iterations_before,
             workspace=robot.workspace,
             orientation_error=orientation_error,
+            source_robot=robot,
         )
 
     @staticmethod

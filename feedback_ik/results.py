@@ -6,13 +6,17 @@ import csv
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InvalidParameterError
 from .workspace import Workspace, out_of_reach_intervals
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .viewer import Viewer
 
 FloatArray = NDArray[np.float64]
 
@@ -46,6 +50,7 @@ class TrackingResult:
         workspace: The reach model used for the out-of-reach analysis, if any.
         orientation_error: For pose runs, ``log3(R^T R_d)`` [rad], ``(N, 3)``: the rotation
             that takes the frame to the target, in the frame's axes.
+        source_robot: The robot that ran, for playback.
     """
 
     t: FloatArray
@@ -66,6 +71,7 @@ class TrackingResult:
     solver_iterations: int = 0
     workspace: Workspace | None = field(default=None, repr=False)
     orientation_error: FloatArray | None = field(default=None, repr=False)
+    source_robot: Robot | None = field(default=None, repr=False)
 
     @property
     def steps(self) -> int:
@@ -152,6 +158,40 @@ class TrackingResult:
             "us_per_step": self.us_per_step,
             "solver_iterations_per_step": self.solver_iterations / max(self.steps - 1, 1),
         }
+
+    def _robot(self) -> Robot:
+        if self.source_robot is None:
+            raise InvalidParameterError("this result has no robot attached; it cannot be played back")
+        return self.source_robot
+
+    def show(self, loop: bool = False, speed: float = 1.0) -> Viewer:
+        """Play the run in a meshcat viewer (server on loopback) and return the open viewer.
+
+        The desired path and the actual trace are drawn as lines. Close the viewer (or use
+        it in a ``with`` block) to stop its server.
+        """
+        from .viewer import Viewer
+
+        viewer = Viewer(self._robot())
+        try:
+            print(f"meshcat viewer: {viewer.url()}")
+            viewer.play(self, loop=loop, speed=speed)
+        except BaseException:
+            viewer.close()
+            raise
+        return viewer
+
+    def to_html(self, path: str | Path, fps: float = 30.0) -> Path:
+        """Write one self-contained HTML page that plays the run offline, with no server."""
+        from .viewer import save_html
+
+        return save_html(self._robot(), self, path, fps)
+
+    def plot(self, path: str | Path) -> Path:
+        """Draw the paper's Fig. 5-7 for this run (needs the ``plot`` extra, matplotlib)."""
+        from .plots import plot_result
+
+        return plot_result(self, path)
 
     def save(self, path: str | Path) -> Path:
         """Write the arrays ``t, q, x, x_d, e`` to ``.npz`` (with the summary as JSON in

@@ -13,6 +13,8 @@ The server is a subprocess: :meth:`Viewer.close` (or a ``with`` block) stops it.
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import time
 from pathlib import Path
 from types import TracebackType
@@ -46,7 +48,9 @@ class Viewer:
     def __init__(self, robot: Robot, zmq_url: str | None = None) -> None:
         self.robot = robot
         try:
-            self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
+            # meshcat announces its URL on standard output; keep stdout for the caller's data.
+            with contextlib.redirect_stdout(sys.stderr):
+                self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
         except Exception as error:  # meshcat raises plain exceptions from zmq and its server
             raise FeedbackIKError(f"could not start or reach a meshcat server: {error}") from error
         self._owns_server = zmq_url is None
@@ -57,7 +61,8 @@ class Viewer:
         self.visual_data = self._pinocchio_viewer.visual_data
         self._data = robot.model.createData()
         self.display(robot.home)
-        self.look_at(robot.transform_frame_to_world(robot.home).translation)
+        reach = getattr(robot.workspace, "radius", None) or getattr(robot.workspace, "radius_max", 1.0)
+        self.set_camera(distance=2.2 * float(reach) + 0.5)
 
     def url(self) -> str:
         """The page to open in a browser."""
@@ -87,14 +92,17 @@ class Viewer:
                 if socket is not None:
                     socket.close(linger=0)
 
-    def look_at(self, target_in_world: ArrayLike, distance: float = 2.5) -> None:
-        """Point the default camera at a world point, from the front-right and above [m]."""
-        target = np.asarray(target_in_world, dtype=float)
-        camera = self.visualizer["/Cameras/default"]
-        camera.set_transform(pin.SE3(np.eye(3), target).homogeneous)
-        # meshcat's camera object lives in a y-up frame under /Cameras/default.
-        offset = distance * np.array([0.75, 0.55, 0.65]) / np.linalg.norm([0.75, 0.55, 0.65])
-        camera["rotated/<object>"].set_property("position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+    def set_camera(self, distance: float, azimuth: float = 0.6, elevation: float = 0.5) -> None:
+        """Place the default camera ``distance`` [m] from the world origin (the robot's base),
+        at ``azimuth`` about world z from +x and ``elevation`` above the ground [rad]."""
+        if not np.isfinite(distance) or distance <= 0.0:
+            raise InvalidParameterError(f"camera distance must be positive, got {distance}")
+        direction = np.array(
+            [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
+        )
+        x, y, z = (distance * direction).tolist()
+        # meshcat's camera sits in a y-up frame, "rotated" under /Cameras/default.
+        self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
 
     def _placements(self, q: FloatArray) -> list[tuple[str, FloatArray]]:
         """The viewer node and 4 x 4 transform of each visual geometry at ``q``."""
