@@ -119,7 +119,64 @@ def damped_pose_step(
 
 
 @_jit
-def piece_step(
+def solve_piece(
+    jacobian: np.ndarray,
+    e: np.ndarray,
+    c: np.ndarray,
+    piece: np.ndarray,
+    extra: np.ndarray,
+    dt: float,
+    increment: np.ndarray,
+) -> bool:
+    """The PD+SMC loop with the J^T map on the law's current linear piece, for any task.
+
+    Solves ``(P + J J^T) u = beta e + c + o`` by Cholesky and, if ``u`` lies on the piece,
+    writes ``(J^T u + extra) dt`` to ``increment``.
+
+    Args:
+        jacobian: The task Jacobian ``J_x``, ``m x nv``.
+        e: The error, ``(m,)``.
+        c: The reference rate, ``(m,)``.
+        piece: ``(5, m)``, the discretised law's current piece
+            (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`): the diagonal of ``P``,
+            the offset ``o``, the region (-1, 0, +1), the inverse layer edge and ``beta``.
+        extra: A joint velocity added to ``J^T u`` (the posture's), ``(nv,)``.
+        dt: Control period [s].
+        increment: ``(nv,)`` output.
+
+    Returns:
+        Whether the solution lies on the piece on every axis (inside the layer where the
+        region is 0, beyond its edge on the region's side otherwise). When it does not, the
+        increment must not be used and the piece must change. (Outputs go to arrays:
+        returning a new array from compiled code costs more than the whole step.)
+    """
+    m, nv = jacobian.shape
+    system = np.empty((m, m))
+    y = np.empty(m)
+    for i in range(m):
+        for j in range(i + 1):
+            total = 0.0
+            for n in range(nv):
+                total += jacobian[i, n] * jacobian[j, n]
+            system[i, j] = total
+        system[i, i] += piece[0, i]
+        y[i] = piece[4, i] * e[i] + c[i] + piece[1, i]
+    cholesky_solve(system, y)
+    for i in range(m):
+        scaled = y[i] * piece[3, i]  # y over the layer's edge
+        region = piece[2, i]
+        if (region == 0.0 and abs(scaled) > 1.0) or (region > 0.0 and scaled < 1.0) or (region < 0.0 and scaled > -1.0):
+            return False
+    for j in range(nv):
+        total = extra[j]
+        for i in range(m):
+            total += jacobian[i, j] * y[i]
+        increment[j] = total * dt
+    return True
+
+
+@_jit
+def vector_task_step(
     jacobian_frame: np.ndarray,
     homogeneous_mid: np.ndarray,
     homogeneous: np.ndarray,
@@ -131,27 +188,24 @@ def piece_step(
     e_log: np.ndarray,
     increment: np.ndarray,
 ) -> bool:
-    """One step of the PD+SMC loop with the J^T map, on the law's current linear piece.
+    """One step for a position (m = 3) or position + yaw (m = 4) task: the error (eq. 17),
+    the task Jacobian rows (see :class:`~feedback_ik.tasks.PositionYawTask`), then
+    :func:`solve_piece`.
 
     Args:
         jacobian_frame: 6 x nv world-aligned frame Jacobian at the step's midpoint.
         homogeneous_mid: 4 x 4 frame pose at the midpoint (for the yaw row).
         homogeneous: 4 x 4 frame pose at ``q_k``.
-        targets: ``(N, m)`` reference, ``m = 3`` (position) or 4 (position + yaw).
+        targets: ``(N, m)`` reference.
         rates: ``(N - 1, m)`` secant rates of the reference.
         k: The step.
-        piece: ``(5, m)``, the discretised law's current piece
-            (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`): the diagonal of ``P``,
-            the offset ``o``, the region (-1, 0, +1), the inverse layer edge and ``beta``.
+        piece: The law's current piece, as for :func:`solve_piece`.
         dt: Control period [s].
         e_log: ``(N, m)`` error log; row ``k`` receives ``e_k``.
-        increment: ``(nv,)`` output, receives the joint increment ``J^T u dt``.
+        increment: ``(nv,)`` output, the joint increment ``J^T u dt``.
 
     Returns:
-        Whether the solution lies on the piece on every axis (inside the layer where the
-        region is 0, beyond its edge on the region's side otherwise); when it does not,
-        the increment must not be used and the piece must change. (Outputs go to arrays: returning a new array from
-        compiled code costs more than the whole step.)
+        As :func:`solve_piece`.
     """
     m = targets.shape[1]
     nv = jacobian_frame.shape[1]
@@ -170,26 +224,85 @@ def piece_step(
         difference = targets[k, 3] - math.atan2(homogeneous[1, 0], homogeneous[0, 0])
         wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
         e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
-    # (P + J J^T) y = beta e + c + o; the matrix is symmetric positive definite.
-    system = np.empty((m, m))
-    y = np.empty(m)
-    for i in range(m):
-        for j in range(i + 1):
+    return solve_piece(jacobian, e_log[k], rates[k], piece, np.zeros(nv), dt, increment)
+
+
+@_jit
+def pose_task_step(
+    jacobian_frame: np.ndarray,
+    rotation_mid: np.ndarray,
+    jlog_mid: np.ndarray,
+    e: np.ndarray,
+    e_next: np.ndarray,
+    piece: np.ndarray,
+    posture_pull: np.ndarray,
+    regularization: float,
+    dt: float,
+    increment: np.ndarray,
+) -> bool:
+    """One step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
+
+    ``J_x = Jlog6 diag(R^T, R^T) J_world`` at the midpoint, the secant rate
+    ``c = (e_next - e) / dt``, and, when ``posture_pull`` is not empty, the null-space
+    posture of :class:`~feedback_ik.posture.Posture` (its small task leak fed to ``c``),
+    then :func:`solve_piece`.
+
+    Args:
+        jacobian_frame: 6 x nv world-aligned frame Jacobian at the midpoint.
+        rotation_mid: The frame's rotation at the midpoint.
+        jlog_mid: ``Jlog6(T_d^-1 T_mid)``.
+        e: ``log6(T^-1 T_d)`` at ``q_k`` and the step's target.
+        e_next: The same error against the next target.
+        piece: The law's current piece, as for :func:`solve_piece`.
+        posture_pull: ``gain * (q_ref (-) q)``, ``(nv,)``, or an empty array for none.
+        regularization: ``eps`` of the posture's projector.
+        dt: Control period [s].
+        increment: ``(nv,)`` output.
+
+    Returns:
+        As :func:`solve_piece`.
+    """
+    nv = jacobian_frame.shape[1]
+    local = np.empty((6, nv))
+    for n in range(nv):
+        for a in range(3):
+            linear = 0.0
+            angular = 0.0
+            for b in range(3):
+                linear += rotation_mid[b, a] * jacobian_frame[b, n]
+                angular += rotation_mid[b, a] * jacobian_frame[b + 3, n]
+            local[a, n] = linear
+            local[a + 3, n] = angular
+    jacobian = np.empty((6, nv))
+    for i in range(6):
+        for n in range(nv):
+            total = 0.0
+            for j in range(6):
+                total += jlog_mid[i, j] * local[j, n]
+            jacobian[i, n] = total
+    c = (e_next - e) / dt
+    extra = np.zeros(nv)
+    if posture_pull.shape[0] == nv:
+        # N w = w - J^T (J J^T + eps I)^-1 J w; J N w = eps (J J^T + eps I)^-1 J w goes to c.
+        gram = np.empty((6, 6))
+        weights = np.empty(6)
+        for i in range(6):
             total = 0.0
             for n in range(nv):
-                total += jacobian[i, n] * jacobian[j, n]
-            system[i, j] = total
-        system[i, i] += piece[0, i]
-        y[i] = piece[4, i] * e_log[k, i] + rates[k, i] + piece[1, i]
-    cholesky_solve(system, y)
-    for i in range(m):
-        scaled = y[i] * piece[3, i]  # y over the layer's edge
-        region = piece[2, i]
-        if (region == 0.0 and abs(scaled) > 1.0) or (region > 0.0 and scaled < 1.0) or (region < 0.0 and scaled > -1.0):
-            return False
-    for j in range(nv):
-        total = 0.0
-        for i in range(m):
-            total += jacobian[i, j] * y[i]
-        increment[j] = total * dt
-    return True
+                total += jacobian[i, n] * posture_pull[n]
+            weights[i] = total
+            for j in range(i + 1):
+                total = 0.0
+                for n in range(nv):
+                    total += jacobian[i, n] * jacobian[j, n]
+                gram[i, j] = total
+            gram[i, i] += regularization
+        cholesky_solve(gram, weights)
+        for n in range(nv):
+            total = posture_pull[n]
+            for i in range(6):
+                total -= jacobian[i, n] * weights[i]
+            extra[n] = total
+        for i in range(6):
+            c[i] -= regularization * weights[i]
+    return solve_piece(jacobian, e, c, piece, extra, dt, increment)

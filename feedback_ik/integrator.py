@@ -34,7 +34,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import _compiled
-from ._compiled import piece_step
+from ._compiled import pose_task_step, vector_task_step
 from .exceptions import (
     FeedbackIKError,
     InvalidParameterError,
@@ -137,22 +137,31 @@ class FeedbackIK:
 
     @property
     def uses_compiled_step(self) -> bool:
-        """Whether :meth:`track` runs the compiled step (see :mod:`feedback_ik._compiled`).
+        """Whether :meth:`track` runs the compiled step (see :mod:`feedback_ik._compiled`)."""
+        return self._compiled_kind() is not None
 
-        It applies to the paper's configuration: a position or position + yaw task, the
-        Jacobian transpose map and the PD+SMC law with ``beta = kp / kd`` and no
-        feed-forward, when numba is installed and :attr:`compiled` is true.
+    def _compiled_kind(self) -> str | None:
+        """Which compiled step applies: ``"vector"``, ``"pose"`` or ``None``.
+
+        The compiled steps cover the paper's configuration, the Jacobian transpose map with
+        the PD+SMC law at ``beta = kp / kd`` and no feed-forward, for the position and
+        position + yaw tasks (without posture) and for the pose task (with or without
+        posture), when numba is installed and :attr:`compiled` is true.
         """
         resolver = self.bound_law
-        return (
+        if not (
             self.compiled
             and _compiled.AVAILABLE
-            and self.posture is None
-            and type(self.task) in (PositionTask, PositionYawTask)
             and type(self.joint_map) is JacobianTranspose
             and isinstance(resolver, SlidingModeResolver)
             and resolver.is_pure_sliding
-        )
+        ):
+            return None
+        if type(self.task) in (PositionTask, PositionYawTask) and self.posture is None:
+            return "vector"
+        if type(self.task) is PoseTask:
+            return "pose"
+        return None
 
     def _targets(self, trajectory: Trajectory, t: FloatArray) -> tuple[Any, FloatArray | None]:
         """Sample a trajectory that matches the task: its targets and, for vector tasks,
@@ -226,35 +235,50 @@ class FeedbackIK:
         bar = progress if isinstance(progress, ProgressBar) else None
         posture, posture_reference, velocity_limit = self.posture, self._posture_reference, self._velocity_limit
 
-        compiled = rates is not None and self.uses_compiled_step
+        compiled = self._compiled_kind()
+        empty = np.zeros(0)
+        log6, jlog6, difference = pin.log6, pin.Jlog6, pin.difference
         increment = np.empty(robot.nv)
-        if compiled:  # load the compiled step (numba's cache) before the clock starts
-            piece_step(
-                np.zeros((6, robot.nv)),
-                np.eye(4),
-                np.eye(4),
-                targets,
-                rates,
-                0,
-                fast_resolver.piece,
-                dt,
-                e_log,
-                increment,
-            )
+        # Load the compiled step (numba's cache) before the clock starts, with arrays of the
+        # same layouts as the loop's (Pinocchio returns rotations in column-major order).
+        if compiled is not None:
+            jacobian_frame = frame_jacobian(model, data, q, frame_id, reference_frame)
+            placement = frame_placement(model, data, frame_id)
+            if compiled == "vector":
+                homogeneous = placement.homogeneous
+                vector_task_step(
+                    jacobian_frame,
+                    homogeneous,
+                    homogeneous,
+                    targets,
+                    rates,
+                    0,
+                    fast_resolver.piece,
+                    dt,
+                    e_log,
+                    increment,
+                )
+            else:
+                e = log6(placement.actInv(targets[0])).vector
+                jlog = jlog6(targets[0].actInv(placement))
+                pull = empty if posture is None else posture.gain * difference(model, q, posture_reference)
+                pose_task_step(
+                    jacobian_frame, placement.rotation, jlog, e, e, fast_resolver.piece, pull, 0.0, dt, increment
+                )
         q_mid = q
         start = time.perf_counter()
         k = 0
         try:
             for k in range(count - 1):
                 step = None
-                if compiled:
-                    # The compiled step on the law's current piece (see _compiled); it
-                    # declines when the piece changes, and the generic step below takes over.
+                # The compiled steps work on the law's current piece (see _compiled); they
+                # decline when the piece changes, and the generic step below takes over.
+                if compiled == "vector":
                     jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
                     homogeneous_mid = frame_placement(model, data, frame_id).homogeneous
                     forward(model, data, q)
                     homogeneous = frame_placement(model, data, frame_id).homogeneous
-                    if piece_step(
+                    if vector_task_step(
                         jacobian_frame,
                         homogeneous_mid,
                         homogeneous,
@@ -264,6 +288,36 @@ class FeedbackIK:
                         fast_resolver.piece,
                         dt,
                         e_log,
+                        increment,
+                    ):
+                        fast_resolver.total_iterations += 1
+                        step = increment
+                elif compiled == "pose":
+                    target = targets[k]
+                    jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
+                    placement_mid = frame_placement(model, data, frame_id)
+                    rotation_mid = placement_mid.rotation
+                    jlog_mid = jlog6(target.actInv(placement_mid))
+                    forward(model, data, q)
+                    placement = frame_placement(model, data, frame_id)
+                    e_log[k] = e = log6(placement.actInv(target)).vector
+                    e_next = log6(placement.actInv(targets[k + 1])).vector
+                    pose_log[k] = pin.SE3ToXYZQUAT(placement)
+                    if posture is not None:
+                        pull = posture.gain * difference(model, q, posture_reference)
+                        regularization = posture.regularization
+                    else:
+                        pull, regularization = empty, 0.0
+                    if pose_task_step(
+                        jacobian_frame,
+                        rotation_mid,
+                        jlog_mid,
+                        e,
+                        e_next,
+                        fast_resolver.piece,
+                        pull,
+                        regularization,
+                        dt,
                         increment,
                     ):
                         fast_resolver.total_iterations += 1

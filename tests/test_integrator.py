@@ -198,3 +198,17 @@ def test_compiled_step_matches_generic_step(scara: fik.Robot, reachable: bool) -
     tolerance = 1e-11 if reachable else 1e-7
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=tolerance)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=tolerance)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_compiled_pose_step_matches_generic_step(name: str, request: pytest.FixtureRequest) -> None:
+    """The compiled pose step (with the Panda's null-space posture) gives the generic run."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    robot: fik.Robot = request.getfixturevalue(name)
+    trajectory = fik.se3_test_path(robot, duration=2.0)
+    solvers = [fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), compiled=c) for c in (True, False)]
+    assert solvers[0].uses_compiled_step and not solvers[1].uses_compiled_step
+    assert (solvers[0].posture is not None) == (robot.nv > 6)
+    runs = [solver.track(trajectory) for solver in solvers]
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
