@@ -228,6 +228,65 @@ def vector_task_step(
 
 
 @_jit
+def pose_jacobian(jacobian_frame: np.ndarray, rotation: np.ndarray, jlog: np.ndarray) -> np.ndarray:
+    """``J_x = Jlog6 diag(R^T, R^T) J_world`` of :class:`~feedback_ik.tasks.PoseTask`."""
+    nv = jacobian_frame.shape[1]
+    local = np.empty((6, nv))
+    for n in range(nv):
+        for a in range(3):
+            linear = 0.0
+            angular = 0.0
+            for b in range(3):
+                linear += rotation[b, a] * jacobian_frame[b, n]
+                angular += rotation[b, a] * jacobian_frame[b + 3, n]
+            local[a, n] = linear
+            local[a + 3, n] = angular
+    jacobian = np.empty((6, nv))
+    for i in range(6):
+        for n in range(nv):
+            total = 0.0
+            for j in range(6):
+                total += jlog[i, j] * local[j, n]
+            jacobian[i, n] = total
+    return jacobian
+
+
+@_jit
+def posture_velocity(
+    jacobian: np.ndarray, pull: np.ndarray, regularization: float, c: np.ndarray, extra: np.ndarray
+) -> None:
+    """The null-space posture of :class:`~feedback_ik.posture.Posture`, in place.
+
+    ``extra <- N w = w - J^T (J J^T + eps I)^-1 J w`` and ``c <- c - J N w``, where
+    ``J N w = eps (J J^T + eps I)^-1 J w``. Nothing happens when ``pull`` is empty.
+    """
+    m, nv = jacobian.shape
+    if pull.shape[0] != nv:
+        return
+    gram = np.empty((m, m))
+    weights = np.empty(m)
+    for i in range(m):
+        total = 0.0
+        for n in range(nv):
+            total += jacobian[i, n] * pull[n]
+        weights[i] = total
+        for j in range(i + 1):
+            total = 0.0
+            for n in range(nv):
+                total += jacobian[i, n] * jacobian[j, n]
+            gram[i, j] = total
+        gram[i, i] += regularization
+    cholesky_solve(gram, weights)
+    for n in range(nv):
+        total = pull[n]
+        for i in range(m):
+            total -= jacobian[i, n] * weights[i]
+        extra[n] = total
+    for i in range(m):
+        c[i] -= regularization * weights[i]
+
+
+@_jit
 def pose_task_step(
     jacobian_frame: np.ndarray,
     rotation_mid: np.ndarray,
@@ -240,12 +299,10 @@ def pose_task_step(
     dt: float,
     increment: np.ndarray,
 ) -> bool:
-    """One step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
+    """One PD+SMC / J^T step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
 
-    ``J_x = Jlog6 diag(R^T, R^T) J_world`` at the midpoint, the secant rate
-    ``c = (e_next - e) / dt``, and, when ``posture_pull`` is not empty, the null-space
-    posture of :class:`~feedback_ik.posture.Posture` (its small task leak fed to ``c``),
-    then :func:`solve_piece`.
+    ``J_x`` at the midpoint (:func:`pose_jacobian`), the secant rate ``c = (e_next - e) / dt``,
+    the posture (:func:`posture_velocity`), then :func:`solve_piece`.
 
     Args:
         jacobian_frame: 6 x nv world-aligned frame Jacobian at the midpoint.
@@ -262,47 +319,117 @@ def pose_task_step(
     Returns:
         As :func:`solve_piece`.
     """
-    nv = jacobian_frame.shape[1]
-    local = np.empty((6, nv))
-    for n in range(nv):
-        for a in range(3):
-            linear = 0.0
-            angular = 0.0
-            for b in range(3):
-                linear += rotation_mid[b, a] * jacobian_frame[b, n]
-                angular += rotation_mid[b, a] * jacobian_frame[b + 3, n]
-            local[a, n] = linear
-            local[a + 3, n] = angular
-    jacobian = np.empty((6, nv))
-    for i in range(6):
-        for n in range(nv):
-            total = 0.0
-            for j in range(6):
-                total += jlog_mid[i, j] * local[j, n]
-            jacobian[i, n] = total
+    jacobian = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
+    c = (e_next - e) / dt
+    extra = np.zeros(jacobian.shape[1])
+    posture_velocity(jacobian, posture_pull, regularization, c, extra)
+    return solve_piece(jacobian, e, c, piece, extra, dt, increment)
+
+
+@_jit
+def pose_linear_dls_step(
+    jacobian_frame: np.ndarray,
+    rotation_mid: np.ndarray,
+    jlog_mid: np.ndarray,
+    e: np.ndarray,
+    e_next: np.ndarray,
+    gains: np.ndarray,
+    damping: np.ndarray,
+    posture_pull: np.ndarray,
+    regularization: float,
+    dt: float,
+    increment: np.ndarray,
+) -> None:
+    """One step of a linear law (P or PD, uniform gains) with the damped least-squares map,
+    for the SE3 pose task.
+
+    The map of :class:`~feedback_ik.maps.DampedLeastSquares` is ``M = J^T (G + lambda^2 I)^-1``
+    with ``G = J J^T``, and ``A = G (G + lambda^2 I)^-1``; the law's loop is
+    ``(I + kd A) u = kp e + kd c (+ c)``.
+
+    Args:
+        jacobian_frame, rotation_mid, jlog_mid, e, e_next: As for :func:`pose_task_step`.
+        gains: ``[kp, kd, feedforward]`` of the discretised law (``feedforward`` 1 or 0).
+        damping: ``[max_damping, threshold, min_damping]`` of the map.
+        posture_pull, regularization: As for :func:`pose_task_step`.
+        dt: Control period [s].
+        increment: ``(nv,)`` output, ``(M u + N w) dt``.
+    """
+    jacobian = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
+    m, nv = jacobian.shape
     c = (e_next - e) / dt
     extra = np.zeros(nv)
-    if posture_pull.shape[0] == nv:
-        # N w = w - J^T (J J^T + eps I)^-1 J w; J N w = eps (J J^T + eps I)^-1 J w goes to c.
-        gram = np.empty((6, 6))
-        weights = np.empty(6)
-        for i in range(6):
+    posture_velocity(jacobian, posture_pull, regularization, c, extra)
+    max_damping, threshold, min_damping = damping[0], damping[1], damping[2]
+    kp, kd, feedforward = gains[0], gains[1], gains[2]
+    rhs = kp * e + (kd + feedforward) * c
+    gram = jacobian @ jacobian.T
+    # With G = J J^T and u = (G + lambda^2 I) z, the loop (I + kd A) u = rhs is
+    # ((1 + kd) G + lambda^2 I) z = rhs and M u = J^T z: one Cholesky solve, once lambda is
+    # known. lambda needs sigma_min only below the threshold, and the Cholesky factor L of G
+    # bounds it from below, lambda_min(G) >= 1 / ||L^-1||_F^2: when that bound clears the
+    # threshold, lambda = min_damping exactly, as the eigenvalue rule gives; otherwise the
+    # eigenvalues decide.
+    bound = _smallest_eigenvalue_bound(gram)
+    if bound >= threshold * threshold:
+        system = (1.0 + kd) * gram
+        for i in range(m):
+            system[i, i] += min_damping * min_damping
+        cholesky_solve(system, rhs)
+        weights = rhs
+    else:
+        eigenvalues, eigenvectors = np.linalg.eigh(gram)
+        largest = max(eigenvalues[m - 1], 1e-300)
+        for i in range(m):
+            if eigenvalues[i] <= 1e-12 * largest:
+                eigenvalues[i] = 0.0
+        sigma_min = math.sqrt(eigenvalues[0])
+        damping_squared = min_damping * min_damping
+        if sigma_min < threshold:
+            ratio = sigma_min / threshold
+            damping_squared = max(max_damping * max_damping * (1.0 - ratio * ratio), damping_squared)
+        projected = eigenvectors.T @ rhs
+        for i in range(m):
+            denominator = eigenvalues[i] + damping_squared
+            if denominator > 0.0:
+                # u_i = rhs_i / (1 + kd a_i), then the map's 1 / (w_i + lambda^2).
+                projected[i] = projected[i] / (1.0 + kd * eigenvalues[i] / denominator) / denominator
+            else:
+                projected[i] = 0.0
+        weights = eigenvectors @ projected
+    for n in range(nv):
+        total = extra[n]
+        for i in range(m):
+            total += jacobian[i, n] * weights[i]
+        increment[n] = total * dt
+
+
+@_jit
+def _smallest_eigenvalue_bound(gram: np.ndarray) -> float:
+    """A lower bound on the smallest eigenvalue of a symmetric matrix, ``1 / ||L^-1||_F^2``
+    from its Cholesky factor ``L``; 0 when the factorisation fails (not positive definite)."""
+    m = gram.shape[0]
+    factor = np.zeros((m, m))
+    for i in range(m):
+        for j in range(i + 1):
+            total = gram[i, j]
+            for n in range(j):
+                total -= factor[i, n] * factor[j, n]
+            if i == j:
+                if total <= 0.0:
+                    return 0.0
+                factor[i, i] = math.sqrt(total)
+            else:
+                factor[i, j] = total / factor[j, j]
+    inverse = np.zeros((m, m))
+    norm_squared = 0.0
+    for j in range(m):
+        inverse[j, j] = 1.0 / factor[j, j]
+        norm_squared += inverse[j, j] * inverse[j, j]
+        for i in range(j + 1, m):
             total = 0.0
-            for n in range(nv):
-                total += jacobian[i, n] * posture_pull[n]
-            weights[i] = total
-            for j in range(i + 1):
-                total = 0.0
-                for n in range(nv):
-                    total += jacobian[i, n] * jacobian[j, n]
-                gram[i, j] = total
-            gram[i, i] += regularization
-        cholesky_solve(gram, weights)
-        for n in range(nv):
-            total = posture_pull[n]
-            for i in range(6):
-                total -= jacobian[i, n] * weights[i]
-            extra[n] = total
-        for i in range(6):
-            c[i] -= regularization * weights[i]
-    return solve_piece(jacobian, e, c, piece, extra, dt, increment)
+            for n in range(j, i):
+                total -= factor[i, n] * inverse[n, j]
+            inverse[i, j] = total / factor[i, i]
+            norm_squared += inverse[i, j] * inverse[i, j]
+    return 1.0 / norm_squared

@@ -3,6 +3,10 @@
 * :func:`bench_step` times the feedback loop's step on a tracking run and, in the same
   process, a bare Pinocchio ``framesForwardKinematics`` + ``computeFrameJacobian`` pair on
   the same model, and reports their ratio (these machines are noisy; the ratio travels).
+* :func:`bench_methods` runs feedback IK and the baselines (Pinocchio's classic CLIK, pink,
+  the paper's NN) on the same robots, trajectories and dt, and tabulates per-axis IAE, the
+  largest error and the time per step (median of repeats), with each method's speed ratio
+  to pink measured in the same run.
 * :func:`bench_solve` runs TRAC-IK's protocol for the one-call pose solve: random joint
   configurations within the limits, forward kinematics gives the target, the solve starts
   from the mid-limit nominal configuration, success means a pose error ``<= 1e-5`` within
@@ -19,13 +23,14 @@ import numpy as np
 import pinocchio as pin
 
 from .integrator import FeedbackIK
-from .laws import PDSMCLaw
-from .maps import JacobianTranspose
+from .laws import PDSMCLaw, ProportionalLaw
+from .maps import DampedLeastSquares, JacobianTranspose
+from .results import TrackingResult
 from .robot import Robot
-from .robots import load_robot
+from .robots import load_robot, se3_test_path
 from .solve import nominal_configuration, solve
-from .tasks import PositionYawTask
-from .trajectories import PaperTrajectory
+from .tasks import PoseTask, PositionYawTask
+from .trajectories import PaperTrajectory, Trajectory
 
 #: TRAC-IK's published figures (its README): solve rate [%] and mean time [ms], timeouts included.
 TRAC_IK_PUBLISHED = {"ur5": (99.17, 0.37), "panda": (99.88, 0.37)}
@@ -128,3 +133,142 @@ def format_step(figures: dict[str, Any]) -> str:
         f"bare framesForwardKinematics + computeFrameJacobian {figures['us_per_bare_pair']:.2f} us; "
         f"ratio {figures['ratio']:.2f} (median of {figures['repeats']})"
     )
+
+
+def _row(result: TrackingResult, method: str, seconds_per_step: list[float]) -> dict[str, Any]:
+    orientation = result.orientation_iae
+    if orientation is None and result.task == "position_yaw":
+        orientation = np.array([np.nan, np.nan, float(result.iae[3])])
+    return {
+        "robot": result.robot,
+        "trajectory": result.trajectory,
+        "method": method,
+        "iae_position": dict(zip("xyz", result.position_iae.tolist(), strict=True)),
+        "iae_orientation": None
+        if orientation is None
+        else dict(zip("xyz", np.asarray(orientation).tolist(), strict=True)),
+        "max_position_error": float(np.linalg.norm(result.position_d - result.position, axis=1).max()),
+        "us_per_step": 1e6 * statistics.median(seconds_per_step),
+    }
+
+
+def bench_methods(
+    quick: bool = False, repeats: int = 3, with_pink: bool = True, with_nn: bool = True
+) -> dict[str, Any]:
+    """Every method on the default cases: the SCARA on the paper's trajectory and on its
+    reachable variant, and UR5 and Panda on their SE3 test circles, all at dt = 1 ms.
+
+    Args:
+        quick: 2 s trajectories, one repeat and a small NN budget (about 15 s in all).
+        repeats: Runs of each method; the median time per step is kept.
+        with_pink: Include pink (needs the ``pink`` extra).
+        with_nn: Include the NN baseline on the SCARA (needs the ``nn`` extra).
+    """
+    from .baselines.clik import run_clik
+    from .baselines.neural import SCARA_TRAINING_BOX, run_neural, train_neural_ik
+    from .baselines.pink_peer import run_pink
+
+    duration = 2.0 if quick else 10.0
+    repeats = 1 if quick else repeats
+    dt = 1e-3
+    start = time.perf_counter()
+    scara = load_robot("scara")
+    cases: list[tuple[Robot, Any, Trajectory]] = [
+        (scara, PositionYawTask("tool"), PaperTrajectory(reachable=False, duration=duration)),
+        (scara, PositionYawTask("tool"), PaperTrajectory(reachable=True, duration=duration)),
+    ]
+    for name in ("ur5", "panda"):
+        robot = load_robot(name)
+        cases.append((robot, PoseTask(robot.end_effector), se3_test_path(robot, duration=duration)))
+    network = None
+    nn_training_seconds = None
+    if with_nn:
+        budget = {"samples": 4_000, "epochs": 60} if quick else {}
+        network = train_neural_ik(scara, PositionYawTask("tool"), SCARA_TRAINING_BOX, **budget)
+        nn_training_seconds = network.training_seconds
+    rows = []
+    for robot, task, trajectory in cases:
+        methods: dict[str, Any] = {
+            "feedback-ik pd-smc + jt (paper)": lambda r=robot, k=task, tr=trajectory: FeedbackIK(r, k).track(
+                tr, progress=False
+            ),
+            "feedback-ik p + dls": lambda r=robot, k=task, tr=trajectory: FeedbackIK(
+                r, k, ProportionalLaw(), DampedLeastSquares()
+            ).track(tr, progress=False),
+            "clik (pinocchio)": lambda r=robot, k=task, tr=trajectory: run_clik(r, k, tr, dt),
+        }
+        if with_pink:
+            methods["pink (daqp)"] = lambda r=robot, k=task, tr=trajectory: run_pink(r, k, tr, dt)
+        if network is not None and robot.name == "scara":
+            methods["nn (mlp, open loop)"] = lambda r=robot, k=task, tr=trajectory: run_neural(r, k, tr, network, dt)
+        case_rows = []
+        for method, run in methods.items():
+            timings = []
+            for _ in range(repeats):
+                result = run()
+                timings.append(result.loop_seconds / max(result.steps - 1, 1))
+            case_rows.append(_row(result, method, timings))
+        pink_us = next((row["us_per_step"] for row in case_rows if row["method"].startswith("pink")), None)
+        for row in case_rows:
+            row["speed_vs_pink"] = None if pink_us is None else pink_us / row["us_per_step"]
+        rows += case_rows
+    return {
+        "dt": dt,
+        "duration": duration,
+        "repeats": repeats,
+        "nn_training_seconds": nn_training_seconds,
+        "seconds": time.perf_counter() - start,
+        "rows": rows,
+    }
+
+
+def _figure(value: float | None) -> str:
+    return "-" if value is None or not np.isfinite(value) else f"{value:.2e}"
+
+
+def format_methods(table: dict[str, Any], markdown: bool = False) -> str:
+    """The methods table, as aligned text or as Markdown."""
+    header = [
+        "robot",
+        "trajectory",
+        "method",
+        "IAE x",
+        "IAE y",
+        "IAE z",
+        "IAE rx",
+        "IAE ry",
+        "IAE rz",
+        "max |e|",
+        "us/step",
+        "x pink",
+    ]
+    lines = []
+    for row in table["rows"]:
+        orientation = row["iae_orientation"] or {}
+        ratio = row["speed_vs_pink"]
+        lines.append(
+            [
+                row["robot"],
+                row["trajectory"],
+                row["method"],
+                *(_figure(row["iae_position"][a]) for a in "xyz"),
+                *(_figure(orientation.get(a)) for a in "xyz"),
+                _figure(row["max_position_error"]),
+                f"{row['us_per_step']:.1f}",
+                "-" if ratio is None else f"{ratio:.1f}",
+            ]
+        )
+    footer = (
+        f"dt = {table['dt'] * 1e3:g} ms, {table['duration']:g} s per run, time per step: median of "
+        f"{table['repeats']}; IAE in m s (position, world axes) and rad s (orientation, tool axes; the "
+        f"SCARA's yaw in rz); 'x pink' = pink's time per step over the method's; NN trained in "
+        f"{_figure(table['nn_training_seconds'])} s; whole benchmark {table['seconds']:.0f} s."
+    )
+    if markdown:
+        out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        out += ["| " + " | ".join(cells) + " |" for cells in lines]
+        return "\n".join([*out, "", footer])
+    widths = [max(len(str(c)) for c in column) for column in zip(header, *lines, strict=True)]
+    out = ["  ".join(str(c).ljust(w) for c, w in zip(header, widths, strict=True))]
+    out += ["  ".join(str(c).ljust(w) for c, w in zip(cells, widths, strict=True)) for cells in lines]
+    return "\n".join([*out, footer])

@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from .bench import bench_solve, bench_step, format_solve, format_step
+from .bench import bench_methods, bench_solve, bench_step, format_methods, format_solve, format_step
 from .exceptions import FeedbackIKError
 from .integrator import FeedbackIK
 from .laws import LAWS, FeedbackLaw
@@ -112,18 +112,29 @@ def _parser() -> argparse.ArgumentParser:
 
     bench = commands.add_parser(
         "bench",
-        help="measure speed: the loop's step against bare Pinocchio, or the one-call pose solve",
+        help="compare methods (default), time the step (--step) or the one-call pose solve (--solve)",
         description=(
-            "Without --solve: time the SCARA paper run's step against a bare Pinocchio "
-            "framesForwardKinematics + computeFrameJacobian pair, measured in the same run. "
-            "With --solve: TRAC-IK's protocol for the pose solve (random configurations, FK targets, "
-            "mid-limit seed, success at a 1e-5 pose error within 5 ms, failures' time included)."
+            "Default: feedback IK against Pinocchio's classic CLIK, pink and the paper's NN baseline, on the "
+            "SCARA (paper trajectory and reachable variant) and on UR5 and Panda (SE3 test circles): one table of "
+            "per-axis IAE, max error and us per step, with each method's speed ratio to pink. "
+            "--step: the SCARA paper run's step against a bare Pinocchio framesForwardKinematics + "
+            "computeFrameJacobian pair, measured in the same run. --solve: TRAC-IK's protocol for the pose "
+            "solve (random configurations, FK targets, mid-limit seed, success at a 1e-5 pose error within "
+            "5 ms, failures' time included)."
         ),
     )
-    bench.add_argument("--solve", action="store_true", help="benchmark the one-call pose solve")
+    mode = bench.add_mutually_exclusive_group()
+    mode.add_argument("--step", action="store_true", help="time the loop's step against bare Pinocchio kinematics")
+    mode.add_argument("--solve", action="store_true", help="benchmark the one-call pose solve")
+    bench.add_argument("--quick", action="store_true", help="methods table on 2 s runs with one repeat (< 20 s)")
+    bench.add_argument("--markdown", action="store_true", help="print the methods table as Markdown")
+    bench.add_argument("--no-pink", action="store_true", help="leave pink out of the methods table")
+    bench.add_argument("--no-nn", action="store_true", help="leave the NN baseline out of the methods table")
     bench.add_argument("--robot", action="append", help="robot for --solve (repeatable); default: ur5 and panda")
     bench.add_argument("--samples", type=int, default=10_000, help="targets per robot for --solve; default: 10000")
-    bench.add_argument("--repeats", type=int, default=7, help="runs of the step benchmark; the median is kept")
+    bench.add_argument(
+        "--repeats", type=int, help="runs of each timed method; the median is kept (default: 7 for --step, 3 otherwise)"
+    )
     bench.add_argument("--numpy", action="store_true", help="time the plain numpy step, not the compiled one")
     bench.add_argument("--json", action="store_true", help="print the figures as JSON")
 
@@ -261,14 +272,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             summary = run_track(args)
             print(json.dumps(summary) if args.json else format_track(summary))
         elif args.command == "bench":
-            if args.samples < 1 or args.repeats < 1:
+            if args.samples < 1 or (args.repeats is not None and args.repeats < 1):
                 raise FeedbackIKError(f"--samples and --repeats must be >= 1, got {args.samples} and {args.repeats}")
             if args.solve:
                 rows = [bench_solve(name, samples=args.samples) for name in (args.robot or ["ur5", "panda"])]
                 print(json.dumps(rows) if args.json else "\n".join(format_solve(row) for row in rows))
-            else:
-                figures = bench_step(repeats=args.repeats, compiled=not args.numpy)
+            elif args.step:
+                figures = bench_step(repeats=args.repeats or 7, compiled=not args.numpy)
                 print(json.dumps(figures) if args.json else format_step(figures))
+            else:
+                table = bench_methods(
+                    quick=args.quick, repeats=args.repeats or 3, with_pink=not args.no_pink, with_nn=not args.no_nn
+                )
+                print(json.dumps(table) if args.json else format_methods(table, markdown=args.markdown))
         elif args.command == "robots":
             rows = run_robots(args)
             if args.json:

@@ -34,15 +34,15 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import _compiled
-from ._compiled import pose_task_step, vector_task_step
+from ._compiled import pose_linear_dls_step, pose_task_step, vector_task_step
 from .exceptions import (
     FeedbackIKError,
     InvalidParameterError,
     NonFiniteStateError,
     ShapeMismatchError,
 )
-from .laws import BoundLaw, FeedbackLaw, PDSMCLaw, SlidingModeResolver
-from .maps import JacobianTranspose, JointMap
+from .laws import BoundLaw, FeedbackLaw, LinearResolver, PDSMCLaw, SlidingModeResolver
+from .maps import DampedLeastSquares, JacobianTranspose, JointMap
 from .posture import Posture
 from .progress import ProgressBar
 from .results import TrackingResult
@@ -141,26 +141,29 @@ class FeedbackIK:
         return self._compiled_kind() is not None
 
     def _compiled_kind(self) -> str | None:
-        """Which compiled step applies: ``"vector"``, ``"pose"`` or ``None``.
+        """Which compiled step applies: ``"vector"``, ``"pose"``, ``"pose-dls"`` or ``None``.
 
         The compiled steps cover the paper's configuration, the Jacobian transpose map with
         the PD+SMC law at ``beta = kp / kd`` and no feed-forward, for the position and
         position + yaw tasks (without posture) and for the pose task (with or without
-        posture), when numba is installed and :attr:`compiled` is true.
+        posture); and the pose task with a P or PD law of uniform gains and the damped
+        least-squares map. They need numba and :attr:`compiled` true.
         """
-        resolver = self.bound_law
-        if not (
-            self.compiled
-            and _compiled.AVAILABLE
-            and type(self.joint_map) is JacobianTranspose
-            and isinstance(resolver, SlidingModeResolver)
-            and resolver.is_pure_sliding
-        ):
+        if not (self.compiled and _compiled.AVAILABLE):
             return None
-        if type(self.task) in (PositionTask, PositionYawTask) and self.posture is None:
-            return "vector"
-        if type(self.task) is PoseTask:
-            return "pose"
+        resolver, task_type, map_type = self.bound_law, type(self.task), type(self.joint_map)
+        if map_type is JacobianTranspose and isinstance(resolver, SlidingModeResolver) and resolver.is_pure_sliding:
+            if task_type in (PositionTask, PositionYawTask) and self.posture is None:
+                return "vector"
+            if task_type is PoseTask:
+                return "pose"
+        if (
+            map_type is DampedLeastSquares
+            and task_type is PoseTask
+            and isinstance(resolver, LinearResolver)
+            and resolver.uniform_gains is not None
+        ):
+            return "pose-dls"
         return None
 
     def _targets(self, trajectory: Trajectory, t: FloatArray) -> tuple[Any, FloatArray | None]:
@@ -221,7 +224,6 @@ class FeedbackIK:
         task, dt = self.task, self.dt
         q_log = np.empty((count, robot.nq))
         e_log = np.empty((count, task.dim))
-        pose_log = np.empty((count, 7)) if rates is None else None
         frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
         forward, integrate, interpolate = pin.forwardKinematics, pin.integrate, pin.interpolate
         task_jacobian, task_error, reference_rate = task.jacobian, task.error, task.reference_rate
@@ -237,6 +239,10 @@ class FeedbackIK:
 
         compiled = self._compiled_kind()
         empty = np.zeros(0)
+        if compiled == "pose-dls":
+            linear_gains = np.array(self.bound_law.uniform_gains)
+            joint_map = self.joint_map
+            damping = np.array([joint_map.max_damping, joint_map.threshold, joint_map.min_damping])
         log6, jlog6, difference = pin.log6, pin.Jlog6, pin.difference
         increment = np.empty(robot.nv)
         # Load the compiled step (numba's cache) before the clock starts, with arrays of the
@@ -262,9 +268,14 @@ class FeedbackIK:
                 e = log6(placement.actInv(targets[0])).vector
                 jlog = jlog6(targets[0].actInv(placement))
                 pull = empty if posture is None else posture.gain * difference(model, q, posture_reference)
-                pose_task_step(
-                    jacobian_frame, placement.rotation, jlog, e, e, fast_resolver.piece, pull, 0.0, dt, increment
-                )
+                if compiled == "pose":
+                    pose_task_step(
+                        jacobian_frame, placement.rotation, jlog, e, e, fast_resolver.piece, pull, 0.0, dt, increment
+                    )
+                else:
+                    pose_linear_dls_step(
+                        jacobian_frame, placement.rotation, jlog, e, e, linear_gains, damping, pull, 0.0, dt, increment
+                    )
         q_mid = q
         start = time.perf_counter()
         k = 0
@@ -292,7 +303,7 @@ class FeedbackIK:
                     ):
                         fast_resolver.total_iterations += 1
                         step = increment
-                elif compiled == "pose":
+                elif compiled is not None:  # "pose" or "pose-dls"
                     target = targets[k]
                     jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
                     placement_mid = frame_placement(model, data, frame_id)
@@ -302,13 +313,27 @@ class FeedbackIK:
                     placement = frame_placement(model, data, frame_id)
                     e_log[k] = e = log6(placement.actInv(target)).vector
                     e_next = log6(placement.actInv(targets[k + 1])).vector
-                    pose_log[k] = pin.SE3ToXYZQUAT(placement)
                     if posture is not None:
                         pull = posture.gain * difference(model, q, posture_reference)
                         regularization = posture.regularization
                     else:
                         pull, regularization = empty, 0.0
-                    if pose_task_step(
+                    if compiled == "pose-dls":
+                        pose_linear_dls_step(
+                            jacobian_frame,
+                            rotation_mid,
+                            jlog_mid,
+                            e,
+                            e_next,
+                            linear_gains,
+                            damping,
+                            pull,
+                            regularization,
+                            dt,
+                            increment,
+                        )
+                        step = increment
+                    elif pose_task_step(
                         jacobian_frame,
                         rotation_mid,
                         jlog_mid,
@@ -329,11 +354,7 @@ class FeedbackIK:
                     forward(model, data, q)
                     placement = frame_placement(model, data, frame_id)
                     e_log[k] = e = task_error(placement, target)
-                    if rates is None:
-                        c = reference_rate(placement, target, targets[k + 1], dt)
-                        pose_log[k] = pin.SE3ToXYZQUAT(placement)
-                    else:
-                        c = rates[k]
+                    c = reference_rate(placement, target, targets[k + 1], dt) if rates is None else rates[k]
                     M, A = compute_map(jacobian)
                     if posture is not None:
                         null_velocity, task_leak = posture.null_space_velocity(model, q, posture_reference, jacobian)
@@ -363,9 +384,12 @@ class FeedbackIK:
         placement = frame_placement(model, data, frame_id)
         q_log[-1] = q
         e_log[-1] = task_error(placement, targets[-1])
-        if pose_log is not None:
-            pose_log[-1] = pin.SE3ToXYZQUAT(placement)
-            x = pose_log
+        if rates is None:
+            # The frame's poses, from the logged configurations (kept out of the loop).
+            x = np.empty((count, 7))
+            for index, configuration in enumerate(q_log):
+                forward(model, data, configuration)
+                x[index] = pin.SE3ToXYZQUAT(frame_placement(model, data, frame_id))
             x_d = np.array([pin.SE3ToXYZQUAT(target) for target in targets])
             position, position_d = x[:, :3], x_d[:, :3]
             orientation_error = np.array(

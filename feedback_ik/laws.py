@@ -150,7 +150,7 @@ class ProportionalLaw(FeedbackLaw):
         if dt is None:
             return _BoundProportional(dim, kp, self.feedforward)
         # At the midpoint error the P law gains a derivative term, kd = kp dt / 2.
-        return _BoundPD(dim, kp, 0.5 * dt * kp, self.feedforward)
+        return LinearResolver(dim, kp, 0.5 * dt * kp, self.feedforward)
 
 
 class _BoundProportional(BoundLaw):
@@ -183,14 +183,23 @@ class PDLaw(FeedbackLaw):
 
     def bind(self, dim: int, dt: float | None = None) -> BoundLaw:
         kp, kd = per_axis("kp", self.kp, dim), per_axis("kd", self.kd, dim)
-        return _BoundPD(dim, kp, kd if dt is None else kd + 0.5 * dt * kp, self.feedforward)
+        return LinearResolver(dim, kp, kd if dt is None else kd + 0.5 * dt * kp, self.feedforward)
 
 
-class _BoundPD(BoundLaw):
+class LinearResolver(BoundLaw):
+    """The loop of a linear law, ``(I + K_d A) u = kp e + kd c (+ c)``, solved exactly."""
+
     def __init__(self, dim: int, kp: FloatArray, kd: FloatArray, feedforward: bool) -> None:
         self.dim, self.kp, self.kd, self.feedforward = dim, kp, kd, feedforward
         self._positive_kd = bool(np.all(kd > 0.0))
         self._inverse_kd = np.diag(1.0 / kd) if self._positive_kd else None
+
+    @property
+    def uniform_gains(self) -> tuple[float, float, float] | None:
+        """``(kp, kd, feedforward)`` when the gains are the same on every axis, else ``None``."""
+        if np.all(self.kp == self.kp[0]) and np.all(self.kd == self.kd[0]):
+            return float(self.kp[0]), float(self.kd[0]), float(self.feedforward)
+        return None
 
     def resolve(self, e: FloatArray, c: FloatArray, A: FloatArray) -> FloatArray:
         rhs = self.kp * e + self.kd * c

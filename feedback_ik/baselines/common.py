@@ -1,0 +1,81 @@
+"""Score any joint trajectory against a reference: the shared result of every baseline."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ..results import TrackingResult
+from ..robot import Robot
+from ..tasks import PoseTask, Task
+from ..trajectories import PoseTrajectory, Trajectory, VectorTrajectory
+
+FloatArray = NDArray[np.float64]
+
+
+def sample_targets(task: Task, trajectory: Trajectory, t: FloatArray) -> Any:
+    """The trajectory's targets at ``t``: an ``(N, d)`` array, or SE3 poses for a pose task."""
+    if isinstance(task, PoseTask):
+        assert isinstance(trajectory, PoseTrajectory)
+        return trajectory.poses(t)
+    assert isinstance(trajectory, VectorTrajectory)
+    return np.asarray(trajectory.positions(t), dtype=float)
+
+
+def result_from_configurations(
+    robot: Robot,
+    task: Task,
+    trajectory: Trajectory,
+    t: FloatArray,
+    q: FloatArray,
+    method: str,
+    loop_seconds: float,
+    dt: float,
+) -> TrackingResult:
+    """A :class:`TrackingResult` for joint configurations ``q[k]`` at times ``t[k]``.
+
+    The error, the coordinates and the world-frame positions come from Pinocchio's forward
+    kinematics of ``q`` and the task's own error (eq. 17), exactly as for the feedback loop.
+    """
+    targets = sample_targets(task, trajectory, t)
+    frame_id = robot.frame_id(task.frame)
+    placements = []
+    for configuration in q:
+        pin.forwardKinematics(robot.model, robot.data, configuration)
+        placements.append(pin.updateFramePlacement(robot.model, robot.data, frame_id).copy())
+    e = np.array([task.error(placement, target) for placement, target in zip(placements, targets, strict=True)])
+    x = np.array([task.coordinates(placement) for placement in placements])
+    position = np.array([placement.translation for placement in placements])
+    orientation_error = None
+    if isinstance(task, PoseTask):
+        x_d = np.array([pin.SE3ToXYZQUAT(target) for target in targets])
+        position_d = x_d[:, :3]
+        orientation_error = np.array(
+            [pin.log3(p.rotation.T @ target.rotation) for p, target in zip(placements, targets, strict=True)]
+        )
+    else:
+        x_d = targets
+        position_d = targets[:, :3]
+    return TrackingResult(
+        t=np.asarray(t, dtype=float),
+        q=np.asarray(q, dtype=float),
+        x=x,
+        x_d=np.asarray(x_d, dtype=float),
+        e=e,
+        axis_labels=task.axis_labels,
+        position=position,
+        position_d=np.array(position_d, dtype=float),
+        robot=robot.name,
+        task=task.kind,
+        law=method,
+        joint_map="-",
+        trajectory=trajectory.name,
+        dt=dt,
+        loop_seconds=loop_seconds,
+        workspace=robot.workspace,
+        orientation_error=orientation_error,
+        source_robot=robot,
+    )

@@ -1,0 +1,71 @@
+"""The baselines of `feedback-ik bench`: Pinocchio's CLIK, pink and the paper's NN."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import feedback_ik as fik
+from feedback_ik.baselines.clik import run_clik
+from feedback_ik.baselines.neural import SCARA_TRAINING_BOX, run_neural, train_neural_ik
+from feedback_ik.cli import main
+
+
+def test_clik_tracks_the_reachable_scara_path(scara: fik.Robot) -> None:
+    result = run_clik(scara, fik.PositionYawTask("tool"), fik.PaperTrajectory(reachable=True, duration=1.0))
+    assert result.law == "clik (pinocchio)"
+    assert result.iae[:3].max() < 1e-4
+    assert np.all(result.q >= scara.lower_limits - 1e-12) and np.all(result.q <= scara.upper_limits + 1e-12)
+
+
+def test_clik_tracks_a_pose_path(ur5: fik.Robot) -> None:
+    result = run_clik(ur5, fik.PoseTask("tool0"), fik.se3_test_path(ur5, duration=1.0))
+    assert result.position_iae.max() < 1e-5 and result.orientation_iae.max() < 1e-5
+
+
+def test_pink_tracks_a_pose_path(ur5: fik.Robot) -> None:
+    pytest.importorskip("pink", reason="pink is the optional 'pink' extra")
+    from feedback_ik.baselines.pink_peer import run_pink
+
+    result = run_pink(ur5, fik.PoseTask("tool0"), fik.se3_test_path(ur5, duration=1.0))
+    assert result.position_iae.max() < 1e-5
+    assert np.all(result.q >= ur5.lower_limits - 1e-9) and np.all(result.q <= ur5.upper_limits + 1e-9)
+
+
+def test_nn_baseline_trains_and_tracks_roughly(scara: fik.Robot) -> None:
+    """A small budget still learns the map near the trajectory, open loop, within cm."""
+    pytest.importorskip("sklearn", reason="the NN baseline is the optional 'nn' extra")
+    task = fik.PositionYawTask("tool")
+    network = train_neural_ik(scara, task, SCARA_TRAINING_BOX, samples=3_000, epochs=60)
+    result = run_neural(scara, task, fik.PaperTrajectory(reachable=True, duration=1.0), network)
+    assert np.all(np.isfinite(result.e))
+    assert result.max_error[:3].max() < 0.1
+
+
+def test_pd_smc_beats_the_nn_baseline_on_every_axis(scara: fik.Robot) -> None:
+    """The paper's claim (Table 2), measured: PD+SMC's IAE is below the NN's on x, y and z."""
+    pytest.importorskip("sklearn", reason="the NN baseline is the optional 'nn' extra")
+    task = fik.PositionYawTask("tool")
+    network = train_neural_ik(scara, task, SCARA_TRAINING_BOX, samples=3_000, epochs=60)
+    for reachable in (True, False):
+        trajectory = fik.PaperTrajectory(reachable=reachable, duration=3.0)
+        ours = fik.FeedbackIK(scara, task).track(trajectory)
+        theirs = run_neural(scara, task, trajectory, network)
+        assert np.all(ours.iae[:3] < theirs.iae[:3]), (reachable, ours.iae, theirs.iae)
+
+
+def test_bench_quick_prints_one_table(capsys: pytest.CaptureFixture[str]) -> None:
+    """`feedback-ik bench --quick --json`: every method on every default case."""
+    assert main(["bench", "--quick", "--json"]) == 0
+    table = json.loads(capsys.readouterr().out)
+    cases = {(row["robot"], row["trajectory"]) for row in table["rows"]}
+    assert cases == {("scara", "paper"), ("scara", "paper-reachable"), ("ur5", "circle"), ("panda", "circle")}
+    methods = {row["method"] for row in table["rows"]}
+    assert {"feedback-ik pd-smc + jt (paper)", "clik (pinocchio)"} <= methods
+    for row in table["rows"]:
+        assert row["us_per_step"] > 0.0
+        assert all(np.isfinite(v) for v in row["iae_position"].values())
+    assert main(["bench", "--quick", "--markdown", "--no-nn", "--no-pink"]) == 0
+    assert capsys.readouterr().out.startswith("| robot |")
