@@ -363,7 +363,14 @@ def pose_linear_dls_step(
     max_damping, threshold, min_damping = damping[0], damping[1], damping[2]
     kp, kd, feedforward = gains[0], gains[1], gains[2]
     rhs = kp * e + (kd + feedforward) * c
-    gram = jacobian @ jacobian.T
+    gram = np.empty((m, m))
+    for i in range(m):
+        for j in range(i + 1):
+            total = 0.0
+            for n in range(nv):
+                total += jacobian[i, n] * jacobian[j, n]
+            gram[i, j] = total
+            gram[j, i] = total
     # With G = J J^T and u = (G + lambda^2 I) z, the loop (I + kd A) u = rhs is
     # ((1 + kd) G + lambda^2 I) z = rhs and M u = J^T z: one Cholesky solve, once lambda is
     # known. lambda needs sigma_min only below the threshold, and the Cholesky factor L of G
