@@ -178,7 +178,6 @@ def solve_piece(
 @_jit
 def vector_task_step(
     jacobian_frame: np.ndarray,
-    homogeneous_mid: np.ndarray,
     homogeneous: np.ndarray,
     targets: np.ndarray,
     rates: np.ndarray,
@@ -186,15 +185,15 @@ def vector_task_step(
     piece: np.ndarray,
     dt: float,
     e_log: np.ndarray,
+    previous_jacobian: np.ndarray,
     increment: np.ndarray,
 ) -> bool:
     """One step for a position (m = 3) or position + yaw (m = 4) task: the error (eq. 17),
-    the task Jacobian rows (see :class:`~feedback_ik.tasks.PositionYawTask`), then
-    :func:`solve_piece`.
+    the task Jacobian rows (see :class:`~feedback_ik.tasks.PositionYawTask`) extrapolated to
+    the step's midpoint (:func:`midpoint_jacobian`), then :func:`solve_piece`.
 
     Args:
-        jacobian_frame: 6 x nv world-aligned frame Jacobian at the step's midpoint.
-        homogeneous_mid: 4 x 4 frame pose at the midpoint (for the yaw row).
+        jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
         homogeneous: 4 x 4 frame pose at ``q_k``.
         targets: ``(N, m)`` reference.
         rates: ``(N - 1, m)`` secant rates of the reference.
@@ -202,6 +201,7 @@ def vector_task_step(
         piece: The law's current piece, as for :func:`solve_piece`.
         dt: Control period [s].
         e_log: ``(N, m)`` error log; row ``k`` receives ``e_k``.
+        previous_jacobian: ``(m, nv)`` state, as for :func:`midpoint_jacobian`.
         increment: ``(nv,)`` output, the joint increment ``J^T u dt``.
 
     Returns:
@@ -217,14 +217,30 @@ def vector_task_step(
     for i in range(3):
         e_log[k, i] = targets[k, i] - homogeneous[i, 3]
     if m == 4:
-        ax, ay, az = homogeneous_mid[0, 0], homogeneous_mid[1, 0], homogeneous_mid[2, 0]
+        ax, ay, az = homogeneous[0, 0], homogeneous[1, 0], homogeneous[2, 0]
         scale = 0.0 if az == 0.0 else -az / max(ax * ax + ay * ay, 1e-12)
         for j in range(nv):
             jacobian[3, j] = jacobian_frame[5, j] + scale * (ax * jacobian_frame[3, j] + ay * jacobian_frame[4, j])
         difference = targets[k, 3] - math.atan2(homogeneous[1, 0], homogeneous[0, 0])
         wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
         e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
-    return solve_piece(jacobian, e_log[k], rates[k], piece, np.zeros(nv), dt, increment)
+    chord = midpoint_jacobian(jacobian, previous_jacobian)
+    if not solve_piece(chord, e_log[k], rates[k], piece, np.zeros(nv), dt, increment):
+        return False
+    previous_jacobian[:, :] = jacobian
+    return True
+
+
+@_jit
+def midpoint_jacobian(jacobian: np.ndarray, previous_jacobian: np.ndarray) -> np.ndarray:
+    """``(3 J_k - J_{k-1}) / 2``, the task Jacobian extrapolated to the step's midpoint.
+
+    ``previous_jacobian`` holds ``J_{k-1}``, or NaN before the first step (then ``J_k`` is
+    used). The caller stores ``J_k`` there once the step is taken.
+    """
+    if math.isnan(previous_jacobian[0, 0]):
+        return jacobian.copy()
+    return 1.5 * jacobian - 0.5 * previous_jacobian
 
 
 @_jit
@@ -297,33 +313,40 @@ def pose_task_step(
     posture_pull: np.ndarray,
     regularization: float,
     dt: float,
+    previous_jacobian: np.ndarray,
     increment: np.ndarray,
 ) -> bool:
     """One PD+SMC / J^T step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
 
-    ``J_x`` at the midpoint (:func:`pose_jacobian`), the secant rate ``c = (e_next - e) / dt``,
-    the posture (:func:`posture_velocity`), then :func:`solve_piece`.
+    ``J_x`` (:func:`pose_jacobian`) extrapolated to the step's midpoint
+    (:func:`midpoint_jacobian`), the secant rate ``c = (e_next - e) / dt``, the posture
+    (:func:`posture_velocity`), then :func:`solve_piece`.
 
     Args:
-        jacobian_frame: 6 x nv world-aligned frame Jacobian at the midpoint.
-        rotation_mid: The frame's rotation at the midpoint.
-        jlog_mid: ``Jlog6(T_d^-1 T_mid)``.
+        jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
+        rotation_mid: The frame's rotation at ``q_k``.
+        jlog_mid: ``Jlog6(T_d^-1 T)`` at ``q_k``.
         e: ``log6(T^-1 T_d)`` at ``q_k`` and the step's target.
         e_next: The same error against the next target.
         piece: The law's current piece, as for :func:`solve_piece`.
         posture_pull: ``gain * (q_ref (-) q)``, ``(nv,)``, or an empty array for none.
         regularization: ``eps`` of the posture's projector.
         dt: Control period [s].
+        previous_jacobian: ``(6, nv)`` state, as for :func:`midpoint_jacobian`.
         increment: ``(nv,)`` output.
 
     Returns:
         As :func:`solve_piece`.
     """
-    jacobian = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
+    now = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
+    jacobian = midpoint_jacobian(now, previous_jacobian)
     c = (e_next - e) / dt
     extra = np.zeros(jacobian.shape[1])
     posture_velocity(jacobian, posture_pull, regularization, c, extra)
-    return solve_piece(jacobian, e, c, piece, extra, dt, increment)
+    if not solve_piece(jacobian, e, c, piece, extra, dt, increment):
+        return False
+    previous_jacobian[:, :] = now
+    return True
 
 
 @_jit
@@ -333,11 +356,9 @@ def pose_linear_dls_step(
     jlog_mid: np.ndarray,
     e: np.ndarray,
     e_next: np.ndarray,
-    gains: np.ndarray,
-    damping: np.ndarray,
+    parameters: np.ndarray,
     posture_pull: np.ndarray,
-    regularization: float,
-    dt: float,
+    previous_jacobian: np.ndarray,
     increment: np.ndarray,
 ) -> None:
     """One step of a linear law (P or PD, uniform gains) with the damped least-squares map,
@@ -349,19 +370,23 @@ def pose_linear_dls_step(
 
     Args:
         jacobian_frame, rotation_mid, jlog_mid, e, e_next: As for :func:`pose_task_step`.
-        gains: ``[kp, kd, feedforward]`` of the discretised law (``feedforward`` 1 or 0).
-        damping: ``[max_damping, threshold, min_damping]`` of the map.
-        posture_pull, regularization: As for :func:`pose_task_step`.
-        dt: Control period [s].
+        parameters: ``[kp, kd, feedforward, max_damping, threshold, min_damping,
+            regularization, dt]``: the discretised law (``feedforward`` 1 or 0), the map,
+            the posture's ``eps`` and the control period, in one array (each argument of a
+            compiled call costs about 0.1 us).
+        posture_pull, previous_jacobian: As for :func:`pose_task_step`.
         increment: ``(nv,)`` output, ``(M u + N w) dt``.
     """
-    jacobian = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
+    kp, kd, feedforward = parameters[0], parameters[1], parameters[2]
+    max_damping, threshold, min_damping = parameters[3], parameters[4], parameters[5]
+    regularization, dt = parameters[6], parameters[7]
+    now = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
+    jacobian = midpoint_jacobian(now, previous_jacobian)
+    previous_jacobian[:, :] = now
     m, nv = jacobian.shape
     c = (e_next - e) / dt
     extra = np.zeros(nv)
     posture_velocity(jacobian, posture_pull, regularization, c, extra)
-    max_damping, threshold, min_damping = damping[0], damping[1], damping[2]
-    kp, kd, feedforward = gains[0], gains[1], gains[2]
     rhs = kp * e + (kd + feedforward) * c
     gram = np.empty((m, m))
     for i in range(m):

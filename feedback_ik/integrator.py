@@ -11,9 +11,11 @@ It is discretised at the control period ``dt`` as follows. At step ``k``, from `
 2. the reference rate is the secant ``c_k = (x_d(t_{k+1}) - x_d(t_k)) / dt`` (for SE3, the
    secant of the error at fixed ``q_k``), so the feed-forward moves the set point exactly
    to where the reference will be at the end of the step;
-3. ``J_x`` is evaluated at the predicted midpoint of the step,
-   ``q_mid = q_k (+) (q_k (-) q_{k-1}) / 2`` (Pinocchio's ``interpolate``), so that
-   ``x(q_{k+1}) - x(q_k) = J_x(q_mid) (q_{k+1} - q_k) + O(dt^3)``: the chord, not the tangent;
+3. ``J_x`` is extrapolated to the midpoint of the step from the last two steps,
+   ``J_x(t_{k+1/2}) = (3 J_x(q_k) - J_x(q_{k-1})) / 2 + O(dt^2)``, so that
+   ``x(q_{k+1}) - x(q_k) = J_x (q_{k+1} - q_k) + O(dt^3)``: the chord, not the tangent. This
+   costs no second kinematics call: one ``computeFrameJacobian`` at ``q_k`` per step gives
+   both the frame Jacobian and the frame's pose for the error;
 4. ``M, A = map(J_x)``, ``u_k = law.resolve(e_k, c_k, A)``;
 5. ``q_{k+1} = integrate(q_k, M u_k dt)`` on the configuration manifold, then clamped to
    the joint position limits, which are therefore never violated.
@@ -225,7 +227,7 @@ class FeedbackIK:
         q_log = np.empty((count, robot.nq))
         e_log = np.empty((count, task.dim))
         frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
-        forward, integrate, interpolate = pin.forwardKinematics, pin.integrate, pin.interpolate
+        forward, integrate = pin.forwardKinematics, pin.integrate
         task_jacobian, task_error, reference_rate = task.jacobian, task.error, task.reference_rate
         resolve, compute_map = self.bound_law.resolve, self.joint_map.compute
         reference_frame, lower, upper = FRAME_JACOBIAN_REFERENCE, self._lower, self._upper
@@ -240,28 +242,38 @@ class FeedbackIK:
         compiled = self._compiled_kind()
         empty = np.zeros(0)
         if compiled == "pose-dls":
-            linear_gains = np.array(self.bound_law.uniform_gains)
             joint_map = self.joint_map
-            damping = np.array([joint_map.max_damping, joint_map.threshold, joint_map.min_damping])
+            dls_parameters = np.array(
+                [
+                    *self.bound_law.uniform_gains,
+                    joint_map.max_damping,
+                    joint_map.threshold,
+                    joint_map.min_damping,
+                    0.0 if self.posture is None else self.posture.regularization,
+                    dt,
+                ]
+            )
         log6, jlog6, difference = pin.log6, pin.Jlog6, pin.difference
         increment = np.empty(robot.nv)
+        # J_x of the previous step, for the midpoint extrapolation; NaN until there is one.
+        previous_jacobian = np.full((task.dim, robot.nv), np.nan)
         # Load the compiled step (numba's cache) before the clock starts, with arrays of the
         # same layouts as the loop's (Pinocchio returns rotations in column-major order).
         if compiled is not None:
             jacobian_frame = frame_jacobian(model, data, q, frame_id, reference_frame)
             placement = frame_placement(model, data, frame_id)
+            scratch = previous_jacobian.copy()
             if compiled == "vector":
-                homogeneous = placement.homogeneous
                 vector_task_step(
                     jacobian_frame,
-                    homogeneous,
-                    homogeneous,
+                    placement.homogeneous,
                     targets,
                     rates,
                     0,
                     fast_resolver.piece,
                     dt,
                     e_log,
+                    scratch,
                     increment,
                 )
             else:
@@ -270,48 +282,52 @@ class FeedbackIK:
                 pull = empty if posture is None else posture.gain * difference(model, q, posture_reference)
                 if compiled == "pose":
                     pose_task_step(
-                        jacobian_frame, placement.rotation, jlog, e, e, fast_resolver.piece, pull, 0.0, dt, increment
+                        jacobian_frame,
+                        placement.rotation,
+                        jlog,
+                        e,
+                        e,
+                        fast_resolver.piece,
+                        pull,
+                        0.0,
+                        dt,
+                        scratch,
+                        increment,
                     )
                 else:
                     pose_linear_dls_step(
-                        jacobian_frame, placement.rotation, jlog, e, e, linear_gains, damping, pull, 0.0, dt, increment
+                        jacobian_frame, placement.rotation, jlog, e, e, dls_parameters, pull, scratch, increment
                     )
-        q_mid = q
         start = time.perf_counter()
         k = 0
         try:
             for k in range(count - 1):
                 step = None
-                # The compiled steps work on the law's current piece (see _compiled); they
-                # decline when the piece changes, and the generic step below takes over.
+                # One kinematics call per step: the frame Jacobian at q_k, which also places the
+                # frame. The compiled steps work on the law's current piece (see _compiled);
+                # they decline when the piece changes, and the generic step below takes over.
+                jacobian_frame = frame_jacobian(model, data, q, frame_id, reference_frame)
+                placement = frame_placement(model, data, frame_id)
                 if compiled == "vector":
-                    jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
-                    homogeneous_mid = frame_placement(model, data, frame_id).homogeneous
-                    forward(model, data, q)
-                    homogeneous = frame_placement(model, data, frame_id).homogeneous
                     if vector_task_step(
                         jacobian_frame,
-                        homogeneous_mid,
-                        homogeneous,
+                        placement.homogeneous,
                         targets,
                         rates,
                         k,
                         fast_resolver.piece,
                         dt,
                         e_log,
+                        previous_jacobian,
                         increment,
                     ):
                         fast_resolver.total_iterations += 1
                         step = increment
                 elif compiled is not None:  # "pose" or "pose-dls"
                     target = targets[k]
-                    jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
-                    placement_mid = frame_placement(model, data, frame_id)
-                    rotation_mid = placement_mid.rotation
-                    jlog_mid = jlog6(target.actInv(placement_mid))
-                    forward(model, data, q)
-                    placement = frame_placement(model, data, frame_id)
-                    e_log[k] = e = log6(placement.actInv(target)).vector
+                    target_to_frame = target.actInv(placement)  # T_d^-1 T
+                    jlog = jlog6(target_to_frame)
+                    e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
                     e_next = log6(placement.actInv(targets[k + 1])).vector
                     if posture is not None:
                         pull = posture.gain * difference(model, q, posture_reference)
@@ -321,38 +337,41 @@ class FeedbackIK:
                     if compiled == "pose-dls":
                         pose_linear_dls_step(
                             jacobian_frame,
-                            rotation_mid,
-                            jlog_mid,
+                            placement.rotation,
+                            jlog,
                             e,
                             e_next,
-                            linear_gains,
-                            damping,
+                            dls_parameters,
                             pull,
-                            regularization,
-                            dt,
+                            previous_jacobian,
                             increment,
                         )
+                        e_log[k] = e
                         step = increment
                     elif pose_task_step(
                         jacobian_frame,
-                        rotation_mid,
-                        jlog_mid,
+                        placement.rotation,
+                        jlog,
                         e,
                         e_next,
                         fast_resolver.piece,
                         pull,
                         regularization,
                         dt,
+                        previous_jacobian,
                         increment,
                     ):
+                        e_log[k] = e
                         fast_resolver.total_iterations += 1
                         step = increment
                 if step is None:
                     target = targets[k]
-                    jacobian_frame = frame_jacobian(model, data, q_mid, frame_id, reference_frame)
-                    jacobian = task_jacobian(frame_placement(model, data, frame_id), jacobian_frame, target)
-                    forward(model, data, q)
-                    placement = frame_placement(model, data, frame_id)
+                    jacobian_now = task_jacobian(placement, jacobian_frame, target)
+                    if math.isnan(previous_jacobian[0, 0]):
+                        jacobian = jacobian_now
+                    else:  # extrapolated to the step's midpoint
+                        jacobian = 1.5 * jacobian_now - 0.5 * previous_jacobian
+                    previous_jacobian[:] = jacobian_now
                     e_log[k] = e = task_error(placement, target)
                     c = reference_rate(placement, target, targets[k + 1], dt) if rates is None else rates[k]
                     M, A = compute_map(jacobian)
@@ -364,7 +383,6 @@ class FeedbackIK:
                 if velocity_limit is not None:
                     step = within_velocity_limits(step, velocity_limit * dt)
                 q_next = minimum(maximum(integrate(model, q, step), lower), upper)
-                q_mid = interpolate(model, q, q_next, 1.5)
                 q_log[k] = q
                 q = q_next
                 if k % _FINITE_CHECK_EVERY == 0:
