@@ -21,6 +21,7 @@ or solve for one pose in one call::
 
 from .exceptions import (
     FeedbackIKError,
+    FeedbackIKWarning,
     FrameNotFoundError,
     InvalidParameterError,
     JointLimitError,
@@ -61,6 +62,7 @@ __all__ = [
     "DampedLeastSquares",
     "FeedbackIK",
     "FeedbackIKError",
+    "FeedbackIKWarning",
     "FeedbackLaw",
     "FrameNotFoundError",
     "FunctionTrajectory",

@@ -54,6 +54,10 @@ class SolverError(FeedbackIKError, RuntimeError):
     """An internal solve did not meet its tolerance."""
 
 
+class FeedbackIKWarning(UserWarning):
+    """Something usable but incomplete, such as a URDF whose mesh files are missing."""
+
+
 def unknown_name_message(kind: str, name: str, known: Iterable[str]) -> str:
     """Build the message for an unknown name, with close matches and the full list.
 

@@ -17,7 +17,15 @@ from .exceptions import (
     ShapeMismatchError,
     unknown_name_message,
 )
-from .urdf import UrdfDocument, UrdfSource, build_model, build_visual_model, default_package_dirs, read_urdf
+from .urdf import (
+    UrdfDocument,
+    UrdfSource,
+    build_model,
+    build_visual_model,
+    default_package_dirs,
+    read_urdf,
+    warn_missing_meshes,
+)
 from .workspace import Ball, Workspace
 
 FloatArray = NDArray[np.float64]
@@ -245,6 +253,7 @@ def load_urdf(
     """
     document = read_urdf(source)
     model = build_model(document)
+    warn_missing_meshes(document, default_package_dirs(document))
     if home is None:
         neutral = np.array(pin.neutral(model))
         low, high = model.lowerPositionLimit, model.upperPositionLimit

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,7 +12,8 @@ from pathlib import Path
 import pinocchio as pin
 
 from ._resources import mesh_package_dirs
-from .exceptions import URDFError
+from .exceptions import FeedbackIKWarning, URDFError
+from .validation import validate_urdf
 
 UrdfSource = str | os.PathLike[str]
 
@@ -75,6 +77,7 @@ def _check_xml(document: UrdfDocument) -> ET.Element:
         raise URDFError(f"{document.origin}: the root element is <{root.tag}>, expected <robot>")
     if root.find("link") is None:
         raise URDFError(f"{document.origin}: <robot> has no <link>; a URDF needs at least one")
+    validate_urdf(root, document.origin)
     return root
 
 
@@ -140,6 +143,23 @@ def mesh_uris(document: UrdfDocument) -> list[str]:
     """Every ``<mesh filename>`` of the URDF, in document order."""
     root = ET.fromstring(document.xml)
     return [mesh.get("filename", "") for mesh in root.iter("mesh")]
+
+
+def warn_missing_meshes(document: UrdfDocument, package_dirs: list[Path]) -> list[str]:
+    """Warn (:class:`~feedback_ik.exceptions.FeedbackIKWarning`) about each mesh file that
+    cannot be found; the kinematics do not need them. Returns the missing URIs."""
+    base = document.path.parent if document.path is not None else None
+    missing = [uri for uri in mesh_uris(document) if resolve_mesh_uri(uri, package_dirs, base) is None]
+    searched = ", ".join(map(str, package_dirs)) or "nothing"
+    for uri in missing:
+        warnings.warn(
+            FeedbackIKWarning(
+                f"{document.origin}: mesh {uri!r} not found (searched {searched}); "
+                "the kinematics load, the visual model will not"
+            ),
+            stacklevel=3,
+        )
+    return missing
 
 
 def build_visual_model(model: pin.Model, document: UrdfDocument, package_dirs: list[Path]) -> pin.GeometryModel:

@@ -51,8 +51,14 @@ def test_every_error_is_a_feedback_ik_error(name):
 
 def test_every_exported_exception_is_in_the_family():
     exported = [getattr(feedback_ik, n) for n in feedback_ik.__all__]
-    exceptions = [obj for obj in exported if isinstance(obj, type) and issubclass(obj, BaseException)]
+    exceptions = [
+        obj
+        for obj in exported
+        if isinstance(obj, type) and issubclass(obj, BaseException) and not issubclass(obj, Warning)
+    ]
     assert {cls.__name__ for cls in exceptions} == {*ERROR_CLASSES, "FeedbackIKError"}
+    # The one warning class: usable but incomplete input (missing meshes).
+    assert issubclass(feedback_ik.FeedbackIKWarning, UserWarning)
 
 
 @pytest.mark.parametrize("dt", [0.0, -1.0, math.nan, math.inf, "0.001"])

@@ -122,17 +122,29 @@ def test_pdsmc_accepts_the_papers_matrix_gains():
 # -- the PD+SMC loop ---------------------------------------------------------------------------
 
 
-def tolerance(resolver: SlidingModeResolver, u: np.ndarray, A: np.ndarray) -> float:
-    """``1e-9 (1 + |u|)``, times the conditioning of evaluating the law itself.
+def tolerance(
+    resolver: SlidingModeResolver,
+    u: np.ndarray,
+    A: np.ndarray,
+    e: np.ndarray | None = None,
+    c: np.ndarray | None = None,
+) -> float:
+    """The round-off floor of the loop solve, in the law's own residual.
 
-    ``residual()`` evaluates ``H sat(s / phi)`` with ``s = beta e + c - A u``: an
-    ``A u`` rounded at machine precision moves the residual by about
-    ``(kd + H / phi) * ||A|| * eps * |u|``, the floor of any solver in double precision.
-    For ``||A|| <= 1e4 / max(kd + H / phi)`` (0.2 at the paper's gains) this is the plain
-    ``1e-9 (1 + |u|)``.
+    The solver works on ``f^-1(y) + A y = b`` with ``b = beta e + c - A r``; a backward-
+    stable solve leaves a residual there of a few ``eps (|b| + ||A|| |u| + |u|)``, and
+    ``residual()`` measures it through the law's slope ``kd + H / phi``, up to 5e4 at the
+    paper's gains. So the floor is ``eps * (kd + H / phi) * (|b| + ||A|| |u| + |u|)``, with a
+    safety factor of 1024 (Cholesky and the residual itself each round at about m^2 eps)
+    and an absolute 1e-12.
     """
-    sensitivity = float(np.max(resolver.kd + resolver.H / resolver.phi))
-    return 1e-9 * (1.0 + float(np.linalg.norm(u))) * (1.0 + 1e-4 * sensitivity * float(np.linalg.norm(A, 2)))
+    slope = float(np.max(resolver.kd + resolver.H / resolver.phi))
+    norm_u = float(np.linalg.norm(u))
+    norm_a = float(np.linalg.norm(A, 2))
+    norm_b = 0.0
+    if e is not None and c is not None:
+        norm_b = float(np.linalg.norm(resolver.beta * e + c)) + norm_a * float(np.linalg.norm(resolver.kp * e + c))
+    return 1e-12 + 1024.0 * np.finfo(float).eps * slope * (norm_b + norm_a * norm_u + norm_u)
 
 
 def random_psd(rng: np.random.Generator, m: int) -> np.ndarray:
@@ -160,7 +172,7 @@ def test_pdsmc_solves_the_loop_exactly(m, rng):
         A, e, c = random_psd(rng, m), random_vector(rng, m), random_vector(rng, m)
         u = resolver.resolve(e, c, A)
         assert u.shape == (m,)
-        assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A)
+        assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A, e, c)
         layer = np.abs(sliding_variable(resolver, u, e, c, A)) <= resolver.phi
         inside += int(layer.sum())
         outside += int((~layer).sum())
@@ -187,7 +199,7 @@ def test_discrete_pdsmc_solves_its_bound_loop_exactly(m, rng):
     for _ in range(300):
         A, e, c = random_psd(rng, m), random_vector(rng, m), random_vector(rng, m)
         u = resolver.resolve(e, c, A)
-        assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A)
+        assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A, e, c)
 
 
 @pytest.mark.parametrize("dt", [1e-4, 1e-3, 1e-2])
@@ -216,7 +228,7 @@ def test_pdsmc_on_real_robot_jacobians(scara, panda, rng):
             A = J @ J.T
             e, c = random_vector(rng, len(rows)), random_vector(rng, len(rows))
             u = resolver.resolve(e, c, A)
-            assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A)
+            assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A, e, c)
 
 
 def bisect_axis(a: float, e: float, c: float, gains: dict[str, float]) -> float:
@@ -286,7 +298,7 @@ def test_pdsmc_with_feedforward_solves_its_loop(rng):
     for _ in range(200):
         A, e, c = random_psd(rng, m), random_vector(rng, m), random_vector(rng, m)
         u = resolver.resolve(e, c, A)
-        assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A)
+        assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A, e, c)
 
 
 @pytest.mark.parametrize(
@@ -338,7 +350,7 @@ def test_pdsmc_loop_property(problem):
     resolver = law.bind(e.size, dt)
     u = resolver.resolve(e, c, A)
     assert np.all(np.isfinite(u))
-    assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A)
+    assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A, e, c)
 
 
 @settings(max_examples=100, derandomize=True, deadline=None, database=None)
@@ -347,7 +359,7 @@ def test_pdsmc_loop_property_continuous_paper_gains(problem):
     _, _, A, e, c = problem
     resolver = PDSMCLaw().bind(e.size)
     u = resolver.resolve(e, c, A)
-    assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A)
+    assert resolver.residual(u, e, c, A) <= tolerance(resolver, u, A, e, c)
 
 
 # -- PD and P laws -----------------------------------------------------------------------------

@@ -196,5 +196,5 @@ def test_broken_kinematic_tree_raises_urdf_error():
         '<joint name="j" type="revolute"><parent link="a"/><child link="missing"/>'
         '<axis xyz="0 0 1"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint></robot>'
     )
-    with pytest.raises(URDFError, match="Pinocchio could not build a model"):
+    with pytest.raises(URDFError, match="joint 'j' names child link 'missing', which does not exist; links: a"):
         load_urdf(xml)
