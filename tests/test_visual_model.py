@@ -31,7 +31,8 @@ def test_missing_mesh_names_the_uri(scara: fik.Robot) -> None:
         '<geometry><box size="0.08 0.03 0.03"/></geometry>',
         '<geometry><mesh filename="package://nowhere/meshes/tool.stl"/></geometry>',
     )
-    robot = fik.load_urdf(xml, end_effector="tool", home=scara.home)
+    with pytest.warns(fik.FeedbackIKWarning, match=r"mesh 'package://nowhere/meshes/tool\.stl' not found"):
+        robot = fik.load_urdf(xml, end_effector="tool", home=scara.home)
     with pytest.raises(fik.URDFError, match=r"mesh 'package://nowhere/meshes/tool.stl' not found"):
         robot.visual_model()
 
