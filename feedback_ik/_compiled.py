@@ -83,24 +83,8 @@ def damped_pose_step(
         damping_squared: ``lambda^2``.
         step: ``(nv,)`` output, the joint increment.
     """
-    nv = jacobian_world.shape[1]
-    local = np.empty((6, nv))
-    for n in range(nv):
-        for a in range(3):
-            linear = 0.0
-            angular = 0.0
-            for b in range(3):
-                linear += rotation_frame_to_world[b, a] * jacobian_world[b, n]
-                angular += rotation_frame_to_world[b, a] * jacobian_world[b + 3, n]
-            local[a, n] = linear
-            local[a + 3, n] = angular
-    jacobian = np.empty((6, nv))
-    for i in range(6):
-        for n in range(nv):
-            total = 0.0
-            for j in range(6):
-                total += jlog[i, j] * local[j, n]
-            jacobian[i, n] = total
+    jacobian = pose_jacobian(jacobian_world, rotation_frame_to_world, jlog)
+    nv = jacobian.shape[1]
     system = np.empty((6, 6))
     y = e.copy()
     for i in range(6):
@@ -465,3 +449,50 @@ def _smallest_eigenvalue_bound(gram: np.ndarray) -> float:
             inverse[i, j] = total / factor[i, i]
             norm_squared += inverse[i, j] * inverse[i, j]
     return 1.0 / norm_squared
+
+
+def warm_up(kind: str, nv: int, m: int) -> None:
+    """Compile (or load from numba's cache) the step of ``kind`` for ``nv`` joints and a task
+    of dimension ``m``, with arrays of the layouts Pinocchio hands the loop (rotations are
+    column-major), so that no compilation happens while a run is timed."""
+    if not AVAILABLE:
+        return
+    rotation = np.asfortranarray(np.eye(3))
+    jacobian_frame = np.eye(6, nv)
+    increment = np.empty(nv)
+    previous = np.full((m, nv), np.nan)
+    if kind == "vector":
+        piece = np.ones((5, m))
+        vector_task_step(
+            jacobian_frame,
+            np.eye(4),
+            np.zeros((2, m)),
+            np.zeros((1, m)),
+            0,
+            piece,
+            1e-3,
+            np.zeros((2, m)),
+            previous,
+            increment,
+        )
+    elif kind == "pose":
+        pose_task_step(
+            jacobian_frame,
+            rotation,
+            np.eye(6),
+            np.zeros(6),
+            np.zeros(6),
+            np.ones((5, 6)),
+            np.zeros(0),
+            0.0,
+            1e-3,
+            previous,
+            increment,
+        )
+    elif kind == "pose-dls":
+        parameters = np.array([1.0, 1.0, 0.0, 0.05, 0.05, 0.0, 0.0, 1e-3])
+        pose_linear_dls_step(
+            jacobian_frame, rotation, np.eye(6), np.zeros(6), np.zeros(6), parameters, np.zeros(0), previous, increment
+        )
+    elif kind == "solve":
+        damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 1e-3, increment)

@@ -257,47 +257,8 @@ class FeedbackIK:
         increment = np.empty(robot.nv)
         # J_x of the previous step, for the midpoint extrapolation; NaN until there is one.
         previous_jacobian = np.full((task.dim, robot.nv), np.nan)
-        # Load the compiled step (numba's cache) before the clock starts, with arrays of the
-        # same layouts as the loop's (Pinocchio returns rotations in column-major order).
-        if compiled is not None:
-            jacobian_frame = frame_jacobian(model, data, q, frame_id, reference_frame)
-            placement = frame_placement(model, data, frame_id)
-            scratch = previous_jacobian.copy()
-            if compiled == "vector":
-                vector_task_step(
-                    jacobian_frame,
-                    placement.homogeneous,
-                    targets,
-                    rates,
-                    0,
-                    fast_resolver.piece,
-                    dt,
-                    e_log,
-                    scratch,
-                    increment,
-                )
-            else:
-                e = log6(placement.actInv(targets[0])).vector
-                jlog = jlog6(targets[0].actInv(placement))
-                pull = empty if posture is None else posture.gain * difference(model, q, posture_reference)
-                if compiled == "pose":
-                    pose_task_step(
-                        jacobian_frame,
-                        placement.rotation,
-                        jlog,
-                        e,
-                        e,
-                        fast_resolver.piece,
-                        pull,
-                        0.0,
-                        dt,
-                        scratch,
-                        increment,
-                    )
-                else:
-                    pose_linear_dls_step(
-                        jacobian_frame, placement.rotation, jlog, e, e, dls_parameters, pull, scratch, increment
-                    )
+        if compiled is not None:  # compile or load the step before the clock starts
+            _compiled.warm_up(compiled, robot.nv, task.dim)
         start = time.perf_counter()
         k = 0
         try:
