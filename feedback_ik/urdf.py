@@ -39,8 +39,8 @@ class UrdfDocument:
 def read_urdf(source: UrdfSource) -> UrdfDocument:
     """Read a URDF from a path or from its XML text.
 
-    A string that starts with ``<`` (after white space) is taken as XML; anything else is a
-    file path.
+    A string that holds a ``<`` is taken as XML text (a leading byte-order mark and white
+    space are dropped); anything else is a file path.
 
     Args:
         source: A path to a ``.urdf`` file, or the URDF's XML text.
@@ -51,12 +51,16 @@ def read_urdf(source: UrdfSource) -> UrdfDocument:
     Raises:
         URDFError: if the file does not exist or cannot be read, or the text is empty.
     """
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        return UrdfDocument(xml=source, path=None)
+    if isinstance(source, str) and "<" in source:
+        return UrdfDocument(xml=source.lstrip("\ufeff \t\r\n"), path=None)
     if isinstance(source, str) and not source.strip():
         raise URDFError("empty URDF: expected a file path or the URDF's XML text, got ''")
     path = Path(source)
-    if not path.is_file():
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError) as error:  # a name too long, a NUL byte...
+        raise URDFError(f"{str(source)[:80]!r} is neither a readable file path nor XML text: {error}") from error
+    if not is_file:
         raise URDFError(f"URDF file not found: {path} (expected a path to a .urdf file)")
     try:
         xml = path.read_text(encoding="utf-8")
@@ -67,12 +71,17 @@ def read_urdf(source: UrdfSource) -> UrdfDocument:
     return UrdfDocument(xml=xml, path=path.resolve())
 
 
-def _check_xml(document: UrdfDocument) -> ET.Element:
-    """Parse the XML and check that it has a ``<robot>`` root with links."""
+def _parse(document: UrdfDocument) -> ET.Element:
+    """Parse the XML, or raise a URDFError naming the document and the parser's complaint."""
     try:
-        root = ET.fromstring(document.xml)
-    except ET.ParseError as error:
+        return ET.fromstring(document.xml)
+    except (ET.ParseError, ValueError, UnicodeError) as error:
         raise URDFError(f"{document.origin} is not valid XML: {error}") from error
+
+
+def _check_xml(document: UrdfDocument) -> ET.Element:
+    """Parse the XML and check the kinematic tree (see :mod:`feedback_ik.validation`)."""
+    root = _parse(document)
     if root.tag != "robot":
         raise URDFError(f"{document.origin}: the root element is <{root.tag}>, expected <robot>")
     if root.find("link") is None:
@@ -130,19 +139,26 @@ def resolve_mesh_uri(uri: str, package_dirs: list[Path], base: Path | None = Non
         package, rest = match.groups()
         for folder in package_dirs:
             candidate = folder / package / rest
-            if candidate.is_file():
+            if _is_file(candidate):
                 return candidate
         return None
     path = Path(uri[len("file://") :] if uri.startswith("file://") else uri)
     if not path.is_absolute() and base is not None:
         path = base / path
-    return path if path.is_file() else None
+    return path if _is_file(path) else None
+
+
+def _is_file(path: Path) -> bool:
+    """``path.is_file()``, false for names the system cannot even look up (too long, NUL)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def mesh_uris(document: UrdfDocument) -> list[str]:
     """Every ``<mesh filename>`` of the URDF, in document order."""
-    root = ET.fromstring(document.xml)
-    return [mesh.get("filename", "") for mesh in root.iter("mesh")]
+    return [mesh.get("filename", "") for mesh in _parse(document).iter("mesh")]
 
 
 def warn_missing_meshes(document: UrdfDocument, package_dirs: list[Path]) -> list[str]:

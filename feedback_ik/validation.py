@@ -99,9 +99,16 @@ def validate_urdf(root: ET.Element, origin: str) -> None:
         _check_origin(joint, where)
         if kind in _AXIS_JOINTS:
             axis = joint.find("axis")
+            if axis is not None and axis.get("xyz") is None:
+                # The URDF spec defaults to (1, 0, 0), but urdfdom (and so Pinocchio) reads a
+                # zero vector: a joint that moves nothing. Refuse the ambiguity.
+                raise URDFError(f'{where} <axis> has no xyz; expected a direction such as xyz="0 0 1"')
             values = _numbers(None if axis is None else axis.get("xyz"), 3, f"{where} <axis>", "xyz", "1 0 0")
-            if math.sqrt(sum(v * v for v in values)) < 1e-9:
+            norm = math.hypot(*values)
+            if norm < 1e-9:
                 raise URDFError(f"{where} <axis> xyz={values} has zero norm; expected a direction")
+            if norm > 1e100:
+                raise URDFError(f"{where} <axis> xyz={values} is too large to normalise; expected a unit direction")
         if kind in _LIMITED_JOINTS:
             limit = joint.find("limit")
             if limit is None:
