@@ -103,6 +103,22 @@ def damped_pose_step(
 
 
 @_jit
+def pushes_a_joint_past_its_limit(q: np.ndarray, limits: np.ndarray, increment: np.ndarray) -> bool:
+    """Whether ``increment`` pushes a joint that sits on a limit further out.
+
+    ``limits`` is :func:`~feedback_ik.integrator.limits_by_velocity`'s table. Such a step is
+    left to the generic code, which holds the joint and solves the loop without it.
+    """
+    for i in range(increment.shape[0]):
+        index = int(limits[0, i])
+        if index >= 0 and (
+            (q[index] <= limits[1, i] and increment[i] < 0.0) or (q[index] >= limits[2, i] and increment[i] > 0.0)
+        ):
+            return True
+    return False
+
+
+@_jit
 def solve_piece(
     jacobian: np.ndarray,
     e: np.ndarray,
@@ -170,6 +186,8 @@ def vector_task_step(
     dt: float,
     e_log: np.ndarray,
     previous_jacobian: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
     increment: np.ndarray,
 ) -> bool:
     """One step for a position (m = 3) or position + yaw (m = 4) task: the error (eq. 17),
@@ -186,10 +204,13 @@ def vector_task_step(
         dt: Control period [s].
         e_log: ``(N, m)`` error log; row ``k`` receives ``e_k``.
         previous_jacobian: ``(m, nv)`` state, as for :func:`midpoint_jacobian`.
+        q: The configuration ``q_k``.
+        limits: The joint-limit table, as for :func:`pushes_a_joint_past_its_limit`.
         increment: ``(nv,)`` output, the joint increment ``J^T u dt``.
 
     Returns:
-        As :func:`solve_piece`.
+        As :func:`solve_piece`, and false too when the step would push a joint that sits on
+        a limit (:func:`pushes_a_joint_past_its_limit`).
     """
     m = targets.shape[1]
     nv = jacobian_frame.shape[1]
@@ -210,6 +231,8 @@ def vector_task_step(
         e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
     chord = midpoint_jacobian(jacobian, previous_jacobian)
     if not solve_piece(chord, e_log[k], rates[k], piece, np.zeros(nv), dt, increment):
+        return False
+    if pushes_a_joint_past_its_limit(q, limits, increment):
         return False
     previous_jacobian[:, :] = jacobian
     return True
@@ -298,6 +321,8 @@ def pose_task_step(
     regularization: float,
     dt: float,
     previous_jacobian: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
     increment: np.ndarray,
 ) -> bool:
     """One PD+SMC / J^T step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
@@ -317,10 +342,11 @@ def pose_task_step(
         regularization: ``eps`` of the posture's projector.
         dt: Control period [s].
         previous_jacobian: ``(6, nv)`` state, as for :func:`midpoint_jacobian`.
+        q, limits: As for :func:`vector_task_step`.
         increment: ``(nv,)`` output.
 
     Returns:
-        As :func:`solve_piece`.
+        As :func:`vector_task_step`.
     """
     now = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
     jacobian = midpoint_jacobian(now, previous_jacobian)
@@ -328,6 +354,8 @@ def pose_task_step(
     extra = np.zeros(jacobian.shape[1])
     posture_velocity(jacobian, posture_pull, regularization, c, extra)
     if not solve_piece(jacobian, e, c, piece, extra, dt, increment):
+        return False
+    if pushes_a_joint_past_its_limit(q, limits, increment):
         return False
     previous_jacobian[:, :] = now
     return True
@@ -343,8 +371,10 @@ def pose_linear_dls_step(
     parameters: np.ndarray,
     posture_pull: np.ndarray,
     previous_jacobian: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
     increment: np.ndarray,
-) -> None:
+) -> bool:
     """One step of a linear law (P or PD, uniform gains) with the damped least-squares map,
     for the SE3 pose task.
 
@@ -358,15 +388,18 @@ def pose_linear_dls_step(
             regularization, dt]``: the discretised law (``feedforward`` 1 or 0), the map,
             the posture's ``eps`` and the control period, in one array (each argument of a
             compiled call costs about 0.1 us).
-        posture_pull, previous_jacobian: As for :func:`pose_task_step`.
+        posture_pull, previous_jacobian, q, limits: As for :func:`pose_task_step`.
         increment: ``(nv,)`` output, ``(M u + N w) dt``.
+
+    Returns:
+        False when the step would push a joint that sits on a limit, as for
+        :func:`vector_task_step`; true otherwise.
     """
     kp, kd, feedforward = parameters[0], parameters[1], parameters[2]
     max_damping, threshold, min_damping = parameters[3], parameters[4], parameters[5]
     regularization, dt = parameters[6], parameters[7]
     now = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
     jacobian = midpoint_jacobian(now, previous_jacobian)
-    previous_jacobian[:, :] = now
     m, nv = jacobian.shape
     c = (e_next - e) / dt
     extra = np.zeros(nv)
@@ -418,6 +451,10 @@ def pose_linear_dls_step(
         for i in range(m):
             total += jacobian[i, n] * weights[i]
         increment[n] = total * dt
+    if pushes_a_joint_past_its_limit(q, limits, increment):
+        return False
+    previous_jacobian[:, :] = now
+    return True
 
 
 @_jit
@@ -461,6 +498,9 @@ def warm_up(kind: str, nv: int, m: int) -> None:
     jacobian_frame = np.eye(6, nv)
     increment = np.empty(nv)
     previous = np.full((m, nv), np.nan)
+    q = np.zeros(nv)
+    limits = np.zeros((3, nv))
+    limits[0] = -1.0
     if kind == "vector":
         piece = np.ones((5, m))
         vector_task_step(
@@ -473,6 +513,8 @@ def warm_up(kind: str, nv: int, m: int) -> None:
             1e-3,
             np.zeros((2, m)),
             previous,
+            q,
+            limits,
             increment,
         )
     elif kind == "pose":
@@ -487,12 +529,24 @@ def warm_up(kind: str, nv: int, m: int) -> None:
             0.0,
             1e-3,
             previous,
+            q,
+            limits,
             increment,
         )
     elif kind == "pose-dls":
         parameters = np.array([1.0, 1.0, 0.0, 0.05, 0.05, 0.0, 0.0, 1e-3])
         pose_linear_dls_step(
-            jacobian_frame, rotation, np.eye(6), np.zeros(6), np.zeros(6), parameters, np.zeros(0), previous, increment
+            jacobian_frame,
+            rotation,
+            np.eye(6),
+            np.zeros(6),
+            np.zeros(6),
+            parameters,
+            np.zeros(0),
+            previous,
+            q,
+            limits,
+            increment,
         )
     elif kind == "solve":
         damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 1e-3, increment)

@@ -63,6 +63,28 @@ def within_velocity_limits(step: FloatArray, limit: FloatArray) -> FloatArray:
     return step / ratio if ratio > 1.0 else step
 
 
+def limits_by_velocity(model: pin.Model) -> FloatArray:
+    """``(3, nv)``: per velocity index, the configuration index of its joint (-1 for joints
+    that are not plain vectors), and its lower and upper position limits (``-inf, inf``
+    where there are none). It tells which joints sit on a limit."""
+    table = np.empty((3, model.nv))
+    table[0], table[1], table[2] = -1.0, -np.inf, np.inf
+    lower, upper = clamp_bounds(model)
+    for joint in model.joints[1:]:
+        if joint.nq == joint.nv:
+            for offset in range(joint.nv):
+                index_q = joint.idx_q + offset
+                table[:, joint.idx_v + offset] = (index_q, lower[index_q], upper[index_q])
+    return table
+
+
+def held_at_limits(q: FloatArray, limits: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Which joints sit on their lower and upper limits, as two boolean ``(nv,)`` arrays."""
+    index = limits[0].astype(int)
+    values = np.where(index >= 0, q[np.maximum(index, 0)], 0.0)
+    return (index >= 0) & (values <= limits[1]), (index >= 0) & (values >= limits[2])
+
+
 def clamp_bounds(model: pin.Model) -> tuple[FloatArray, FloatArray]:
     """Position bounds to clamp each configuration entry to.
 
@@ -115,6 +137,7 @@ class FeedbackIK:
         self.frame_id = self.robot.frame_id(self.task.frame)
         self.bound_law: BoundLaw = self.law.bind(self.task.dim, self.dt)
         self._lower, self._upper = clamp_bounds(self.robot.model)
+        self._limits_by_velocity = limits_by_velocity(self.robot.model)
         if self.posture == "auto":
             self.posture = Posture() if self.robot.nv > self.task.dim else None
         elif self.posture is not None and not isinstance(self.posture, Posture):
@@ -238,6 +261,7 @@ class FeedbackIK:
             progress = ProgressBar(count - 1)
         bar = progress if isinstance(progress, ProgressBar) else None
         posture, posture_reference, velocity_limit = self.posture, self._posture_reference, self._velocity_limit
+        limits = self._limits_by_velocity
 
         compiled = self._compiled_kind()
         empty = np.zeros(0)
@@ -280,6 +304,8 @@ class FeedbackIK:
                         dt,
                         e_log,
                         previous_jacobian,
+                        q,
+                        limits,
                         increment,
                     ):
                         fast_resolver.total_iterations += 1
@@ -296,7 +322,7 @@ class FeedbackIK:
                     else:
                         pull, regularization = empty, 0.0
                     if compiled == "pose-dls":
-                        pose_linear_dls_step(
+                        if pose_linear_dls_step(
                             jacobian_frame,
                             placement.rotation,
                             jlog,
@@ -305,10 +331,12 @@ class FeedbackIK:
                             dls_parameters,
                             pull,
                             previous_jacobian,
+                            q,
+                            limits,
                             increment,
-                        )
-                        e_log[k] = e
-                        step = increment
+                        ):
+                            e_log[k] = e
+                            step = increment
                     elif pose_task_step(
                         jacobian_frame,
                         placement.rotation,
@@ -320,6 +348,8 @@ class FeedbackIK:
                         regularization,
                         dt,
                         previous_jacobian,
+                        q,
+                        limits,
                         increment,
                     ):
                         e_log[k] = e
@@ -335,12 +365,24 @@ class FeedbackIK:
                     previous_jacobian[:] = jacobian_now
                     e_log[k] = e = task_error(placement, target)
                     c = reference_rate(placement, target, targets[k + 1], dt) if rates is None else rates[k]
-                    M, A = compute_map(jacobian)
-                    if posture is not None:
-                        null_velocity, task_leak = posture.null_space_velocity(model, q, posture_reference, jacobian)
-                        step = (dot(M, resolve(e, c - task_leak, A)) + null_velocity) * dt
-                    else:
-                        step = dot(M, resolve(e, c, A)) * dt
+                    at_lower, at_upper = held_at_limits(q, limits)
+                    free = np.ones(robot.nv)
+                    while True:
+                        # A joint on a limit that the step would push further is held, and the
+                        # loop is solved without it, so that the law sees the motion it gets.
+                        held = jacobian * free
+                        M, A = compute_map(held)
+                        if posture is not None:
+                            null_velocity, task_leak = posture.null_space_velocity(
+                                model, q, posture_reference, held, free
+                            )
+                            step = (dot(M, resolve(e, c - task_leak, A)) + null_velocity) * dt
+                        else:
+                            step = dot(M, resolve(e, c, A)) * dt
+                        pushed = ((at_lower & (step < 0.0)) | (at_upper & (step > 0.0))) & (free > 0.0)
+                        if not pushed.any():
+                            break
+                        free[pushed] = 0.0
                 if velocity_limit is not None:
                     step = within_velocity_limits(step, velocity_limit * dt)
                 q_next = minimum(maximum(integrate(model, q, step), lower), upper)

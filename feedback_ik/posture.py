@@ -49,7 +49,12 @@ class Posture:
                 raise InvalidParameterError(f"Posture.{name} must be a finite number >= 0, got {value!r}")
 
     def null_space_velocity(
-        self, model: pin.Model, q: FloatArray, reference: FloatArray, jacobian: FloatArray
+        self,
+        model: pin.Model,
+        q: FloatArray,
+        reference: FloatArray,
+        jacobian: FloatArray,
+        free: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray]:
         """``(N w, J_x N w)``: the posture's joint velocity and what little it moves the task.
 
@@ -58,8 +63,12 @@ class Posture:
             q: The configuration.
             reference: The posture to pull toward.
             jacobian: The task Jacobian ``J_x`` (``m x nv``).
+            free: 1 for the joints that may move, 0 for those held (at a joint limit); the
+                held joints' columns of ``jacobian`` must be zero too.
         """
         pull = self.gain * pin.difference(model, q, reference)
+        if free is not None:
+            pull = pull * free
         task_pull = np.dot(jacobian, pull)
         gram = np.dot(jacobian, jacobian.T)
         gram[np.diag_indices_from(gram)] += self.regularization
