@@ -63,6 +63,21 @@ def cholesky_solve(system: np.ndarray, rhs: np.ndarray) -> None:
 
 
 @_jit
+def gram(jacobian: np.ndarray) -> np.ndarray:
+    """``J J^T``, both triangles, by plain loops (a BLAS call costs more at this size)."""
+    m, nv = jacobian.shape
+    product = np.empty((m, m))
+    for i in range(m):
+        for j in range(i + 1):
+            total = 0.0
+            for n in range(nv):
+                total += jacobian[i, n] * jacobian[j, n]
+            product[i, j] = total
+            product[j, i] = total
+    return product
+
+
+@_jit
 def damped_pose_step(
     jlog: np.ndarray,
     rotation_frame_to_world: np.ndarray,
@@ -85,14 +100,9 @@ def damped_pose_step(
     """
     jacobian = pose_jacobian(jacobian_world, rotation_frame_to_world, jlog)
     nv = jacobian.shape[1]
-    system = np.empty((6, 6))
+    system = gram(jacobian)
     y = e.copy()
     for i in range(6):
-        for j in range(i + 1):
-            total = 0.0
-            for n in range(nv):
-                total += jacobian[i, n] * jacobian[j, n]
-            system[i, j] = total
         system[i, i] += damping_squared
     cholesky_solve(system, y)
     for n in range(nv):
@@ -151,14 +161,9 @@ def solve_piece(
         returning a new array from compiled code costs more than the whole step.)
     """
     m, nv = jacobian.shape
-    system = np.empty((m, m))
+    system = gram(jacobian)
     y = np.empty(m)
     for i in range(m):
-        for j in range(i + 1):
-            total = 0.0
-            for n in range(nv):
-                total += jacobian[i, n] * jacobian[j, n]
-            system[i, j] = total
         system[i, i] += piece[0, i]
         y[i] = piece[4, i] * e[i] + c[i] + piece[1, i]
     cholesky_solve(system, y)
@@ -286,20 +291,15 @@ def posture_velocity(
     m, nv = jacobian.shape
     if pull.shape[0] != nv:
         return
-    gram = np.empty((m, m))
+    system = gram(jacobian)
     weights = np.empty(m)
     for i in range(m):
         total = 0.0
         for n in range(nv):
             total += jacobian[i, n] * pull[n]
         weights[i] = total
-        for j in range(i + 1):
-            total = 0.0
-            for n in range(nv):
-                total += jacobian[i, n] * jacobian[j, n]
-            gram[i, j] = total
-        gram[i, i] += regularization
-    cholesky_solve(gram, weights)
+        system[i, i] += regularization
+    cholesky_solve(system, weights)
     for n in range(nv):
         total = pull[n]
         for i in range(m):
@@ -405,29 +405,22 @@ def pose_linear_dls_step(
     extra = np.zeros(nv)
     posture_velocity(jacobian, posture_pull, regularization, c, extra)
     rhs = kp * e + (kd + feedforward) * c
-    gram = np.empty((m, m))
-    for i in range(m):
-        for j in range(i + 1):
-            total = 0.0
-            for n in range(nv):
-                total += jacobian[i, n] * jacobian[j, n]
-            gram[i, j] = total
-            gram[j, i] = total
+    gram_matrix = gram(jacobian)
     # With G = J J^T and u = (G + lambda^2 I) z, the loop (I + kd A) u = rhs is
     # ((1 + kd) G + lambda^2 I) z = rhs and M u = J^T z: one Cholesky solve, once lambda is
     # known. lambda needs sigma_min only below the threshold, and the Cholesky factor L of G
     # bounds it from below, lambda_min(G) >= 1 / ||L^-1||_F^2: when that bound clears the
     # threshold, lambda = min_damping exactly, as the eigenvalue rule gives; otherwise the
     # eigenvalues decide.
-    bound = _smallest_eigenvalue_bound(gram)
+    bound = _smallest_eigenvalue_bound(gram_matrix)
     if bound >= threshold * threshold:
-        system = (1.0 + kd) * gram
+        system = (1.0 + kd) * gram_matrix
         for i in range(m):
             system[i, i] += min_damping * min_damping
         cholesky_solve(system, rhs)
         weights = rhs
     else:
-        eigenvalues, eigenvectors = np.linalg.eigh(gram)
+        eigenvalues, eigenvectors = np.linalg.eigh(gram_matrix)
         largest = max(eigenvalues[m - 1], 1e-300)
         for i in range(m):
             if eigenvalues[i] <= 1e-12 * largest:
@@ -458,14 +451,14 @@ def pose_linear_dls_step(
 
 
 @_jit
-def _smallest_eigenvalue_bound(gram: np.ndarray) -> float:
+def _smallest_eigenvalue_bound(symmetric: np.ndarray) -> float:
     """A lower bound on the smallest eigenvalue of a symmetric matrix, ``1 / ||L^-1||_F^2``
     from its Cholesky factor ``L``; 0 when the factorisation fails (not positive definite)."""
-    m = gram.shape[0]
+    m = symmetric.shape[0]
     factor = np.zeros((m, m))
     for i in range(m):
         for j in range(i + 1):
-            total = gram[i, j]
+            total = symmetric[i, j]
             for n in range(j):
                 total -= factor[i, n] * factor[j, n]
             if i == j:
