@@ -78,11 +78,32 @@ def limits_by_velocity(model: pin.Model) -> FloatArray:
     return table
 
 
-def held_at_limits(q: FloatArray, limits: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Which joints sit on their lower and upper limits, as two boolean ``(nv,)`` arrays."""
-    index = limits[0].astype(int)
-    values = np.where(index >= 0, q[np.maximum(index, 0)], 0.0)
-    return (index >= 0) & (values <= limits[1]), (index >= 0) & (values >= limits[2])
+@dataclass(frozen=True)
+class _LimitedJoints:
+    """The velocity indices of the joints with position limits, their configuration indices
+    and their limits, gathered once from :func:`limits_by_velocity`."""
+
+    velocity_index: NDArray[np.intp]
+    configuration_index: NDArray[np.intp]
+    lower: FloatArray
+    upper: FloatArray
+    nv: int
+
+    @classmethod
+    def of(cls, limits: FloatArray) -> _LimitedJoints:
+        limited = np.flatnonzero(limits[0] >= 0)
+        return cls(limited, limits[0, limited].astype(np.intp), limits[1, limited], limits[2, limited], limits.shape[1])
+
+    def held(self, q: FloatArray) -> tuple[NDArray[np.bool_], NDArray[np.bool_]] | None:
+        """Which joints sit on their lower and upper limits, as two boolean ``(nv,)`` arrays,
+        or ``None`` when none does (the common case, checked first)."""
+        values = q[self.configuration_index]
+        on_lower, on_upper = values <= self.lower, values >= self.upper
+        if True not in on_lower.tolist() and True not in on_upper.tolist():  # cheaper than .any()
+            return None
+        at_lower, at_upper = np.zeros(self.nv, dtype=bool), np.zeros(self.nv, dtype=bool)
+        at_lower[self.velocity_index], at_upper[self.velocity_index] = on_lower, on_upper
+        return at_lower, at_upper
 
 
 def clamp_bounds(model: pin.Model) -> tuple[FloatArray, FloatArray]:
@@ -138,6 +159,7 @@ class FeedbackIK:
         self.bound_law: BoundLaw = self.law.bind(self.task.dim, self.dt)
         self._lower, self._upper = clamp_bounds(self.robot.model)
         self._limits_by_velocity = limits_by_velocity(self.robot.model)
+        self._limited_joints = _LimitedJoints.of(self._limits_by_velocity)
         if self.posture == "auto":
             self.posture = Posture() if self.robot.nv > self.task.dim else None
         elif self.posture is not None and not isinstance(self.posture, Posture):
@@ -261,7 +283,7 @@ class FeedbackIK:
             progress = ProgressBar(count - 1)
         bar = progress if isinstance(progress, ProgressBar) else None
         posture, posture_reference, velocity_limit = self.posture, self._posture_reference, self._velocity_limit
-        limits = self._limits_by_velocity
+        limits, limited_joints = self._limits_by_velocity, self._limited_joints
 
         compiled = self._compiled_kind()
         empty = np.zeros(0)
@@ -365,12 +387,12 @@ class FeedbackIK:
                     previous_jacobian[:] = jacobian_now
                     e_log[k] = e = task_error(placement, target)
                     c = reference_rate(placement, target, targets[k + 1], dt) if rates is None else rates[k]
-                    at_lower, at_upper = held_at_limits(q, limits)
-                    free = np.ones(robot.nv)
+                    held_joints = limited_joints.held(q)
+                    free = None if held_joints is None else np.ones(robot.nv)
                     while True:
                         # A joint on a limit that the step would push further is held, and the
                         # loop is solved without it, so that the law sees the motion it gets.
-                        held = jacobian * free
+                        held = jacobian if free is None else jacobian * free
                         M, A = compute_map(held)
                         if posture is not None:
                             null_velocity, task_leak = posture.null_space_velocity(
@@ -379,6 +401,9 @@ class FeedbackIK:
                             step = (dot(M, resolve(e, c - task_leak, A)) + null_velocity) * dt
                         else:
                             step = dot(M, resolve(e, c, A)) * dt
+                        if free is None:
+                            break
+                        at_lower, at_upper = held_joints
                         pushed = ((at_lower & (step < 0.0)) | (at_upper & (step > 0.0))) & (free > 0.0)
                         if not pushed.any():
                             break
