@@ -9,6 +9,7 @@ reachable variant of the same trajectory.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from collections.abc import Sequence
@@ -175,16 +176,9 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
 
 def _view(result: TrackingResult, loop: bool) -> None:
     """Play a run live until it ends (or, with ``loop``, until Ctrl-C); always stop the server."""
-    from .viewer import Viewer
-
-    viewer = Viewer(result.source_robot)
-    try:
-        print(f"meshcat viewer: {viewer.url()}", file=sys.stderr, flush=True)
-        viewer.play(result, loop=loop)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        viewer.close()
+    # On Ctrl-C, show() stops the server before passing the interrupt on.
+    with contextlib.suppress(KeyboardInterrupt):
+        result.show(loop=loop).close()
 
 
 def _format_figure(value: float) -> str:

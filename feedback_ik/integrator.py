@@ -36,7 +36,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import _compiled
-from ._compiled import pose_linear_dls_step, pose_task_step, vector_task_step
+from ._compiled import midpoint_jacobian, pose_linear_dls_step, pose_task_step, vector_task_step
 from .exceptions import (
     FeedbackIKError,
     InvalidParameterError,
@@ -380,10 +380,7 @@ class FeedbackIK:
                 if step is None:
                     target = targets[k]
                     jacobian_now = task_jacobian(placement, jacobian_frame, target)
-                    if math.isnan(previous_jacobian[0, 0]):
-                        jacobian = jacobian_now
-                    else:  # extrapolated to the step's midpoint
-                        jacobian = 1.5 * jacobian_now - 0.5 * previous_jacobian
+                    jacobian = midpoint_jacobian(np.ascontiguousarray(jacobian_now), previous_jacobian)
                     previous_jacobian[:] = jacobian_now
                     e_log[k] = e = task_error(placement, target)
                     c = reference_rate(placement, target, targets[k + 1], dt) if rates is None else rates[k]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -174,7 +175,7 @@ class TrackingResult:
 
         viewer = Viewer(self._robot())
         try:
-            print(f"meshcat viewer: {viewer.url()}")
+            print(f"meshcat viewer: {viewer.url()}", file=sys.stderr, flush=True)
             viewer.play(self, loop=loop, speed=speed)
         except BaseException:
             viewer.close()
