@@ -8,6 +8,16 @@ the error (eq. 17), the task Jacobian rows, ``A = J J^T``, the loop solve on the
 current linear piece (see :class:`~feedback_ik.laws.SlidingModeResolver`) and the joint
 increment ``J^T u dt``.
 
+The pose task has two compiled steps, PD+SMC with the Jacobian transpose and a linear law
+with damped least squares. Pinocchio computes the frame Jacobian, the placement and the
+``log6`` and ``Jlog6`` of the errors; each compiled step then takes the rest of the step in
+one call that allocates nothing. That is the task Jacobian at the midpoint, the posture, the
+map and the law, the joint-limit and velocity-limit checks, and the logs. Where the
+configuration is a plain vector (revolute and prismatic joints only, where Pinocchio's
+``integrate`` is ``q + v``), it also writes ``q_{k+1}``. Each argument of a compiled call
+costs about 0.07 us, so the state travels in a few preallocated tables
+(:class:`PoseStepTables`).
+
 It is a fast path, not a second method. It declines whenever the solution leaves the
 current piece (it enters or leaves the boundary layer on some axis), and the integrator
 then redoes that step with the generic code, whose globalised Newton is the reference and
@@ -63,10 +73,9 @@ def cholesky_solve(system: np.ndarray, rhs: np.ndarray) -> None:
 
 
 @_jit
-def gram(jacobian: np.ndarray) -> np.ndarray:
-    """``J J^T``, both triangles, by plain loops (a BLAS call costs more at this size)."""
+def gram_into(jacobian: np.ndarray, product: np.ndarray) -> None:
+    """``product <- J J^T``, both triangles."""
     m, nv = jacobian.shape
-    product = np.empty((m, m))
     for i in range(m):
         for j in range(i + 1):
             total = 0.0
@@ -74,6 +83,13 @@ def gram(jacobian: np.ndarray) -> np.ndarray:
                 total += jacobian[i, n] * jacobian[j, n]
             product[i, j] = total
             product[j, i] = total
+
+
+@_jit
+def gram(jacobian: np.ndarray) -> np.ndarray:
+    """``J J^T``, both triangles, by plain loops (a BLAS call costs more at this size)."""
+    product = np.empty((jacobian.shape[0], jacobian.shape[0]))
+    gram_into(jacobian, product)
     return product
 
 
@@ -137,6 +153,8 @@ def solve_piece(
     extra: np.ndarray,
     dt: float,
     increment: np.ndarray,
+    system: np.ndarray,
+    y: np.ndarray,
 ) -> bool:
     """The PD+SMC loop with the J^T map on the law's current linear piece, for any task.
 
@@ -153,6 +171,7 @@ def solve_piece(
         extra: A joint velocity added to ``J^T u`` (the posture's), ``(nv,)``.
         dt: Control period [s].
         increment: ``(nv,)`` output.
+        system, y: ``(m, m)`` and ``(m,)`` scratch.
 
     Returns:
         Whether the solution lies on the piece on every axis (inside the layer where the
@@ -161,8 +180,7 @@ def solve_piece(
         returning a new array from compiled code costs more than the whole step.)
     """
     m, nv = jacobian.shape
-    system = gram(jacobian)
-    y = np.empty(m)
+    gram_into(jacobian, system)
     for i in range(m):
         system[i, i] += piece[0, i]
         y[i] = piece[4, i] * e[i] + c[i] + piece[1, i]
@@ -235,7 +253,7 @@ def vector_task_step(
         wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
         e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
     chord = midpoint_jacobian(jacobian, previous_jacobian)
-    if not solve_piece(chord, e_log[k], rates[k], piece, np.zeros(nv), dt, increment):
+    if not solve_piece(chord, e_log[k], rates[k], piece, np.zeros(nv), dt, increment, np.empty((m, m)), np.empty(m)):
         return False
     if pushes_a_joint_past_its_limit(q, limits, increment):
         return False
@@ -259,7 +277,17 @@ def midpoint_jacobian(jacobian: np.ndarray, previous_jacobian: np.ndarray) -> np
 def pose_jacobian(jacobian_frame: np.ndarray, rotation: np.ndarray, jlog: np.ndarray) -> np.ndarray:
     """``J_x = Jlog6 diag(R^T, R^T) J_world`` of :class:`~feedback_ik.tasks.PoseTask`."""
     nv = jacobian_frame.shape[1]
-    local = np.empty((6, nv))
+    jacobian = np.empty((6, nv))
+    pose_jacobian_into(jacobian_frame, rotation, jlog, np.empty((6, nv)), jacobian)
+    return jacobian
+
+
+@_jit
+def pose_jacobian_into(
+    jacobian_frame: np.ndarray, rotation: np.ndarray, jlog: np.ndarray, local: np.ndarray, jacobian: np.ndarray
+) -> None:
+    """``jacobian <- Jlog6 diag(R^T, R^T) J_world``, with ``local`` (6 x nv) as scratch."""
+    nv = jacobian_frame.shape[1]
     for n in range(nv):
         for a in range(3):
             linear = 0.0
@@ -269,30 +297,104 @@ def pose_jacobian(jacobian_frame: np.ndarray, rotation: np.ndarray, jlog: np.nda
                 angular += rotation[b, a] * jacobian_frame[b + 3, n]
             local[a, n] = linear
             local[a + 3, n] = angular
-    jacobian = np.empty((6, nv))
     for i in range(6):
         for n in range(nv):
             total = 0.0
             for j in range(6):
                 total += jlog[i, j] * local[j, n]
             jacobian[i, n] = total
-    return jacobian
+
+
+# --- the pose steps ----------------------------------------------------------------------
+#
+# A pose step keeps its state in two preallocated tables, so that a step allocates nothing
+# and its call passes few arguments (each costs about 0.07 us). ``state`` is
+# ``(POSE_STATE_ROWS, nv)``, one column per joint velocity:
+PREVIOUS = 0  # rows 0-5: J_x at q_{k-1}, NaN before the first step (see midpoint_jacobian)
+NOW = 6  # rows 6-11: J_x at q_k
+MID = 12  # rows 12-17: J_x extrapolated to the step's midpoint
+LIMITS = 18  # rows 18-20: limits_by_velocity's table (configuration index, lower, upper)
+STEP_LIMIT = 21  # velocity limit * dt per joint [rad or m], inf where there is none
+INCREMENT = 22  # the joint increment (M u + N w) dt
+EXTRA = 23  # the posture's null-space velocity N w [rad/s or m/s]
+PULL = 24  # the posture's pull w = gain (q_ref - q), when the step owns q
+POSTURE_REFERENCE = 25  # q_ref, when the step owns q
+POSE_STATE_ROWS = 26
+# ``scratch`` is ``(POSE_SCRATCH_ROWS, 6)``, for the 6 x 6 systems and the 6-vectors:
+GRAM, SYSTEM, INVERSE = 0, 6, 12  # 6-row blocks
+ERROR, RATE, RHS = 18, 19, 20  # e_k, its secant rate c_k, the right-hand side
+POSE_SCRATCH_ROWS = 21
+# ``parameters`` holds the run's scalars:
+(
+    KP,
+    KD,
+    FEEDFORWARD,
+    MAX_DAMPING,
+    THRESHOLD,
+    MIN_DAMPING,
+    REGULARIZATION,
+    DT,
+    POSTURE_GAIN,
+    OWNS_CONFIGURATION,
+) = range(10)
+POSE_PARAMETERS = 10
+# A pose step returns DECLINED (the generic step must take it), TAKEN (q_{k+1} is written
+# to q) or TAKEN_INCREMENT (the increment is in the state; the caller integrates it).
+DECLINED, TAKEN, TAKEN_INCREMENT = 0, 1, 2
 
 
 @_jit
-def posture_velocity(
-    jacobian: np.ndarray, pull: np.ndarray, regularization: float, c: np.ndarray, extra: np.ndarray
+def _pose_prologue(
+    jacobian_frame: np.ndarray,
+    rotation: np.ndarray,
+    jlog: np.ndarray,
+    log_error: np.ndarray,
+    log_error_next: np.ndarray,
+    parameters: np.ndarray,
+    posture_pull: np.ndarray,
+    q: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+) -> np.ndarray:
+    """The part every pose step shares: ``e``, ``c``, ``J_x`` at ``q_k`` and at the midpoint,
+    and the posture. Returns the pull ``w`` in use (empty for none)."""
+    nv = jacobian_frame.shape[1]
+    dt = parameters[DT]
+    now, mid, previous = state[NOW : NOW + 6], state[MID : MID + 6], state[PREVIOUS : PREVIOUS + 6]
+    e, c = scratch[ERROR], scratch[RATE]
+    pose_jacobian_into(jacobian_frame, rotation, jlog, mid, now)  # mid: scratch until below
+    for i in range(6):
+        e[i] = -log_error[i]  # log6(T^-1 T_d) = -log6(T_d^-1 T)
+        c[i] = (log_error_next[i] - e[i]) / dt
+    first = math.isnan(previous[0, 0])
+    for i in range(6):
+        for n in range(nv):
+            mid[i, n] = now[i, n] if first else 1.5 * now[i, n] - 0.5 * previous[i, n]
+    pull = posture_pull
+    if parameters[OWNS_CONFIGURATION] != 0.0 and parameters[POSTURE_GAIN] != 0.0:
+        pull = state[PULL]
+        reference = state[POSTURE_REFERENCE]
+        for n in range(nv):
+            pull[n] = parameters[POSTURE_GAIN] * (reference[n] - q[n])
+    extra = state[EXTRA]
+    extra[:] = 0.0
+    if pull.shape[0] == nv:
+        _posture_velocity(mid, pull, parameters[REGULARIZATION], c, extra, scratch)
+    return pull
+
+
+@_jit
+def _posture_velocity(
+    jacobian: np.ndarray, pull: np.ndarray, regularization: float, c: np.ndarray, extra: np.ndarray, scratch: np.ndarray
 ) -> None:
     """The null-space posture of :class:`~feedback_ik.posture.Posture`, in place.
 
     ``extra <- N w = w - J^T (J J^T + eps I)^-1 J w`` and ``c <- c - J N w``, where
-    ``J N w = eps (J J^T + eps I)^-1 J w``. Nothing happens when ``pull`` is empty.
+    ``J N w = eps (J J^T + eps I)^-1 J w``.
     """
     m, nv = jacobian.shape
-    if pull.shape[0] != nv:
-        return
-    system = gram(jacobian)
-    weights = np.empty(m)
+    system, weights = scratch[SYSTEM : SYSTEM + m, :m], scratch[RHS, :m]
+    gram_into(jacobian, system)
     for i in range(m):
         total = 0.0
         for n in range(nv):
@@ -310,71 +412,119 @@ def posture_velocity(
 
 
 @_jit
+def _pose_epilogue(
+    k: int,
+    parameters: np.ndarray,
+    q: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """Decline a step that pushes a joint sitting on a limit, scale it to the velocity
+    limits, log ``q_k`` and ``e_k``, and, when the step owns the configuration, write
+    ``q_{k+1}`` to ``q``."""
+    nv = state.shape[1]
+    increment = state[INCREMENT]
+    if pushes_a_joint_past_its_limit(q, state[LIMITS : LIMITS + 3], increment):
+        return DECLINED
+    step_limit = state[STEP_LIMIT]
+    ratio = 0.0
+    for n in range(nv):
+        ratio = max(ratio, abs(increment[n]) / step_limit[n])
+    if ratio > 1.0:  # as within_velocity_limits: the step scaled down as a whole
+        for n in range(nv):
+            increment[n] = increment[n] / ratio
+    state[PREVIOUS : PREVIOUS + 6] = state[NOW : NOW + 6]
+    e_log[k] = scratch[ERROR]
+    q_log[k] = q
+    if parameters[OWNS_CONFIGURATION] == 0.0:
+        return TAKEN_INCREMENT
+    # The configuration is a plain vector (revolute and prismatic joints only): there,
+    # Pinocchio's integrate is q + increment, and the clamp is to the limits table's bounds.
+    lower, upper = state[LIMITS + 1], state[LIMITS + 2]
+    for n in range(nv):
+        q[n] = min(max(q[n] + increment[n], lower[n]), upper[n])
+    return TAKEN
+
+
+@_jit
 def pose_task_step(
     jacobian_frame: np.ndarray,
-    rotation_mid: np.ndarray,
-    jlog_mid: np.ndarray,
-    e: np.ndarray,
-    e_next: np.ndarray,
+    rotation: np.ndarray,
+    jlog: np.ndarray,
+    log_error: np.ndarray,
+    log_error_next: np.ndarray,
+    k: int,
     piece: np.ndarray,
+    parameters: np.ndarray,
     posture_pull: np.ndarray,
-    regularization: float,
-    dt: float,
-    previous_jacobian: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
     q: np.ndarray,
-    limits: np.ndarray,
-    increment: np.ndarray,
-) -> bool:
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
     """One PD+SMC / J^T step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
 
-    ``J_x`` (:func:`pose_jacobian`) extrapolated to the step's midpoint
-    (:func:`midpoint_jacobian`), the secant rate ``c = (e_next - e) / dt``, the posture
-    (:func:`posture_velocity`), then :func:`solve_piece`.
+    ``J_x = Jlog6(T_d^-1 T) diag(R^T, R^T) J_world`` extrapolated to the step's midpoint
+    (:func:`midpoint_jacobian`), the secant rate ``c = (e_next - e) / dt``, the posture,
+    then :func:`solve_piece`.
 
     Args:
         jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
-        rotation_mid: The frame's rotation at ``q_k``.
-        jlog_mid: ``Jlog6(T_d^-1 T)`` at ``q_k``.
-        e: ``log6(T^-1 T_d)`` at ``q_k`` and the step's target.
-        e_next: The same error against the next target.
+        rotation: The frame's rotation ``R`` at ``q_k`` (frame to world).
+        jlog: ``Jlog6(T_d^-1 T)`` at ``q_k``.
+        log_error: ``log6(T_d^-1 T)`` at ``q_k`` and the step's target; ``e`` is its negative.
+        log_error_next: ``log6(T^-1 T_d)`` against the next target.
+        k: The step.
         piece: The law's current piece, as for :func:`solve_piece`.
-        posture_pull: ``gain * (q_ref (-) q)``, ``(nv,)``, or an empty array for none.
-        regularization: ``eps`` of the posture's projector.
-        dt: Control period [s].
-        previous_jacobian: ``(6, nv)`` state, as for :func:`midpoint_jacobian`.
-        q, limits: As for :func:`vector_task_step`.
-        increment: ``(nv,)`` output.
+        parameters: The run's scalars, indexed by ``KP`` ... ``OWNS_CONFIGURATION``.
+        posture_pull: ``gain * (q_ref (-) q)``, ``(nv,)``, when there is a posture and the
+            caller integrates; an empty array otherwise.
+        state, scratch: The step's tables (see the layout above).
+        q: The configuration ``q_k``; receives ``q_{k+1}`` when the step owns it.
+        q_log, e_log: The run's logs; row ``k`` receives ``q_k`` and ``e_k``.
 
     Returns:
-        As :func:`vector_task_step`.
+        ``DECLINED``, ``TAKEN`` or ``TAKEN_INCREMENT``. A step declines when its solution
+        leaves the law's piece or pushes a joint that sits on a limit.
     """
-    now = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
-    jacobian = midpoint_jacobian(now, previous_jacobian)
-    c = (e_next - e) / dt
-    extra = np.zeros(jacobian.shape[1])
-    posture_velocity(jacobian, posture_pull, regularization, c, extra)
-    if not solve_piece(jacobian, e, c, piece, extra, dt, increment):
-        return False
-    if pushes_a_joint_past_its_limit(q, limits, increment):
-        return False
-    previous_jacobian[:, :] = now
-    return True
+    _pose_prologue(
+        jacobian_frame, rotation, jlog, log_error, log_error_next, parameters, posture_pull, q, state, scratch
+    )
+    if not solve_piece(
+        state[MID : MID + 6],
+        scratch[ERROR],
+        scratch[RATE],
+        piece,
+        state[EXTRA],
+        parameters[DT],
+        state[INCREMENT],
+        scratch[SYSTEM : SYSTEM + 6],
+        scratch[RHS],
+    ):
+        return DECLINED
+    return _pose_epilogue(k, parameters, q, state, scratch, q_log, e_log)
 
 
 @_jit
 def pose_linear_dls_step(
     jacobian_frame: np.ndarray,
-    rotation_mid: np.ndarray,
-    jlog_mid: np.ndarray,
-    e: np.ndarray,
-    e_next: np.ndarray,
+    rotation: np.ndarray,
+    jlog: np.ndarray,
+    log_error: np.ndarray,
+    log_error_next: np.ndarray,
+    k: int,
+    piece: np.ndarray,
     parameters: np.ndarray,
     posture_pull: np.ndarray,
-    previous_jacobian: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
     q: np.ndarray,
-    limits: np.ndarray,
-    increment: np.ndarray,
-) -> bool:
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
     """One step of a linear law (P or PD, uniform gains) with the damped least-squares map,
     for the SE3 pose task.
 
@@ -383,79 +533,90 @@ def pose_linear_dls_step(
     ``(I + kd A) u = kp e + kd c (+ c)``.
 
     Args:
-        jacobian_frame, rotation_mid, jlog_mid, e, e_next: As for :func:`pose_task_step`.
-        parameters: ``[kp, kd, feedforward, max_damping, threshold, min_damping,
-            regularization, dt]``: the discretised law (``feedforward`` 1 or 0), the map,
-            the posture's ``eps`` and the control period, in one array (each argument of a
-            compiled call costs about 0.1 us).
-        posture_pull, previous_jacobian, q, limits: As for :func:`pose_task_step`.
-        increment: ``(nv,)`` output, ``(M u + N w) dt``.
+        jacobian_frame, rotation, jlog, log_error, log_error_next, k: As for
+            :func:`pose_task_step`.
+        piece: Unused; there so that both pose steps take the same arguments.
+        parameters: As for :func:`pose_task_step`; ``KP``, ``KD`` and ``FEEDFORWARD`` (1 or
+            0) are the discretised law, ``MAX_DAMPING``, ``THRESHOLD`` and ``MIN_DAMPING``
+            the map.
+        posture_pull, state, scratch, q, q_log, e_log: As for :func:`pose_task_step`.
 
     Returns:
-        False when the step would push a joint that sits on a limit, as for
-        :func:`vector_task_step`; true otherwise.
+        As :func:`pose_task_step`; this step declines only at a joint limit.
     """
-    kp, kd, feedforward = parameters[0], parameters[1], parameters[2]
-    max_damping, threshold, min_damping = parameters[3], parameters[4], parameters[5]
-    regularization, dt = parameters[6], parameters[7]
-    now = pose_jacobian(jacobian_frame, rotation_mid, jlog_mid)
-    jacobian = midpoint_jacobian(now, previous_jacobian)
-    m, nv = jacobian.shape
-    c = (e_next - e) / dt
-    extra = np.zeros(nv)
-    posture_velocity(jacobian, posture_pull, regularization, c, extra)
-    rhs = kp * e + (kd + feedforward) * c
-    gram_matrix = gram(jacobian)
+    _pose_prologue(
+        jacobian_frame, rotation, jlog, log_error, log_error_next, parameters, posture_pull, q, state, scratch
+    )
+    kp, kd, feedforward = parameters[KP], parameters[KD], parameters[FEEDFORWARD]
+    threshold, min_damping = parameters[THRESHOLD], parameters[MIN_DAMPING]
+    jacobian, e, c, rhs = state[MID : MID + 6], scratch[ERROR], scratch[RATE], scratch[RHS]
+    nv = jacobian.shape[1]
+    for i in range(6):
+        rhs[i] = kp * e[i] + (kd + feedforward) * c[i]
+    gram_matrix = scratch[GRAM : GRAM + 6]
+    gram_into(jacobian, gram_matrix)
     # With G = J J^T and u = (G + lambda^2 I) z, the loop (I + kd A) u = rhs is
     # ((1 + kd) G + lambda^2 I) z = rhs and M u = J^T z: one Cholesky solve, once lambda is
     # known. lambda needs sigma_min only below the threshold, and the Cholesky factor L of G
     # bounds it from below, lambda_min(G) >= 1 / ||L^-1||_F^2: when that bound clears the
     # threshold, lambda = min_damping exactly, as the eigenvalue rule gives; otherwise the
     # eigenvalues decide.
-    bound = _smallest_eigenvalue_bound(gram_matrix)
+    system = scratch[SYSTEM : SYSTEM + 6]
+    bound = _smallest_eigenvalue_bound(gram_matrix, system, scratch[INVERSE : INVERSE + 6])
     if bound >= threshold * threshold:
-        system = (1.0 + kd) * gram_matrix
-        for i in range(m):
+        for i in range(6):
+            for j in range(6):
+                system[i, j] = (1.0 + kd) * gram_matrix[i, j]
             system[i, i] += min_damping * min_damping
         cholesky_solve(system, rhs)
         weights = rhs
     else:
-        eigenvalues, eigenvectors = np.linalg.eigh(gram_matrix)
-        largest = max(eigenvalues[m - 1], 1e-300)
-        for i in range(m):
-            if eigenvalues[i] <= 1e-12 * largest:
-                eigenvalues[i] = 0.0
-        sigma_min = math.sqrt(eigenvalues[0])
-        damping_squared = min_damping * min_damping
-        if sigma_min < threshold:
-            ratio = sigma_min / threshold
-            damping_squared = max(max_damping * max_damping * (1.0 - ratio * ratio), damping_squared)
-        projected = eigenvectors.T @ rhs
-        for i in range(m):
-            denominator = eigenvalues[i] + damping_squared
-            if denominator > 0.0:
-                # u_i = rhs_i / (1 + kd a_i), then the map's 1 / (w_i + lambda^2).
-                projected[i] = projected[i] / (1.0 + kd * eigenvalues[i] / denominator) / denominator
-            else:
-                projected[i] = 0.0
-        weights = eigenvectors @ projected
+        weights = _damped_weights_near_singularity(
+            gram_matrix, rhs, kd, parameters[MAX_DAMPING], threshold, min_damping
+        )
+    increment, extra, dt = state[INCREMENT], state[EXTRA], parameters[DT]
     for n in range(nv):
         total = extra[n]
-        for i in range(m):
+        for i in range(6):
             total += jacobian[i, n] * weights[i]
         increment[n] = total * dt
-    if pushes_a_joint_past_its_limit(q, limits, increment):
-        return False
-    previous_jacobian[:, :] = now
-    return True
+    return _pose_epilogue(k, parameters, q, state, scratch, q_log, e_log)
 
 
 @_jit
-def _smallest_eigenvalue_bound(symmetric: np.ndarray) -> float:
+def _damped_weights_near_singularity(
+    gram_matrix: np.ndarray, rhs: np.ndarray, kd: float, max_damping: float, threshold: float, min_damping: float
+) -> np.ndarray:
+    """``z`` of :func:`pose_linear_dls_step` from the eigenvalues of ``G``, where ``sigma_min``
+    may be below the threshold and the damping grows."""
+    m = rhs.shape[0]
+    eigenvalues, eigenvectors = np.linalg.eigh(gram_matrix)
+    largest = max(eigenvalues[m - 1], 1e-300)
+    for i in range(m):
+        if eigenvalues[i] <= 1e-12 * largest:
+            eigenvalues[i] = 0.0
+    sigma_min = math.sqrt(eigenvalues[0])
+    damping_squared = min_damping * min_damping
+    if sigma_min < threshold:
+        ratio = sigma_min / threshold
+        damping_squared = max(max_damping * max_damping * (1.0 - ratio * ratio), damping_squared)
+    projected = eigenvectors.T @ rhs
+    for i in range(m):
+        denominator = eigenvalues[i] + damping_squared
+        if denominator > 0.0:
+            # u_i = rhs_i / (1 + kd a_i), then the map's 1 / (w_i + lambda^2).
+            projected[i] = projected[i] / (1.0 + kd * eigenvalues[i] / denominator) / denominator
+        else:
+            projected[i] = 0.0
+    return eigenvectors @ projected
+
+
+@_jit
+def _smallest_eigenvalue_bound(symmetric: np.ndarray, factor: np.ndarray, inverse: np.ndarray) -> float:
     """A lower bound on the smallest eigenvalue of a symmetric matrix, ``1 / ||L^-1||_F^2``
-    from its Cholesky factor ``L``; 0 when the factorisation fails (not positive definite)."""
+    from its Cholesky factor ``L``; 0 when the factorisation fails (not positive definite).
+    ``factor`` and ``inverse`` are scratch of the same shape."""
     m = symmetric.shape[0]
-    factor = np.zeros((m, m))
     for i in range(m):
         for j in range(i + 1):
             total = symmetric[i, j]
@@ -467,7 +628,6 @@ def _smallest_eigenvalue_bound(symmetric: np.ndarray) -> float:
                 factor[i, i] = math.sqrt(total)
             else:
                 factor[i, j] = total / factor[j, j]
-    inverse = np.zeros((m, m))
     norm_squared = 0.0
     for j in range(m):
         inverse[j, j] = 1.0 / factor[j, j]
@@ -479,6 +639,53 @@ def _smallest_eigenvalue_bound(symmetric: np.ndarray) -> float:
             inverse[i, j] = total / factor[i, i]
             norm_squared += inverse[i, j] * inverse[i, j]
     return 1.0 / norm_squared
+
+
+class PoseStepTables:
+    """The preallocated ``parameters``, ``state`` and ``scratch`` of a pose step (the layout
+    is above), built once per run.
+
+    Args:
+        limits: :func:`~feedback_ik.integrator.limits_by_velocity`'s ``(3, nv)`` table.
+        step_limit: ``(nv,)`` largest increment per joint (velocity limit * dt), inf for none.
+        posture_reference: ``q_ref`` of the posture when the step owns the configuration
+            and there is a posture, ``None`` otherwise.
+        owns_configuration: Whether the step integrates and clamps ``q`` itself, which it
+            does when the configuration is a plain vector (revolute and prismatic joints).
+        scalars: The entries of ``parameters`` by index (``KP=...`` and so on); the rest
+            are 0.
+    """
+
+    def __init__(
+        self,
+        limits: np.ndarray,
+        step_limit: np.ndarray,
+        posture_reference: np.ndarray | None,
+        owns_configuration: bool,
+        scalars: dict[int, float],
+    ) -> None:
+        nv = limits.shape[1]
+        self.parameters = np.zeros(POSE_PARAMETERS)
+        for index, value in scalars.items():
+            self.parameters[index] = value
+        self.parameters[OWNS_CONFIGURATION] = 1.0 if owns_configuration else 0.0
+        self.state = np.zeros((POSE_STATE_ROWS, nv))
+        self.state[PREVIOUS : PREVIOUS + 6] = np.nan
+        self.state[LIMITS : LIMITS + 3] = limits
+        self.state[STEP_LIMIT] = step_limit
+        if posture_reference is not None:
+            self.state[POSTURE_REFERENCE] = posture_reference
+        self.scratch = np.zeros((POSE_SCRATCH_ROWS, 6))
+
+    @property
+    def previous_jacobian(self) -> np.ndarray:
+        """The ``(6, nv)`` view of ``J_x`` at the previous step, shared with the generic step."""
+        return self.state[PREVIOUS : PREVIOUS + 6]
+
+    @property
+    def increment(self) -> np.ndarray:
+        """The ``(nv,)`` view of the last increment, when the caller integrates it."""
+        return self.state[INCREMENT]
 
 
 def warm_up(kind: str, nv: int, m: int) -> None:
@@ -510,36 +717,25 @@ def warm_up(kind: str, nv: int, m: int) -> None:
             limits,
             increment,
         )
-    elif kind == "pose":
-        pose_task_step(
-            jacobian_frame,
-            rotation,
-            np.eye(6),
-            np.zeros(6),
-            np.zeros(6),
-            np.ones((5, 6)),
-            np.zeros(0),
-            0.0,
-            1e-3,
-            previous,
-            q,
-            limits,
-            increment,
-        )
-    elif kind == "pose-dls":
-        parameters = np.array([1.0, 1.0, 0.0, 0.05, 0.05, 0.0, 0.0, 1e-3])
-        pose_linear_dls_step(
-            jacobian_frame,
-            rotation,
-            np.eye(6),
-            np.zeros(6),
-            np.zeros(6),
-            parameters,
-            np.zeros(0),
-            previous,
-            q,
-            limits,
-            increment,
-        )
+    elif kind in ("pose", "pose-dls"):
+        for owns in (True, False):
+            tables = PoseStepTables(
+                limits, np.full(nv, np.inf), None, owns, {DT: 1e-3, THRESHOLD: 0.05, REGULARIZATION: 1e-3}
+            )
+            arguments = (rotation, np.eye(6), np.zeros(6), np.zeros(6), 0)
+            logs = (np.zeros(nv), np.zeros((1, nv)), np.zeros((1, 6)))
+            pulls = (np.zeros(0), np.zeros(nv))
+            step = pose_task_step if kind == "pose" else pose_linear_dls_step
+            for pull in pulls:
+                step(
+                    jacobian_frame,
+                    *arguments,
+                    np.ones((5, 6)),
+                    tables.parameters,
+                    pull,
+                    tables.state,
+                    tables.scratch,
+                    *logs,
+                )
     elif kind == "solve":
         damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 1e-3, increment)

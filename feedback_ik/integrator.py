@@ -18,7 +18,9 @@ It is discretised at the control period ``dt`` as follows. At step ``k``, from `
    both the frame Jacobian and the frame's pose for the error;
 4. ``M, A = map(J_x)``, ``u_k = law.resolve(e_k, c_k, A)``;
 5. ``q_{k+1} = integrate(q_k, M u_k dt)`` on the configuration manifold, then clamped to
-   the joint position limits, which are therefore never violated.
+   the joint position limits, which are therefore never violated. (Where the configuration
+   is a plain vector, ``integrate`` is ``q_k + M u_k dt``, which the compiled pose steps
+   compute themselves.)
 
 As ``dt -> 0`` the scheme converges to the continuous loop; the tests compare it with an
 RK4 integration at ``dt = 1e-5`` s.
@@ -55,6 +57,11 @@ from .trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 FloatArray = NDArray[np.float64]
 
 _FINITE_CHECK_EVERY = 512  # steps between checks that the state is still finite
+_DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
+# Joints whose configuration is a plain vector that Pinocchio integrates as q + v.
+_VECTOR_JOINTS = frozenset(
+    f"JointModel{kind}" for kind in ("RX", "RY", "RZ", "RevoluteUnaligned", "PX", "PY", "PZ", "PrismaticUnaligned")
+)
 
 
 def within_velocity_limits(step: FloatArray, limit: FloatArray) -> FloatArray:
@@ -213,6 +220,29 @@ class FeedbackIK:
             return "pose-dls"
         return None
 
+    def _pose_step_tables(self, kind: str) -> _compiled.PoseStepTables:
+        """The compiled pose step's tables for this solver (see :mod:`feedback_ik._compiled`)."""
+        model, c = self.robot.model, _compiled
+        owns_configuration = model.nq == model.nv and all(
+            joint.shortname() in _VECTOR_JOINTS for joint in model.joints[1:]
+        )
+        scalars = {c.DT: self.dt}
+        if self.posture is not None:
+            scalars[c.POSTURE_GAIN] = self.posture.gain
+            scalars[c.REGULARIZATION] = self.posture.regularization
+        if kind == "pose-dls":
+            scalars[c.KP], scalars[c.KD], scalars[c.FEEDFORWARD] = self.bound_law.uniform_gains
+            scalars[c.MAX_DAMPING] = self.joint_map.max_damping
+            scalars[c.THRESHOLD] = self.joint_map.threshold
+            scalars[c.MIN_DAMPING] = self.joint_map.min_damping
+        return c.PoseStepTables(
+            self._limits_by_velocity,
+            np.full(model.nv, np.inf) if self._velocity_limit is None else self._velocity_limit * self.dt,
+            self._posture_reference if owns_configuration and self.posture is not None else None,
+            owns_configuration,
+            scalars,
+        )
+
     def _targets(self, trajectory: Trajectory, t: FloatArray) -> tuple[Any, FloatArray | None]:
         """Sample a trajectory that matches the task: its targets and, for vector tasks,
         the secant rates."""
@@ -287,22 +317,21 @@ class FeedbackIK:
 
         compiled = self._compiled_kind()
         empty = np.zeros(0)
-        if compiled == "pose-dls":
-            joint_map = self.joint_map
-            dls_parameters = np.array(
-                [
-                    *self.bound_law.uniform_gains,
-                    joint_map.max_damping,
-                    joint_map.threshold,
-                    joint_map.min_damping,
-                    0.0 if self.posture is None else self.posture.regularization,
-                    dt,
-                ]
-            )
         log6, jlog6, difference = pin.log6, pin.Jlog6, pin.difference
         increment = np.empty(robot.nv)
         # J_x of the previous step, for the midpoint extrapolation; NaN until there is one.
         previous_jacobian = np.full((task.dim, robot.nv), np.nan)
+        pose_step = None
+        if compiled in ("pose", "pose-dls"):
+            # The compiled pose steps keep their state in preallocated tables, log q_k and
+            # e_k, and integrate q themselves where the configuration is a plain vector.
+            tables = self._pose_step_tables(compiled)
+            sliding = compiled == "pose"  # PD+SMC, on the law's current piece
+            pose_step = pose_task_step if sliding else pose_linear_dls_step
+            no_piece = np.zeros((5, 6))  # for the DLS step, which has none
+            parameters, state, scratch = tables.parameters, tables.state, tables.scratch
+            previous_jacobian = tables.previous_jacobian  # shared with the generic step
+            owns_configuration = bool(parameters[_compiled.OWNS_CONFIGURATION])
         if compiled is not None:  # compile or load the step before the clock starts
             _compiled.warm_up(compiled, robot.nv, task.dim)
         start = time.perf_counter()
@@ -315,68 +344,61 @@ class FeedbackIK:
                 # they decline when the piece changes, and the generic step below takes over.
                 jacobian_frame = frame_jacobian(model, data, q, frame_id, reference_frame)
                 placement = frame_placement(model, data, frame_id)
-                if compiled == "vector":
-                    if vector_task_step(
-                        jacobian_frame,
-                        placement.homogeneous,
-                        targets,
-                        rates,
-                        k,
-                        fast_resolver.piece,
-                        dt,
-                        e_log,
-                        previous_jacobian,
-                        q,
-                        limits,
-                        increment,
-                    ):
-                        fast_resolver.total_iterations += 1
-                        step = increment
-                elif compiled is not None:  # "pose" or "pose-dls"
-                    target = targets[k]
-                    target_to_frame = target.actInv(placement)  # T_d^-1 T
-                    jlog = jlog6(target_to_frame)
-                    e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
-                    e_next = log6(placement.actInv(targets[k + 1])).vector
-                    if posture is not None:
+                if pose_step is not None:
+                    target_to_frame = targets[k].actInv(placement)  # T_d^-1 T
+                    if posture is not None and not owns_configuration:
                         pull = posture.gain * difference(model, q, posture_reference)
-                        regularization = posture.regularization
                     else:
-                        pull, regularization = empty, 0.0
-                    if compiled == "pose-dls":
-                        if pose_linear_dls_step(
-                            jacobian_frame,
-                            placement.rotation,
-                            jlog,
-                            e,
-                            e_next,
-                            dls_parameters,
-                            pull,
-                            previous_jacobian,
-                            q,
-                            limits,
-                            increment,
-                        ):
-                            e_log[k] = e
-                            step = increment
-                    elif pose_task_step(
+                        pull = empty
+                    log_error, log_error_next = (
+                        log6(target_to_frame).vector,
+                        log6(placement.actInv(targets[k + 1])).vector,
+                    )
+                    taken = pose_step(
                         jacobian_frame,
                         placement.rotation,
-                        jlog,
-                        e,
-                        e_next,
-                        fast_resolver.piece,
+                        jlog6(target_to_frame),
+                        log_error,
+                        log_error_next,
+                        k,
+                        fast_resolver.piece if sliding else no_piece,
+                        parameters,
                         pull,
-                        regularization,
-                        dt,
-                        previous_jacobian,
+                        state,
+                        scratch,
                         q,
-                        limits,
-                        increment,
-                    ):
-                        e_log[k] = e
+                        q_log,
+                        e_log,
+                    )
+                    if sliding and taken != _DECLINED:
                         fast_resolver.total_iterations += 1
-                        step = increment
+                    if taken == _TAKEN:  # q holds q_{k+1}, and the logs are written
+                        if k % _FINITE_CHECK_EVERY == 0:
+                            if not math.isfinite(float(q.sum())):
+                                break
+                            if bar is not None:
+                                bar.update(k)
+                        continue
+                    if taken != _DECLINED:  # the increment, already within the velocity limits
+                        step = state[_compiled.INCREMENT].copy()
+                elif compiled == "vector" and vector_task_step(
+                    jacobian_frame,
+                    placement.homogeneous,
+                    targets,
+                    rates,
+                    k,
+                    fast_resolver.piece,
+                    dt,
+                    e_log,
+                    previous_jacobian,
+                    q,
+                    limits,
+                    increment,
+                ):
+                    fast_resolver.total_iterations += 1
+                    step = increment
+                    if velocity_limit is not None:
+                        step = within_velocity_limits(step, velocity_limit * dt)
                 if step is None:
                     target = targets[k]
                     jacobian_now = task_jacobian(placement, jacobian_frame, target)
@@ -405,8 +427,8 @@ class FeedbackIK:
                         if not pushed.any():
                             break
                         free[pushed] = 0.0
-                if velocity_limit is not None:
-                    step = within_velocity_limits(step, velocity_limit * dt)
+                    if velocity_limit is not None:
+                        step = within_velocity_limits(step, velocity_limit * dt)
                 q_next = minimum(maximum(integrate(model, q, step), lower), upper)
                 q_log[k] = q
                 q = q_next

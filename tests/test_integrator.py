@@ -4,8 +4,11 @@ loop, stability, limits and the literal (partly unreachable) trajectory."""
 from __future__ import annotations
 
 import itertools
+import re
+import warnings
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
@@ -200,9 +203,10 @@ def test_compiled_step_matches_generic_step(scara: fik.Robot, reachable: bool) -
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=tolerance)
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda"])
+@pytest.mark.parametrize("name", ["ur5", "panda", "kinova"])
 def test_compiled_pose_step_matches_generic_step(name: str, request: pytest.FixtureRequest) -> None:
-    """The compiled pose step (with the Panda's null-space posture) gives the generic run."""
+    """The compiled pose step (with the Panda's null-space posture) gives the generic run;
+    on the Kinova, whose continuous joints Pinocchio integrates, too."""
     pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
     robot: fik.Robot = request.getfixturevalue(name)
     trajectory = fik.se3_test_path(robot, duration=2.0)
@@ -210,5 +214,78 @@ def test_compiled_pose_step_matches_generic_step(name: str, request: pytest.Fixt
     assert solvers[0].uses_compiled_step and not solvers[1].uses_compiled_step
     assert (solvers[0].posture is not None) == (robot.nv > 6)
     runs = [solver.track(trajectory) for solver in solvers]
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+
+
+@pytest.mark.parametrize("velocity_limits", [False, True], ids=["free", "velocity-limited"])
+@pytest.mark.parametrize("name", ["ur5", "panda", "kinova"])
+def test_compiled_dls_pose_step_matches_generic_step(
+    name: str, velocity_limits: bool, request: pytest.FixtureRequest
+) -> None:
+    """The compiled P + DLS pose step gives the generic run, from a start 0.3 rad away.
+
+    The UR5 and the Panda (with its posture) are plain-vector configurations, which the
+    compiled step integrates and clamps itself; the Kinova's continuous joints (nq 9, nv 6)
+    leave that to Pinocchio's integrate. With velocity limits the first steps are scaled
+    down, which the test checks happens."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    robot: fik.Robot = request.getfixturevalue(name)
+    trajectory = fik.se3_test_path(robot, duration=1.0)
+    q0 = pin.integrate(robot.model, robot.home, np.full(robot.nv, 0.05))
+    solvers = [
+        fik.FeedbackIK(
+            robot,
+            fik.PoseTask(robot.end_effector),
+            fik.ProportionalLaw(),
+            fik.DampedLeastSquares(),
+            compiled=compiled,
+            velocity_limits=velocity_limits,
+        )
+        for compiled in (True, False)
+    ]
+    assert solvers[0].uses_compiled_step and not solvers[1].uses_compiled_step
+    runs = [solver.track(trajectory, q0=q0) for solver in solvers]
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+    assert runs[0].position_iae.max() < 1e-3
+    q = runs[0].q
+    rates = np.array([pin.difference(robot.model, a, b) for a, b in itertools.pairwise(q)]) / solvers[0].dt
+    if velocity_limits:
+        limit = np.asarray(robot.model.velocityLimit)
+        assert np.isclose(np.abs(rates[0] / limit).max(), 1.0)  # the first step is scaled
+        assert np.all(np.abs(rates) <= limit * (1.0 + 1e-9))
+    else:
+        assert np.abs(rates[0]).max() > 5.0  # unlimited, the first step is fast
+
+
+def test_compiled_dls_pose_step_holds_a_joint_on_its_limit(ur5: fik.Robot) -> None:
+    """The UR5 with its elbow limited to 0.1 rad above home, and a pose target that needs the
+    elbow 0.3 rad above: the elbow reaches its limit and is held there, where the compiled
+    step declines and the generic one takes the step; the two paths give the same run."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    elbow = ur5.joint_names.index("elbow_joint")
+    upper = float(ur5.home[elbow] + 0.1)
+    xml = re.sub(
+        r'(<joint name="elbow_joint".*?<limit [^>]*upper=")[^"]*(")', rf"\g<1>{upper!r}\g<2>", ur5.urdf_xml, flags=re.S
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fik.FeedbackIKWarning)  # meshes are not needed here
+        robot = fik.load_urdf(xml, end_effector=ur5.end_effector, home=ur5.home)
+    assert robot.upper_limits[elbow] == upper
+    q_target = ur5.home.copy()
+    q_target[elbow] += 0.3
+    pose = robot.transform_frame_to_world(q_target)
+    target = fik.PoseFunctionTrajectory(lambda _t: pose, duration=0.5, name="beyond-the-elbow-limit")
+    solvers = [
+        fik.FeedbackIK(
+            robot, fik.PoseTask(robot.end_effector), fik.ProportionalLaw(), fik.DampedLeastSquares(), compiled=c
+        )
+        for c in (True, False)
+    ]
+    assert solvers[0].uses_compiled_step
+    runs = [solver.track(target) for solver in solvers]
+    assert (runs[0].q[:, elbow] == upper).sum() > 100
+    assert runs[0].q[:, elbow].max() <= upper
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
