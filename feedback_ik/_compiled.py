@@ -171,7 +171,8 @@ def solve_piece(
         extra: A joint velocity added to ``J^T u`` (the posture's), ``(nv,)``.
         dt: Control period [s].
         increment: ``(nv,)`` output.
-        system, y: ``(m, m)`` and ``(m,)`` scratch.
+        system: ``(m, m)``, ``J J^T`` on entry (the caller has it), scratch afterwards.
+        y: ``(m,)`` scratch.
 
     Returns:
         Whether the solution lies on the piece on every axis (inside the layer where the
@@ -180,7 +181,6 @@ def solve_piece(
         returning a new array from compiled code costs more than the whole step.)
     """
     m, nv = jacobian.shape
-    gram_into(jacobian, system)
     for i in range(m):
         system[i, i] += piece[0, i]
         y[i] = piece[4, i] * e[i] + c[i] + piece[1, i]
@@ -253,7 +253,7 @@ def vector_task_step(
         wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
         e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
     chord = midpoint_jacobian(jacobian, previous_jacobian)
-    if not solve_piece(chord, e_log[k], rates[k], piece, np.zeros(nv), dt, increment, np.empty((m, m)), np.empty(m)):
+    if not solve_piece(chord, e_log[k], rates[k], piece, np.zeros(nv), dt, increment, gram(chord), np.empty(m)):
         return False
     if pushes_a_joint_past_its_limit(q, limits, increment):
         return False
@@ -357,7 +357,7 @@ def _pose_prologue(
     scratch: np.ndarray,
 ) -> np.ndarray:
     """The part every pose step shares: ``e``, ``c``, ``J_x`` at ``q_k`` and at the midpoint,
-    and the posture. Returns the pull ``w`` in use (empty for none)."""
+    ``J J^T`` and the posture. Returns the pull ``w`` in use (empty for none)."""
     nv = jacobian_frame.shape[1]
     dt = parameters[DT]
     now, mid, previous = state[NOW : NOW + 6], state[MID : MID + 6], state[PREVIOUS : PREVIOUS + 6]
@@ -370,6 +370,8 @@ def _pose_prologue(
     for i in range(6):
         for n in range(nv):
             mid[i, n] = now[i, n] if first else 1.5 * now[i, n] - 0.5 * previous[i, n]
+    gram_matrix = scratch[GRAM : GRAM + 6]
+    gram_into(mid, gram_matrix)
     pull = posture_pull
     if parameters[OWNS_CONFIGURATION] != 0.0 and parameters[POSTURE_GAIN] != 0.0:
         pull = state[PULL]
@@ -379,22 +381,28 @@ def _pose_prologue(
     extra = state[EXTRA]
     extra[:] = 0.0
     if pull.shape[0] == nv:
-        _posture_velocity(mid, pull, parameters[REGULARIZATION], c, extra, scratch)
+        _posture_velocity(mid, gram_matrix, pull, parameters[REGULARIZATION], c, extra, scratch)
     return pull
 
 
 @_jit
 def _posture_velocity(
-    jacobian: np.ndarray, pull: np.ndarray, regularization: float, c: np.ndarray, extra: np.ndarray, scratch: np.ndarray
+    jacobian: np.ndarray,
+    gram_matrix: np.ndarray,
+    pull: np.ndarray,
+    regularization: float,
+    c: np.ndarray,
+    extra: np.ndarray,
+    scratch: np.ndarray,
 ) -> None:
     """The null-space posture of :class:`~feedback_ik.posture.Posture`, in place.
 
     ``extra <- N w = w - J^T (J J^T + eps I)^-1 J w`` and ``c <- c - J N w``, where
-    ``J N w = eps (J J^T + eps I)^-1 J w``.
+    ``J N w = eps (J J^T + eps I)^-1 J w``; ``gram_matrix`` is ``J J^T``.
     """
     m, nv = jacobian.shape
     system, weights = scratch[SYSTEM : SYSTEM + m, :m], scratch[RHS, :m]
-    gram_into(jacobian, system)
+    system[:, :] = gram_matrix
     for i in range(m):
         total = 0.0
         for n in range(nv):
@@ -501,7 +509,7 @@ def pose_task_step(
         state[EXTRA],
         parameters[DT],
         state[INCREMENT],
-        scratch[SYSTEM : SYSTEM + 6],
+        scratch[GRAM : GRAM + 6],  # J J^T, from the prologue
         scratch[RHS],
     ):
         return DECLINED
@@ -553,8 +561,7 @@ def pose_linear_dls_step(
     nv = jacobian.shape[1]
     for i in range(6):
         rhs[i] = kp * e[i] + (kd + feedforward) * c[i]
-    gram_matrix = scratch[GRAM : GRAM + 6]
-    gram_into(jacobian, gram_matrix)
+    gram_matrix = scratch[GRAM : GRAM + 6]  # G = J J^T, from the prologue
     # With G = J J^T and u = (G + lambda^2 I) z, the loop (I + kd A) u = rhs is
     # ((1 + kd) G + lambda^2 I) z = rhs and M u = J^T z: one Cholesky solve, once lambda is
     # known. lambda needs sigma_min only below the threshold, and the Cholesky factor L of G
