@@ -34,8 +34,8 @@ class Posture:
     Attributes:
         gain: Rate of the pull [1/s].
         configuration: The reference configuration; the robot's home when ``None``.
-        regularization: ``eps`` of the projector [task units^2]; keeps it defined at
-            singularities.
+        regularization: ``eps`` of the projector [task units^2], > 0; keeps it defined at
+            singularities and with joints held at their limits.
     """
 
     gain: float = 1.0
@@ -47,6 +47,11 @@ class Posture:
             value = getattr(self, name)
             if not isinstance(value, int | float) or not math.isfinite(value) or value < 0.0:
                 raise InvalidParameterError(f"Posture.{name} must be a finite number >= 0, got {value!r}")
+        if self.regularization == 0.0:
+            raise InvalidParameterError(
+                "Posture.regularization must be > 0: it keeps J J^T + eps I invertible at singularities "
+                "and with joints held at their limits (the default is 1e-9)"
+            )
 
     def null_space_velocity(
         self,

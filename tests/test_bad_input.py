@@ -125,6 +125,20 @@ def test_negative_gain_fails_at_construction(scara):
     assert "gain H must be >= 0" in raised(excinfo, InvalidParameterError)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"gain": -1.0}, r"Posture\.gain must be a finite number >= 0, got -1\.0"),
+        ({"gain": math.nan}, r"Posture\.gain must be a finite number >= 0, got nan"),
+        ({"regularization": -1e-9}, r"Posture\.regularization must be a finite number >= 0"),
+        ({"regularization": 0.0}, r"Posture\.regularization must be > 0: it keeps J J\^T \+ eps I invertible"),
+    ],
+)
+def test_bad_posture_parameters(kwargs, message):
+    with pytest.raises(InvalidParameterError, match=message):
+        feedback_ik.Posture(**kwargs)
+
+
 @pytest.mark.parametrize("q0", [np.zeros(3), np.zeros(5), np.zeros((2, 2))])
 def test_start_configuration_of_the_wrong_size(scara, q0):
     solver = FeedbackIK(scara, PositionYawTask("tool"), dt=1e-3)
