@@ -199,69 +199,6 @@ def solve_piece(
 
 
 @_jit
-def vector_task_step(
-    jacobian_frame: np.ndarray,
-    homogeneous: np.ndarray,
-    targets: np.ndarray,
-    rates: np.ndarray,
-    k: int,
-    piece: np.ndarray,
-    dt: float,
-    e_log: np.ndarray,
-    previous_jacobian: np.ndarray,
-    q: np.ndarray,
-    limits: np.ndarray,
-    increment: np.ndarray,
-) -> bool:
-    """One step for a position (m = 3) or position + yaw (m = 4) task: the error (eq. 17),
-    the task Jacobian rows (see :class:`~feedback_ik.tasks.PositionYawTask`) extrapolated to
-    the step's midpoint (:func:`midpoint_jacobian`), then :func:`solve_piece`.
-
-    Args:
-        jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
-        homogeneous: 4 x 4 frame pose at ``q_k``.
-        targets: ``(N, m)`` reference.
-        rates: ``(N - 1, m)`` secant rates of the reference.
-        k: The step.
-        piece: The law's current piece, as for :func:`solve_piece`.
-        dt: Control period [s].
-        e_log: ``(N, m)`` error log; row ``k`` receives ``e_k``.
-        previous_jacobian: ``(m, nv)`` state, as for :func:`midpoint_jacobian`.
-        q: The configuration ``q_k``.
-        limits: The joint-limit table, as for :func:`pushes_a_joint_past_its_limit`.
-        increment: ``(nv,)`` output, the joint increment ``J^T u dt``.
-
-    Returns:
-        As :func:`solve_piece`, and false too when the step would push a joint that sits on
-        a limit (:func:`pushes_a_joint_past_its_limit`).
-    """
-    m = targets.shape[1]
-    nv = jacobian_frame.shape[1]
-    jacobian = np.empty((m, nv))
-    for j in range(nv):
-        jacobian[0, j] = jacobian_frame[0, j]
-        jacobian[1, j] = jacobian_frame[1, j]
-        jacobian[2, j] = jacobian_frame[2, j]
-    for i in range(3):
-        e_log[k, i] = targets[k, i] - homogeneous[i, 3]
-    if m == 4:
-        ax, ay, az = homogeneous[0, 0], homogeneous[1, 0], homogeneous[2, 0]
-        scale = 0.0 if az == 0.0 else -az / max(ax * ax + ay * ay, 1e-12)
-        for j in range(nv):
-            jacobian[3, j] = jacobian_frame[5, j] + scale * (ax * jacobian_frame[3, j] + ay * jacobian_frame[4, j])
-        difference = targets[k, 3] - math.atan2(homogeneous[1, 0], homogeneous[0, 0])
-        wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
-        e_log[k, 3] = math.pi if wrapped == -math.pi else wrapped
-    chord = midpoint_jacobian(jacobian, previous_jacobian)
-    if not solve_piece(chord, e_log[k], rates[k], piece, np.zeros(nv), dt, increment, gram(chord), np.empty(m)):
-        return False
-    if pushes_a_joint_past_its_limit(q, limits, increment):
-        return False
-    previous_jacobian[:, :] = jacobian
-    return True
-
-
-@_jit
 def midpoint_jacobian(jacobian: np.ndarray, previous_jacobian: np.ndarray) -> np.ndarray:
     """``(3 J_k - J_{k-1}) / 2``, the task Jacobian extrapolated to the step's midpoint.
 
@@ -305,11 +242,13 @@ def pose_jacobian_into(
             jacobian[i, n] = total
 
 
-# --- the pose steps ----------------------------------------------------------------------
+# --- the tracking steps --------------------------------------------------------------------
 #
-# A pose step keeps its state in two preallocated tables, so that a step allocates nothing
+# Four compiled steps: the PD+SMC law with the J^T map (on the law's current piece) and a
+# linear law with the DLS map, each for the vector tasks (position, position + yaw) and for
+# the pose task. A step keeps its state in preallocated tables, so that it allocates nothing
 # and its call passes few arguments (each costs about 0.07 us). ``state`` is
-# ``(POSE_STATE_ROWS, nv)``, one column per joint velocity:
+# ``(STATE_ROWS, nv)``, one column per joint velocity; the task has ``m <= 6`` rows:
 PREVIOUS = 0  # rows 0-5: J_x at q_{k-1}, NaN before the first step (see midpoint_jacobian)
 NOW = 6  # rows 6-11: J_x at q_k
 MID = 12  # rows 12-17: J_x extrapolated to the step's midpoint
@@ -319,11 +258,11 @@ INCREMENT = 22  # the joint increment (M u + N w) dt
 EXTRA = 23  # the posture's null-space velocity N w [rad/s or m/s]
 PULL = 24  # the posture's pull w = gain (q_ref - q), when the step owns q
 POSTURE_REFERENCE = 25  # q_ref, when the step owns q
-POSE_STATE_ROWS = 26
-# ``scratch`` is ``(POSE_SCRATCH_ROWS, 6)``, for the 6 x 6 systems and the 6-vectors:
+STATE_ROWS = 26
+# ``scratch`` is ``(SCRATCH_ROWS, 6)``, for the m x m systems and the m-vectors:
 GRAM, SYSTEM, INVERSE = 0, 6, 12  # 6-row blocks
-ERROR, RATE, RHS = 18, 19, 20  # e_k, its secant rate c_k, the right-hand side
-POSE_SCRATCH_ROWS = 21
+ERROR, RATE, RHS = 18, 19, 20  # e_k, its rate c_k, a right-hand side
+SCRATCH_ROWS = 21
 # ``parameters`` holds the run's scalars:
 (
     KP,
@@ -337,10 +276,43 @@ POSE_SCRATCH_ROWS = 21
     POSTURE_GAIN,
     OWNS_CONFIGURATION,
 ) = range(10)
-POSE_PARAMETERS = 10
-# A pose step returns DECLINED (the generic step must take it), TAKEN (q_{k+1} is written
-# to q) or TAKEN_INCREMENT (the increment is in the state; the caller integrates it).
+PARAMETERS = 10
+# A step returns DECLINED (the generic step must take it), TAKEN (q_{k+1} is written to q)
+# or TAKEN_INCREMENT (the increment is in the state; the caller integrates it).
 DECLINED, TAKEN, TAKEN_INCREMENT = 0, 1, 2
+
+
+@_jit
+def _vector_prologue(
+    jacobian_frame: np.ndarray,
+    homogeneous: np.ndarray,
+    targets: np.ndarray,
+    rates: np.ndarray,
+    k: int,
+    state: np.ndarray,
+    scratch: np.ndarray,
+) -> None:
+    """``e_k`` (eq. 17), ``c_k`` and the task Jacobian rows at ``q_k`` of a position (m = 3)
+    or position + yaw (m = 4) task (see :class:`~feedback_ik.tasks.PositionYawTask`)."""
+    m = targets.shape[1]
+    nv = jacobian_frame.shape[1]
+    now, e, c = state[NOW : NOW + m], scratch[ERROR], scratch[RATE]
+    for j in range(nv):
+        now[0, j] = jacobian_frame[0, j]
+        now[1, j] = jacobian_frame[1, j]
+        now[2, j] = jacobian_frame[2, j]
+    for i in range(3):
+        e[i] = targets[k, i] - homogeneous[i, 3]
+    if m == 4:
+        ax, ay, az = homogeneous[0, 0], homogeneous[1, 0], homogeneous[2, 0]
+        scale = 0.0 if az == 0.0 else -az / max(ax * ax + ay * ay, 1e-12)
+        for j in range(nv):
+            now[3, j] = jacobian_frame[5, j] + scale * (ax * jacobian_frame[3, j] + ay * jacobian_frame[4, j])
+        difference = targets[k, 3] - math.atan2(homogeneous[1, 0], homogeneous[0, 0])
+        wrapped = difference - 2.0 * math.pi * math.floor((difference + math.pi) / (2.0 * math.pi))
+        e[3] = math.pi if wrapped == -math.pi else wrapped
+    for i in range(m):
+        c[i] = rates[k, i]
 
 
 @_jit
@@ -350,27 +322,33 @@ def _pose_prologue(
     jlog: np.ndarray,
     log_error: np.ndarray,
     log_error_next: np.ndarray,
-    parameters: np.ndarray,
-    posture_pull: np.ndarray,
-    q: np.ndarray,
+    dt: float,
     state: np.ndarray,
     scratch: np.ndarray,
-) -> np.ndarray:
-    """The part every pose step shares: ``e``, ``c``, ``J_x`` at ``q_k`` and at the midpoint,
-    ``J J^T`` and the posture. Returns the pull ``w`` in use (empty for none)."""
-    nv = jacobian_frame.shape[1]
-    dt = parameters[DT]
-    now, mid, previous = state[NOW : NOW + 6], state[MID : MID + 6], state[PREVIOUS : PREVIOUS + 6]
+) -> None:
+    """``e_k``, its secant rate ``c_k`` and ``J_x = Jlog6(T_d^-1 T) diag(R^T, R^T) J_world``
+    at ``q_k`` for the pose task (see :class:`~feedback_ik.tasks.PoseTask`)."""
+    # MID is scratch here, until _shared_prologue computes the midpoint.
+    pose_jacobian_into(jacobian_frame, rotation, jlog, state[MID : MID + 6], state[NOW : NOW + 6])
     e, c = scratch[ERROR], scratch[RATE]
-    pose_jacobian_into(jacobian_frame, rotation, jlog, mid, now)  # mid: scratch until below
     for i in range(6):
         e[i] = -log_error[i]  # log6(T^-1 T_d) = -log6(T_d^-1 T)
         c[i] = (log_error_next[i] - e[i]) / dt
+
+
+@_jit
+def _shared_prologue(
+    m: int, parameters: np.ndarray, posture_pull: np.ndarray, q: np.ndarray, state: np.ndarray, scratch: np.ndarray
+) -> None:
+    """What every step does after its task's prologue: ``J_x`` extrapolated to the midpoint
+    (:func:`midpoint_jacobian`), ``G = J_x J_x^T`` (in ``scratch[GRAM]``) and the posture."""
+    nv = state.shape[1]
+    now, mid, previous = state[NOW : NOW + m], state[MID : MID + m], state[PREVIOUS : PREVIOUS + m]
     first = math.isnan(previous[0, 0])
-    for i in range(6):
+    for i in range(m):
         for n in range(nv):
             mid[i, n] = now[i, n] if first else 1.5 * now[i, n] - 0.5 * previous[i, n]
-    gram_matrix = scratch[GRAM : GRAM + 6]
+    gram_matrix = scratch[GRAM : GRAM + m, :m]
     gram_into(mid, gram_matrix)
     pull = posture_pull
     if parameters[OWNS_CONFIGURATION] != 0.0 and parameters[POSTURE_GAIN] != 0.0:
@@ -381,8 +359,7 @@ def _pose_prologue(
     extra = state[EXTRA]
     extra[:] = 0.0
     if pull.shape[0] == nv:
-        _posture_velocity(mid, gram_matrix, pull, parameters[REGULARIZATION], c, extra, scratch)
-    return pull
+        _posture_velocity(mid, gram_matrix, pull, parameters[REGULARIZATION], scratch[RATE, :m], extra, scratch)
 
 
 @_jit
@@ -420,7 +397,71 @@ def _posture_velocity(
 
 
 @_jit
-def _pose_epilogue(
+def _sliding_body(m: int, piece: np.ndarray, parameters: np.ndarray, state: np.ndarray, scratch: np.ndarray) -> bool:
+    """The PD+SMC law with the J^T map on the law's current piece (:func:`solve_piece`)."""
+    return solve_piece(
+        state[MID : MID + m],
+        scratch[ERROR, :m],
+        scratch[RATE, :m],
+        piece,
+        state[EXTRA],
+        parameters[DT],
+        state[INCREMENT],
+        scratch[GRAM : GRAM + m, :m],  # J J^T, from the prologue
+        scratch[RHS, :m],
+    )
+
+
+@_jit
+def _linear_dls_body(m: int, parameters: np.ndarray, state: np.ndarray, scratch: np.ndarray) -> None:
+    """A linear law (P or PD, uniform gains) with the damped least-squares map.
+
+    The map of :class:`~feedback_ik.maps.DampedLeastSquares` is ``M = J^T (G + lambda^2 I)^-1``
+    with ``G = J J^T``, and ``A = G (G + lambda^2 I)^-1``; the law's loop is
+    ``(I + kd A) u = kp e + kd c (+ c)``.
+    """
+    kp, kd, feedforward = parameters[KP], parameters[KD], parameters[FEEDFORWARD]
+    threshold, min_damping = parameters[THRESHOLD], parameters[MIN_DAMPING]
+    jacobian, e, c, rhs = state[MID : MID + m], scratch[ERROR, :m], scratch[RATE, :m], scratch[RHS, :m]
+    nv = jacobian.shape[1]
+    for i in range(m):
+        rhs[i] = kp * e[i] + (kd + feedforward) * c[i]
+    gram_matrix = scratch[GRAM : GRAM + m, :m]  # G = J J^T, from the prologue
+    # With u = (G + lambda^2 I) z, the loop (I + kd A) u = rhs is
+    # ((1 + kd) G + lambda^2 I) z = rhs and M u = J^T z: one Cholesky solve, once lambda is
+    # known. lambda needs sigma_min only below the threshold, and the Cholesky factor L of G
+    # bounds it from below, lambda_min(G) >= 1 / ||L^-1||_F^2: when that bound clears the
+    # threshold, lambda = min_damping exactly, as the eigenvalue rule gives; otherwise the
+    # eigenvalues decide.
+    system = scratch[SYSTEM : SYSTEM + m, :m]
+    bound = _smallest_eigenvalue_bound(gram_matrix, system, scratch[INVERSE : INVERSE + m, :m])
+    if bound >= threshold * threshold:
+        for i in range(m):
+            for j in range(m):
+                system[i, j] = (1.0 + kd) * gram_matrix[i, j]
+            system[i, i] += min_damping * min_damping
+        cholesky_solve(system, rhs)
+        weights = rhs
+    else:
+        weights = _damped_weights_near_singularity(
+            np.ascontiguousarray(gram_matrix),
+            np.ascontiguousarray(rhs),
+            kd,
+            parameters[MAX_DAMPING],
+            threshold,
+            min_damping,
+        )
+    increment, extra, dt = state[INCREMENT], state[EXTRA], parameters[DT]
+    for n in range(nv):
+        total = extra[n]
+        for i in range(m):
+            total += jacobian[i, n] * weights[i]
+        increment[n] = total * dt
+
+
+@_jit
+def _epilogue(
+    m: int,
     k: int,
     parameters: np.ndarray,
     q: np.ndarray,
@@ -443,8 +484,8 @@ def _pose_epilogue(
     if ratio > 1.0:  # as within_velocity_limits: the step scaled down as a whole
         for n in range(nv):
             increment[n] = increment[n] / ratio
-    state[PREVIOUS : PREVIOUS + 6] = state[NOW : NOW + 6]
-    e_log[k] = scratch[ERROR]
+    state[PREVIOUS : PREVIOUS + m] = state[NOW : NOW + m]
+    e_log[k] = scratch[ERROR, :m]
     q_log[k] = q
     if parameters[OWNS_CONFIGURATION] == 0.0:
         return TAKEN_INCREMENT
@@ -454,6 +495,81 @@ def _pose_epilogue(
     for n in range(nv):
         q[n] = min(max(q[n] + increment[n], lower[n]), upper[n])
     return TAKEN
+
+
+@_jit
+def vector_task_step(
+    jacobian_frame: np.ndarray,
+    homogeneous: np.ndarray,
+    targets: np.ndarray,
+    rates: np.ndarray,
+    k: int,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    posture_pull: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    q: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """One PD+SMC / J^T step for a position (m = 3) or position + yaw (m = 4) task.
+
+    The error (eq. 17) and the task Jacobian rows at ``q_k``, extrapolated to the step's
+    midpoint, the posture, then :func:`solve_piece`.
+
+    Args:
+        jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
+        homogeneous: 4 x 4 frame pose at ``q_k``.
+        targets: ``(N, m)`` reference.
+        rates: ``(N - 1, m)`` secant rates of the reference.
+        k: The step.
+        piece: The law's current piece, as for :func:`solve_piece`.
+        parameters: The run's scalars, indexed by ``KP`` ... ``OWNS_CONFIGURATION``.
+        posture_pull: ``gain * (q_ref (-) q)``, ``(nv,)``, when there is a posture and the
+            caller integrates; an empty array otherwise.
+        state, scratch: The step's tables (see the layout above).
+        q: The configuration ``q_k``; receives ``q_{k+1}`` when the step owns it.
+        q_log, e_log: The run's logs; row ``k`` receives ``q_k`` and ``e_k``.
+
+    Returns:
+        ``DECLINED``, ``TAKEN`` or ``TAKEN_INCREMENT``. A step declines when its solution
+        leaves the law's piece or pushes a joint that sits on a limit.
+    """
+    m = targets.shape[1]
+    _vector_prologue(jacobian_frame, homogeneous, targets, rates, k, state, scratch)
+    _shared_prologue(m, parameters, posture_pull, q, state, scratch)
+    if not _sliding_body(m, piece, parameters, state, scratch):
+        return DECLINED
+    return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
+
+
+@_jit
+def vector_linear_dls_step(
+    jacobian_frame: np.ndarray,
+    homogeneous: np.ndarray,
+    targets: np.ndarray,
+    rates: np.ndarray,
+    k: int,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    posture_pull: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    q: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """One step of a linear law (P or PD, uniform gains) with the DLS map, for a position or
+    position + yaw task. Arguments and returns as for :func:`vector_task_step`; ``piece``
+    is unused (there so that the steps share one signature), and the step declines only at
+    a joint limit. ``parameters[KP]``, ``[KD]`` and ``[FEEDFORWARD]`` (1 or 0) are the
+    discretised law, ``[MAX_DAMPING]``, ``[THRESHOLD]`` and ``[MIN_DAMPING]`` the map."""
+    m = targets.shape[1]
+    _vector_prologue(jacobian_frame, homogeneous, targets, rates, k, state, scratch)
+    _shared_prologue(m, parameters, posture_pull, q, state, scratch)
+    _linear_dls_body(m, parameters, state, scratch)
+    return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
 
 
 @_jit
@@ -475,9 +591,8 @@ def pose_task_step(
 ) -> int:
     """One PD+SMC / J^T step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
 
-    ``J_x = Jlog6(T_d^-1 T) diag(R^T, R^T) J_world`` extrapolated to the step's midpoint
-    (:func:`midpoint_jacobian`), the secant rate ``c = (e_next - e) / dt``, the posture,
-    then :func:`solve_piece`.
+    ``J_x = Jlog6(T_d^-1 T) diag(R^T, R^T) J_world`` extrapolated to the step's midpoint,
+    the secant rate ``c = (e_next - e) / dt``, the posture, then :func:`solve_piece`.
 
     Args:
         jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
@@ -485,35 +600,17 @@ def pose_task_step(
         jlog: ``Jlog6(T_d^-1 T)`` at ``q_k``.
         log_error: ``log6(T_d^-1 T)`` at ``q_k`` and the step's target; ``e`` is its negative.
         log_error_next: ``log6(T^-1 T_d)`` against the next target.
-        k: The step.
-        piece: The law's current piece, as for :func:`solve_piece`.
-        parameters: The run's scalars, indexed by ``KP`` ... ``OWNS_CONFIGURATION``.
-        posture_pull: ``gain * (q_ref (-) q)``, ``(nv,)``, when there is a posture and the
-            caller integrates; an empty array otherwise.
-        state, scratch: The step's tables (see the layout above).
-        q: The configuration ``q_k``; receives ``q_{k+1}`` when the step owns it.
-        q_log, e_log: The run's logs; row ``k`` receives ``q_k`` and ``e_k``.
+        k, piece, parameters, posture_pull, state, scratch, q, q_log, e_log: As for
+            :func:`vector_task_step`.
 
     Returns:
-        ``DECLINED``, ``TAKEN`` or ``TAKEN_INCREMENT``. A step declines when its solution
-        leaves the law's piece or pushes a joint that sits on a limit.
+        As :func:`vector_task_step`.
     """
-    _pose_prologue(
-        jacobian_frame, rotation, jlog, log_error, log_error_next, parameters, posture_pull, q, state, scratch
-    )
-    if not solve_piece(
-        state[MID : MID + 6],
-        scratch[ERROR],
-        scratch[RATE],
-        piece,
-        state[EXTRA],
-        parameters[DT],
-        state[INCREMENT],
-        scratch[GRAM : GRAM + 6],  # J J^T, from the prologue
-        scratch[RHS],
-    ):
+    _pose_prologue(jacobian_frame, rotation, jlog, log_error, log_error_next, parameters[DT], state, scratch)
+    _shared_prologue(6, parameters, posture_pull, q, state, scratch)
+    if not _sliding_body(6, piece, parameters, state, scratch):
         return DECLINED
-    return _pose_epilogue(k, parameters, q, state, scratch, q_log, e_log)
+    return _epilogue(6, k, parameters, q, state, scratch, q_log, e_log)
 
 
 @_jit
@@ -533,68 +630,20 @@ def pose_linear_dls_step(
     q_log: np.ndarray,
     e_log: np.ndarray,
 ) -> int:
-    """One step of a linear law (P or PD, uniform gains) with the damped least-squares map,
-    for the SE3 pose task.
-
-    The map of :class:`~feedback_ik.maps.DampedLeastSquares` is ``M = J^T (G + lambda^2 I)^-1``
-    with ``G = J J^T``, and ``A = G (G + lambda^2 I)^-1``; the law's loop is
-    ``(I + kd A) u = kp e + kd c (+ c)``.
-
-    Args:
-        jacobian_frame, rotation, jlog, log_error, log_error_next, k: As for
-            :func:`pose_task_step`.
-        piece: Unused; there so that both pose steps take the same arguments.
-        parameters: As for :func:`pose_task_step`; ``KP``, ``KD`` and ``FEEDFORWARD`` (1 or
-            0) are the discretised law, ``MAX_DAMPING``, ``THRESHOLD`` and ``MIN_DAMPING``
-            the map.
-        posture_pull, state, scratch, q, q_log, e_log: As for :func:`pose_task_step`.
-
-    Returns:
-        As :func:`pose_task_step`; this step declines only at a joint limit.
-    """
-    _pose_prologue(
-        jacobian_frame, rotation, jlog, log_error, log_error_next, parameters, posture_pull, q, state, scratch
-    )
-    kp, kd, feedforward = parameters[KP], parameters[KD], parameters[FEEDFORWARD]
-    threshold, min_damping = parameters[THRESHOLD], parameters[MIN_DAMPING]
-    jacobian, e, c, rhs = state[MID : MID + 6], scratch[ERROR], scratch[RATE], scratch[RHS]
-    nv = jacobian.shape[1]
-    for i in range(6):
-        rhs[i] = kp * e[i] + (kd + feedforward) * c[i]
-    gram_matrix = scratch[GRAM : GRAM + 6]  # G = J J^T, from the prologue
-    # With G = J J^T and u = (G + lambda^2 I) z, the loop (I + kd A) u = rhs is
-    # ((1 + kd) G + lambda^2 I) z = rhs and M u = J^T z: one Cholesky solve, once lambda is
-    # known. lambda needs sigma_min only below the threshold, and the Cholesky factor L of G
-    # bounds it from below, lambda_min(G) >= 1 / ||L^-1||_F^2: when that bound clears the
-    # threshold, lambda = min_damping exactly, as the eigenvalue rule gives; otherwise the
-    # eigenvalues decide.
-    system = scratch[SYSTEM : SYSTEM + 6]
-    bound = _smallest_eigenvalue_bound(gram_matrix, system, scratch[INVERSE : INVERSE + 6])
-    if bound >= threshold * threshold:
-        for i in range(6):
-            for j in range(6):
-                system[i, j] = (1.0 + kd) * gram_matrix[i, j]
-            system[i, i] += min_damping * min_damping
-        cholesky_solve(system, rhs)
-        weights = rhs
-    else:
-        weights = _damped_weights_near_singularity(
-            gram_matrix, rhs, kd, parameters[MAX_DAMPING], threshold, min_damping
-        )
-    increment, extra, dt = state[INCREMENT], state[EXTRA], parameters[DT]
-    for n in range(nv):
-        total = extra[n]
-        for i in range(6):
-            total += jacobian[i, n] * weights[i]
-        increment[n] = total * dt
-    return _pose_epilogue(k, parameters, q, state, scratch, q_log, e_log)
+    """One step of a linear law (P or PD, uniform gains) with the DLS map, for the SE3 pose
+    task. Arguments as for :func:`pose_task_step`, returns as for
+    :func:`vector_linear_dls_step`."""
+    _pose_prologue(jacobian_frame, rotation, jlog, log_error, log_error_next, parameters[DT], state, scratch)
+    _shared_prologue(6, parameters, posture_pull, q, state, scratch)
+    _linear_dls_body(6, parameters, state, scratch)
+    return _epilogue(6, k, parameters, q, state, scratch, q_log, e_log)
 
 
 @_jit
 def _damped_weights_near_singularity(
     gram_matrix: np.ndarray, rhs: np.ndarray, kd: float, max_damping: float, threshold: float, min_damping: float
 ) -> np.ndarray:
-    """``z`` of :func:`pose_linear_dls_step` from the eigenvalues of ``G``, where ``sigma_min``
+    """``z`` of :func:`_linear_dls_body` from the eigenvalues of ``G``, where ``sigma_min``
     may be below the threshold and the damping grows."""
     m = rhs.shape[0]
     eigenvalues, eigenvectors = np.linalg.eigh(gram_matrix)
@@ -648,11 +697,12 @@ def _smallest_eigenvalue_bound(symmetric: np.ndarray, factor: np.ndarray, invers
     return 1.0 / norm_squared
 
 
-class PoseStepTables:
-    """The preallocated ``parameters``, ``state`` and ``scratch`` of a pose step (the layout
-    is above), built once per run.
+class StepTables:
+    """The preallocated ``parameters``, ``state`` and ``scratch`` of a compiled tracking step
+    (the layout is above), built once per run.
 
     Args:
+        task_dim: The task's dimension ``m`` (3, 4 or 6).
         limits: :func:`~feedback_ik.integrator.limits_by_velocity`'s ``(3, nv)`` table.
         step_limit: ``(nv,)`` largest increment per joint (velocity limit * dt), inf for none.
         posture_reference: ``q_ref`` of the posture when the step owns the configuration
@@ -665,6 +715,7 @@ class PoseStepTables:
 
     def __init__(
         self,
+        task_dim: int,
         limits: np.ndarray,
         step_limit: np.ndarray,
         posture_reference: np.ndarray | None,
@@ -672,27 +723,37 @@ class PoseStepTables:
         scalars: dict[int, float],
     ) -> None:
         nv = limits.shape[1]
-        self.parameters = np.zeros(POSE_PARAMETERS)
+        self.task_dim = task_dim
+        self.parameters = np.zeros(PARAMETERS)
         for index, value in scalars.items():
             self.parameters[index] = value
         self.parameters[OWNS_CONFIGURATION] = 1.0 if owns_configuration else 0.0
-        self.state = np.zeros((POSE_STATE_ROWS, nv))
+        self.state = np.zeros((STATE_ROWS, nv))
         self.state[PREVIOUS : PREVIOUS + 6] = np.nan
         self.state[LIMITS : LIMITS + 3] = limits
         self.state[STEP_LIMIT] = step_limit
         if posture_reference is not None:
             self.state[POSTURE_REFERENCE] = posture_reference
-        self.scratch = np.zeros((POSE_SCRATCH_ROWS, 6))
+        self.scratch = np.zeros((SCRATCH_ROWS, 6))
 
     @property
     def previous_jacobian(self) -> np.ndarray:
-        """The ``(6, nv)`` view of ``J_x`` at the previous step, shared with the generic step."""
-        return self.state[PREVIOUS : PREVIOUS + 6]
+        """The ``(m, nv)`` view of ``J_x`` at the previous step, shared with the generic step."""
+        return self.state[PREVIOUS : PREVIOUS + self.task_dim]
 
     @property
     def increment(self) -> np.ndarray:
         """The ``(nv,)`` view of the last increment, when the caller integrates it."""
         return self.state[INCREMENT]
+
+
+#: The compiled tracking steps by kind (see FeedbackIK._compiled_kind).
+STEPS = {
+    "vector": vector_task_step,
+    "vector-dls": vector_linear_dls_step,
+    "pose": pose_task_step,
+    "pose-dls": pose_linear_dls_step,
+}
 
 
 def warm_up(kind: str, nv: int, m: int) -> None:
@@ -703,46 +764,30 @@ def warm_up(kind: str, nv: int, m: int) -> None:
         return
     rotation = np.asfortranarray(np.eye(3))
     jacobian_frame = np.eye(6, nv)
-    increment = np.empty(nv)
-    previous = np.full((m, nv), np.nan)
-    q = np.zeros(nv)
     limits = np.zeros((3, nv))
     limits[0] = -1.0
-    if kind == "vector":
-        piece = np.ones((5, m))
-        vector_task_step(
-            jacobian_frame,
-            np.eye(4),
-            np.zeros((2, m)),
-            np.zeros((1, m)),
-            0,
-            piece,
-            1e-3,
-            np.zeros((2, m)),
-            previous,
-            q,
-            limits,
-            increment,
-        )
-    elif kind in ("pose", "pose-dls"):
+    if kind in STEPS:
+        if kind.startswith("vector"):
+            task = (np.eye(4), np.zeros((2, m)), np.zeros((1, m)))
+        else:
+            task = (rotation, np.eye(6), np.zeros(6), np.zeros(6))
         for owns in (True, False):
-            tables = PoseStepTables(
-                limits, np.full(nv, np.inf), None, owns, {DT: 1e-3, THRESHOLD: 0.05, REGULARIZATION: 1e-3}
+            tables = StepTables(
+                m, limits, np.full(nv, np.inf), None, owns, {DT: 1e-3, THRESHOLD: 0.05, REGULARIZATION: 1e-3}
             )
-            arguments = (rotation, np.eye(6), np.zeros(6), np.zeros(6), 0)
-            logs = (np.zeros(nv), np.zeros((1, nv)), np.zeros((1, 6)))
-            pulls = (np.zeros(0), np.zeros(nv))
-            step = pose_task_step if kind == "pose" else pose_linear_dls_step
-            for pull in pulls:
-                step(
+            for pull in (np.zeros(0), np.zeros(nv)):
+                STEPS[kind](
                     jacobian_frame,
-                    *arguments,
-                    np.ones((5, 6)),
+                    *task,
+                    0,
+                    np.ones((5, m)),
                     tables.parameters,
                     pull,
                     tables.state,
                     tables.scratch,
-                    *logs,
+                    np.zeros(nv),
+                    np.zeros((1, nv)),
+                    np.zeros((1, m)),
                 )
     elif kind == "solve":
-        damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 1e-3, increment)
+        damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 1e-3, np.empty(nv))

@@ -24,7 +24,7 @@ from .results import TrackingResult
 from .robot import Robot
 from .robots import list_robots, load_robot, se3_test_path
 from .tasks import make_task
-from .trajectories import PaperTrajectory, Trajectory
+from .trajectories import PaperTrajectory, PoseCoordinatesTrajectory, Trajectory
 
 #: The paper's Table 2 (IAE over [0, 10 s]); "~0" is reported as 0.
 PAPER_TABLE_2 = {"proposed": {"x": 0.0014, "y": 0.0020, "z": 0.0}, "nn": {"x": 0.0097, "y": 0.0048, "z": 0.0}}
@@ -43,9 +43,10 @@ def build_trajectory(name: str, robot: Robot, task_kind: str, duration: float | 
         yaw = 0.0 if task_kind == "position_yaw" else None
         return PaperTrajectory(reachable=name == "paper-reachable", yaw=yaw, duration=duration or 10.0)
     if name == "circle":
-        if task_kind != "pose":
-            raise FeedbackIKError("trajectory 'circle' is an SE3 path; use --task pose")
-        return se3_test_path(robot, duration=duration or 10.0)
+        path = se3_test_path(robot, duration=duration or 10.0)
+        if task_kind == "pose":
+            return path
+        return PoseCoordinatesTrajectory(path, yaw=task_kind == "position_yaw")
     raise FeedbackIKError(f"unknown trajectory {name!r}; expected one of {', '.join(TRAJECTORIES)}")
 
 
@@ -76,8 +77,9 @@ def _parser() -> argparse.ArgumentParser:
         choices=TRAJECTORIES,
         help=(
             "reference: 'paper' is eq. (20)-(22) as printed (it leaves the SCARA's reach), 'paper-reachable' "
-            "drops its 0.1 cos t offset, 'circle' is the robot's SE3 test circle in front of its home pose; "
-            "default: paper for position tasks, circle for pose tasks"
+            "drops its 0.1 cos t offset, 'circle' is the robot's SE3 test circle in front of its home pose "
+            "(its position, and yaw, for the position and position_yaw tasks); default: paper for the SCARA's "
+            "position tasks, circle otherwise"
         ),
     )
     track.add_argument(
@@ -148,7 +150,8 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik track`` and return its JSON summary."""
     robot = load_robot(args.robot)
     task_kind = args.task or robot.default_task
-    trajectory_name = args.trajectory or ("circle" if task_kind == "pose" else "paper")
+    # The paper's trajectory is the SCARA's; every other robot has its own test circle.
+    trajectory_name = args.trajectory or ("paper" if robot.name == "scara" and task_kind != "pose" else "circle")
     law: FeedbackLaw = LAWS[args.law]()
     joint_map: JointMap = MAPS[args.map]()
 

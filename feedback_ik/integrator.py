@@ -38,7 +38,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import _compiled
-from ._compiled import midpoint_jacobian, pose_linear_dls_step, pose_task_step, vector_task_step
+from ._compiled import midpoint_jacobian
 from .exceptions import (
     FeedbackIKError,
     InvalidParameterError,
@@ -195,33 +195,35 @@ class FeedbackIK:
         return self._compiled_kind() is not None
 
     def _compiled_kind(self) -> str | None:
-        """Which compiled step applies: ``"vector"``, ``"pose"``, ``"pose-dls"`` or ``None``.
+        """Which compiled step applies: ``"vector"``, ``"vector-dls"``, ``"pose"``,
+        ``"pose-dls"`` or ``None``.
 
         The compiled steps cover the paper's configuration, the Jacobian transpose map with
-        the PD+SMC law at ``beta = kp / kd`` and no feed-forward, for the position and
-        position + yaw tasks (without posture) and for the pose task (with or without
-        posture); and the pose task with a P or PD law of uniform gains and the damped
-        least-squares map. They need numba and :attr:`compiled` true.
+        the PD+SMC law at ``beta = kp / kd`` and no feed-forward, and a P or PD law of uniform
+        gains with the damped least-squares map, each for the position, position + yaw and
+        pose tasks, with or without the posture. They need numba and :attr:`compiled` true.
         """
         if not (self.compiled and _compiled.AVAILABLE):
             return None
         resolver, task_type, map_type = self.bound_law, type(self.task), type(self.joint_map)
+        if task_type in (PositionTask, PositionYawTask):
+            task_kind = "vector"
+        elif task_type is PoseTask:
+            task_kind = "pose"
+        else:
+            return None
         if map_type is JacobianTranspose and isinstance(resolver, SlidingModeResolver) and resolver.is_pure_sliding:
-            if task_type in (PositionTask, PositionYawTask) and self.posture is None:
-                return "vector"
-            if task_type is PoseTask:
-                return "pose"
+            return task_kind
         if (
             map_type is DampedLeastSquares
-            and task_type is PoseTask
             and isinstance(resolver, LinearResolver)
             and resolver.uniform_gains is not None
         ):
-            return "pose-dls"
+            return f"{task_kind}-dls"
         return None
 
-    def _pose_step_tables(self, kind: str) -> _compiled.PoseStepTables:
-        """The compiled pose step's tables for this solver (see :mod:`feedback_ik._compiled`)."""
+    def _step_tables(self, kind: str) -> _compiled.StepTables:
+        """The compiled step's tables for this solver (see :mod:`feedback_ik._compiled`)."""
         model, c = self.robot.model, _compiled
         owns_configuration = model.nq == model.nv and all(
             joint.shortname() in _VECTOR_JOINTS for joint in model.joints[1:]
@@ -230,12 +232,13 @@ class FeedbackIK:
         if self.posture is not None:
             scalars[c.POSTURE_GAIN] = self.posture.gain
             scalars[c.REGULARIZATION] = self.posture.regularization
-        if kind == "pose-dls":
+        if kind.endswith("-dls"):
             scalars[c.KP], scalars[c.KD], scalars[c.FEEDFORWARD] = self.bound_law.uniform_gains
             scalars[c.MAX_DAMPING] = self.joint_map.max_damping
             scalars[c.THRESHOLD] = self.joint_map.threshold
             scalars[c.MIN_DAMPING] = self.joint_map.min_damping
-        return c.PoseStepTables(
+        return c.StepTables(
+            self.task.dim,
             self._limits_by_velocity,
             np.full(model.nv, np.inf) if self._velocity_limit is None else self._velocity_limit * self.dt,
             self._posture_reference if owns_configuration and self.posture is not None else None,
@@ -313,27 +316,26 @@ class FeedbackIK:
             progress = ProgressBar(count - 1)
         bar = progress if isinstance(progress, ProgressBar) else None
         posture, posture_reference, velocity_limit = self.posture, self._posture_reference, self._velocity_limit
-        limits, limited_joints = self._limits_by_velocity, self._limited_joints
+        limited_joints = self._limited_joints
 
         compiled = self._compiled_kind()
         empty = np.zeros(0)
         log6, jlog6, difference = pin.log6, pin.Jlog6, pin.difference
-        increment = np.empty(robot.nv)
         # J_x of the previous step, for the midpoint extrapolation; NaN until there is one.
         previous_jacobian = np.full((task.dim, robot.nv), np.nan)
-        pose_step = None
-        if compiled in ("pose", "pose-dls"):
-            # The compiled pose steps keep their state in preallocated tables, log q_k and
-            # e_k, and integrate q themselves where the configuration is a plain vector.
-            tables = self._pose_step_tables(compiled)
-            sliding = compiled == "pose"  # PD+SMC, on the law's current piece
-            pose_step = pose_task_step if sliding else pose_linear_dls_step
-            no_piece = np.zeros((5, 6))  # for the DLS step, which has none
+        compiled_step = None
+        if compiled is not None:
+            # The compiled steps keep their state in preallocated tables, log q_k and e_k,
+            # and integrate q themselves where the configuration is a plain vector.
+            tables = self._step_tables(compiled)
+            compiled_step = _compiled.STEPS[compiled]
+            pose_kind = compiled.startswith("pose")
+            sliding = not compiled.endswith("-dls")  # PD+SMC, on the law's current piece
+            no_piece = np.zeros((5, task.dim))  # for the DLS steps, which have none
             parameters, state, scratch = tables.parameters, tables.state, tables.scratch
             previous_jacobian = tables.previous_jacobian  # shared with the generic step
             owns_configuration = bool(parameters[_compiled.OWNS_CONFIGURATION])
-        if compiled is not None:  # compile or load the step before the clock starts
-            _compiled.warm_up(compiled, robot.nv, task.dim)
+            _compiled.warm_up(compiled, robot.nv, task.dim)  # before the clock starts
         start = time.perf_counter()
         k = 0
         try:
@@ -344,32 +346,46 @@ class FeedbackIK:
                 # they decline when the piece changes, and the generic step below takes over.
                 jacobian_frame = frame_jacobian(model, data, q, frame_id, reference_frame)
                 placement = frame_placement(model, data, frame_id)
-                if pose_step is not None:
-                    target_to_frame = targets[k].actInv(placement)  # T_d^-1 T
+                if compiled_step is not None:
                     if posture is not None and not owns_configuration:
                         pull = posture.gain * difference(model, q, posture_reference)
                     else:
                         pull = empty
-                    log_error, log_error_next = (
-                        log6(target_to_frame).vector,
-                        log6(placement.actInv(targets[k + 1])).vector,
-                    )
-                    taken = pose_step(
-                        jacobian_frame,
-                        placement.rotation,
-                        jlog6(target_to_frame),
-                        log_error,
-                        log_error_next,
-                        k,
-                        fast_resolver.piece if sliding else no_piece,
-                        parameters,
-                        pull,
-                        state,
-                        scratch,
-                        q,
-                        q_log,
-                        e_log,
-                    )
+                    piece = fast_resolver.piece if sliding else no_piece
+                    if pose_kind:
+                        target_to_frame = targets[k].actInv(placement)  # T_d^-1 T
+                        taken = compiled_step(
+                            jacobian_frame,
+                            placement.rotation,
+                            jlog6(target_to_frame),
+                            log6(target_to_frame).vector,
+                            log6(placement.actInv(targets[k + 1])).vector,
+                            k,
+                            piece,
+                            parameters,
+                            pull,
+                            state,
+                            scratch,
+                            q,
+                            q_log,
+                            e_log,
+                        )
+                    else:
+                        taken = compiled_step(
+                            jacobian_frame,
+                            placement.homogeneous,
+                            targets,
+                            rates,
+                            k,
+                            piece,
+                            parameters,
+                            pull,
+                            state,
+                            scratch,
+                            q,
+                            q_log,
+                            e_log,
+                        )
                     if sliding and taken != _DECLINED:
                         fast_resolver.total_iterations += 1
                     if taken == _TAKEN:  # q holds q_{k+1}, and the logs are written
@@ -381,24 +397,6 @@ class FeedbackIK:
                         continue
                     if taken != _DECLINED:  # the increment, already within the velocity limits
                         step = state[_compiled.INCREMENT].copy()
-                elif compiled == "vector" and vector_task_step(
-                    jacobian_frame,
-                    placement.homogeneous,
-                    targets,
-                    rates,
-                    k,
-                    fast_resolver.piece,
-                    dt,
-                    e_log,
-                    previous_jacobian,
-                    q,
-                    limits,
-                    increment,
-                ):
-                    fast_resolver.total_iterations += 1
-                    step = increment
-                    if velocity_limit is not None:
-                        step = within_velocity_limits(step, velocity_limit * dt)
                 if step is None:
                     target = targets[k]
                     jacobian_now = task_jacobian(placement, jacobian_frame, target)

@@ -208,6 +208,56 @@ class FunctionTrajectory(VectorTrajectory):
         return (self.positions(t + h) - self.positions(t - h)) / (2.0 * h)
 
 
+class PoseCoordinatesTrajectory(VectorTrajectory):
+    """What a position or a position + yaw task tracks of a pose trajectory.
+
+    The coordinates are the position of ``T_d`` [m] and, with ``yaw=True``, the heading of its
+    x axis ``a = R e_x`` about world z, ``psi = atan2(a_y, a_x)`` [rad], unwrapped along each
+    sampling so that it never jumps by 2 pi. The rates come from the body twist ``(v, omega)``:
+    ``dp/dt = R v`` and, with ``omega_world = R omega`` and ``da/dt = omega_world x a``,
+    ``dpsi/dt = (a_x da_y - a_y da_x) / (a_x^2 + a_y^2)``.
+
+    Args:
+        trajectory: The pose trajectory.
+        yaw: Whether to add the yaw coordinate (for :class:`~feedback_ik.tasks.PositionYawTask`).
+        name: A short name; the pose trajectory's by default.
+
+    Raises:
+        InvalidParameterError: if ``trajectory`` is not a pose trajectory.
+    """
+
+    def __init__(self, trajectory: PoseTrajectory, yaw: bool = False, name: str | None = None) -> None:
+        if not isinstance(trajectory, PoseTrajectory):
+            raise InvalidParameterError(
+                f"PoseCoordinatesTrajectory needs a PoseTrajectory, got {type(trajectory).__name__}"
+            )
+        self._trajectory, self._yaw = trajectory, bool(yaw)
+        self.dim = 4 if self._yaw else 3
+        self.duration = trajectory.duration
+        self.name = trajectory.name if name is None else name
+
+    def positions(self, t: FloatArray) -> FloatArray:
+        poses = self._trajectory.poses(np.atleast_1d(t))
+        rows = np.array([pose.translation for pose in poses])
+        if not self._yaw:
+            return rows
+        yaw = np.unwrap([math.atan2(pose.rotation[1, 0], pose.rotation[0, 0]) for pose in poses])
+        return np.column_stack((rows, yaw))
+
+    def velocities(self, t: FloatArray) -> FloatArray:
+        t = np.atleast_1d(t)
+        poses, twists = self._trajectory.poses(t), self._trajectory.twists(t)
+        rows = np.empty((len(poses), self.dim))
+        for row, pose, twist in zip(rows, poses, twists, strict=True):
+            rotation = pose.rotation
+            row[:3] = rotation @ twist[:3]
+            if self._yaw:
+                axis = rotation[:, 0]
+                axis_rate = np.cross(rotation @ twist[3:], axis)
+                row[3] = (axis[0] * axis_rate[1] - axis[1] * axis_rate[0]) / max(axis[0] ** 2 + axis[1] ** 2, 1e-12)
+        return rows
+
+
 class CubicSpline:
     """A C2 cubic spline through ``(times[i], values[i])``, per column.
 

@@ -289,3 +289,62 @@ def test_compiled_dls_pose_step_holds_a_joint_on_its_limit(ur5: fik.Robot) -> No
     assert runs[0].q[:, elbow].max() <= upper
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+
+
+@pytest.mark.parametrize(
+    ("name", "task_type", "law", "joint_map", "kind"),
+    [
+        ("ur5", fik.PositionTask, fik.PDSMCLaw(), fik.JacobianTranspose(), "vector"),
+        ("panda", fik.PositionYawTask, fik.PDSMCLaw(), fik.JacobianTranspose(), "vector"),
+        ("ur5", fik.PositionTask, fik.ProportionalLaw(), fik.DampedLeastSquares(), "vector-dls"),
+        ("panda", fik.PositionYawTask, fik.PDLaw(), fik.DampedLeastSquares(), "vector-dls"),
+        ("kinova", fik.PositionYawTask, fik.ProportionalLaw(), fik.DampedLeastSquares(), "vector-dls"),
+        ("scara", fik.PositionYawTask, fik.ProportionalLaw(), fik.DampedLeastSquares(), "vector-dls"),
+    ],
+    ids=["ur5-jt", "panda-yaw-jt", "ur5-dls", "panda-yaw-pd-dls", "kinova-yaw-dls", "scara-dls"],
+)
+def test_compiled_vector_steps_match_generic_step(
+    name: str, task_type: type, law: fik.FeedbackLaw, joint_map: fik.JointMap, kind: str, request: pytest.FixtureRequest
+) -> None:
+    """The compiled position and position + yaw steps, with the null-space posture on the
+    redundant arms (every arm here but the SCARA), give the generic run from a start 0.05 rad
+    away; the Kinova's continuous joints leave the integration to Pinocchio."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    robot: fik.Robot = request.getfixturevalue(name)
+    task = task_type(robot.end_effector)
+    if name == "scara":
+        trajectory: fik.Trajectory = fik.PaperTrajectory(reachable=True, duration=2.0)
+    else:
+        trajectory = fik.PoseCoordinatesTrajectory(
+            fik.se3_test_path(robot, duration=1.0), yaw=task_type is fik.PositionYawTask
+        )
+    q0 = pin.integrate(robot.model, robot.home, np.full(robot.nv, 0.05))
+    solvers = [fik.FeedbackIK(robot, task, law, joint_map, compiled=compiled) for compiled in (True, False)]
+    assert solvers[0]._compiled_kind() == kind and not solvers[1].uses_compiled_step
+    assert (solvers[0].posture is not None) == (name != "scara")
+    runs = [solver.track(trajectory, q0=q0) for solver in solvers]
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+    assert np.abs(runs[0].e[-100:]).max() < 1e-4
+
+
+def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> None:
+    """P + DLS on the literal paper trajectory, whose target is out of reach until
+    t = 0.966 s: the arm stretches into its elbow singularity, where the damping grows and
+    the elbow chatters about theta2 = 0. There the last-bit differences of the two paths
+    grow (to about 5e-2 rad by t = 0.1 s), as any chaotic motion amplifies them; once the
+    target is back in reach both paths settle on the same run again, to round-off."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    trajectory = fik.PaperTrajectory(reachable=False, duration=2.0)
+    runs = [
+        fik.FeedbackIK(
+            scara, fik.PositionYawTask("tool"), fik.ProportionalLaw(), fik.DampedLeastSquares(), compiled=compiled
+        ).track(trajectory)
+        for compiled in (True, False)
+    ]
+    first, settled = slice(0, 15), runs[0].t >= 1.0
+    for compiled_values, generic_values in ((runs[0].q, runs[1].q), (runs[0].e, runs[1].e)):
+        np.testing.assert_allclose(compiled_values[first], generic_values[first], rtol=0.0, atol=1e-11)
+        np.testing.assert_allclose(compiled_values[settled], generic_values[settled], rtol=0.0, atol=1e-11)
+    assert np.abs(runs[0].q[:, 1]).min() < 1e-3  # the elbow did reach its singularity
+    np.testing.assert_allclose(runs[0].iae, runs[1].iae, rtol=2e-2)

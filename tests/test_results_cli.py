@@ -173,6 +173,17 @@ def test_cli_track_pose_task_on_ur5(capsys):
     assert len(summary["iae"]) == 6
 
 
+@pytest.mark.parametrize(("task", "axes"), [("position", 3), ("position_yaw", 4)])
+def test_cli_track_position_tasks_on_ur5_default_to_its_circle(task, axes, capsys):
+    """The paper's path is the SCARA's (and out of the UR5's reach); other robots track the
+    position (and yaw) of their own test circle."""
+    assert main(["track", "--robot", "ur5", "--task", task, "--json", "--duration", "0.5"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert (summary["robot"], summary["task"], summary["trajectory"]) == ("ur5", task, "circle")
+    assert len(summary["iae"]) == axes
+    assert max(summary["iae"].values()) < 1e-5
+
+
 def test_cli_track_save(tmp_path, capsys):
     path = tmp_path / "cli.npz"
     assert main(["track", "--json", "--duration", "0.2", "--save", str(path)]) == 0

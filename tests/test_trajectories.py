@@ -13,6 +13,7 @@ from feedback_ik import (
     FunctionTrajectory,
     InvalidParameterError,
     PaperTrajectory,
+    PoseCoordinatesTrajectory,
     PoseFunctionTrajectory,
     ShapeMismatchError,
     WaypointTrajectory,
@@ -354,6 +355,48 @@ def test_pose_function_twists_of_a_constant_body_twist(start):
 def test_pose_function_rejects_non_se3_output():
     with pytest.raises(InvalidParameterError, match=r"must return pinocchio\.SE3"):
         PoseFunctionTrajectory(lambda t: np.eye(4), duration=1.0)
+
+
+# -- the coordinates of a pose trajectory --------------------------------------------------------
+
+
+def spinning_pose(t: float) -> pin.SE3:
+    """A pose whose x axis is tilted out of the horizontal plane and spins about world z
+    past +-pi, while its origin moves on a helix."""
+    rotation = pin.exp3(np.array([0.0, 0.0, 2.5 * t])) @ pin.exp3(np.array([0.4, 0.3, 0.0]))
+    return pin.SE3(rotation, np.array([0.3 * math.cos(t), 0.2 * math.sin(2.0 * t), 0.1 * t]))
+
+
+@pytest.mark.parametrize("yaw", [False, True], ids=["position", "position-yaw"])
+def test_pose_coordinates_are_the_pose_translation_and_heading(yaw):
+    poses = PoseFunctionTrajectory(spinning_pose, duration=3.0)
+    coordinates = PoseCoordinatesTrajectory(poses, yaw=yaw)
+    t = np.linspace(0.0, 3.0, 301)
+    x = coordinates.positions(t)
+    assert coordinates.dim == x.shape[1] == (4 if yaw else 3)
+    assert (coordinates.duration, coordinates.name) == (3.0, poses.name)
+    np.testing.assert_allclose(x[:, :3], [spinning_pose(time).translation for time in t], rtol=0.0, atol=1e-15)
+    if yaw:
+        heading = [math.atan2(spinning_pose(time).rotation[1, 0], spinning_pose(time).rotation[0, 0]) for time in t]
+        np.testing.assert_allclose(np.angle(np.exp(1j * (x[:, 3] - heading))), 0.0, atol=1e-12)
+        assert np.abs(np.diff(x[:, 3])).max() < 0.1  # unwrapped: no 2 pi jump as it passes pi
+        assert x[-1, 3] - x[0, 3] > 2.0 * math.pi
+
+
+@pytest.mark.parametrize("yaw", [False, True], ids=["position", "position-yaw"])
+def test_pose_coordinates_velocities_are_the_derivative_of_positions(yaw):
+    coordinates = PoseCoordinatesTrajectory(PoseFunctionTrajectory(spinning_pose, duration=3.0), yaw=yaw)
+    t = np.linspace(0.1, 2.9, 57)
+    h = 1e-5
+    difference = np.array(
+        [np.diff(coordinates.positions(np.array([time - h, time + h])), axis=0)[0] / (2.0 * h) for time in t]
+    )
+    np.testing.assert_allclose(coordinates.velocities(t), difference, rtol=0.0, atol=1e-6)
+
+
+def test_pose_coordinates_reject_a_vector_trajectory():
+    with pytest.raises(InvalidParameterError, match=r"needs a PoseTrajectory, got PaperTrajectory"):
+        PoseCoordinatesTrajectory(PaperTrajectory())
 
 
 # -- sampling ----------------------------------------------------------------------------------
