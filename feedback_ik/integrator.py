@@ -306,17 +306,15 @@ class FeedbackIK:
         e_log = np.empty((count, task.dim))
         frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
         forward, integrate = pin.forwardKinematics, pin.integrate
-        task_jacobian, task_error, reference_rate = task.jacobian, task.error, task.reference_rate
-        resolve, compute_map = self.bound_law.resolve, self.joint_map.compute
+        task_error = task.error
         reference_frame, lower, upper = FRAME_JACOBIAN_REFERENCE, self._lower, self._upper
-        minimum, maximum, dot = np.minimum, np.maximum, np.dot
+        minimum, maximum = np.minimum, np.maximum
         iterations_before = getattr(self.bound_law, "total_iterations", 0)
-        fast_resolver = self.bound_law
+        fast_resolver, generic_step = self.bound_law, self._generic_step
         if progress is None or progress is True:
             progress = ProgressBar(count - 1)
         bar = progress if isinstance(progress, ProgressBar) else None
-        posture, posture_reference, velocity_limit = self.posture, self._posture_reference, self._velocity_limit
-        limited_joints = self._limited_joints
+        posture, posture_reference = self.posture, self._posture_reference
 
         compiled = self._compiled_kind()
         empty = np.zeros(0)
@@ -398,35 +396,15 @@ class FeedbackIK:
                     if taken != _DECLINED:  # the increment, already within the velocity limits
                         step = state[_compiled.INCREMENT].copy()
                 if step is None:
-                    target = targets[k]
-                    jacobian_now = task_jacobian(placement, jacobian_frame, target)
-                    jacobian = midpoint_jacobian(np.ascontiguousarray(jacobian_now), previous_jacobian)
-                    previous_jacobian[:] = jacobian_now
-                    e_log[k] = e = task_error(placement, target)
-                    c = reference_rate(placement, target, targets[k + 1], dt) if rates is None else rates[k]
-                    held_joints = limited_joints.held(q)
-                    free = None if held_joints is None else np.ones(robot.nv)
-                    while True:
-                        # A joint on a limit that the step would push further is held, and the
-                        # loop is solved without it, so that the law sees the motion it gets.
-                        held = jacobian if free is None else jacobian * free
-                        M, A = compute_map(held)
-                        if posture is not None:
-                            null_velocity, task_leak = posture.null_space_velocity(
-                                model, q, posture_reference, held, free
-                            )
-                            step = (dot(M, resolve(e, c - task_leak, A)) + null_velocity) * dt
-                        else:
-                            step = dot(M, resolve(e, c, A)) * dt
-                        if free is None:
-                            break
-                        at_lower, at_upper = held_joints
-                        pushed = ((at_lower & (step < 0.0)) | (at_upper & (step > 0.0))) & (free > 0.0)
-                        if not pushed.any():
-                            break
-                        free[pushed] = 0.0
-                    if velocity_limit is not None:
-                        step = within_velocity_limits(step, velocity_limit * dt)
+                    step, e_log[k] = generic_step(
+                        q,
+                        placement,
+                        jacobian_frame,
+                        targets[k],
+                        targets[k + 1],
+                        None if rates is None else rates[k],
+                        previous_jacobian,
+                    )
                 q_next = minimum(maximum(integrate(model, q, step), lower), upper)
                 q_log[k] = q
                 q = q_next
@@ -487,6 +465,62 @@ class FeedbackIK:
             orientation_error=orientation_error,
             source_robot=robot,
         )
+
+    def _generic_step(
+        self,
+        q: FloatArray,
+        placement: pin.SE3,
+        jacobian_frame: FloatArray,
+        target: Any,
+        target_next: Any,
+        rate: FloatArray | None,
+        previous_jacobian: FloatArray,
+    ) -> tuple[FloatArray, FloatArray]:
+        """One step of the loop in numpy, for any task, law and map (see the module docstring).
+
+        Args:
+            q: The configuration ``q_k``.
+            placement: The frame's pose at ``q_k``.
+            jacobian_frame: The world-aligned frame Jacobian at ``q_k``.
+            target, target_next: The reference at ``t_k`` and ``t_{k+1}``.
+            rate: The reference's secant rate for vector tasks, or ``None`` to take it from
+                the task at ``q_k`` (the pose task's).
+            previous_jacobian: ``J_x`` at the previous step (NaN before the first); receives
+                ``J_x`` at ``q_k``.
+
+        Returns:
+            The joint increment ``(M u + N w) dt``, within the velocity limits, and ``e_k``.
+        """
+        task, dt, posture = self.task, self.dt, self.posture
+        jacobian_now = task.jacobian(placement, jacobian_frame, target)
+        jacobian = midpoint_jacobian(np.ascontiguousarray(jacobian_now), previous_jacobian)
+        previous_jacobian[:] = jacobian_now
+        e = task.error(placement, target)
+        c = task.reference_rate(placement, target, target_next, dt) if rate is None else rate
+        held_joints = self._limited_joints.held(q)
+        free = None if held_joints is None else np.ones(self.robot.nv)
+        while True:
+            # A joint on a limit that the step would push further is held, and the loop is
+            # solved without it, so that the law sees the motion it gets.
+            held = jacobian if free is None else jacobian * free
+            M, A = self.joint_map.compute(held)
+            if posture is not None:
+                null_velocity, task_leak = posture.null_space_velocity(
+                    self.robot.model, q, self._posture_reference, held, free
+                )
+                step = (np.dot(M, self.bound_law.resolve(e, c - task_leak, A)) + null_velocity) * dt
+            else:
+                step = np.dot(M, self.bound_law.resolve(e, c, A)) * dt
+            if free is None:
+                break
+            at_lower, at_upper = held_joints
+            pushed = ((at_lower & (step < 0.0)) | (at_upper & (step > 0.0))) & (free > 0.0)
+            if not pushed.any():
+                break
+            free[pushed] = 0.0
+        if self._velocity_limit is not None:
+            step = within_velocity_limits(step, self._velocity_limit * dt)
+        return step, e
 
     @staticmethod
     def _check_finite(q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, t: FloatArray, k: int) -> None:
