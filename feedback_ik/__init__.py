@@ -34,6 +34,7 @@ from .exceptions import (
 from .integrator import FeedbackIK, track
 from .laws import FeedbackLaw, PDLaw, PDSMCLaw, ProportionalLaw
 from .maps import DampedLeastSquares, JacobianTranspose, JointMap
+from .online import FeedbackController
 from .posture import Posture
 from .results import TrackingResult
 from .robot import Robot, load_urdf
@@ -61,6 +62,7 @@ __all__ = [
     "CirclePoseTrajectory",
     "CylindricalShell",
     "DampedLeastSquares",
+    "FeedbackController",
     "FeedbackIK",
     "FeedbackIKError",
     "FeedbackIKWarning",

@@ -1,0 +1,142 @@
+"""The loop one control tick at a time (FeedbackController): the same run as ``track``, a
+satisfied task stays put, a held target is reached, and bad targets get clear errors."""
+
+from __future__ import annotations
+
+import itertools
+import re
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import feedback_ik as fik
+
+CASES = {
+    "scara-paper": ("scara", "position_yaw", fik.PDSMCLaw, fik.JacobianTranspose),
+    "scara-dls": ("scara", "position_yaw", fik.ProportionalLaw, fik.DampedLeastSquares),
+    "ur5-pose-dls": ("ur5", "pose", fik.ProportionalLaw, fik.DampedLeastSquares),
+    "panda-pose": ("panda", "pose", fik.PDSMCLaw, fik.JacobianTranspose),
+    "kinova-position": ("kinova", "position", fik.PDSMCLaw, fik.JacobianTranspose),
+    "panda-position-pd": ("panda", "position", fik.PDLaw, fik.JacobianTranspose),
+}
+TASKS = {"position": fik.PositionTask, "position_yaw": fik.PositionYawTask, "pose": fik.PoseTask}
+
+
+def reference(robot: fik.Robot, task_kind: str, duration: float) -> fik.Trajectory:
+    if robot.name == "scara":
+        return fik.PaperTrajectory(reachable=False, duration=duration)
+    path = fik.se3_test_path(robot, duration=duration)
+    return path if task_kind == "pose" else fik.PoseCoordinatesTrajectory(path, yaw=task_kind == "position_yaw")
+
+
+def samples(solver: fik.FeedbackIK, trajectory: fik.Trajectory) -> list:
+    t = trajectory.sample_times(solver.dt)
+    return trajectory.poses(t) if isinstance(trajectory, fik.PoseTrajectory) else list(trajectory.positions(t))
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+@pytest.mark.parametrize("case", CASES)
+def test_steps_along_a_trajectory_give_the_tracked_run(
+    case: str, compiled: bool, request: pytest.FixtureRequest
+) -> None:
+    """Feeding the trajectory's samples tick by tick reproduces ``track`` bit for bit: the
+    same step, compiled or not, with the SCARA's out-of-reach stretch and its singularity."""
+    name, task_kind, law, joint_map = CASES[case]
+    robot: fik.Robot = request.getfixturevalue(name)
+    solver = fik.FeedbackIK(robot, TASKS[task_kind](robot.end_effector), law(), joint_map(), compiled=compiled)
+    trajectory = reference(robot, task_kind, duration=1.0)
+    tracked = solver.track(trajectory, progress=False)
+    targets = samples(solver, trajectory)
+    controller = fik.FeedbackController(solver)
+    configurations = [controller.q.copy()]
+    errors = []
+    for target, target_next in itertools.pairwise(targets):
+        configurations.append(controller.step(target, target_next))
+        errors.append(controller.error)
+    assert controller.steps == len(targets) - 1
+    np.testing.assert_array_equal(np.array(configurations), tracked.q)
+    np.testing.assert_array_equal(np.array(errors), tracked.e[:-1])
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_a_satisfied_task_stays_put(case: str, request: pytest.FixtureRequest) -> None:
+    """A target at the current pose, held: the error is zero to round-off and so is the step."""
+    name, task_kind, law, joint_map = CASES[case]
+    robot: fik.Robot = request.getfixturevalue(name)
+    task = TASKS[task_kind](robot.end_effector)
+    solver = fik.FeedbackIK(robot, task, law(), joint_map(), posture=None)
+    q0 = robot.home
+    pose = robot.transform_frame_to_world(q0)
+    target = pose if task_kind == "pose" else task.coordinates(pose)
+    controller = fik.FeedbackController(solver, q0)
+    for _ in range(5):
+        q = controller.step(target)
+    assert np.abs(controller.error).max() < 1e-12
+    assert np.abs(pin.difference(robot.model, q0, q)).max() < 1e-12
+
+
+def test_a_held_target_is_reached(ur5: fik.Robot) -> None:
+    """A pose 3 cm and 0.1 rad away, held: the error shrinks every tick and is below 1e-9
+    within 300 ticks (0.3 s at the P law's 5 ms time constant)."""
+    solver = fik.FeedbackIK(ur5, fik.PoseTask("tool0"), fik.ProportionalLaw(), fik.DampedLeastSquares())
+    start = ur5.transform_frame_to_world(ur5.home)
+    target = start * pin.SE3(pin.exp3(np.array([0.1, 0.0, 0.0])), np.array([0.03, 0.0, 0.0]))
+    controller = fik.FeedbackController(solver)
+    norms = []
+    for _ in range(300):
+        controller.step(target)
+        norms.append(np.linalg.norm(controller.error))
+    norms = np.array(norms)
+    assert np.all(np.diff(norms)[norms[:-1] > 1e-12] < 0.0)  # shrinks until round-off
+    assert norms[-1] < 1e-9
+    reached = ur5.transform_frame_to_world(controller.q)
+    assert np.linalg.norm(pin.log6(reached.actInv(target)).vector) < 1e-9
+
+
+def test_the_controller_takes_a_start_and_checks_it(scara: fik.Robot) -> None:
+    solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"))
+    q0 = scara.home + 0.01
+    controller = fik.FeedbackController(solver, q0)
+    np.testing.assert_array_equal(controller.q, q0)
+    assert controller.error is None and controller.steps == 0
+    outside = scara.upper_limits + 1.0
+    with pytest.raises(fik.JointLimitError, match="start configuration q0 is outside the joint limits"):
+        fik.FeedbackController(solver, outside)
+
+
+@pytest.mark.parametrize(
+    ("target", "error", "message"),
+    [
+        (
+            np.zeros(3),
+            fik.ShapeMismatchError,
+            re.escape("target of a position_yaw task must have shape (4,) (x [m], y [m], z [m], yaw [rad]), got (3,)"),
+        ),
+        ("nope", fik.ShapeMismatchError, r"target of a position_yaw task must be 4 numbers"),
+        (np.array([0.5, 0.5, 0.1, np.nan]), fik.InvalidParameterError, r"target is not finite"),
+        (pin.SE3.Identity(), fik.ShapeMismatchError, r"must have shape \(4,\)"),
+    ],
+)
+def test_bad_targets_of_a_vector_task(scara: fik.Robot, target, error, message) -> None:
+    controller = fik.FeedbackController(fik.FeedbackIK(scara, fik.PositionYawTask("tool")))
+    with pytest.raises(error, match=message):
+        controller.step(target)
+    with pytest.raises(error, match=message.replace("target", "target_next", 1)):
+        controller.step(np.array([0.5, 0.5, 0.1, 0.0]), target)
+    assert controller.steps == 0
+
+
+def test_bad_targets_of_a_pose_task(ur5: fik.Robot) -> None:
+    controller = fik.FeedbackController(fik.FeedbackIK(ur5, fik.PoseTask("tool0")))
+    with pytest.raises(fik.ShapeMismatchError, match=r"target of a pose task must be a pinocchio\.SE3, got ndarray"):
+        controller.step(np.eye(4))
+    bad = pin.SE3.Identity()
+    bad.translation = np.array([np.inf, 0.0, 0.0])
+    with pytest.raises(fik.InvalidParameterError, match="target_next is not finite"):
+        controller.step(pin.SE3.Identity(), bad)
+
+
+def test_the_controller_needs_a_solver() -> None:
+    with pytest.raises(fik.InvalidParameterError, match="needs a FeedbackIK solver, got str"):
+        fik.FeedbackController("ur5")
