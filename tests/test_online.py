@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import itertools
 import re
+import runpy
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -140,3 +142,11 @@ def test_bad_targets_of_a_pose_task(ur5: fik.Robot) -> None:
 def test_the_controller_needs_a_solver() -> None:
     with pytest.raises(fik.InvalidParameterError, match="needs a FeedbackIK solver, got str"):
         fik.FeedbackController("ur5")
+
+
+def test_the_online_example_tracks_its_stream() -> None:
+    """examples/online_ur5.py, shortened: its streamed figure-eight is tracked closely."""
+    path = Path(__file__).parent.parent / "examples" / "online_ur5.py"
+    figures = runpy.run_path(str(path))["main"](duration=0.5)
+    assert figures["ticks"] == 500
+    assert figures["worst_error_after_0.1_s"] < 1e-6
