@@ -1,28 +1,31 @@
-"""A compiled step for the paper's configuration, with numba (the optional ``fast`` extra).
+"""Compiled tracking steps, with numba (the optional ``fast`` extra).
 
 The generic loop in :mod:`feedback_ik.integrator` calls a task, a map and a law per step,
-about twenty small numpy operations that cost about 0.5 us each in Python. For the
-configuration the paper uses, a position or position + yaw task with the Jacobian
-transpose map and the PD+SMC law, this module computes the same step in one compiled call:
-the error (eq. 17), the task Jacobian rows, ``A = J J^T``, the loop solve on the law's
-current linear piece (see :class:`~feedback_ik.laws.SlidingModeResolver`) and the joint
-increment ``J^T u dt``.
+about twenty small numpy operations that cost about 0.5 us each in Python. For the common
+configurations this module computes the same step in one compiled call. Those are the
+paper's PD+SMC law (at ``beta = kp / kd``) with the Jacobian transpose map, and a P or PD law
+of uniform gains with the damped least-squares map, each on the position, position + yaw
+(``vector_*``) and pose (``pose_*``) tasks, with or without the null-space posture.
 
-The pose task has two compiled steps, PD+SMC with the Jacobian transpose and a linear law
-with damped least squares. Pinocchio computes the frame Jacobian, the placement and the
-``log6`` and ``Jlog6`` of the errors; each compiled step then takes the rest of the step in
-one call that allocates nothing. That is the task Jacobian at the midpoint, the posture, the
-map and the law, the joint-limit and velocity-limit checks, and the logs. Where the
-configuration is a plain vector (revolute and prismatic joints only, where Pinocchio's
-``integrate`` is ``q + v``), it also writes ``q_{k+1}``. Each argument of a compiled call
-costs about 0.07 us, so the state travels in a few preallocated tables
-(:class:`PoseStepTables`).
+Pinocchio computes the frame Jacobian and the placement, and for the pose task the ``log6``
+and ``Jlog6`` of the errors. Each compiled step then does the rest of the step in one call
+that allocates nothing:
 
-It is a fast path, not a second method. It declines whenever the solution leaves the
-current piece (it enters or leaves the boundary layer on some axis), and the integrator
-then redoes that step with the generic code, whose globalised Newton is the reference and
-moves the law to its new piece. The tests check that both paths give the same
-run to round-off.
+* the error (eq. 17) and the task Jacobian, extrapolated to the step's midpoint;
+* ``A = J J^T``, the posture, the map and the law: for PD+SMC the loop solve on the law's
+  current linear piece (see :class:`~feedback_ik.laws.SlidingModeResolver`);
+* the joint-limit and velocity-limit checks, and the logs.
+
+Where the configuration is a plain vector (revolute and prismatic joints only), Pinocchio's
+``integrate`` is ``q + v``, and the step also writes ``q_{k+1}``. Each argument of a
+compiled call costs about 0.07 us, so the state travels in a few preallocated tables
+(:class:`StepTables`).
+
+It is a fast path, not a second method. It declines whenever the PD+SMC solution leaves the
+current piece (it enters or leaves the boundary layer on some axis), or the step would push a
+joint that sits on a limit. The integrator then redoes that step with the generic code, whose
+globalised Newton is the reference and moves the law to its new piece, and which holds the
+joint. The tests check that both paths give the same run to round-off.
 """
 
 from __future__ import annotations
