@@ -108,6 +108,10 @@ class BoundLaw(ABC):
             ``u`` such that the law holds with ``de/dt = c - A u`` (eq. 18).
         """
 
+    def reset(self) -> None:  # noqa: B027 - a hook: only laws with a warm start override it
+        """Forget what earlier steps left behind (a warm start), so that a new run does not
+        depend on the runs before it. Laws without such state have nothing to do."""
+
 
 class FeedbackLaw(ABC):
     """A task-space feedback law; :meth:`bind` validates it for one task dimension."""
@@ -311,10 +315,15 @@ class SlidingModeResolver(BoundLaw):
         self._inverse_edge = 1.0 / self._y_edge
         self._piece = np.empty((5, self.dim))
         self._offset_unit = H / kd  # f^-1(y) = y / kd - sign(y) H / kd outside the layer
-        self._regions: tuple[int, ...] = (0,) * self.dim  # -1, 0, +1 per axis
-        self._set_piece(self._regions)
+        self.reset()
         self.iterations = 0
         self.total_iterations = 0
+
+    def reset(self) -> None:
+        """Start again from the piece inside the layer on every axis, the warm start of a
+        new run."""
+        self._regions: tuple[int, ...] = (0,) * self.dim  # -1, 0, +1 per axis
+        self._set_piece(self._regions)
 
     @property
     def is_pure_sliding(self) -> bool:
