@@ -9,7 +9,7 @@ of uniform gains with the damped least-squares map, each on the position, positi
 
 Pinocchio computes the frame Jacobian and the placement, and for the pose task the ``log6``
 and ``Jlog6`` of the errors. Each compiled step then does the rest of the step in one call
-that allocates nothing:
+that allocates nothing (away from singularities, where the DLS map takes eigenvalues):
 
 * the error (eq. 17) and the task Jacobian, extrapolated to the step's midpoint;
 * ``A = J J^T``, the posture, the map and the law: for PD+SMC the loop solve on the law's
@@ -206,7 +206,8 @@ def midpoint_jacobian(jacobian: np.ndarray, previous_jacobian: np.ndarray) -> np
     """``(3 J_k - J_{k-1}) / 2``, the task Jacobian extrapolated to the step's midpoint.
 
     ``previous_jacobian`` holds ``J_{k-1}``, or NaN before the first step (then ``J_k`` is
-    used). The caller stores ``J_k`` there once the step is taken.
+    used). The caller stores ``J_k`` there (a compiled step does it once the step is
+    taken).
     """
     if math.isnan(previous_jacobian[0, 0]):
         return jacobian.copy()
@@ -437,8 +438,17 @@ def _linear_dls_body(m: int, parameters: np.ndarray, state: np.ndarray, scratch:
     # threshold, lambda = min_damping exactly, as the eigenvalue rule gives; otherwise the
     # eigenvalues decide.
     system = scratch[SYSTEM : SYSTEM + m, :m]
+    increment, extra, dt = state[INCREMENT], state[EXTRA], parameters[DT]
     bound = _smallest_eigenvalue_bound(gram_matrix, system, scratch[INVERSE : INVERSE + m, :m])
-    if bound >= threshold * threshold:
+    if math.isnan(bound):  # a non-finite state: let it show, the caller stops the run
+        increment[:] = math.nan
+        return
+    trace = 0.0
+    for i in range(m):
+        trace += gram_matrix[i, i]
+    # The map treats eigenvalues below 1e-12 of the largest (<= the trace) as zero, so the
+    # Cholesky route needs every eigenvalue above that, as well as above the threshold.
+    if bound >= threshold * threshold and bound > 1e-12 * trace:
         for i in range(m):
             for j in range(m):
                 system[i, j] = (1.0 + kd) * gram_matrix[i, j]
@@ -454,7 +464,6 @@ def _linear_dls_body(m: int, parameters: np.ndarray, state: np.ndarray, scratch:
             threshold,
             min_damping,
         )
-    increment, extra, dt = state[INCREMENT], state[EXTRA], parameters[DT]
     for n in range(nv):
         total = extra[n]
         for i in range(m):
@@ -673,7 +682,8 @@ def _damped_weights_near_singularity(
 @_jit
 def _smallest_eigenvalue_bound(symmetric: np.ndarray, factor: np.ndarray, inverse: np.ndarray) -> float:
     """A lower bound on the smallest eigenvalue of a symmetric matrix, ``1 / ||L^-1||_F^2``
-    from its Cholesky factor ``L``; 0 when the factorisation fails (not positive definite).
+    from its Cholesky factor ``L``; 0 when the factorisation fails (not positive definite),
+    NaN when the matrix is not finite.
     ``factor`` and ``inverse`` are scratch of the same shape."""
     m = symmetric.shape[0]
     for i in range(m):
@@ -697,6 +707,10 @@ def _smallest_eigenvalue_bound(symmetric: np.ndarray, factor: np.ndarray, invers
                 total -= factor[i, n] * inverse[n, j]
             inverse[i, j] = total / factor[i, i]
             norm_squared += inverse[i, j] * inverse[i, j]
+    if norm_squared == math.inf:  # a pivot so small that the bound is 0
+        return 0.0
+    if not norm_squared > 0.0:  # NaN or 0: the matrix was not finite
+        return math.nan
     return 1.0 / norm_squared
 
 

@@ -19,8 +19,8 @@ It is discretised at the control period ``dt`` as follows. At step ``k``, from `
 4. ``M, A = map(J_x)``, ``u_k = law.resolve(e_k, c_k, A)``;
 5. ``q_{k+1} = integrate(q_k, M u_k dt)`` on the configuration manifold, then clamped to
    the joint position limits, which are therefore never violated. (Where the configuration
-   is a plain vector, ``integrate`` is ``q_k + M u_k dt``, which the compiled pose steps
-   compute themselves.)
+   is a plain vector, ``integrate`` is ``q_k + M u_k dt``, which the compiled steps compute
+   themselves.)
 
 As ``dt -> 0`` the scheme converges to the continuous loop; the tests compare it with an
 RK4 integration at ``dt = 1e-5`` s.
@@ -298,6 +298,7 @@ class FeedbackIK:
         robot = self.robot
         q = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
         t = trajectory.sample_times(self.dt)
+        self.bound_law.reset()  # a run does not depend on the runs before it
         targets, rates = self._targets(trajectory, t)
         count = t.size
         model, data, frame_id = robot.model, robot.data, self.frame_id
@@ -408,11 +409,12 @@ class FeedbackIK:
                 q_next = minimum(maximum(integrate(model, q, step), lower), upper)
                 q_log[k] = q
                 q = q_next
-                if k % _FINITE_CHECK_EVERY == 0:
-                    if not math.isfinite(float(q_next.sum())):
-                        break
-                    if bar is not None:
-                        bar.update(k)
+                # Checked at every generic step: a non-finite state would make the next
+                # step's linear algebra fail (its cost is small beside the step's).
+                if not math.isfinite(float(q_next.sum())):
+                    break
+                if bar is not None and k % _FINITE_CHECK_EVERY == 0:
+                    bar.update(k)
         except FeedbackIKError as error:
             raise type(error)(f"at step {k} (t = {t[k]:.6g} s): {error}") from error
         finally:
