@@ -59,7 +59,9 @@ class FeedbackController:
         self.q = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
         self.error: FloatArray | None = None
         self.steps = 0
+        self._stopped: str | None = None
         self._kind = solver._compiled_kind()
+        solver.bound_law.reset()  # as track does: the run does not depend on earlier ones
         task_dim = solver.task.dim
         if self._kind is not None:
             _compiled.warm_up(self._kind, robot.nv, task_dim)
@@ -110,9 +112,12 @@ class FeedbackController:
         Raises:
             ShapeMismatchError: if a target does not match the task.
             InvalidParameterError: if a target is not finite.
-            NonFiniteStateError: if the step leaves a non-finite state (the configuration
-                stays at ``q_k``).
+            NonFiniteStateError: if the step leaves a non-finite state. :attr:`q` and
+                :attr:`error` stay those of step ``k``, and the controller is stopped:
+                every later call raises too (make a new controller to go on).
         """
+        if self._stopped is not None:
+            raise NonFiniteStateError(self._stopped)
         target = self._checked_target(target, "target")
         target_next = target if target_next is None else self._checked_target(target_next, "target_next")
         solver, robot = self.solver, self.solver.robot
@@ -125,6 +130,7 @@ class FeedbackController:
         else:
             targets = np.ascontiguousarray([target, target_next])
             rate = solver.task.target_rates(targets, solver.dt)[0]
+        error = self.error
         q_next = self._compiled_step(jacobian_frame, placement, targets, rate)
         if q_next is None:
             step, self.error = solver._generic_step(
@@ -132,10 +138,12 @@ class FeedbackController:
             )
             q_next = np.minimum(np.maximum(pin.integrate(model, q, step), solver._lower), solver._upper)
         if not math.isfinite(float(q_next.sum())) or not np.all(np.isfinite(self.error)):
-            raise NonFiniteStateError(
-                f"step {self.steps} left a non-finite state (q = {q_next}); the configuration stays at q_k. "
-                "Check the gains, dt and the targets."
+            self.error = error
+            self._stopped = (
+                f"step {self.steps} left a non-finite state (q = {q_next}); the controller stopped at the "
+                "configuration before it. Check the gains, dt and the targets, and make a new controller."
             )
+            raise NonFiniteStateError(self._stopped)
         self.q = q_next
         self.steps += 1
         return q_next.copy()

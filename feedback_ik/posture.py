@@ -43,14 +43,13 @@ class Posture:
     regularization: float = 1e-9
 
     def __post_init__(self) -> None:
-        for name in ("gain", "regularization"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value) or value < 0.0:
-                raise InvalidParameterError(f"Posture.{name} must be a finite number >= 0, got {value!r}")
-        if self.regularization == 0.0:
+        gain, regularization = self.gain, self.regularization
+        if not isinstance(gain, int | float) or not math.isfinite(gain) or gain < 0.0:
+            raise InvalidParameterError(f"Posture.gain must be a finite number >= 0, got {gain!r}")
+        if not isinstance(regularization, int | float) or not math.isfinite(regularization) or regularization <= 0.0:
             raise InvalidParameterError(
-                "Posture.regularization must be > 0: it keeps J J^T + eps I invertible at singularities "
-                "and with joints held at their limits (the default is 1e-9)"
+                f"Posture.regularization must be a finite number > 0, got {regularization!r}: it keeps "
+                "J J^T + eps I invertible at singularities and with joints held at their limits (the default is 1e-9)"
             )
 
     def null_space_velocity(

@@ -130,8 +130,12 @@ def test_negative_gain_fails_at_construction(scara):
     [
         ({"gain": -1.0}, r"Posture\.gain must be a finite number >= 0, got -1\.0"),
         ({"gain": math.nan}, r"Posture\.gain must be a finite number >= 0, got nan"),
-        ({"regularization": -1e-9}, r"Posture\.regularization must be a finite number >= 0"),
-        ({"regularization": 0.0}, r"Posture\.regularization must be > 0: it keeps J J\^T \+ eps I invertible"),
+        ({"regularization": -1e-9}, r"Posture\.regularization must be a finite number > 0, got -1e-09"),
+        (
+            {"regularization": 0.0},
+            r"Posture\.regularization must be a finite number > 0, got 0\.0: it keeps J J\^T \+ eps I invertible",
+        ),
+        ({"regularization": "1"}, r"Posture\.regularization must be a finite number > 0, got '1'"),
     ],
 )
 def test_bad_posture_parameters(kwargs, message):

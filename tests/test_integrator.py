@@ -223,7 +223,7 @@ def test_compiled_pose_step_matches_generic_step(name: str, request: pytest.Fixt
 def test_compiled_dls_pose_step_matches_generic_step(
     name: str, velocity_limits: bool, request: pytest.FixtureRequest
 ) -> None:
-    """The compiled P + DLS pose step gives the generic run, from a start 0.3 rad away.
+    """The compiled P + DLS pose step gives the generic run, from a start 0.05 rad away.
 
     The UR5 and the Panda (with its posture) are plain-vector configurations, which the
     compiled step integrates and clamps itself; the Kinova's continuous joints (nq 9, nv 6)
@@ -326,6 +326,49 @@ def test_compiled_vector_steps_match_generic_step(
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
     assert np.abs(runs[0].e[-100:]).max() < 1e-4
+
+
+@pytest.mark.parametrize("name", ["ur5", "kinova"])
+def test_compiled_vector_steps_with_limits_and_a_given_posture(name: str, request: pytest.FixtureRequest) -> None:
+    """P + DLS and PD+SMC + J^T on a position task, with the URDF velocity limits and a
+    posture toward a given configuration, from a start 0.3 rad away (so that the first steps
+    are scaled down): the compiled steps give the generic run."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    robot: fik.Robot = request.getfixturevalue(name)
+    trajectory = fik.PoseCoordinatesTrajectory(fik.se3_test_path(robot, duration=1.0))
+    q0 = pin.integrate(robot.model, robot.home, np.full(robot.nv, 0.3))
+    posture = fik.Posture(gain=2.0, configuration=pin.integrate(robot.model, robot.home, np.full(robot.nv, -0.1)))
+    for law, joint_map in (
+        (fik.ProportionalLaw(), fik.DampedLeastSquares()),
+        (fik.PDSMCLaw(), fik.JacobianTranspose()),
+    ):
+        solvers = [
+            fik.FeedbackIK(
+                robot,
+                fik.PositionTask(robot.end_effector),
+                law,
+                joint_map,
+                compiled=compiled,
+                posture=posture,
+                velocity_limits=True,
+            )
+            for compiled in (True, False)
+        ]
+        assert solvers[0].uses_compiled_step
+        runs = [solver.track(trajectory, q0=q0) for solver in solvers]
+        np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
+        np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+        first_rate = pin.difference(robot.model, runs[0].q[0], runs[0].q[1]) / solvers[0].dt
+        assert np.isclose(np.abs(first_rate / robot.model.velocityLimit).max(), 1.0)  # scaled down
+
+
+def test_a_run_does_not_depend_on_the_runs_before_it(scara: fik.Robot) -> None:
+    """The PD+SMC law warm-starts its Newton from the last piece; each run starts afresh, so
+    the same solver gives the same run, bit for bit, with the same iteration count."""
+    solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"))
+    runs = [solver.track(fik.PaperTrajectory(reachable=False, duration=1.5)) for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    assert runs[0].solver_iterations == runs[1].solver_iterations
 
 
 def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> None:

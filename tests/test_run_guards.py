@@ -53,3 +53,61 @@ def test_singular_stretch_keeps_joint_rates_bounded(scara: fik.Robot, joint_map:
     assert np.all(np.isfinite(rates))
     assert rates.max() < bound
     assert result.out_of_reach  # the run says where the reference was out of reach
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+@pytest.mark.parametrize(
+    ("law", "joint_map"),
+    [(fik.ProportionalLaw(), fik.DampedLeastSquares()), (fik.PDSMCLaw(), fik.JacobianTranspose())],
+    ids=["p-dls", "pd-smc-jt"],
+)
+def test_an_overflowing_posture_stops_with_a_clear_error(
+    panda: fik.Robot, law: fik.FeedbackLaw, joint_map: fik.JointMap, compiled: bool
+) -> None:
+    """A posture gain of 1e308 overflows the first step. The run stops with
+    NonFiniteStateError, never a raw linear-algebra error from the next step's map, in
+    ``track`` and in the online controller, which then stays stopped."""
+    reference = panda.home + 0.3
+    solver = fik.FeedbackIK(
+        panda,
+        fik.PositionTask(panda.end_effector),
+        law,
+        joint_map,
+        compiled=compiled,
+        posture=fik.Posture(gain=1e308, configuration=reference),
+    )
+    target = panda.transform_frame_to_world(panda.home).translation
+    with pytest.raises(fik.NonFiniteStateError, match=r"non-finite state at step \d \(t = 0\.00\d s\)"):
+        solver.track(fik.FunctionTrajectory(lambda _t: target, duration=0.05))
+    controller = fik.FeedbackController(solver)
+    with pytest.raises(fik.NonFiniteStateError, match=r"left a non-finite state"):
+        for _ in range(3):
+            controller.step(target)
+    q, error, steps = controller.q.copy(), controller.error, controller.steps
+    assert np.all(np.isfinite(q)) and (error is None or np.all(np.isfinite(error)))
+    with pytest.raises(fik.NonFiniteStateError, match=r"the controller stopped"):
+        controller.step(target)
+    np.testing.assert_array_equal(controller.q, q)
+    assert controller.steps == steps
+
+
+@pytest.mark.parametrize("task_type", [fik.PositionTask, fik.PositionYawTask])
+def test_undamped_dls_at_an_exact_singularity(scara: fik.Robot, task_type: type) -> None:
+    """The undamped pseudo-inverse (``max_damping = threshold = 0``) from the SCARA's
+    stretched elbow (theta2 = 0, an exact singularity): the compiled step takes the
+    eigenvalue route there, as the generic map does, and both give the same run."""
+    q0 = scara.home.copy()
+    q0[1] = 0.0
+    task = task_type("tool")
+    trajectory = fik.PaperTrajectory(reachable=True, duration=0.2, yaw=0.0 if task.dim == 4 else None)
+    runs = [
+        fik.FeedbackIK(
+            scara, task, fik.ProportionalLaw(), fik.DampedLeastSquares(max_damping=0.0, threshold=0.0), compiled=c
+        ).track(trajectory, q0=q0)
+        for c in (True, False)
+    ]
+    # The undamped step off the singularity is large (theta2 jumps by 1.35 rad), which
+    # scales the round-off of the two paths' different factorisations to about 1e-12.
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-10)
+    assert np.abs(runs[0].e[-1]).max() < 1e-8
