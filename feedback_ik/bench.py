@@ -153,14 +153,15 @@ def _row(result: TrackingResult, method: str, seconds_per_step: list[float]) -> 
 
 
 def bench_methods(
-    quick: bool = False, repeats: int = 3, with_pink: bool = True, with_nn: bool = True
+    quick: bool = False, repeats: int = 5, with_pink: bool = True, with_nn: bool = True
 ) -> dict[str, Any]:
     """Every method on the default cases: the SCARA on the paper's trajectory and on its
     reachable variant, and UR5 and Panda on their SE3 test circles, all at dt = 1 ms.
 
     Args:
         quick: 2 s trajectories, one repeat and a small NN budget (about 15 s in all).
-        repeats: Runs of each method; the median time per step is kept.
+        repeats: Runs of each method, taken in turn with the other methods; the median
+            time per step is kept.
         with_pink: Include pink (needs the ``pink`` extra).
         with_nn: Include the NN baseline on the SCARA (needs the ``nn`` extra).
     """
@@ -201,13 +202,15 @@ def bench_methods(
             methods["pink (daqp)"] = lambda r=robot, k=task, tr=trajectory: run_pink(r, k, tr, dt)
         if network is not None and robot.name == "scara":
             methods["nn (mlp, open loop)"] = lambda r=robot, k=task, tr=trajectory: run_neural(r, k, tr, network, dt)
-        case_rows = []
-        for method, run in methods.items():
-            timings = []
-            for _ in range(repeats):
-                result = run()
-                timings.append(result.loop_seconds / max(result.steps - 1, 1))
-            case_rows.append(_row(result, method, timings))
+        # The repeats go round the methods in turn, so that a slow spell of this noisy machine
+        # falls on every method alike rather than on one method's runs.
+        timings: dict[str, list[float]] = {method: [] for method in methods}
+        results: dict[str, TrackingResult] = {}
+        for _ in range(repeats):
+            for method, run in methods.items():
+                results[method] = run()
+                timings[method].append(results[method].loop_seconds / max(results[method].steps - 1, 1))
+        case_rows = [_row(results[method], method, timings[method]) for method in methods]
         pink_us = next((row["us_per_step"] for row in case_rows if row["method"].startswith("pink")), None)
         for row in case_rows:
             row["speed_vs_pink"] = None if pink_us is None else pink_us / row["us_per_step"]

@@ -136,7 +136,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--robot", action="append", help="robot for --solve (repeatable); default: ur5 and panda")
     bench.add_argument("--samples", type=int, default=10_000, help="targets per robot for --solve; default: 10000")
     bench.add_argument(
-        "--repeats", type=int, help="runs of each timed method; the median is kept (default: 7 for --step, 3 otherwise)"
+        "--repeats", type=int, help="runs of each timed method; the median is kept (default: 7 for --step, 5 otherwise)"
     )
     bench.add_argument("--numpy", action="store_true", help="time the plain numpy step, not the compiled one")
     bench.add_argument("--json", action="store_true", help="print the figures as JSON")
@@ -279,7 +279,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(json.dumps(figures) if args.json else format_step(figures))
             else:
                 table = bench_methods(
-                    quick=args.quick, repeats=args.repeats or 3, with_pink=not args.no_pink, with_nn=not args.no_nn
+                    quick=args.quick, repeats=args.repeats or 5, with_pink=not args.no_pink, with_nn=not args.no_nn
                 )
                 print(json.dumps(table) if args.json else format_methods(table, markdown=args.markdown))
         elif args.command == "robots":
