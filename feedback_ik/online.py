@@ -16,7 +16,6 @@ Without ``target_next`` the target is held for the tick: no feed-forward.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -78,7 +77,7 @@ class FeedbackController:
         if isinstance(task, PoseTask):
             if not isinstance(target, pin.SE3):
                 raise ShapeMismatchError(f"{what} of a pose task must be a pinocchio.SE3, got {type(target).__name__}")
-            if not (np.all(np.isfinite(target.translation)) and np.all(np.isfinite(target.rotation))):
+            if not np.isfinite(target.homogeneous).all():
                 raise InvalidParameterError(f"{what} is not finite: {target}")
             return target
         try:
@@ -93,7 +92,7 @@ class FeedbackController:
                 f"{what} of a {task.kind} task must have shape ({task.coordinate_dim},) "
                 f"({', '.join(task.axis_labels)}), got {values.shape}"
             )
-        if not np.all(np.isfinite(values)):
+        if not np.isfinite(values).all():
             raise InvalidParameterError(f"{what} is not finite: {values}")
         return values
 
@@ -137,7 +136,7 @@ class FeedbackController:
                 q, placement, jacobian_frame, target, target_next, rate, self._previous_jacobian
             )
             q_next = np.minimum(np.maximum(pin.integrate(model, q, step), solver._lower), solver._upper)
-        if not math.isfinite(float(q_next.sum())) or not np.all(np.isfinite(self.error)):
+        if not (np.isfinite(q_next).all() and np.isfinite(self.error).all()):
             self.error = error
             self._stopped = (
                 f"step {self.steps} left a non-finite state (q = {q_next}); the controller stopped at the "
