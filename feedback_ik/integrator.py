@@ -389,7 +389,7 @@ class FeedbackIK:
                         fast_resolver.total_iterations += 1
                     if taken == _TAKEN:  # q holds q_{k+1}, and the logs are written
                         if k % _FINITE_CHECK_EVERY == 0:
-                            if not math.isfinite(float(q.sum())):
+                            if not np.isfinite(q).all():
                                 break
                             if bar is not None:
                                 bar.update(k)
@@ -411,7 +411,7 @@ class FeedbackIK:
                 q = q_next
                 # Checked at every generic step: a non-finite state would make the next
                 # step's linear algebra fail (its cost is small beside the step's).
-                if not math.isfinite(float(q_next.sum())):
+                if not np.isfinite(q_next).all():
                     break
                 if bar is not None and k % _FINITE_CHECK_EVERY == 0:
                     bar.update(k)
