@@ -209,19 +209,9 @@ def midpoint_jacobian(jacobian: np.ndarray, previous_jacobian: np.ndarray) -> np
     used). The caller stores ``J_k`` there (a compiled step does it once the step is
     taken).
     """
-    midpoint = np.empty_like(jacobian)
-    midpoint_jacobian_into(jacobian, previous_jacobian, midpoint)
-    return midpoint
-
-
-@_jit
-def midpoint_jacobian_into(jacobian: np.ndarray, previous_jacobian: np.ndarray, midpoint: np.ndarray) -> None:
-    """``midpoint <-`` :func:`midpoint_jacobian` ``(jacobian, previous_jacobian)``."""
-    first = math.isnan(previous_jacobian[0, 0])
-    m, nv = jacobian.shape
-    for i in range(m):
-        for n in range(nv):
-            midpoint[i, n] = jacobian[i, n] if first else 1.5 * jacobian[i, n] - 0.5 * previous_jacobian[i, n]
+    if math.isnan(previous_jacobian[0, 0]):
+        return jacobian.copy()
+    return 1.5 * jacobian - 0.5 * previous_jacobian
 
 
 @_jit
@@ -258,9 +248,9 @@ def pose_jacobian_into(
 
 # --- the tracking steps --------------------------------------------------------------------
 #
-# Two compiled steps, for the vector tasks (position, position + yaw) and for the pose task,
-# each with the PD+SMC law and the J^T map (on the law's current piece) or a linear law with
-# the DLS map (parameters[LINEAR_DLS]). A step keeps its state in preallocated tables, so that it allocates nothing
+# Four compiled steps: the PD+SMC law with the J^T map (on the law's current piece) and a
+# linear law with the DLS map, each for the vector tasks (position, position + yaw) and for
+# the pose task. A step keeps its state in preallocated tables, so that it allocates nothing
 # and its call passes few arguments (each costs about 0.07 us). ``state`` is
 # ``(STATE_ROWS, nv)``, one column per joint velocity; the task has ``m <= 6`` rows:
 PREVIOUS = 0  # rows 0-5: J_x at q_{k-1}, NaN before the first step (see midpoint_jacobian)
@@ -289,9 +279,8 @@ SCRATCH_ROWS = 21
     DT,
     POSTURE_GAIN,
     OWNS_CONFIGURATION,
-    LINEAR_DLS,
-) = range(11)
-PARAMETERS = 11  # LINEAR_DLS: 1 for a linear law with the DLS map, 0 for PD+SMC with J^T
+) = range(10)
+PARAMETERS = 10
 # A step returns DECLINED (the generic step must take it), TAKEN (q_{k+1} is written to q)
 # or TAKEN_INCREMENT (the increment is in the state; the caller integrates it).
 DECLINED, TAKEN, TAKEN_INCREMENT = 0, 1, 2
@@ -358,8 +347,11 @@ def _shared_prologue(
     """What every step does after its task's prologue: ``J_x`` extrapolated to the midpoint
     (:func:`midpoint_jacobian`), ``G = J_x J_x^T`` (in ``scratch[GRAM]``) and the posture."""
     nv = state.shape[1]
-    mid = state[MID : MID + m]
-    midpoint_jacobian_into(state[NOW : NOW + m], state[PREVIOUS : PREVIOUS + m], mid)
+    now, mid, previous = state[NOW : NOW + m], state[MID : MID + m], state[PREVIOUS : PREVIOUS + m]
+    first = math.isnan(previous[0, 0])
+    for i in range(m):
+        for n in range(nv):
+            mid[i, n] = now[i, n] if first else 1.5 * now[i, n] - 0.5 * previous[i, n]
     gram_matrix = scratch[GRAM : GRAM + m, :m]
     gram_into(mid, gram_matrix)
     pull = posture_pull
@@ -518,29 +510,6 @@ def _epilogue(
 
 
 @_jit
-def _law_step(
-    m: int,
-    k: int,
-    piece: np.ndarray,
-    parameters: np.ndarray,
-    posture_pull: np.ndarray,
-    q: np.ndarray,
-    state: np.ndarray,
-    scratch: np.ndarray,
-    q_log: np.ndarray,
-    e_log: np.ndarray,
-) -> int:
-    """Everything after the task's prologue: the midpoint, the posture, the law and map of
-    ``parameters[LINEAR_DLS]`` and the epilogue."""
-    _shared_prologue(m, parameters, posture_pull, q, state, scratch)
-    if parameters[LINEAR_DLS] != 0.0:
-        _linear_dls_body(m, parameters, state, scratch)
-    elif not _sliding_body(m, piece, parameters, state, scratch):
-        return DECLINED
-    return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
-
-
-@_jit
 def vector_task_step(
     jacobian_frame: np.ndarray,
     homogeneous: np.ndarray,
@@ -556,12 +525,10 @@ def vector_task_step(
     q_log: np.ndarray,
     e_log: np.ndarray,
 ) -> int:
-    """One step for a position (m = 3) or position + yaw (m = 4) task.
+    """One PD+SMC / J^T step for a position (m = 3) or position + yaw (m = 4) task.
 
     The error (eq. 17) and the task Jacobian rows at ``q_k``, extrapolated to the step's
-    midpoint, the posture, then the law and map: the PD+SMC law with the J^T map on the
-    law's current piece (:func:`solve_piece`), or, with ``parameters[LINEAR_DLS]``, a linear
-    law (P or PD, uniform gains) with the DLS map.
+    midpoint, the posture, then :func:`solve_piece`.
 
     Args:
         jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
@@ -569,10 +536,8 @@ def vector_task_step(
         targets: ``(N, m)`` reference.
         rates: ``(N - 1, m)`` secant rates of the reference.
         k: The step.
-        piece: The PD+SMC law's current piece, as for :func:`solve_piece` (unused with DLS).
-        parameters: The run's scalars, indexed by ``KP`` ... ``LINEAR_DLS``: for DLS,
-            ``KP``, ``KD`` and ``FEEDFORWARD`` (1 or 0) are the discretised law,
-            ``MAX_DAMPING``, ``THRESHOLD`` and ``MIN_DAMPING`` the map.
+        piece: The law's current piece, as for :func:`solve_piece`.
+        parameters: The run's scalars, indexed by ``KP`` ... ``OWNS_CONFIGURATION``.
         posture_pull: ``gain * (q_ref (-) q)``, ``(nv,)``, when there is a posture and the
             caller integrates; an empty array otherwise.
         state, scratch: The step's tables (see the layout above).
@@ -580,12 +545,43 @@ def vector_task_step(
         q_log, e_log: The run's logs; row ``k`` receives ``q_k`` and ``e_k``.
 
     Returns:
-        ``DECLINED``, ``TAKEN`` or ``TAKEN_INCREMENT``. A step declines when the PD+SMC
-        solution leaves the law's piece or the step pushes a joint that sits on a limit.
+        ``DECLINED``, ``TAKEN`` or ``TAKEN_INCREMENT``. A step declines when its solution
+        leaves the law's piece or pushes a joint that sits on a limit.
     """
     m = targets.shape[1]
     _vector_prologue(jacobian_frame, homogeneous, targets, rates, k, state, scratch)
-    return _law_step(m, k, piece, parameters, posture_pull, q, state, scratch, q_log, e_log)
+    _shared_prologue(m, parameters, posture_pull, q, state, scratch)
+    if not _sliding_body(m, piece, parameters, state, scratch):
+        return DECLINED
+    return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
+
+
+@_jit
+def vector_linear_dls_step(
+    jacobian_frame: np.ndarray,
+    homogeneous: np.ndarray,
+    targets: np.ndarray,
+    rates: np.ndarray,
+    k: int,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    posture_pull: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    q: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """One step of a linear law (P or PD, uniform gains) with the DLS map, for a position or
+    position + yaw task. Arguments and returns as for :func:`vector_task_step`; ``piece``
+    is unused (there so that the steps share one signature), and the step declines only at
+    a joint limit. ``parameters[KP]``, ``[KD]`` and ``[FEEDFORWARD]`` (1 or 0) are the
+    discretised law, ``[MAX_DAMPING]``, ``[THRESHOLD]`` and ``[MIN_DAMPING]`` the map."""
+    m = targets.shape[1]
+    _vector_prologue(jacobian_frame, homogeneous, targets, rates, k, state, scratch)
+    _shared_prologue(m, parameters, posture_pull, q, state, scratch)
+    _linear_dls_body(m, parameters, state, scratch)
+    return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
 
 
 @_jit
@@ -605,11 +601,10 @@ def pose_task_step(
     q_log: np.ndarray,
     e_log: np.ndarray,
 ) -> int:
-    """One step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
+    """One PD+SMC / J^T step for the SE3 pose task (see :class:`~feedback_ik.tasks.PoseTask`).
 
     ``J_x = Jlog6(T_d^-1 T) diag(R^T, R^T) J_world`` extrapolated to the step's midpoint,
-    the secant rate ``c = (e_next - e) / dt``, the posture, then the law and map as for
-    :func:`vector_task_step`.
+    the secant rate ``c = (e_next - e) / dt``, the posture, then :func:`solve_piece`.
 
     Args:
         jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
@@ -624,7 +619,36 @@ def pose_task_step(
         As :func:`vector_task_step`.
     """
     _pose_prologue(jacobian_frame, rotation, jlog, log_error, log_error_next, parameters[DT], state, scratch)
-    return _law_step(6, k, piece, parameters, posture_pull, q, state, scratch, q_log, e_log)
+    _shared_prologue(6, parameters, posture_pull, q, state, scratch)
+    if not _sliding_body(6, piece, parameters, state, scratch):
+        return DECLINED
+    return _epilogue(6, k, parameters, q, state, scratch, q_log, e_log)
+
+
+@_jit
+def pose_linear_dls_step(
+    jacobian_frame: np.ndarray,
+    rotation: np.ndarray,
+    jlog: np.ndarray,
+    log_error: np.ndarray,
+    log_error_next: np.ndarray,
+    k: int,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    posture_pull: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    q: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """One step of a linear law (P or PD, uniform gains) with the DLS map, for the SE3 pose
+    task. Arguments as for :func:`pose_task_step`, returns as for
+    :func:`vector_linear_dls_step`."""
+    _pose_prologue(jacobian_frame, rotation, jlog, log_error, log_error_next, parameters[DT], state, scratch)
+    _shared_prologue(6, parameters, posture_pull, q, state, scratch)
+    _linear_dls_body(6, parameters, state, scratch)
+    return _epilogue(6, k, parameters, q, state, scratch, q_log, e_log)
 
 
 @_jit
@@ -740,13 +764,12 @@ class StepTables:
         return self.state[INCREMENT]
 
 
-#: The compiled tracking steps by kind (see FeedbackIK._compiled_kind); the ``-dls`` kinds
-#: set ``parameters[LINEAR_DLS]``.
+#: The compiled tracking steps by kind (see FeedbackIK._compiled_kind).
 STEPS = {
     "vector": vector_task_step,
-    "vector-dls": vector_task_step,
+    "vector-dls": vector_linear_dls_step,
     "pose": pose_task_step,
-    "pose-dls": pose_task_step,
+    "pose-dls": pose_linear_dls_step,
 }
 
 

@@ -233,7 +233,6 @@ class FeedbackIK:
             scalars[c.POSTURE_GAIN] = self.posture.gain
             scalars[c.REGULARIZATION] = self.posture.regularization
         if kind.endswith("-dls"):
-            scalars[c.LINEAR_DLS] = 1.0
             scalars[c.KP], scalars[c.KD], scalars[c.FEEDFORWARD] = self.bound_law.uniform_gains
             scalars[c.MAX_DAMPING] = self.joint_map.max_damping
             scalars[c.THRESHOLD] = self.joint_map.threshold
