@@ -250,9 +250,13 @@ def pose_jacobian_into(
 #
 # Four compiled steps: the PD+SMC law with the J^T map (on the law's current piece) and a
 # linear law with the DLS map, each for the vector tasks (position, position + yaw) and for
-# the pose task. A step keeps its state in preallocated tables, so that it allocates nothing
-# and its call passes few arguments (each costs about 0.07 us). ``state`` is
-# ``(STATE_ROWS, nv)``, one column per joint velocity; the task has ``m <= 6`` rows:
+# the pose task. Each is a few lines composing the shared pieces below; they stay four
+# entry points, rather than two with the law chosen by a run-time flag, because the flag
+# cost 0.13 us per step (2 %), measured on the UR5 and Panda pose steps.
+#
+# A step keeps its state in preallocated tables, so that it allocates nothing and its call
+# passes few arguments (each costs about 0.07 us). ``state`` is ``(STATE_ROWS, nv)``, one
+# column per joint velocity; the task has ``m <= 6`` rows:
 PREVIOUS = 0  # rows 0-5: J_x at q_{k-1}, NaN before the first step (see midpoint_jacobian)
 NOW = 6  # rows 6-11: J_x at q_k
 MID = 12  # rows 12-17: J_x extrapolated to the step's midpoint
@@ -348,6 +352,7 @@ def _shared_prologue(
     (:func:`midpoint_jacobian`), ``G = J_x J_x^T`` (in ``scratch[GRAM]``) and the posture."""
     nv = state.shape[1]
     now, mid, previous = state[NOW : NOW + m], state[MID : MID + m], state[PREVIOUS : PREVIOUS + m]
+    # midpoint_jacobian's rule, written out: as a call it cost 0.1 us more per step (measured).
     first = math.isnan(previous[0, 0])
     for i in range(m):
         for n in range(nv):
