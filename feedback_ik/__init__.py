@@ -32,15 +32,27 @@ from .exceptions import (
     URDFError,
 )
 from .integrator import FeedbackIK, track
+from .kinematics import KinematicsContext
 from .laws import FeedbackLaw, PDLaw, PDSMCLaw, ProportionalLaw
-from .maps import DampedLeastSquares, JacobianTranspose, JointMap
+from .maps import DampedLeastSquares, JacobianTranspose, JointMap, LevenbergMarquardt
 from .online import FeedbackController
 from .posture import Posture
 from .results import TrackingResult
 from .robot import Robot, load_urdf
 from .robots import RobotDescriptor, list_robots, load_robot, se3_test_path
 from .solve import SolveResult, solve
-from .tasks import PoseTask, PositionTask, PositionYawTask, Task
+from .stepper import Stepper
+from .tasks import (
+    AxisTask,
+    CenterOfMassTask,
+    JointTask,
+    OrientationTask,
+    PoseTask,
+    PositionTask,
+    PositionYawTask,
+    RelativePoseTask,
+    Task,
+)
 from .trajectories import (
     CirclePoseTrajectory,
     FunctionTrajectory,
@@ -58,7 +70,9 @@ from .workspace import Ball, CylindricalShell, Workspace
 __version__ = "0.1.0"
 
 __all__ = [
+    "AxisTask",
     "Ball",
+    "CenterOfMassTask",
     "CirclePoseTrajectory",
     "CylindricalShell",
     "DampedLeastSquares",
@@ -73,7 +87,11 @@ __all__ = [
     "JacobianTranspose",
     "JointLimitError",
     "JointMap",
+    "JointTask",
+    "KinematicsContext",
+    "LevenbergMarquardt",
     "NonFiniteStateError",
+    "OrientationTask",
     "PDLaw",
     "PDSMCLaw",
     "PaperTrajectory",
@@ -85,6 +103,7 @@ __all__ = [
     "PositionYawTask",
     "Posture",
     "ProportionalLaw",
+    "RelativePoseTask",
     "Robot",
     "RobotDescriptor",
     "RobotNotFoundError",
@@ -92,6 +111,7 @@ __all__ = [
     "ShapeMismatchError",
     "SolveResult",
     "SolverError",
+    "Stepper",
     "Task",
     "TrackingResult",
     "Trajectory",

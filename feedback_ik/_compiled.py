@@ -133,16 +133,15 @@ def damped_pose_step(
 
 @_jit
 def pushes_a_joint_past_its_limit(q: np.ndarray, limits: np.ndarray, increment: np.ndarray) -> bool:
-    """Whether ``increment`` pushes a joint that sits on a limit further out.
+    """Whether ``increment`` pushes a joint past a position limit (from on it or short of it).
 
-    ``limits`` is :func:`~feedback_ik.integrator.limits_by_velocity`'s table. Such a step is
-    left to the generic code, which holds the joint and solves the loop without it.
+    ``limits`` is :func:`~feedback_ik.limits.limits_by_velocity`'s table. Such a step is
+    left to the generic code, which moves the joint exactly onto its limit, holds it there
+    and solves the loop without it (see :meth:`feedback_ik.stepper.Stepper.increment`).
     """
     for i in range(increment.shape[0]):
         index = int(limits[0, i])
-        if index >= 0 and (
-            (q[index] <= limits[1, i] and increment[i] < 0.0) or (q[index] >= limits[2, i] and increment[i] > 0.0)
-        ):
+        if index >= 0 and (q[index] + increment[i] < limits[1, i] or q[index] + increment[i] > limits[2, i]):
             return True
     return False
 

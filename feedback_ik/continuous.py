@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .kinematics import KinematicsContext
 from .laws import FeedbackLaw
 from .maps import JointMap
 from .robot import Robot
-from .tasks import FRAME_JACOBIAN_REFERENCE, Task
+from .tasks import Task
 from .trajectories import VectorTrajectory
 
 
@@ -39,8 +40,8 @@ def continuous_loop(
     Returns:
         ``(t, q, e)`` at the kept samples.
     """
-    model, data = robot.model, robot.data
-    frame_id = robot.frame_id(task.frame)
+    model = robot.model
+    context = KinematicsContext(robot, task.frames)
     resolver = law.bind(task.dim)
     steps = round(trajectory.duration / dt)
     times = np.arange(steps + 1) * dt
@@ -51,14 +52,13 @@ def continuous_loop(
     half_velocities = trajectory.velocities(half_times)
 
     def error(q: np.ndarray, target: np.ndarray) -> np.ndarray:
-        pin.forwardKinematics(model, data, q)
-        return task.error(pin.updateFramePlacement(model, data, frame_id), target)
+        context.update(q)
+        return task.error(context, target)
 
     def rate(q: np.ndarray, target: np.ndarray, target_rate: np.ndarray) -> np.ndarray:
-        jacobian_frame = pin.computeFrameJacobian(model, data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
-        placement = pin.updateFramePlacement(model, data, frame_id)
-        jacobian = task.jacobian(placement, jacobian_frame, target)
-        e = task.error(placement, target)
+        context.update(q)
+        jacobian = task.jacobian(context, target)
+        e = task.error(context, target)
         M, A = joint_map.compute(jacobian)
         return M @ resolver.resolve(e, target_rate, A)
 

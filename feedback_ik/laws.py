@@ -91,9 +91,16 @@ def solve_spd(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
 
 
 class BoundLaw(ABC):
-    """A law bound to a task dimension, with its gains validated as per-axis arrays."""
+    """A law bound to a task dimension, with its gains validated as per-axis arrays.
+
+    Attributes:
+        dim: The task dimension ``m``.
+        rate_free: Whether ``u`` does not depend on the error rate (no algebraic loop): the
+            stack then knows ``u`` before it solves any other level.
+    """
 
     dim: int
+    rate_free: bool = False
 
     @abstractmethod
     def resolve(self, e: FloatArray, c: FloatArray, A: FloatArray) -> FloatArray:
@@ -111,6 +118,21 @@ class BoundLaw(ABC):
     def reset(self) -> None:  # noqa: B027 - a hook: only laws with a warm start override it
         """Forget what earlier steps left behind (a warm start), so that a new run does not
         depend on the runs before it. Laws without such state have nothing to do."""
+
+    @abstractmethod
+    def axis_parameters(self) -> dict[str, FloatArray]:
+        """The law per axis in the common form of every law here,
+
+            u = r_gain e + feedforward c + f(s),   f(s) = kd s + H sat(s / phi),   s = beta e + de/dt,
+
+        as arrays of ``dim`` values keyed ``r_gain, feedforward, beta, kd, H, phi``, so that
+        the laws of the tasks of one level combine into one law (:func:`concatenate`)."""
+
+    def scaled(self, factor: float) -> BoundLaw:
+        """The same law acting on task coordinates scaled by ``factor`` (a task's
+        ``sqrt(weight)``): ``u -> factor u`` for ``e -> factor e``. Linear laws are
+        unchanged; a sliding law scales ``H`` and ``phi``."""
+        return self
 
 
 class FeedbackLaw(ABC):
@@ -143,27 +165,57 @@ class ProportionalLaw(FeedbackLaw):
     Attributes:
         kp: Proportional gain [1/s].
         feedforward: Whether to add the reference rate ``c``.
+        midpoint: Whether the discrete law acts on the step's midpoint error (second order,
+            see the module docstring); ``False`` applies ``u = kp e_k``, which has no
+            algebraic loop (explicit Euler on the error: stable for ``kp dt < 2``). The
+            null-space posture uses it, and so does the pose solve, whose ``kp dt = 1``
+            makes the step a Newton step.
     """
 
     kp: GainLike = 200.0
     feedforward: bool = True
+    midpoint: bool = True
     name: str = "p"
 
     def bind(self, dim: int, dt: float | None = None) -> BoundLaw:
         kp = per_axis("kp", self.kp, dim)
-        if dt is None:
-            return _BoundProportional(dim, kp, self.feedforward)
+        if dt is None or not self.midpoint:
+            return RateFreeProportional(dim, kp, self.feedforward)
         # At the midpoint error the P law gains a derivative term, kd = kp dt / 2.
         return LinearResolver(dim, kp, 0.5 * dt * kp, self.feedforward)
 
 
-class _BoundProportional(BoundLaw):
-    def __init__(self, dim: int, kp: FloatArray, feedforward: bool) -> None:
-        self.dim, self.kp, self.feedforward = dim, kp, feedforward
+class RateFreeProportional(BoundLaw):
+    """``u = kp e (+ c)``: no dependence on the error rate, so no loop to solve."""
 
-    def resolve(self, e: FloatArray, c: FloatArray, A: FloatArray) -> FloatArray:
+    rate_free = True
+
+    def __init__(self, dim: int, kp: FloatArray, feedforward: bool | FloatArray) -> None:
+        self.dim, self.kp = dim, kp
+        self.feedforward = np.broadcast_to(np.asarray(feedforward, dtype=float), (dim,)).copy()
+        self._any_feedforward = bool(np.any(self.feedforward))
+
+    @property
+    def uniform_gain(self) -> float | None:
+        """``kp`` when it is the same on every axis and there is no feed-forward, else ``None``."""
+        if not self._any_feedforward and np.all(self.kp == self.kp[0]):
+            return float(self.kp[0])
+        return None
+
+    def resolve(self, e: FloatArray, c: FloatArray, A: FloatArray | None = None) -> FloatArray:
         u = self.kp * e
-        return u + c if self.feedforward else u
+        return u + self.feedforward * c if self._any_feedforward else u
+
+    def axis_parameters(self) -> dict[str, FloatArray]:
+        zero = np.zeros(self.dim)
+        return {
+            "r_gain": self.kp,
+            "feedforward": self.feedforward,
+            "beta": zero,
+            "kd": zero,
+            "H": zero,
+            "phi": zero + 1,
+        }
 
 
 @dataclass(frozen=True)
@@ -191,24 +243,41 @@ class PDLaw(FeedbackLaw):
 
 
 class LinearResolver(BoundLaw):
-    """The loop of a linear law, ``(I + K_d A) u = kp e + kd c (+ c)``, solved exactly."""
+    """The loop of a linear law, ``(I + K_d A) u = kp e + kd c (+ c)``, solved exactly.
 
-    def __init__(self, dim: int, kp: FloatArray, kd: FloatArray, feedforward: bool) -> None:
-        self.dim, self.kp, self.kd, self.feedforward = dim, kp, kd, feedforward
+    ``feedforward`` is a flag, or one 0/1 value per axis."""
+
+    def __init__(self, dim: int, kp: FloatArray, kd: FloatArray, feedforward: bool | FloatArray) -> None:
+        self.dim, self.kp, self.kd = dim, kp, kd
+        self.feedforward = np.broadcast_to(np.asarray(feedforward, dtype=float), (dim,)).copy()
+        self._rate_gain = kd + self.feedforward
         self._positive_kd = bool(np.all(kd > 0.0))
         self._inverse_kd = np.diag(1.0 / kd) if self._positive_kd else None
 
     @property
     def uniform_gains(self) -> tuple[float, float, float] | None:
         """``(kp, kd, feedforward)`` when the gains are the same on every axis, else ``None``."""
-        if np.all(self.kp == self.kp[0]) and np.all(self.kd == self.kd[0]):
-            return float(self.kp[0]), float(self.kd[0]), float(self.feedforward)
+        if (
+            np.all(self.kp == self.kp[0])
+            and np.all(self.kd == self.kd[0])
+            and np.all(self.feedforward == self.feedforward[0])
+        ):
+            return float(self.kp[0]), float(self.kd[0]), float(self.feedforward[0])
         return None
 
+    def axis_parameters(self) -> dict[str, FloatArray]:
+        zero = np.zeros(self.dim)
+        return {
+            "r_gain": self.kp,
+            "feedforward": self.feedforward,
+            "beta": zero,
+            "kd": self.kd,
+            "H": zero,
+            "phi": zero + 1,
+        }
+
     def resolve(self, e: FloatArray, c: FloatArray, A: FloatArray) -> FloatArray:
-        rhs = self.kp * e + self.kd * c
-        if self.feedforward:
-            rhs = rhs + c
+        rhs = self.kp * e + self._rate_gain * c
         if self._positive_kd:
             # (I + K_d A) u = rhs  <=>  (K_d^-1 + A) u = K_d^-1 rhs, symmetric positive definite.
             return solve_spd(self._inverse_kd + A, rhs / self.kd)
@@ -302,13 +371,14 @@ class SlidingModeResolver(BoundLaw):
         H: FloatArray,
         phi: FloatArray,
         beta: FloatArray,
-        feedforward: bool,
+        feedforward: bool | FloatArray,
     ) -> None:
         self.dim = kp.size
         self.kp, self.kd, self.H, self.phi, self.beta = kp, kd, H, phi, beta
-        self.feedforward = feedforward
+        self.feedforward = np.broadcast_to(np.asarray(feedforward, dtype=float), (self.dim,)).copy()
+        self._any_feedforward = bool(np.any(self.feedforward))
         self._r_gain = kp - kd * beta
-        self._r_zero = not feedforward and bool(np.all(self._r_gain == 0.0))
+        self._r_zero = not self._any_feedforward and bool(np.all(self._r_gain == 0.0))
         self._layer_slope = kd + H / phi  # df/ds inside the layer
         self._y_edge = kd * phi + H  # f(phi): |y| <= y_edge  <=>  |s| <= phi
         self._y_edge_list = self._y_edge.tolist()
@@ -318,6 +388,21 @@ class SlidingModeResolver(BoundLaw):
         self.reset()
         self.iterations = 0
         self.total_iterations = 0
+
+    def axis_parameters(self) -> dict[str, FloatArray]:
+        return {
+            "r_gain": self._r_gain,
+            "feedforward": self.feedforward,
+            "beta": self.beta,
+            "kd": self.kd,
+            "H": self.H,
+            "phi": self.phi,
+        }
+
+    def scaled(self, factor: float) -> SlidingModeResolver:
+        if factor == 1.0:
+            return self
+        return SlidingModeResolver(self.kp, self.kd, factor * self.H, factor * self.phi, self.beta, self.feedforward)
 
     def reset(self) -> None:
         """Start again from the piece inside the layer on every axis, the warm start of a
@@ -377,8 +462,8 @@ class SlidingModeResolver(BoundLaw):
             b = self.beta * e + c
         else:
             r = self._r_gain * e
-            if self.feedforward:
-                r = r + c
+            if self._any_feedforward:
+                r = r + self.feedforward * c
             b = self.beta * e + c - np.dot(A, r)
         # Newton on the piece guessed from the previous call; accept it if the guess holds.
         y = solve_spd(self._P + A, b if self._o_zero else b + self._o)
@@ -429,10 +514,45 @@ class SlidingModeResolver(BoundLaw):
         largest ``|u - kp e - kd de - H sat(s / phi) (- c)|`` over the axes."""
         de = c - A @ u
         s = self.beta * e + de
-        law = self.kp * e + self.kd * de + self.H * saturation(s / self.phi)
-        if self.feedforward:
-            law = law + c
+        law = self.kp * e + self.kd * de + self.H * saturation(s / self.phi) + self.feedforward * c
         return float(np.abs(u - law).max())
+
+
+def concatenate(laws: list[BoundLaw]) -> BoundLaw:
+    """One law for a level's stacked tasks, axis by axis (see :meth:`BoundLaw.axis_parameters`).
+
+    Rate-free laws combine into a rate-free law, linear ones into a
+    :class:`LinearResolver`, and any mix with a sliding law into a
+    :class:`SlidingModeResolver` whose linear axes have ``H = 0``: each is the same per-axis
+    law, so the level's loop is solved exactly in one go.
+
+    Raises:
+        InvalidParameterError: if rate-free and rate-dependent laws share a level (give them
+            different priorities).
+    """
+    if len(laws) == 1:
+        return laws[0]
+    if any(law.rate_free for law in laws) != all(law.rate_free for law in laws):
+        raise InvalidParameterError(
+            "a level mixes rate-free laws (a P law with midpoint=False) and laws with a rate term; "
+            "give those tasks different priorities"
+        )
+    parts = [law.axis_parameters() for law in laws]
+    joined = {key: np.concatenate([part[key] for part in parts]) for key in parts[0]}
+    dim = joined["kd"].size
+    if laws[0].rate_free:
+        return RateFreeProportional(dim, joined["r_gain"], joined["feedforward"])
+    if not np.any(joined["H"]) and not np.any(joined["beta"]):
+        return LinearResolver(dim, joined["r_gain"], joined["kd"], joined["feedforward"])
+    beta, kd = joined["beta"], joined["kd"]
+    return SlidingModeResolver(
+        kp=joined["r_gain"] + kd * beta,
+        kd=kd,
+        H=joined["H"],
+        phi=joined["phi"],
+        beta=beta,
+        feedforward=joined["feedforward"],
+    )
 
 
 def saturation(value: FloatArray) -> FloatArray:

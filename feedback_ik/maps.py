@@ -19,13 +19,25 @@ FloatArray = NDArray[np.float64]
 
 
 class JointMap(ABC):
-    """A map from task-space commands to joint velocities."""
+    """A map from task-space commands to joint velocities.
+
+    Attributes:
+        name: Its name on the command line.
+        compiled_kind: The compiled steps (:mod:`feedback_ik._compiled`) that compute this
+            map, or ``None``; a subclass that changes :meth:`compute` must reset it.
+    """
 
     name: str
+    compiled_kind: str | None = None
 
     @abstractmethod
-    def compute(self, jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Return ``(M, A)`` for a task Jacobian ``J_x`` (``m x nv``), with ``A = J_x M``."""
+    def compute(self, jacobian: FloatArray, error: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
+        """Return ``(M, A)`` for a task Jacobian ``J_x`` (``m x nv``), with ``A = J_x M``.
+
+        Args:
+            jacobian: The task Jacobian.
+            error: The task error, for maps whose damping depends on it.
+        """
 
 
 @dataclass(frozen=True)
@@ -37,8 +49,9 @@ class JacobianTranspose(JointMap):
     """
 
     name: str = "jt"
+    compiled_kind: str | None = "jt"
 
-    def compute(self, jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def compute(self, jacobian: FloatArray, error: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         transpose = jacobian.T
         return transpose, np.dot(jacobian, transpose)  # np.dot: less call overhead than @
 
@@ -69,6 +82,7 @@ class DampedLeastSquares(JointMap):
     threshold: float = 0.05
     min_damping: float = 0.0
     name: str = "dls"
+    compiled_kind: str | None = "dls"
 
     def __post_init__(self) -> None:
         for field_name in ("max_damping", "threshold", "min_damping"):
@@ -85,7 +99,7 @@ class DampedLeastSquares(JointMap):
             return max(self.max_damping**2 * (1.0 - ratio * ratio), self.min_damping**2)
         return self.min_damping**2
 
-    def compute(self, jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def compute(self, jacobian: FloatArray, error: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         eigenvalues, eigenvectors = np.linalg.eigh(jacobian @ jacobian.T)
         # Eigenvalues below round-off of the largest are zero: J lost those directions.
         eigenvalues = np.where(eigenvalues > 1e-12 * max(float(eigenvalues[-1]), 1e-300), eigenvalues, 0.0)
@@ -96,6 +110,42 @@ class DampedLeastSquares(JointMap):
         M = jacobian.T @ (eigenvectors * inverse) @ eigenvectors.T
         A = (eigenvectors * (eigenvalues * inverse)) @ eigenvectors.T
         return M, A
+
+
+@dataclass(frozen=True)
+class LevenbergMarquardt(JointMap):
+    """``M = J^T (J J^T + lambda^2 I)^-1`` with ``lambda^2 = damping E + floor^2``, ``E = |e|^2 / 2``:
+    large far from the target, where the linear model is poor, and vanishing at the solution
+    (Sugihara's choice). With a rate-free P law at ``kp dt = 1`` the step is the
+    Levenberg-Marquardt step of :func:`feedback_ik.solve.solve`.
+
+    Attributes:
+        damping: The factor on ``E`` [-].
+        floor: Damping kept at the solution [task units].
+    """
+
+    damping: float = 0.1
+    floor: float = 1e-6
+    name: str = "lm"
+    compiled_kind: str | None = "lm"
+
+    def __post_init__(self) -> None:
+        for field_name in ("damping", "floor"):
+            value = getattr(self, field_name)
+            if not isinstance(value, int | float) or not np.isfinite(value) or value <= 0.0:
+                raise InvalidParameterError(f"LevenbergMarquardt.{field_name} must be finite and > 0, got {value!r}")
+
+    def damping_squared(self, error: FloatArray) -> float:
+        """``lambda^2`` for an error."""
+        return 0.5 * self.damping * float(np.dot(error, error)) + self.floor * self.floor
+
+    def compute(self, jacobian: FloatArray, error: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
+        if error is None:
+            raise InvalidParameterError("the Levenberg-Marquardt map needs the task error")
+        gram = np.dot(jacobian, jacobian.T)
+        system = gram + self.damping_squared(error) * np.eye(gram.shape[0])
+        inverse = np.linalg.inv(system)
+        return np.dot(jacobian.T, inverse), np.dot(gram, inverse)
 
 
 MAPS: dict[str, type[JointMap]] = {"jt": JacobianTranspose, "dls": DampedLeastSquares}

@@ -1,15 +1,17 @@
-"""A null-space posture objective: what a redundant arm does with its spare DOF.
+"""The null-space posture: what a redundant robot does with its spare DOF.
 
-On an arm with more DOF than the task has dimensions, the joints can move without moving
-the task, and nothing in the feedback law holds them: they drift. The posture objective
-adds, in the null space of the task Jacobian, a pull toward a reference configuration:
+On a robot with more DOF than its tasks have dimensions, the joints can move without
+moving the tasks, and nothing in the feedback laws holds them: they drift. A posture is a
+:class:`~feedback_ik.tasks.joint.JointTask` toward a reference configuration, at the lowest
+priority, with the rate-free P law ``u = gain * (q_ref (-) q)`` and the Jacobian transpose
+map. The stack (:mod:`feedback_ik.stack`) projects it through the null space of every level
+above it,
 
-    dq/dt = M u + N w,     w = gain * (q_ref (-) q),     N = I - J_x^T (J_x J_x^T + eps I)^-1 J_x,
+    dq/dt = ... + P_p w,     w = gain * (q_ref (-) q),
 
-where ``(-)`` is Pinocchio's ``difference`` (a joint velocity). ``N w`` leaves the task
-untouched up to ``J_x N w = eps (J_x J_x^T + eps I)^-1 J_x w``, and the integrator feeds
-that small remainder to the law as part of the reference rate, so the loop solve stays
-exact.
+where ``(-)`` is Pinocchio's ``difference`` and ``P_p`` the projector (S3) with
+regularization ``eps``. Since ``w`` does not depend on the loop, the stack computes it first
+and the levels above see its small leak ``J_i P_p w`` exactly, so the loop solve stays exact.
 """
 
 from __future__ import annotations
@@ -17,14 +19,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .exceptions import InvalidParameterError
-from .laws import solve_spd
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -34,8 +31,8 @@ class Posture:
     Attributes:
         gain: Rate of the pull [1/s].
         configuration: The reference configuration; the robot's home when ``None``.
-        regularization: ``eps`` of the projector [task units^2], > 0; keeps it defined at
-            singularities and with joints held at their limits.
+        regularization: ``eps`` of the stack's projectors [task units^2], > 0; keeps them
+            defined at singularities and with joints held at their limits.
     """
 
     gain: float = 1.0
@@ -51,30 +48,3 @@ class Posture:
                 f"Posture.regularization must be a finite number > 0, got {regularization!r}: it keeps "
                 "J J^T + eps I invertible at singularities and with joints held at their limits (the default is 1e-9)"
             )
-
-    def null_space_velocity(
-        self,
-        model: pin.Model,
-        q: FloatArray,
-        reference: FloatArray,
-        jacobian: FloatArray,
-        free: FloatArray | None = None,
-    ) -> tuple[FloatArray, FloatArray]:
-        """``(N w, J_x N w)``: the posture's joint velocity and what little it moves the task.
-
-        Args:
-            model: The Pinocchio model.
-            q: The configuration.
-            reference: The posture to pull toward.
-            jacobian: The task Jacobian ``J_x`` (``m x nv``).
-            free: 1 for the joints that may move, 0 for those held (at a joint limit); the
-                held joints' columns of ``jacobian`` must be zero too.
-        """
-        pull = self.gain * pin.difference(model, q, reference)
-        if free is not None:
-            pull = pull * free
-        task_pull = np.dot(jacobian, pull)
-        gram = np.dot(jacobian, jacobian.T)
-        gram[np.diag_indices_from(gram)] += self.regularization
-        weights = solve_spd(gram, task_pull)
-        return pull - np.dot(jacobian.T, weights), task_pull - np.dot(gram, weights) + self.regularization * weights

@@ -52,6 +52,8 @@ class TrackingResult:
         orientation_error: For pose runs, ``log3(R^T R_d)`` [rad], ``(N, 3)``: the rotation
             that takes the frame to the target, in the frame's axes.
         source_robot: The robot that ran, for playback.
+        task_errors: Every task's errors by task name, ``(N, m_task)`` each; for a one-task
+            run, the task's ``e`` (and the posture's, when it ran).
     """
 
     t: FloatArray
@@ -73,6 +75,7 @@ class TrackingResult:
     workspace: Workspace | None = field(default=None, repr=False)
     orientation_error: FloatArray | None = field(default=None, repr=False)
     source_robot: Robot | None = field(default=None, repr=False)
+    task_errors: dict[str, FloatArray] = field(default_factory=dict, repr=False)
 
     @property
     def steps(self) -> int:
@@ -134,6 +137,29 @@ class TrackingResult:
         target = self.position_d if self.workspace is None else self.workspace.project(self.position_d)
         return np.linalg.norm(self.position - target, axis=1)
 
+    def task_report(self, tolerance: float = 1e-3, settle: float = 0.0) -> dict[str, dict[str, float]]:
+        """Each task's figures: ``residual`` (``|e|`` at the end), ``max`` (the largest ``|e|``
+        after ``settle`` seconds) and ``out_of_reach_seconds``, the time after ``settle`` during
+        which ``|e|`` stayed above ``tolerance``. In a converged loop with feed-forward the
+        error exceeds a small tolerance only where the target cannot be met under the levels
+        above it (out of reach, or in conflict with them): that time is what it counts.
+
+        Args:
+            tolerance: The error norm that counts as met [task units].
+            settle: Seconds at the start left out (the loop's transient from ``q0``).
+        """
+        report = {}
+        kept = self.t >= self.t[0] + settle
+        for name, errors in self.task_errors.items():
+            norms = np.linalg.norm(errors, axis=1)
+            above = (norms > tolerance) & kept
+            report[name] = {
+                "residual": float(norms[-1]),
+                "max": float(norms[kept].max()) if kept.any() else float("nan"),
+                "out_of_reach_seconds": float(np.count_nonzero(above[1:]) * self.dt),
+            }
+        return report
+
     def summary(self) -> dict[str, Any]:
         """The run's figures as plain JSON-ready values."""
         axes = [label.split(" ")[0] for label in self.axis_labels]
@@ -158,6 +184,7 @@ class TrackingResult:
             else dict(zip("xyz", self.orientation_iae.tolist(), strict=True)),
             "us_per_step": self.us_per_step,
             "solver_iterations_per_step": self.solver_iterations / max(self.steps - 1, 1),
+            "tasks": self.task_report() if len(self.task_errors) > 1 else None,
         }
 
     def _robot(self) -> Robot:

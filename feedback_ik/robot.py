@@ -1,7 +1,15 @@
-"""A robot: a Pinocchio model of a URDF, its end-effector frame and its home posture."""
+"""A robot: a Pinocchio model of a URDF, its end-effector frame and its home posture.
+
+:func:`load_urdf` and :func:`~feedback_ik.robots.load_robot` build robots through one path,
+:func:`build_robot`: the URDF's Pinocchio model (with an optional floating base and Pinocchio
+mimic joints), its home configuration, and the joints locked out of it.
+"""
 
 from __future__ import annotations
 
+import math
+import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -11,6 +19,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import (
+    FeedbackIKError,
+    FeedbackIKWarning,
     FrameNotFoundError,
     InvalidParameterError,
     JointLimitError,
@@ -18,17 +28,103 @@ from .exceptions import (
     unknown_name_message,
 )
 from .urdf import (
+    MimicJoint,
     UrdfDocument,
     UrdfSource,
     build_model,
     build_visual_model,
     default_package_dirs,
+    floating_base_kind,
+    read_mimic_joints,
     read_urdf,
+    reference_configuration,
     warn_missing_meshes,
 )
 from .workspace import Ball, Workspace
 
 FloatArray = NDArray[np.float64]
+
+#: A configuration's quaternions and (cos, sin) pairs must have a norm within this of 1.
+UNIT_NORM_TOLERANCE = 1e-6
+
+#: Half the side of the box, around the neutral position, in which
+#: :meth:`Robot.random_configuration` draws a free-flyer's or planar base's position [m], where
+#: the model gives the base no finite limits.
+FLOATING_BASE_RANGE = 1.0
+
+#: Position limits at or beyond this magnitude mean "no limit": Pinocchio gives a free flyer's
+#: and a planar joint's coordinates +-max double.
+_NO_LIMIT = 1e300
+
+#: Joints whose configuration holds a unit vector: (its first index past ``idx_q``, its size,
+#: what it is). Free flyers store (x, y, z, qx, qy, qz, qw), planar joints (x, y, cos, sin).
+_UNIT_PARTS = {
+    "JointModelFreeFlyer": (3, 4, "free-flyer quaternion (qx, qy, qz, qw)"),
+    "JointModelSpherical": (0, 4, "quaternion (qx, qy, qz, qw)"),
+    "JointModelPlanar": (2, 2, "planar heading (cos, sin)"),
+    "JointModelRUBX": (0, 2, "continuous joint (cos, sin)"),
+    "JointModelRUBY": (0, 2, "continuous joint (cos, sin)"),
+    "JointModelRUBZ": (0, 2, "continuous joint (cos, sin)"),
+    "JointModelRevoluteUnboundedUnaligned": (0, 2, "continuous joint (cos, sin)"),
+}
+
+_MIMIC = "JointModelMimic"
+
+
+@dataclass(frozen=True)
+class _UnitParts:
+    """Where the unit quaternions and (cos, sin) pairs of a model's configuration sit."""
+
+    joints: tuple[tuple[str, str, int, int], ...]  # (joint, what, start, stop)
+    index: NDArray[np.intp]
+    starts: NDArray[np.intp]
+
+    @classmethod
+    def of(cls, model: pin.Model) -> _UnitParts:
+        joints = []
+        for joint_id in range(1, model.njoints):
+            joint = model.joints[joint_id]
+            part = _UNIT_PARTS.get(joint.shortname())
+            if part is not None:
+                offset, size, what = part
+                joints.append((model.names[joint_id], what, joint.idx_q + offset, joint.idx_q + offset + size))
+        index = np.array([i for _, _, start, stop in joints for i in range(start, stop)], dtype=np.intp)
+        sizes = [stop - start for _, _, start, stop in joints]
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp) if joints else np.zeros(0, np.intp)
+        return cls(tuple(joints), index, starts)
+
+    def check(self, q: FloatArray, what: str, robot: str) -> None:
+        """Raise an InvalidParameterError naming the first joint whose unit part is not unit."""
+        if not self.joints:
+            return
+        norms = np.sqrt(np.add.reduceat(q[self.index] ** 2, self.starts))
+        bad = np.flatnonzero(np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE)
+        if bad.size:
+            joint, part, start, stop = self.joints[bad[0]]
+            values = ", ".join(f"{v:.6g}" for v in q[start:stop])
+            raise InvalidParameterError(
+                f"{what} of {robot!r}: joint {joint!r} has a {part} of norm {norms[bad[0]]:.9g} "
+                f"(q[{start}:{stop}] = ({values})); expected a unit norm, to {UNIT_NORM_TOLERANCE:g}: normalise it"
+            )
+
+
+def _check_configuration(model: pin.Model, units: _UnitParts, q: ArrayLike, what: str, robot: str) -> FloatArray:
+    """Size, finiteness, unit quaternions and (cos, sin) pairs, and position limits of ``q``."""
+    q_array = np.array(q, dtype=float)
+    if q_array.shape != (model.nq,):
+        joints = ", ".join(model.names[i] for i in range(1, model.njoints) if model.joints[i].nq)
+        raise ShapeMismatchError(
+            f"{what} has shape {q_array.shape}, expected ({model.nq},) for robot {robot!r} (joints: {joints})"
+        )
+    if not np.all(np.isfinite(q_array)):
+        raise InvalidParameterError(f"{what} has non-finite entries: {q_array}")
+    units.check(q_array, what, robot)
+    low, high = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
+    outside = np.flatnonzero((q_array < low - 1e-12) | (q_array > high + 1e-12))
+    if outside.size:
+        details = "; ".join(f"q[{i}] = {q_array[i]:.6g} not in [{low[i]:.6g}, {high[i]:.6g}]" for i in outside)
+        raise JointLimitError(f"{what} is outside the joint limits of {robot!r}: {details}")
+    return q_array
 
 
 @dataclass
@@ -48,7 +144,18 @@ class Robot:
             or ``"pose"``).
         description: One line for humans.
         locked_joints: URDF joints removed from the model (fixed, such as gripper fingers).
-        locked_configuration: The full URDF configuration they are fixed at.
+        locked_configuration: The full URDF configuration they are fixed at: a configuration
+            of the URDF's model before the joints were locked, with its mimic joints as
+            independent joints (the model ``mimic=False`` builds, with the floating base if
+            any), so that it has one entry per URDF joint whatever ``mimic`` is; the mimic
+            joints' entries obey their rules. The kept joints' entries are the home's.
+        floating_base: The root joint between the world and the URDF's root link:
+            ``"free-flyer"`` (nq 7, nv 6), ``"planar"`` (nq 4, nv 3) or ``None`` (fixed base).
+            Pinocchio names it ``root_joint``.
+        mimic_joints: The URDF's mimic joints, ``(mimic, primary, multiplier, offset)``, with
+            ``q_mimic = multiplier * q_primary + offset``.
+        mimic: Whether the model builds them as Pinocchio mimic joints (no configuration of
+            their own, so the rule holds by construction) rather than as independent joints.
     """
 
     model: pin.Model
@@ -63,10 +170,16 @@ class Robot:
     description: str = ""
     locked_joints: tuple[str, ...] = ()
     locked_configuration: FloatArray | None = None
+    floating_base: str | None = None
+    mimic_joints: tuple[MimicJoint, ...] = ()
+    mimic: bool = False
     _frame_names: tuple[str, ...] = field(init=False, repr=False)
+    _units: _UnitParts = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        self.floating_base = floating_base_kind(self.floating_base)
         self._frame_names = tuple(frame.name for frame in self.model.frames)
+        self._units = _UnitParts.of(self.model)
         self.frame_id(self.end_effector)
         self.home = self.check_configuration(self.home, what="home configuration")
 
@@ -87,8 +200,10 @@ class Robot:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """The movable joints, in configuration order."""
-        return tuple(self.model.names[i] for i in range(1, self.model.njoints))
+        """The joints that have a configuration, in configuration order (the root joint of a
+        floating base included, Pinocchio mimic joints left out: they follow their primary)."""
+        model = self.model
+        return tuple(model.names[i] for i in range(1, model.njoints) if model.joints[i].shortname() != _MIMIC)
 
     @property
     def lower_limits(self) -> FloatArray:
@@ -117,7 +232,12 @@ class Robot:
         return matches[0]
 
     def check_configuration(self, q: ArrayLike, what: str = "configuration") -> FloatArray:
-        """Validate a configuration: its size, finiteness and joint limits.
+        """Validate a configuration: its size, finiteness, unit parts and joint limits.
+
+        The quaternion of a free flyer (or spherical joint) and the (cos, sin) pair of a planar
+        base or a continuous joint must have a unit norm, to :data:`UNIT_NORM_TOLERANCE`.
+        Pinocchio gives a free flyer's and planar base's coordinates no limits (+-max double),
+        so any base position passes the limit check.
 
         Args:
             q: The configuration, of size ``nq``.
@@ -128,23 +248,11 @@ class Robot:
 
         Raises:
             ShapeMismatchError: if ``q`` is not a vector of size ``nq``.
-            InvalidParameterError: if ``q`` has a NaN or an infinity.
+            InvalidParameterError: if ``q`` has a NaN or an infinity, or a quaternion or
+                (cos, sin) pair that is not of unit norm (the message names the joint and the norm).
             JointLimitError: if a joint is outside its position limits.
         """
-        q_array = np.array(q, dtype=float)
-        if q_array.shape != (self.nq,):
-            raise ShapeMismatchError(
-                f"{what} has shape {q_array.shape}, expected ({self.nq},) for robot {self.name!r} "
-                f"(joints: {', '.join(self.joint_names)})"
-            )
-        if not np.all(np.isfinite(q_array)):
-            raise InvalidParameterError(f"{what} has non-finite entries: {q_array}")
-        low, high = self.lower_limits, self.upper_limits
-        outside = np.flatnonzero((q_array < low - 1e-12) | (q_array > high + 1e-12))
-        if outside.size:
-            details = "; ".join(f"q[{i}] = {q_array[i]:.6g} not in [{low[i]:.6g}, {high[i]:.6g}]" for i in outside)
-            raise JointLimitError(f"{what} is outside the joint limits of {self.name!r}: {details}")
-        return q_array
+        return _check_configuration(self.model, self._units, q, what, self.name)
 
     def transform_frame_to_world(self, q: ArrayLike, frame: str | None = None) -> pin.SE3:
         """Forward kinematics: the pose of ``frame`` (default: the end effector) in the world."""
@@ -154,26 +262,114 @@ class Robot:
         return pin.updateFramePlacement(self.model, self.data, frame_id).copy()
 
     def random_configuration(self, rng: np.random.Generator | None = None) -> FloatArray:
-        """A configuration drawn uniformly within the joint limits, from ``rng`` alone.
+        """A configuration drawn within the joint limits, from ``rng`` alone.
 
-        Joints whose configuration is a vector (revolute, prismatic) are drawn within their
-        limits; the others (continuous joints stored as cos, sin) get an angle drawn in
-        ``[-pi, pi]`` and are placed by Pinocchio's ``integrate`` from neutral.
+        Joints whose configuration is a vector (revolute, prismatic) are drawn uniformly within
+        their limits (``[-pi, pi]`` where they have none). A free flyer's position is drawn
+        uniformly in the box of half side :data:`FLOATING_BASE_RANGE` around neutral (or within
+        its limits, where the model gives finite ones), and its orientation uniformly on the
+        unit quaternions; a planar base's position likewise and its heading in ``[-pi, pi]``.
+        The other joints (continuous joints stored as cos, sin) get an angle drawn in
+        ``[-pi, pi]`` and are placed by Pinocchio's ``integrate`` from neutral. Mimic joints
+        follow their primary: they have no configuration of their own.
         """
         rng = rng or np.random.default_rng()
         model = self.model
         velocity = np.zeros(model.nv)
         bounded = np.zeros(model.nq, dtype=bool)
+        bases = []
         for joint in model.joints[1:]:
+            kind = joint.shortname()
             if joint.nq == joint.nv:
                 bounded[joint.idx_q : joint.idx_q + joint.nq] = True
+            elif kind in ("JointModelFreeFlyer", "JointModelPlanar"):
+                bases.append((joint.idx_q, self._random_base(kind, joint.idx_q, rng)))
             else:
                 velocity[joint.idx_v : joint.idx_v + joint.nv] = rng.uniform(-np.pi, np.pi, joint.nv)
         q = np.array(pin.integrate(model, pin.neutral(model), velocity))
-        low = np.where(np.isfinite(self.lower_limits), self.lower_limits, -np.pi)
-        high = np.where(np.isfinite(self.upper_limits), self.upper_limits, np.pi)
+        for start, values in bases:
+            q[start : start + values.size] = values
+        low, high = self.lower_limits, self.upper_limits
+        low = np.where(np.isfinite(low) & (np.abs(low) < _NO_LIMIT), low, -np.pi)
+        high = np.where(np.isfinite(high) & (np.abs(high) < _NO_LIMIT), high, np.pi)
         q[bounded] = rng.uniform(low[bounded], high[bounded])
         return q
+
+    def _random_base(self, kind: str, start: int, rng: np.random.Generator) -> FloatArray:
+        """A free flyer's (x, y, z, qx, qy, qz, qw) or a planar base's (x, y, cos, sin)."""
+        size = 3 if kind == "JointModelFreeFlyer" else 2
+        neutral = np.array(pin.neutral(self.model))[start : start + size]
+        low = np.asarray(self.model.lowerPositionLimit[start : start + size], dtype=float)
+        high = np.asarray(self.model.upperPositionLimit[start : start + size], dtype=float)
+        limited = np.isfinite(low) & np.isfinite(high) & (np.abs(low) < _NO_LIMIT) & (np.abs(high) < _NO_LIMIT)
+        low = np.where(limited, low, neutral - FLOATING_BASE_RANGE)
+        high = np.where(limited, high, neutral + FLOATING_BASE_RANGE)
+        position = rng.uniform(low, high)
+        if size == 3:
+            quaternion = rng.standard_normal(4)
+            while np.linalg.norm(quaternion) < 1e-6:  # a draw of probability zero
+                quaternion = rng.standard_normal(4)
+            return np.concatenate([position, quaternion / np.linalg.norm(quaternion)])
+        heading = rng.uniform(-np.pi, np.pi)
+        return np.concatenate([position, [math.cos(heading), math.sin(heading)]])
+
+    def joint_values(self, q: ArrayLike) -> dict[str, float]:
+        """The value of every movable URDF joint at the configuration ``q``, by name.
+
+        Joints of the model are read from ``q`` (continuous joints as their angle,
+        ``atan2(sin, cos)``); locked joints from :attr:`locked_configuration`; Pinocchio mimic
+        joints follow their primary, ``multiplier * q_primary + offset``. The root joint of a
+        floating base, and URDF floating or planar joints, have no single value and are left out.
+
+        Args:
+            q: A configuration of the model, of size ``nq``.
+
+        Returns:
+            The joint values [rad or m], in the order of the URDF's Pinocchio model.
+
+        Raises:
+            ShapeMismatchError: if ``q`` is not a vector of size ``nq``.
+        """
+        q_array = np.asarray(q, dtype=float)
+        if q_array.shape != (self.nq,):
+            raise ShapeMismatchError(f"q has shape {q_array.shape}, expected ({self.nq},) for robot {self.name!r}")
+        model = self.model
+        # The joints of the URDF, and where locked_configuration keeps the locked ones.
+        urdf_model = self._urdf_model if self.locked_joints and self.locked_configuration is not None else model
+        rules = {name: (primary, k, offset) for name, primary, k, offset in self.mimic_joints}
+        values: dict[str, float | None] = {}
+        for joint_id in range(1, urdf_model.njoints):
+            name = urdf_model.names[joint_id]
+            values[name] = None  # dropped unless filled
+            if joint_id == 1 and self.floating_base is not None:
+                continue
+            if model.existJointName(name):
+                joint = model.joints[model.getJointId(name)]
+                if joint.shortname() == _MIMIC:
+                    continue  # follows its primary, below
+                entries = q_array[joint.idx_q : joint.idx_q + joint.nq]
+            else:
+                joint = urdf_model.joints[joint_id]
+                entries = self.locked_configuration[joint.idx_q : joint.idx_q + joint.nq]
+            if joint.nq == 1 and joint.nv == 1:
+                values[name] = float(entries[0])
+            elif joint.nq == 2 and joint.nv == 1:
+                values[name] = math.atan2(entries[1], entries[0])
+        for name in values:
+            if (
+                name in rules
+                and model.existJointName(name)
+                and model.joints[model.getJointId(name)].shortname() == _MIMIC
+            ):
+                primary, multiplier, offset = rules[name]
+                values[name] = multiplier * values[primary] + offset
+        return {name: value for name, value in values.items() if value is not None}
+
+    @cached_property
+    def _urdf_model(self) -> pin.Model:
+        """The URDF's model before its joints were locked, with its mimic joints as independent
+        joints: the layout of :attr:`locked_configuration`."""
+        return build_model(self.document, self.floating_base, mimic=False)
 
     @property
     def document(self) -> UrdfDocument:
@@ -194,10 +390,13 @@ class Robot:
         folders = default_package_dirs(document) if package_dirs is None else [Path(p) for p in package_dirs]
         if not self.locked_joints:
             return build_visual_model(self.model, document, folders)
-        full_model = build_model(document)
+        full_model = build_model(document, self.floating_base, self.mimic)
+        configuration = np.asarray(self.locked_configuration, dtype=float)
+        if configuration.size == full_model.nq + _mimic_count(full_model):
+            configuration = _from_independent(full_model, configuration, "locked_configuration")
         geometry = build_visual_model(full_model, document, folders)
         locked = [full_model.getJointId(name) for name in self.locked_joints]
-        _, reduced = pin.buildReducedModel(full_model, geometry, locked, self.locked_configuration)
+        _, reduced = pin.buildReducedModel(full_model, geometry, locked, configuration)
         return reduced
 
     @cached_property
@@ -228,11 +427,252 @@ def estimate_reach(robot: Robot, frame: str, samples: int = 4096, seed: int = 0)
     return Ball(center=(float(center[0]), float(center[1]), float(center[2])), radius=max(radius, 1e-9))
 
 
+def _inside_limits(model: pin.Model, q: FloatArray) -> FloatArray:
+    """``q`` with each revolute or prismatic entry outside its limits moved to mid-limits (or
+    clipped, where a limit is infinite); the other joints' entries are left as they are."""
+    low, high = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
+    vector = np.zeros(model.nq, dtype=bool)
+    for joint in model.joints[1:]:
+        if joint.nq == joint.nv:
+            vector[joint.idx_q : joint.idx_q + joint.nq] = True
+    outside = vector & ((q < low) | (q > high))
+    moved = np.where(np.isfinite(low) & np.isfinite(high), 0.5 * (low + high), np.clip(q, low, high))
+    return np.where(outside, moved, q)
+
+
+def _from_independent(model: pin.Model, values: FloatArray, where: str) -> FloatArray:
+    """A configuration of a mimic model from a configuration of the model built with
+    ``mimic=False`` (one more entry per mimic joint, in the same joint order); each mimic
+    joint's entry must obey its rule, to 1e-9."""
+    q, cursor = np.empty(model.nq), 0
+    for joint_id in range(1, model.njoints):
+        joint = model.joints[joint_id]
+        if joint.shortname() == _MIMIC:
+            mimic = joint.extract()
+            expected = mimic.scaling * q[mimic.idx_q] + mimic.offset
+            if abs(values[cursor] - expected) > 1e-9:
+                raise InvalidParameterError(
+                    f"{where}: mimic joint {model.names[joint_id]!r} is given {values[cursor]:.9g}, but it follows its "
+                    f"primary: {mimic.scaling:g} * {q[mimic.idx_q]:.9g} + {mimic.offset:g} = {expected:.9g}"
+                )
+            cursor += 1
+        else:
+            q[joint.idx_q : joint.idx_q + joint.nq] = values[cursor : cursor + joint.nq]
+            cursor += joint.nq
+    return q
+
+
+def _to_independent(model: pin.Model, q: FloatArray) -> FloatArray:
+    """The configuration of the model built with ``mimic=False`` that matches the configuration
+    ``q`` of a model with Pinocchio mimic joints: each mimic joint gets its rule's value."""
+    values = []
+    for joint in model.joints[1:]:
+        if joint.shortname() == _MIMIC:
+            mimic = joint.extract()
+            values.append([mimic.scaling * q[mimic.idx_q] + mimic.offset])
+        else:
+            values.append(q[joint.idx_q : joint.idx_q + joint.nq])
+    return np.concatenate(values) if values else np.zeros(0)
+
+
+def _mimic_count(model: pin.Model) -> int:
+    return sum(1 for joint in model.joints[1:] if joint.shortname() == _MIMIC)
+
+
+def _resolve_full(
+    model: pin.Model,
+    value: ArrayLike,
+    what: str,
+    where: str,
+    locked: tuple[NDArray[np.bool_], NDArray[np.bool_], FloatArray] | None = None,
+) -> FloatArray:
+    """A configuration of the full (unlocked) ``model`` from any of the sizes :func:`build_robot` accepts.
+
+    ``locked`` is ``(kept configuration entries, kept velocity entries, full configuration that
+    gives the locked joints' values)`` when joints are locked, so that a configuration of the
+    model without them can be given too.
+    """
+    array = np.array(value, dtype=float).ravel()
+    if not np.all(np.isfinite(array)):
+        raise InvalidParameterError(f"{where}: {what} has non-finite entries: {array}")
+    mimics = _mimic_count(model)
+    if array.size == model.nq:
+        return array
+    if mimics and array.size == model.nq + mimics:
+        return _from_independent(model, array, f"{where}: {what}")
+    if array.size == model.nv and model.nv != model.nq:
+        return np.array(pin.integrate(model, pin.neutral(model), array))
+    if locked is not None:
+        kept, kept_velocity, fill = locked
+        reduced_nq, reduced_nv = int(kept.sum()), int(kept_velocity.sum())
+        if array.size in (reduced_nq, reduced_nv):
+            full = fill.copy()
+            if array.size == reduced_nq:
+                full[kept] = array
+            else:  # joint angles of the kept joints, integrated from neutral joint by joint
+                velocity = np.zeros(model.nv)
+                velocity[kept_velocity] = array
+                full[kept] = np.array(pin.integrate(model, pin.neutral(model), velocity))[kept]
+            return full
+    sizes = [f"nq = {model.nq} (a configuration of the URDF's model)"]
+    if mimics:
+        sizes.append(f"{model.nq + mimics} (a configuration with its {mimics} mimic joints as independent joints)")
+    if model.nv != model.nq:
+        sizes.append(f"nv = {model.nv} (joint angles, integrated from neutral)")
+    if locked is not None:
+        sizes.append(f"{int(locked[0].sum())} (a configuration of the model without its locked joints)")
+    raise ShapeMismatchError(f"{where}: {what} has {array.size} values; expected " + ", or ".join(sizes))
+
+
+def _joints_to_lock(
+    model: pin.Model, names: Sequence[str], mimic_joints: tuple[MimicJoint, ...], mimic: bool, where: str
+) -> tuple[str, ...]:
+    """The joints to remove: ``names``, checked, and (Pinocchio mimic joints) their mimic joints."""
+    if isinstance(names, str):
+        raise InvalidParameterError(f"{where}: locked_joints is the string {names!r}; expected a sequence of names")
+    known = [model.names[i] for i in range(1, model.njoints)]
+    for name in names:
+        if not isinstance(name, str) or not model.existJointName(name) or name == "universe":
+            raise InvalidParameterError(
+                unknown_name_message("joint", str(name), known) + f" (in locked_joints, {where})"
+            )
+    locked = list(dict.fromkeys(names))
+    if mimic:
+        primaries = {name: primary for name, primary, _, _ in mimic_joints}
+        for name in locked:
+            if name in primaries and primaries[name] not in locked:
+                raise InvalidParameterError(
+                    f"{where}: locked_joints has {name!r}, a mimic joint of {primaries[name]!r}, without it; a mimic "
+                    f"joint follows its primary: lock {primaries[name]!r}, which locks its mimic joints too"
+                )
+        locked += [name for name, primary, _, _ in mimic_joints if primary in locked and name not in locked]
+    return tuple(locked)
+
+
+def build_robot(
+    document: UrdfDocument,
+    *,
+    end_effector: str | None = None,
+    home: ArrayLike | None = None,
+    name: str | None = None,
+    floating_base: bool | str | None = False,
+    locked_joints: Sequence[str] = (),
+    locked_configuration: ArrayLike | None = None,
+    mimic: bool = True,
+    reference_posture: tuple[Path, str] | None = None,
+    where: str = "load_urdf",
+    **fields: object,
+) -> Robot:
+    """Build a :class:`Robot` from a URDF document: the one path of :func:`load_urdf` and
+    :func:`~feedback_ik.robots.load_robot`.
+
+    ``home`` and ``locked_configuration`` may be given as a configuration of the URDF's model
+    (size nq, with the floating base and without Pinocchio mimic joints); as a configuration of
+    the model built with ``mimic=False``, which has one entry per mimic joint too, at the same
+    place in Pinocchio's joint order (each must obey its rule; stock descriptors written before
+    mimic support use it); or as nv joint angles integrated from neutral (for models with
+    continuous joints or a floating base). ``home`` may also be a configuration of the model
+    without its locked joints (nq or nv values). The first size that matches, in that order,
+    is taken.
+
+    Args:
+        document: The URDF.
+        end_effector: The end-effector frame; by default the model's last frame.
+        home: The home configuration; by default the SRDF's ``reference_posture``, or else
+            Pinocchio's neutral configuration moved inside the limits.
+        name: A short name; by default the URDF's ``<robot name>``.
+        floating_base: ``False`` (fixed base), ``True`` or ``"free-flyer"``, or ``"planar"``.
+        locked_joints: Joints removed with ``pin.buildReducedModel``, fixed at their value in
+            ``locked_configuration``. With Pinocchio mimic joints, locking a primary joint locks
+            its mimic joints too; a mimic joint cannot be locked without its primary.
+        locked_configuration: The configuration the locked joints are fixed at; by default the home.
+        mimic: Build the URDF's mimic joints as Pinocchio mimic joints (``False``: as independent
+            joints, with a :class:`~feedback_ik.exceptions.FeedbackIKWarning`).
+        reference_posture: ``(SRDF file, group state name)`` to take the home from, when
+            ``home`` is ``None``.
+        where: Who asked, for error messages (such as the descriptor's file).
+        **fields: Further :class:`Robot` fields (``workspace_model``, ``default_task``, ``description``).
+
+    Returns:
+        The robot, with its own data buffer.
+
+    Raises:
+        InvalidParameterError: for a bad ``floating_base``, an unknown or mimic-only locked
+            joint, non-finite values or a non-unit quaternion.
+        ShapeMismatchError: if ``home`` or ``locked_configuration`` has a size that fits no layout.
+        JointLimitError: if a locked joint's value or the home is outside the limits.
+        URDFError: if the URDF or the SRDF cannot be read or built.
+        FrameNotFoundError: if ``end_effector`` is not a frame of the model.
+    """
+    kind = floating_base_kind(floating_base)
+    if not isinstance(mimic, bool):
+        raise InvalidParameterError(f"{where}: mimic is {mimic!r}; expected True or False")
+    full_model = build_model(document, kind, mimic)
+    mimic_joints = read_mimic_joints(document)
+    if mimic_joints and not mimic:
+        listed = ", ".join(f"{joint} (mimics {primary})" for joint, primary, _, _ in mimic_joints)
+        warnings.warn(
+            FeedbackIKWarning(
+                f"{document.origin}: mimic=False, so its mimic joints are treated as independent joints: {listed}"
+            ),
+            stacklevel=3,
+        )
+    robot_name = name or full_model.name
+    units = _UnitParts.of(full_model)
+    locked = _joints_to_lock(full_model, locked_joints, mimic_joints, mimic, where)
+
+    if home is None and reference_posture is not None:
+        default_full = reference_configuration(full_model, Path(reference_posture[0]), reference_posture[1])
+    else:
+        default_full = _inside_limits(full_model, np.array(pin.neutral(full_model)))
+
+    kept = np.ones(full_model.nq, dtype=bool)
+    kept_velocity = np.ones(full_model.nv, dtype=bool)
+    for joint_name in locked:
+        joint = full_model.joints[full_model.getJointId(joint_name)]
+        kept[joint.idx_q : joint.idx_q + joint.nq] = False
+        kept_velocity[joint.idx_v : joint.idx_v + joint.nv] = False
+    layout = (kept, kept_velocity, default_full) if locked else None
+    full_home = default_full if home is None else _resolve_full(full_model, home, "home", where, layout)
+    if locked_configuration is not None:
+        fixed = _resolve_full(full_model, locked_configuration, "locked_configuration", where)
+        fixed = _check_configuration(full_model, units, fixed, "locked_configuration", robot_name)
+        full_home = np.where(kept, full_home, fixed)
+    # The full configuration: the home of the kept joints, the values of the locked ones.
+    full_home = _check_configuration(full_model, units, full_home, "home configuration", robot_name)
+    model = full_model
+    if locked:
+        try:
+            model = pin.buildReducedModel(full_model, [full_model.getJointId(j) for j in locked], full_home)
+        except (ValueError, RuntimeError) as error:
+            raise FeedbackIKError(f"{where}: Pinocchio could not lock joints {list(locked)}: {error}") from error
+    return Robot(
+        model=model,
+        data=model.createData(),
+        name=robot_name,
+        end_effector=end_effector or model.frames[model.nframes - 1].name,
+        home=full_home[kept],
+        urdf_path=document.path,
+        urdf_xml=document.xml,
+        locked_joints=locked,
+        locked_configuration=_to_independent(full_model, full_home) if _mimic_count(full_model) else full_home,
+        floating_base=kind,
+        mimic_joints=mimic_joints,
+        mimic=mimic,
+        **fields,  # type: ignore[arg-type]
+    )
+
+
 def load_urdf(
     source: UrdfSource,
     end_effector: str | None = None,
     home: ArrayLike | None = None,
     name: str | None = None,
+    *,
+    floating_base: bool | str | None = False,
+    locked_joints: Sequence[str] = (),
+    locked_configuration: ArrayLike | None = None,
+    mimic: bool = True,
 ) -> Robot:
     """Load any URDF, from a file path or an XML string, as a :class:`Robot`.
 
@@ -241,33 +681,43 @@ def load_urdf(
         end_effector: The end-effector frame; by default the model's last frame, which for a
             serial chain is the tip link.
         home: The start configuration; by default Pinocchio's neutral configuration, moved
-            inside the limits where neutral is outside them.
+            inside the limits where neutral is outside them. A configuration of the URDF's
+            model or of the model without its locked joints (see :func:`build_robot` for the
+            sizes accepted).
         name: A short name; by default the URDF's ``<robot name>``.
+        floating_base: ``False`` for a fixed base; ``True`` or ``"free-flyer"`` for a 6-DOF
+            free-flyer root joint (``pin.JointModelFreeFlyer``: nq 7, nv 6, configuration
+            ``(x, y, z, qx, qy, qz, qw)``); ``"planar"`` for a mobile base (``pin.JointModelPlanar``:
+            nq 4, nv 3, ``(x, y, cos, sin)``). The root joint is named ``root_joint``.
+        locked_joints: Joints to remove from the model (``pin.buildReducedModel``), fixed at
+            their value in ``locked_configuration``. With ``mimic``, locking a joint locks its
+            mimic joints too.
+        locked_configuration: A configuration of the URDF's model (before locking) that the
+            locked joints are fixed at; by default the home (or neutral, moved inside the limits).
+        mimic: ``True`` builds the URDF's mimic joints as Pinocchio mimic joints
+            (``JointModelMimic``, with nq = nv = 0), so that ``q_mimic = multiplier * q_primary
+            + offset`` holds by construction; ``False`` treats them as independent joints, as
+            before, and warns (:class:`~feedback_ik.exceptions.FeedbackIKWarning`).
 
     Returns:
         The robot.
 
     Raises:
         URDFError: if the URDF cannot be read or built.
+        InvalidParameterError: for a ``floating_base`` that is not one of those above, or an
+            unknown locked joint (the message lists the joints that exist).
         FrameNotFoundError: if ``end_effector`` is not a frame of the model.
     """
     document = read_urdf(source)
-    model = build_model(document)
-    warn_missing_meshes(document, default_package_dirs(document))
-    if home is None:
-        neutral = np.array(pin.neutral(model))
-        low, high = model.lowerPositionLimit, model.upperPositionLimit
-        home = np.where(
-            (neutral < low) | (neutral > high),
-            np.where(np.isfinite(low) & np.isfinite(high), 0.5 * (low + high), np.clip(neutral, low, high)),
-            neutral,
-        )
-    return Robot(
-        model=model,
-        data=model.createData(),
-        name=name or model.name,
-        end_effector=end_effector or model.frames[model.nframes - 1].name,
-        home=np.asarray(home, dtype=float),
-        urdf_path=document.path,
-        urdf_xml=document.xml,
+    robot = build_robot(
+        document,
+        end_effector=end_effector,
+        home=home,
+        name=name,
+        floating_base=floating_base,
+        locked_joints=locked_joints,
+        locked_configuration=locked_configuration,
+        mimic=mimic,
     )
+    warn_missing_meshes(document, default_package_dirs(document))
+    return robot

@@ -8,6 +8,10 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     task = "pose"                   # position | position_yaw | pose
     home = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]   # nq values, or nv joint angles
     locked_joints = []              # joints fixed at their home value (grippers)
+    floating_base = "free-flyer"    # optional: "free-flyer" or "planar"; absent: a fixed base
+    mimic = true                    # optional: Pinocchio mimic joints (false: independent joints)
+    reference_posture = { srdf = "robots/talos_data/srdf/talos.srdf", name = "half_sitting" }
+                                    # optional, instead of home: an SRDF group state
 
     [urdf]
     source = "example-robot-data"   # or "project", for the URDFs in urdf/
@@ -23,29 +27,42 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     wobble = 0.1                    # [rad]
     plane_axes = [0, 1]             # tool-frame axes spanning the circle's plane
     feasible = false                # true: keep the orientation the arm can reach
+
+    [[stack]]                       # optional: the robot's default task stack, stored raw
+    kind = "pose"                   # a non-empty string: pose, position, center_of_mass, joint...
+    frame = "tool0"                 # optional: a frame of the model
+    priority = 0                    # an integer >= 0; 0 is the highest priority
+    weight = 1.0                    # optional: a positive number
+    path = "circle"                 # optional target path keys: strings, numbers, booleans or
+    radius = 0.05                   # lists of numbers (path, radius, period, ...)
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 import tomllib
 
 from ._resources import descriptor_dir, example_robot_data_dir, urdf_dir
-from .exceptions import FeedbackIKError, RobotNotFoundError, unknown_name_message
+from .exceptions import FeedbackIKError, FrameNotFoundError, RobotNotFoundError, unknown_name_message
 from .integrator import FeedbackIK
-from .robot import Robot
+from .robot import Robot, build_robot
 from .tasks import PositionTask
 from .trajectories import CirclePoseTrajectory, PoseTrajectory, SampledPoseTrajectory, WaypointTrajectory
-from .urdf import build_model, read_urdf
+from .urdf import FLOATING_BASES, read_urdf
 from .workspace import Ball, CylindricalShell, Workspace
 
 TASK_KINDS = ("position", "position_yaw", "pose")
+
+
+#: Keys of a ``[[stack]]`` entry that have a meaning of their own; any other key is a
+#: parameter of the entry's target path (``path``, ``radius``, ``period``, ...).
+STACK_KEYS = ("kind", "frame", "priority", "weight")
 
 
 @dataclass(frozen=True)
@@ -59,10 +76,19 @@ class RobotDescriptor:
         urdf_relative_path: The URDF's path inside that source.
         end_effector: The frame the default task drives.
         task: The default task kind.
-        home: The home configuration, before joints are locked.
+        home: The home configuration, before joints are locked; empty when the home comes
+            from ``reference_posture``.
         locked_joints: Joints removed from the model, fixed at their home value.
         workspace: The reach model's parameters, or ``None``.
         test_path: Parameters of the robot's SE3 test circle (see :func:`se3_test_path`).
+        file: The descriptor file.
+        floating_base: ``"free-flyer"``, ``"planar"`` or ``None`` (a fixed base).
+        mimic: Whether the URDF's mimic joints are built as Pinocchio mimic joints.
+        reference_posture: ``{"srdf": <path in example-robot-data>, "name": <group state>}``
+            to take the home from, or ``None``.
+        stack: The default task stack, raw: one table per task, each with ``kind`` (a
+            non-empty string), ``priority`` (an integer, 0 the highest), optionally ``frame``
+            and ``weight``, and the target path's parameters (see :data:`STACK_KEYS`).
     """
 
     name: str
@@ -76,6 +102,10 @@ class RobotDescriptor:
     workspace: dict[str, Any] | None = field(default=None, hash=False, compare=False)
     test_path: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
     file: Path | None = None
+    floating_base: str | None = None
+    mimic: bool = True
+    reference_posture: dict[str, str] | None = field(default=None, hash=False, compare=False)
+    stack: tuple[dict[str, Any], ...] = field(default=(), hash=False, compare=False)
 
     @property
     def urdf_path(self) -> Path:
@@ -85,12 +115,51 @@ class RobotDescriptor:
         return example_robot_data_dir() / self.urdf_relative_path
 
 
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _stack_entry(entry: object, index: int, file: Path) -> dict[str, Any]:
+    """Check one ``[[stack]]`` table; returns a copy of it."""
+    where = f"robot descriptor {file}: stack entry {index}"
+    if not isinstance(entry, dict):
+        raise FeedbackIKError(f"{where} is {entry!r}; expected a table ([[stack]])")
+    kind = entry.get("kind")
+    if not isinstance(kind, str) or not kind.strip():
+        raise FeedbackIKError(f"{where}: kind is {kind!r}; expected a non-empty string such as 'pose' or 'joint'")
+    priority = entry.get("priority")
+    if not isinstance(priority, int) or isinstance(priority, bool) or priority < 0:
+        raise FeedbackIKError(
+            f"{where} ({kind}): priority is {priority!r}; expected an integer >= 0 (0 is the highest)"
+        )
+    if "frame" in entry and (not isinstance(entry["frame"], str) or not entry["frame"]):
+        raise FeedbackIKError(f"{where} ({kind}): frame is {entry['frame']!r}; expected a frame name")
+    if "weight" in entry and not (_is_number(entry["weight"]) and entry["weight"] > 0):
+        raise FeedbackIKError(f"{where} ({kind}): weight is {entry['weight']!r}; expected a positive number")
+    for key, value in entry.items():
+        scalar = isinstance(value, str | bool) or _is_number(value)
+        numbers = isinstance(value, list) and all(_is_number(v) for v in value)
+        if not (scalar or numbers):
+            raise FeedbackIKError(
+                f"{where} ({kind}): {key} is {value!r}; expected a string, a number, a boolean or a list of numbers"
+            )
+    return dict(entry)
+
+
 def _parse_descriptor(file: Path) -> RobotDescriptor:
     try:
         raw = tomllib.loads(file.read_text(encoding="utf-8"))
     except (OSError, tomllib.TOMLDecodeError) as error:
         raise FeedbackIKError(f"cannot read robot descriptor {file}: {error}") from error
     try:
+        reference = raw.get("reference_posture")
+        if reference is not None:
+            reference = {"srdf": str(reference["srdf"]), "name": str(reference["name"])}
+        if "home" not in raw and reference is None:
+            raise KeyError("home")
+        stack = raw.get("stack", [])
+        if not isinstance(stack, list):
+            raise TypeError(f"stack must be an array of tables ([[stack]]), not {stack!r}")
         descriptor = RobotDescriptor(
             name=str(raw["name"]),
             description=str(raw.get("description", "")),
@@ -98,11 +167,15 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             urdf_relative_path=str(raw["urdf"]["path"]),
             end_effector=str(raw["end_effector"]),
             task=str(raw.get("task", "pose")),
-            home=tuple(float(v) for v in raw["home"]),
+            home=tuple(float(v) for v in raw.get("home", ())),
             locked_joints=tuple(str(j) for j in raw.get("locked_joints", ())),
             workspace=raw.get("workspace"),
             test_path=dict(raw.get("test_path", {})),
             file=file,
+            floating_base=raw.get("floating_base"),
+            mimic=raw.get("mimic", True),
+            reference_posture=reference,
+            stack=tuple(_stack_entry(entry, i, file) for i, entry in enumerate(stack)),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise FeedbackIKError(f"robot descriptor {file} is missing or mistypes {error}") from error
@@ -113,6 +186,15 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
         )
     if descriptor.task not in TASK_KINDS:
         raise FeedbackIKError(f"robot descriptor {file}: task is {descriptor.task!r}, expected one of {TASK_KINDS}")
+    if descriptor.floating_base is not None and descriptor.floating_base not in FLOATING_BASES:
+        raise FeedbackIKError(
+            f"robot descriptor {file}: floating_base is {descriptor.floating_base!r}; expected one of "
+            f"{FLOATING_BASES}, or no floating_base for a fixed base"
+        )
+    if not isinstance(descriptor.mimic, bool):
+        raise FeedbackIKError(f"robot descriptor {file}: mimic is {descriptor.mimic!r}; expected true or false")
+    if descriptor.home and descriptor.reference_posture is not None:
+        raise FeedbackIKError(f"robot descriptor {file}: it has both home and reference_posture; give one of them")
     return descriptor
 
 
@@ -168,49 +250,32 @@ def load_robot(name: str) -> Robot:
 
     Raises:
         RobotNotFoundError: if no descriptor has that name.
-        URDFError: if its URDF is missing or broken.
+        URDFError: if its URDF or SRDF is missing or broken.
+        FeedbackIKError: if the descriptor does not fit the URDF (its home or locked joints).
+        FrameNotFoundError: if the frame of its end effector or of a stack entry is not in the model.
     """
     descriptor = robot_descriptor(name)
-    document = read_urdf(descriptor.urdf_path)
-    model = build_model(document)
-    home = np.array(descriptor.home, dtype=float)
-    if home.shape == (model.nv,) and model.nv != model.nq:
-        # Joint angles, for models with continuous joints (stored as cos, sin).
-        home = np.array(pin.integrate(model, pin.neutral(model), home))
-    if home.shape != (model.nq,):
-        raise FeedbackIKError(
-            f"robot descriptor {descriptor.file}: home has {home.size} values, the URDF's "
-            f"model has nq = {model.nq} (or give nv = {model.nv} joint angles)"
-        )
-    full_home = home
-    if descriptor.locked_joints:
-        missing = [j for j in descriptor.locked_joints if not model.existJointName(j)]
-        if missing:
-            raise FeedbackIKError(
-                unknown_name_message("joint", missing[0], list(model.names)[1:])
-                + f" (in locked_joints of {descriptor.file})"
-            )
-        locked = [model.getJointId(j) for j in descriptor.locked_joints]
-        kept = np.ones(model.nq, dtype=bool)
-        for joint_id in locked:
-            joint = model.joints[joint_id]
-            kept[joint.idx_q : joint.idx_q + joint.nq] = False
-        model = pin.buildReducedModel(model, locked, home)
-        home = home[kept]
-    return Robot(
-        model=model,
-        data=model.createData(),
-        name=descriptor.name,
+    reference = descriptor.reference_posture
+    posture = None if reference is None else (example_robot_data_dir() / reference["srdf"], reference["name"])
+    robot = build_robot(
+        read_urdf(descriptor.urdf_path),
         end_effector=descriptor.end_effector,
-        home=home,
-        urdf_path=document.path,
-        urdf_xml=document.xml,
+        home=descriptor.home or None,
+        name=descriptor.name,
+        floating_base=descriptor.floating_base,
+        locked_joints=descriptor.locked_joints,
+        mimic=descriptor.mimic,
+        reference_posture=posture,
+        where=f"robot descriptor {descriptor.file}",
         workspace_model=_workspace(descriptor.workspace),
         default_task=descriptor.task,
         description=descriptor.description,
-        locked_joints=descriptor.locked_joints,
-        locked_configuration=full_home,
     )
+    for index, entry in enumerate(descriptor.stack):
+        if "frame" in entry and entry["frame"] not in robot.frame_names:
+            message = unknown_name_message("frame", entry["frame"], robot.frame_names)
+            raise FrameNotFoundError(f"{message} (in stack entry {index} of robot descriptor {descriptor.file})")
+    return robot
 
 
 def se3_test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:

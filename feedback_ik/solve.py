@@ -1,8 +1,9 @@
 """A one-call pose solve: the feedback loop run against a constant target until it converges.
 
-For a constant target the reference rate is zero, and the loop of
-:mod:`feedback_ik.integrator` with the proportional law and a damped least-squares map,
-iterated with ``kp * dt = 1``, is the damped Newton iteration
+For a constant target the reference rate is zero, and the loop's one step
+(:class:`~feedback_ik.stepper.Stepper`) with the rate-free proportional law and the
+Levenberg-Marquardt map (:class:`~feedback_ik.maps.LevenbergMarquardt`), iterated with
+``kp * dt = 1``, is the damped Newton iteration
 
     q <- q (+) J_x^T (J_x J_x^T + lambda^2 I)^-1 e,      e = log6(T(q)^-1 T_d),
 
@@ -10,7 +11,8 @@ with ``J_x = Jlog6(T_d^-1 T) J_local`` (see :class:`~feedback_ik.tasks.PoseTask`
 damping follows Levenberg-Marquardt (Sugihara's choice): ``lambda^2 = damping * E + lambda_0^2``
 with ``E = |e|^2 / 2``. It is large far from the target, where the linear model is poor,
 and vanishes at the solution, where the iteration converges quadratically. Joint limits
-are enforced by clamping after each step. When a seed stalls (no progress, or too many
+are the loop's: a joint on a limit that the step would push further is held, and the
+step is clamped to the limits. When a seed stalls (no progress, or too many
 iterations) the solve restarts from a random configuration within the limits.
 """
 
@@ -20,17 +22,17 @@ import math
 import time
 from dataclasses import dataclass
 
-import eigenpy
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from . import _compiled
-from ._compiled import damped_pose_step
 from .exceptions import InvalidParameterError, ShapeMismatchError
-from .integrator import clamp_bounds
+from .laws import ProportionalLaw
+from .limits import clamp_bounds
+from .maps import LevenbergMarquardt
 from .robot import Robot
-from .tasks import FRAME_JACOBIAN_REFERENCE
+from .stepper import Stepper
+from .tasks.pose import PoseTask
 
 FloatArray = NDArray[np.float64]
 
@@ -117,21 +119,22 @@ def solve(
         raise InvalidParameterError(
             f"solve needs iterations_per_seed >= 1 and max_seeds >= 1, got {iterations_per_seed} and {max_seeds}"
         )
-    model, data = robot.model, robot.data
-    frame_id = robot.frame_id(frame or robot.end_effector)
-    lower, upper = clamp_bounds(model)
+    stepper = Stepper(
+        robot,
+        [PoseTask(frame or robot.end_effector)],
+        ProportionalLaw(kp=1.0, feedforward=False, midpoint=False),
+        LevenbergMarquardt(damping=damping),
+        dt=1.0,
+        compiled=compiled,
+        midpoint=False,
+    )
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)
     deadline = None if timeout is None else time.perf_counter() + timeout
-
-    frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
-    log6, jlog6, integrate = pin.log6, pin.Jlog6, pin.integrate
-    dot, minimum, maximum = np.dot, np.minimum, np.maximum
-    compiled = compiled and _compiled.AVAILABLE
-    step = np.empty(robot.nv)
-    world_to_local = np.zeros((6, 6))
-    identity = np.eye(6)
-    half_damping = 0.5 * damping
+    targets, rates = [[target_pose, target_pose]], [np.zeros((1, 6))]
+    q_log, e_log = np.empty((1, robot.nq)), np.empty((1, 6))
+    step = stepper.step
+    dot = np.dot
     tolerance_squared = tolerance * tolerance
     start = time.perf_counter()
     best_q, best_error_squared = q, math.inf
@@ -139,11 +142,10 @@ def solve(
     seed = 0
     for seed in range(1, max_seeds + 1):
         history = [math.inf] * _STALL_WINDOW
+        stepper.reset(held=frozenset((0,)))
         for iteration in range(iterations_per_seed):
-            jacobian_world = frame_jacobian(model, data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
-            placement = frame_placement(model, data, frame_id)
-            target_to_frame = target_pose.actInv(placement)  # X^-1 = T_d^-1 T
-            e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(X^-1)
+            q_next = step(q.copy(), 0, targets, rates, q_log, e_log)
+            e = e_log[0]
             error_squared = float(dot(e, e))
             iterations += 1
             if error_squared < best_error_squared:
@@ -154,17 +156,7 @@ def solve(
             if error_squared > 0.25 * history[iteration % _STALL_WINDOW]:
                 break
             history[iteration % _STALL_WINDOW] = error_squared
-            damping_squared = half_damping * error_squared + 1e-12
-            if compiled:
-                damped_pose_step(jlog6(target_to_frame), placement.rotation, jacobian_world, e, damping_squared, step)
-            else:
-                rotation_world_to_frame = placement.rotation.T
-                world_to_local[:3, :3] = rotation_world_to_frame
-                world_to_local[3:, 3:] = rotation_world_to_frame
-                jacobian = dot(dot(jlog6(target_to_frame), world_to_local), jacobian_world)
-                system = dot(jacobian, jacobian.T) + damping_squared * identity
-                step = dot(jacobian.T, eigenpy.LLT(system).solve(e).reshape(-1))
-            q = minimum(maximum(integrate(model, q, step), lower), upper)
+            q = q_next
             if deadline is not None and time.perf_counter() > deadline:
                 break
         if deadline is not None and time.perf_counter() > deadline:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import warnings
@@ -9,10 +10,11 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 
 from ._resources import mesh_package_dirs
-from .exceptions import FeedbackIKWarning, URDFError
+from .exceptions import FeedbackIKWarning, InvalidParameterError, URDFError, unknown_name_message
 from .validation import validate_urdf
 
 UrdfSource = str | os.PathLike[str]
@@ -90,23 +92,188 @@ def _check_xml(document: UrdfDocument) -> ET.Element:
     return root
 
 
-def build_model(document: UrdfDocument) -> pin.Model:
+#: The floating bases :func:`build_model` can put at the URDF's root, by their descriptor name.
+FLOATING_BASES = ("free-flyer", "planar")
+
+#: URDF joint types that have one coordinate, and those of them Pinocchio can build as mimic joints.
+_SCALAR_JOINTS = ("revolute", "continuous", "prismatic")
+_MIMIC_CAPABLE = ("revolute", "prismatic")
+
+#: A mimic joint read from a URDF: (its name, the joint it follows, multiplier, offset), so that
+#: ``q_mimic = multiplier * q_primary + offset``.
+MimicJoint = tuple[str, str, float, float]
+
+
+def floating_base_kind(value: object) -> str | None:
+    """Normalise a ``floating_base`` argument.
+
+    Args:
+        value: ``False`` or ``None`` (a fixed base), ``True`` or ``"free-flyer"`` (a 6-DOF
+            free-flyer root joint, nq = 7, nv = 6) or ``"planar"`` (a planar root joint for
+            mobile bases: x, y and heading, nq = 4, nv = 3).
+
+    Returns:
+        ``"free-flyer"``, ``"planar"`` or ``None``.
+
+    Raises:
+        InvalidParameterError: for any other value.
+    """
+    if value is None or value is False:
+        return None
+    if value is True:
+        return "free-flyer"
+    if isinstance(value, str) and value in FLOATING_BASES:
+        return value
+    raise InvalidParameterError(
+        f"floating_base is {value!r}; expected False (fixed base), True or 'free-flyer' (a free-flyer root "
+        "joint) or 'planar' (a planar root joint, for mobile bases)"
+    )
+
+
+def _root_joint(kind: str) -> pin.JointModel:
+    return pin.JointModelFreeFlyer() if kind == "free-flyer" else pin.JointModelPlanar()
+
+
+def _mimic_number(joint: str, mimic: ET.Element, attribute: str, default: float, origin: str) -> float:
+    raw = mimic.get(attribute)
+    if raw is None:
+        return default
+    try:
+        value = float(raw)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise URDFError(
+            f"{origin}: joint {joint!r} <mimic {attribute}={raw!r}>: expected a finite number (default {default:g})"
+        )
+    return value
+
+
+def _mimic_joints(root: ET.Element, origin: str) -> tuple[MimicJoint, ...]:
+    found = []
+    for joint in root.findall("joint"):
+        mimic = joint.find("mimic")
+        # A <mimic> on a fixed (or floating, planar) joint moves nothing: not a mimic joint.
+        if mimic is None or joint.get("type") not in _SCALAR_JOINTS:
+            continue
+        name = joint.get("name", "")
+        primary = mimic.get("joint")
+        if not primary:
+            raise URDFError(
+                f"{origin}: joint {name!r} has a <mimic> without a joint attribute; expected <mimic joint=...>"
+            )
+        multiplier = _mimic_number(name, mimic, "multiplier", 1.0, origin)
+        offset = _mimic_number(name, mimic, "offset", 0.0, origin)
+        found.append((name, primary, multiplier, offset))
+    return tuple(found)
+
+
+def read_mimic_joints(document: UrdfDocument) -> tuple[MimicJoint, ...]:
+    """The mimic joints of a URDF, in document order.
+
+    A mimic joint is a revolute, continuous or prismatic joint with a ``<mimic>`` element; its
+    value follows ``multiplier * q_primary + offset`` (multiplier 1 and offset 0 when absent).
+    A ``<mimic>`` on a fixed joint (as in Talos's grippers) is ignored: it moves nothing.
+
+    Returns:
+        ``(mimic name, primary name, multiplier, offset)`` for each mimic joint.
+
+    Raises:
+        URDFError: if the XML is malformed, a ``<mimic>`` names no joint or has a multiplier or
+            offset that is not a finite number.
+    """
+    return _mimic_joints(_parse(document), document.origin)
+
+
+def _check_mimic_support(root: ET.Element, mimics: tuple[MimicJoint, ...], origin: str) -> None:
+    """Refuse, with a clear message, the mimic joints that Pinocchio cannot build as mimic joints."""
+    kinds = {joint.get("name"): joint.get("type") for joint in root.findall("joint")}
+    mimicking = {name: primary for name, primary, _, _ in mimics}
+    hint = "; load it with mimic=False to treat the mimic joints as independent joints"
+    for name, primary, _, _ in mimics:
+        if kinds[name] not in _MIMIC_CAPABLE:
+            raise URDFError(
+                f"{origin}: mimic joint {name!r} is {kinds[name]}; Pinocchio builds only revolute and prismatic "
+                f"joints as mimic joints{hint}"
+            )
+        if primary in mimicking:
+            raise URDFError(
+                f"{origin}: joint {name!r} mimics {primary!r}, which itself mimics {mimicking[primary]!r}; "
+                f"Pinocchio supports one level of mimic joints (point {name!r} at {mimicking[primary]!r}){hint}"
+            )
+        if kinds.get(primary) not in _MIMIC_CAPABLE:
+            raise URDFError(
+                f"{origin}: joint {name!r} mimics {primary!r}, a {kinds.get(primary)} joint; Pinocchio's mimic "
+                f"joints need a revolute or prismatic primary joint{hint}"
+            )
+
+
+def build_model(document: UrdfDocument, floating_base: str | None = None, mimic: bool = False) -> pin.Model:
     """Build the Pinocchio kinematic model of a URDF.
 
     Args:
         document: The URDF, from :func:`read_urdf`.
+        floating_base: ``None`` for a fixed base, ``"free-flyer"`` or ``"planar"`` for a root
+            joint of that kind (named ``root_joint``) between the world and the URDF's root link.
+        mimic: Build the URDF's mimic joints as Pinocchio mimic joints (``JointModelMimic``,
+            with no configuration of their own, so ``q_mimic = multiplier * q_primary +
+            offset`` holds by construction); ``False`` builds them as independent joints.
 
     Returns:
-        The model, with one joint per movable URDF joint.
+        The model, with one joint per movable URDF joint (and the root joint, if any).
 
     Raises:
-        URDFError: if the XML is malformed or Pinocchio rejects the kinematic tree.
+        InvalidParameterError: if ``floating_base`` is not one of :data:`FLOATING_BASES`.
+        URDFError: if the XML is malformed, Pinocchio rejects the kinematic tree, or (with
+            ``mimic``) a mimic joint is of a kind Pinocchio cannot build.
     """
-    _check_xml(document)
+    kind = floating_base_kind(floating_base)
+    root = _check_xml(document)
+    mimics = _mimic_joints(root, document.origin)
+    if mimic:
+        _check_mimic_support(root, mimics, document.origin)
     try:
-        return pin.buildModelFromXML(document.xml)
+        if kind is None:
+            return pin.buildModelFromXML(document.xml, mimic=mimic)
+        return pin.buildModelFromXML(document.xml, _root_joint(kind), mimic=mimic)
     except (ValueError, RuntimeError) as error:
-        raise URDFError(f"Pinocchio could not build a model from {document.origin}: {error}") from error
+        hint = ""
+        if mimic and mimics:
+            hint = (
+                "; its mimic joints were built as Pinocchio mimic joints, which need each primary joint to come "
+                "before its mimic joints in the tree; mimic=False treats them as independent joints"
+            )
+        raise URDFError(f"Pinocchio could not build a model from {document.origin}: {error}{hint}") from error
+
+
+def reference_configuration(model: pin.Model, srdf: Path, name: str) -> np.ndarray:
+    """A named reference configuration (``<group_state>``) of an SRDF, for ``model``.
+
+    Joints the SRDF does not list keep their neutral value.
+
+    Args:
+        model: The model the SRDF describes (its joint names are matched).
+        srdf: The SRDF file.
+        name: The group state, such as ``"half_sitting"``.
+
+    Returns:
+        A configuration of size ``model.nq``.
+
+    Raises:
+        URDFError: if the SRDF cannot be read or has no group state of that name (the message
+            lists those it has).
+    """
+    if not _is_file(srdf):
+        raise URDFError(f"SRDF file not found: {srdf} (expected the SRDF that holds reference posture {name!r})")
+    copy = pin.Model(model)
+    try:
+        pin.loadReferenceConfigurations(copy, str(srdf), False)
+    except (ValueError, RuntimeError) as error:
+        raise URDFError(f"cannot read the reference configurations of SRDF {srdf}: {error}") from error
+    names = [entry.key() for entry in copy.referenceConfigurations]
+    if name not in names:
+        raise URDFError(unknown_name_message("reference posture", name, names) + f" (in the <group_state>s of {srdf})")
+    return np.array(copy.referenceConfigurations[name], dtype=float)
 
 
 _PACKAGE_URI = re.compile(r"^package://([^/]+)/(.+)$")

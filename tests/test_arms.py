@@ -120,7 +120,8 @@ def home_pose_trajectory(robot: fik.Robot, offset: np.ndarray, duration: float) 
 
 
 def test_every_stock_arm_is_covered() -> None:
-    assert {d.name for d in fik.list_robots()} - {"scara"} == set(EXPECTED_SIZES)
+    # The robots with a default stack (several limbs) are covered by tests/test_stack.py.
+    assert {d.name for d in fik.list_robots() if not d.stack} - {"scara"} == set(EXPECTED_SIZES)
 
 
 def test_arm_dof_matches_descriptor(arm: fik.Robot) -> None:
@@ -277,7 +278,7 @@ def test_unreachable_target_keeps_joint_speeds_bounded(arm: fik.Robot, unreachab
 
 def test_posture_auto_is_on_only_for_redundant_arms(arm: fik.Robot) -> None:
     solver = fik.FeedbackIK(arm, fik.PoseTask(arm.end_effector))
-    assert (solver.posture is not None) == (arm.nv > 6)
+    assert (solver.active_posture is not None) == (arm.nv > 6)
 
 
 @pytest.fixture(scope="module", params=["panda", "xarm7"])

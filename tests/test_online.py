@@ -13,6 +13,7 @@ import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
+from feedback_ik.kinematics import KinematicsContext
 
 CASES = {
     "scara-paper": ("scara", "position_yaw", fik.PDSMCLaw, fik.JacobianTranspose),
@@ -70,7 +71,9 @@ def test_a_satisfied_task_stays_put(case: str, request: pytest.FixtureRequest) -
     solver = fik.FeedbackIK(robot, task, law(), joint_map(), posture=None)
     q0 = robot.home
     pose = robot.transform_frame_to_world(q0)
-    target = pose if task_kind == "pose" else task.coordinates(pose)
+    context = KinematicsContext(robot, [task.frame])
+    context.update(q0)
+    target = pose if task_kind == "pose" else task.coordinates(context)
     controller = fik.FeedbackController(solver, q0)
     for _ in range(5):
         q = controller.step(target)

@@ -28,6 +28,9 @@ class _ExplodingLaw(fik.FeedbackLaw):
                 Bound.calls += 1
                 return np.full(dim, np.nan) if Bound.calls > from_step else inner.resolve(e, c, A)
 
+            def axis_parameters(self) -> dict[str, np.ndarray]:
+                return inner.axis_parameters()
+
         return Bound()
 
 

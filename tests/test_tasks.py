@@ -22,6 +22,19 @@ STEP = 1e-6
 TOLERANCE = 1e-6
 
 
+class At:
+    """A kinematics context of one frame pose (and Jacobian), as a task reads it."""
+
+    def __init__(self, transform: pin.SE3, frame_jacobian: np.ndarray | None = None) -> None:
+        self.transform, self.jacobian = transform, frame_jacobian
+
+    def transform_frame_to_world(self, frame: str) -> pin.SE3:
+        return self.transform
+
+    def frame_jacobian(self, frame: str) -> np.ndarray:
+        return self.jacobian
+
+
 def placement(robot: Robot, q: np.ndarray, frame_id: int) -> pin.SE3:
     pin.forwardKinematics(robot.model, robot.data, q)
     return pin.updateFramePlacement(robot.model, robot.data, frame_id).copy()
@@ -32,11 +45,11 @@ def task_jacobian(robot: Robot, task: Task, q: np.ndarray, target) -> np.ndarray
     frame_id = robot.frame_id(task.frame)
     frame_jacobian = pin.computeFrameJacobian(robot.model, robot.data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
     transform = pin.updateFramePlacement(robot.model, robot.data, frame_id)
-    return np.asarray(task.jacobian(transform, frame_jacobian, target))
+    return np.asarray(task.jacobian(At(transform, frame_jacobian), target))
 
 
 def task_error(robot: Robot, task: Task, q: np.ndarray, target) -> np.ndarray:
-    return np.asarray(task.error(placement(robot, q, robot.frame_id(task.frame)), target))
+    return np.asarray(task.error(At(placement(robot, q, robot.frame_id(task.frame))), target))
 
 
 def horizontal_norm_squared(transform: pin.SE3) -> float:
@@ -68,7 +81,7 @@ def random_target(task: Task, transform: pin.SE3, rng: np.random.Generator):
 def satisfied_target(task: Task, transform: pin.SE3):
     if isinstance(task, PoseTask):
         return transform.copy()
-    return np.array(task.coordinates(transform))
+    return np.array(task.coordinates(At(transform)))
 
 
 def finite_difference(robot: Robot, task: Task, q: np.ndarray, target, dq: np.ndarray) -> np.ndarray:
@@ -141,7 +154,7 @@ def test_error_is_target_minus_measured_in_sign(scara, task_type):
     else:
         target = satisfied_target(task, transform)
         target[0] += 0.01
-    error = task.error(transform, target)
+    error = task.error(At(transform), target)
     assert error[0] == pytest.approx(0.01, abs=1e-12)
     np.testing.assert_allclose(error[1:], 0.0, atol=1e-12)
 
@@ -186,7 +199,7 @@ def test_yaw_row_stays_finite_with_a_vertical_x_axis(rng):
     # x axis along world z: the yaw is undefined there.
     rotation = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
     transform = pin.SE3(rotation, np.zeros(3))
-    jacobian = task.jacobian(transform, rng.normal(size=(6, 5)), np.zeros(4))
+    jacobian = task.jacobian(At(transform, rng.normal(size=(6, 5))), np.zeros(4))
     assert jacobian.shape == (4, 5)
     assert np.all(np.isfinite(jacobian))
 
@@ -241,26 +254,26 @@ def test_wrap_angles_lands_in_half_open_interval(rng):
 def test_yaw_error_is_wrapped(scara, rng):
     task = PositionYawTask("tool")
     transform = placement(scara, scara.random_configuration(rng), scara.frame_id("tool"))
-    coordinates = np.array(task.coordinates(transform))
+    coordinates = np.array(task.coordinates(At(transform)))
     for turns in (-3, -1, 1, 2, 5):
         for delta in (-3.0, -0.3, 0.0, 0.7, 3.1):
             target = coordinates.copy()
             target[3] += delta + 2.0 * math.pi * turns
-            assert task.error(transform, target)[3] == pytest.approx(delta, abs=1e-9)
+            assert task.error(At(transform), target)[3] == pytest.approx(delta, abs=1e-9)
     for yaw in rng.uniform(-50.0, 50.0, size=500):
         target = coordinates.copy()
         target[3] = yaw
-        error = task.error(transform, target)[3]
+        error = task.error(At(transform), target)[3]
         assert -math.pi < error <= math.pi
 
 
 def test_coordinates_of_each_task(scara):
     transform = placement(scara, scara.home, scara.frame_id("tool"))
-    np.testing.assert_array_equal(PositionTask("tool").coordinates(transform), transform.translation)
-    position_yaw = PositionYawTask("tool").coordinates(transform)
+    np.testing.assert_array_equal(PositionTask("tool").coordinates(At(transform)), transform.translation)
+    position_yaw = PositionYawTask("tool").coordinates(At(transform))
     np.testing.assert_array_equal(position_yaw[:3], transform.translation)
     assert position_yaw[3] == pytest.approx(yaw_of(transform.rotation))
-    pose = PoseTask("tool").coordinates(transform)
+    pose = PoseTask("tool").coordinates(At(transform))
     assert pose.shape == (7,)
     np.testing.assert_allclose(pin.XYZQUATToSE3(pose).homogeneous, transform.homogeneous, atol=1e-12)
 
@@ -290,5 +303,5 @@ def test_make_task():
     assert type(make_task("position_yaw", "tool")) is PositionYawTask
     assert type(make_task("pose", "tool")) is PoseTask
     assert make_task("pose", "tool").frame == "tool"
-    with pytest.raises(InvalidParameterError, match="unknown task kind 'orientation'"):
-        make_task("orientation", "tool")
+    with pytest.raises(InvalidParameterError, match="unknown task kind 'wrench'"):
+        make_task("wrench", "tool")

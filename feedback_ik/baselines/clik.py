@@ -18,10 +18,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..integrator import clamp_bounds
+from ..kinematics import KinematicsContext
+from ..limits import clamp_bounds
 from ..results import TrackingResult
 from ..robot import Robot
-from ..tasks import FRAME_JACOBIAN_REFERENCE, Task
+from ..tasks import Task
 from ..trajectories import Trajectory
 from .common import result_from_configurations, sample_targets
 
@@ -46,8 +47,8 @@ def run_clik(
         gain: Error feedback gain [1/s].
         damping: ``lambda^2`` of the least squares [task units^2].
     """
-    model, data = robot.model, robot.data
-    frame_id = robot.frame_id(task.frame)
+    model = robot.model
+    context = KinematicsContext(robot, task.frames)
     q = robot.check_configuration(robot.home if q0 is None else q0)
     t = trajectory.sample_times(dt)
     targets = sample_targets(task, trajectory, t)
@@ -56,11 +57,10 @@ def run_clik(
     log = np.empty((t.size, robot.nq))
     start = time.perf_counter()
     for k in range(t.size - 1):
-        jacobian_frame = pin.computeFrameJacobian(model, data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
-        placement = pin.updateFramePlacement(model, data, frame_id)
-        jacobian = task.jacobian(placement, jacobian_frame, targets[k])
-        e = task.error(placement, targets[k])
-        feedforward = task.reference_rate(placement, targets[k], targets[k + 1], dt)
+        context.update(q)
+        jacobian = task.jacobian(context, targets[k])
+        e = task.error(context, targets[k])
+        feedforward = task.reference_rate(context, targets[k], targets[k + 1], dt)
         velocity = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping * identity, feedforward + gain * e)
         log[k] = q
         q = np.clip(pin.integrate(model, q, velocity * dt), lower, upper)

@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ..kinematics import KinematicsContext
 from ..results import TrackingResult
 from ..robot import Robot
 from ..tasks import PoseTask, Task
@@ -41,13 +42,14 @@ def result_from_configurations(
     kinematics of ``q`` and the task's own error (eq. 17), exactly as for the feedback loop.
     """
     targets = sample_targets(task, trajectory, t)
-    frame_id = robot.frame_id(task.frame)
-    placements = []
-    for configuration in q:
-        pin.forwardKinematics(robot.model, robot.data, configuration)
-        placements.append(pin.updateFramePlacement(robot.model, robot.data, frame_id).copy())
-    e = np.array([task.error(placement, target) for placement, target in zip(placements, targets, strict=True)])
-    x = np.array([task.coordinates(placement) for placement in placements])
+    context = KinematicsContext(robot, task.frames)
+    placements, errors, coordinates = [], [], []
+    for configuration, target in zip(q, targets, strict=True):
+        context.update(configuration)
+        placements.append(context.transform_frame_to_world(task.frame).copy())
+        errors.append(task.error(context, target))
+        coordinates.append(task.coordinates(context))
+    e, x = np.array(errors), np.array(coordinates)
     position = np.array([placement.translation for placement in placements])
     orientation_error = None
     if isinstance(task, PoseTask):

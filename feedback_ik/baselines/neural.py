@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..exceptions import FeedbackIKError, InvalidParameterError
+from ..kinematics import KinematicsContext
 from ..results import TrackingResult
 from ..robot import Robot
 from ..tasks import PoseTask, Task
@@ -82,7 +83,12 @@ def train_neural_ik(
         raise InvalidParameterError(f"training box must be two ({robot.nq},) bounds with low < high, got {box}")
     rng = np.random.default_rng(seed)
     configurations = rng.uniform(low, high, size=(samples, robot.nq))
-    coordinates = np.array([task.coordinates(robot.transform_frame_to_world(q)) for q in configurations])
+    context = KinematicsContext(robot, task.frames)
+    coordinates = []
+    for configuration in configurations:
+        context.update(configuration)
+        coordinates.append(task.coordinates(context))
+    coordinates = np.array(coordinates)
     network = NeuralIK(
         model=MLPRegressor(
             hidden_layer_sizes=hidden,

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 from ..exceptions import FeedbackIKError
 from ..results import TrackingResult
 from ..robot import Robot
-from ..tasks import PoseTask, PositionTask, PositionYawTask, Task
+from ..tasks import PoseTask, PositionTask, PositionYawTask, Task, wrap_angle, yaw_of
 from ..trajectories import Trajectory
 from .common import result_from_configurations, sample_targets
 
@@ -24,7 +24,7 @@ def _target_pose(task: Task, target: np.ndarray | pin.SE3, current: pin.SE3) -> 
     pose.translation = np.asarray(target[:3], dtype=float)
     if isinstance(task, PositionYawTask):
         # Turn the current orientation about world z by the yaw error.
-        yaw_error = float(task.error(current, target)[3])
+        yaw_error = wrap_angle(float(target[3]) - yaw_of(current.rotation))
         pose.rotation = pin.exp3(np.array([0.0, 0.0, yaw_error])) @ current.rotation
     return pose
 

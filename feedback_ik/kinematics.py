@@ -1,0 +1,100 @@
+"""One kinematics pass per step: the context that every task reads from.
+
+At each step the loop needs, for every task of the stack, frame placements and frame
+Jacobians, and for a centre-of-mass task the centre of mass and its Jacobian. Pinocchio
+computes them all from one pass over the model:
+
+* ``computeJointJacobians(model, data, q)``: forward kinematics and every joint's
+  Jacobian, once;
+* ``updateFramePlacement`` and ``getFrameJacobian`` for each frame a task names (cheap reads
+  of that pass);
+* ``jacobianCenterOfMass(model, data, False)`` when a task asks for the centre of mass (it
+  reuses the joint Jacobians of the pass).
+
+Every frame Jacobian is given in :data:`FRAME_JACOBIAN_REFERENCE`, ``LOCAL_WORLD_ALIGNED``:
+the 6 x nv Jacobian of the frame's velocity (linear part first) at the frame's origin, in
+world axes. A context caches each quantity the first time a task asks for it within a step,
+so two tasks on one frame share it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .robot import Robot
+
+FloatArray = NDArray[np.float64]
+
+#: The Pinocchio frame in which every task wants the frame Jacobian.
+FRAME_JACOBIAN_REFERENCE = pin.LOCAL_WORLD_ALIGNED
+
+
+class KinematicsContext:
+    """The kinematics of one configuration, computed once and read by every task.
+
+    Args:
+        robot: The robot; the context owns a data buffer of its own (``model.createData()``),
+            so that two contexts on one robot never share state.
+        frames: The frames the tasks will ask for; their indices are looked up once here.
+        center_of_mass: Whether a task needs the centre of mass.
+
+    Attributes:
+        robot: The robot.
+        model: Its Pinocchio model.
+        data: The context's own Pinocchio data.
+        q: The configuration of the last :meth:`update`.
+    """
+
+    def __init__(self, robot: Robot, frames: Iterable[str] = (), center_of_mass: bool = False) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.frame_ids: dict[str, int] = {frame: robot.frame_id(frame) for frame in frames}
+        self.center_of_mass_wanted = center_of_mass
+        self.q: FloatArray = np.array(robot.home)
+        self._placements: dict[str, pin.SE3] = {}
+        self._jacobians: dict[str, FloatArray] = {}
+        self._com: tuple[FloatArray, FloatArray] | None = None
+
+    def update(self, q: FloatArray) -> None:
+        """Run the kinematics pass at ``q``: forward kinematics and the joint Jacobians."""
+        self.q = q
+        pin.computeJointJacobians(self.model, self.data, q)
+        self._placements.clear()
+        self._jacobians.clear()
+        self._com = None
+
+    def frame_id(self, frame: str) -> int:
+        """The Pinocchio index of a frame, looked up once."""
+        frame_id = self.frame_ids.get(frame)
+        if frame_id is None:
+            frame_id = self.frame_ids[frame] = self.robot.frame_id(frame)
+        return frame_id
+
+    def transform_frame_to_world(self, frame: str) -> pin.SE3:
+        """The pose of ``frame`` in the world at :attr:`q`."""
+        placement = self._placements.get(frame)
+        if placement is None:
+            placement = self._placements[frame] = pin.updateFramePlacement(self.model, self.data, self.frame_id(frame))
+        return placement
+
+    def frame_jacobian(self, frame: str) -> FloatArray:
+        """The 6 x nv world-aligned Jacobian of ``frame`` at :attr:`q` (see the module docstring)."""
+        jacobian = self._jacobians.get(frame)
+        if jacobian is None:
+            self.transform_frame_to_world(frame)  # getFrameJacobian reads the frame's placement
+            jacobian = self._jacobians[frame] = pin.getFrameJacobian(
+                self.model, self.data, self.frame_id(frame), FRAME_JACOBIAN_REFERENCE
+            )
+        return jacobian
+
+    def center_of_mass(self) -> tuple[FloatArray, FloatArray]:
+        """``(c, J_c)``: the centre of mass in the world [m] and its 3 x nv Jacobian."""
+        if self._com is None:
+            jacobian = np.array(pin.jacobianCenterOfMass(self.model, self.data, False))
+            self._com = (np.array(self.data.com[0]), jacobian)
+        return self._com

@@ -1,0 +1,78 @@
+"""Joint limits: the position bounds the loop clamps to, the joints held on a limit, and
+the velocity limits a step is scaled to."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def within_velocity_limits(step: FloatArray, limit: FloatArray) -> FloatArray:
+    """Scale a joint step down as a whole so that no joint exceeds its limit, ``|step_i| <= limit_i``."""
+    ratio = float(np.max(np.abs(step) / limit))
+    return step / ratio if ratio > 1.0 else step
+
+
+def clamp_bounds(model: pin.Model) -> tuple[FloatArray, FloatArray]:
+    """Position bounds to clamp each configuration entry to.
+
+    Joints whose configuration is a plain vector (revolute, prismatic, ...) get their URDF
+    limits; entries of other joints (continuous joints stored as cos/sin, free flyers,
+    spherical joints) are left free (``-inf, inf``).
+    """
+    lower = np.full(model.nq, -np.inf)
+    upper = np.full(model.nq, np.inf)
+    for joint in model.joints[1:]:
+        if joint.nq == joint.nv:
+            span = slice(joint.idx_q, joint.idx_q + joint.nq)
+            lower[span] = model.lowerPositionLimit[span]
+            upper[span] = model.upperPositionLimit[span]
+    return lower, upper
+
+
+def limits_by_velocity(model: pin.Model) -> FloatArray:
+    """``(3, nv)``: per velocity index, the configuration index of its joint (-1 for joints
+    that are not plain vectors), and its lower and upper position limits (``-inf, inf``
+    where there are none). It tells which joints sit on a limit."""
+    table = np.empty((3, model.nv))
+    table[0], table[1], table[2] = -1.0, -np.inf, np.inf
+    lower, upper = clamp_bounds(model)
+    for joint in model.joints[1:]:
+        if joint.nq == joint.nv:
+            for offset in range(joint.nv):
+                index_q = joint.idx_q + offset
+                table[:, joint.idx_v + offset] = (index_q, lower[index_q], upper[index_q])
+    return table
+
+
+@dataclass(frozen=True)
+class LimitedJoints:
+    """The velocity indices of the joints with position limits, their configuration indices
+    and their limits, gathered once from :func:`limits_by_velocity`."""
+
+    velocity_index: NDArray[np.intp]
+    configuration_index: NDArray[np.intp]
+    lower: FloatArray
+    upper: FloatArray
+    nv: int
+
+    @classmethod
+    def of(cls, limits: FloatArray) -> LimitedJoints:
+        limited = np.flatnonzero(limits[0] >= 0)
+        return cls(limited, limits[0, limited].astype(np.intp), limits[1, limited], limits[2, limited], limits.shape[1])
+
+    def held(self, q: FloatArray) -> tuple[NDArray[np.bool_], NDArray[np.bool_]] | None:
+        """Which joints sit on their lower and upper limits, as two boolean ``(nv,)`` arrays,
+        or ``None`` when none does (the common case, checked first)."""
+        values = q[self.configuration_index]
+        on_lower, on_upper = values <= self.lower, values >= self.upper
+        if True not in on_lower.tolist() and True not in on_upper.tolist():  # cheaper than .any()
+            return None
+        at_lower, at_upper = np.zeros(self.nv, dtype=bool), np.zeros(self.nv, dtype=bool)
+        at_lower[self.velocity_index], at_upper[self.velocity_index] = on_lower, on_upper
+        return at_lower, at_upper

@@ -1,0 +1,494 @@
+"""The one step of the loop: a robot, a stack of tasks, their laws and maps, and ``dt``.
+
+A :class:`Stepper` is built once from a frozen configuration and then takes steps. Every
+caller runs it: :meth:`FeedbackIK.track <feedback_ik.integrator.FeedbackIK.track>` along a
+sampled trajectory, :class:`~feedback_ik.online.FeedbackController` one tick at a time and
+:func:`~feedback_ik.solve.solve` toward a constant target. There is no second copy of the
+loop body.
+
+At step ``k``, from ``q_k``:
+
+1. one kinematics pass (:class:`~feedback_ik.kinematics.KinematicsContext`);
+2. each task's error ``e_k = x_d(t_k) - x(q_k)`` (eq. 17), its reference rate, the secant
+   ``c_k = (x_d(t_{k+1}) - x_d(t_k)) / dt`` (for tasks whose error lives in a moving frame, the
+   secant of the error at fixed ``q_k``), and its Jacobian ``J_x`` extrapolated to the midpoint
+   of the step from the last two steps, ``(3 J_x(q_k) - J_x(q_{k-1})) / 2 + O(dt^2)``, so that
+   ``x(q_{k+1}) - x(q_k) = J_x (q_{k+1} - q_k) + O(dt^3)``: the chord, not the tangent;
+3. the stack's joint velocity (:mod:`feedback_ik.stack`), each level's loop solved exactly by
+   its law (:mod:`feedback_ik.laws`); a joint on a position limit that the step would push
+   further is held (its column of every Jacobian removed) and the stack solved again, so
+   that the laws see the motion they get;
+4. the step ``dq dt``, scaled down as a whole to the velocity limits when they are on;
+5. ``q_{k+1} = integrate(q_k, dq dt)`` on the configuration manifold (Pinocchio's), clamped to
+   the joint position limits, which are therefore never violated.
+
+As ``dt -> 0`` the scheme converges to the continuous loop; the tests compare it with an
+RK4 integration at ``dt = 1e-5`` s.
+
+**Compiled stage.** Where numba is installed (the ``fast`` extra), a stack of one task whose
+error has a compiled twin (:meth:`~feedback_ik.tasks.base.Task.compiled_twin`), a law and map
+pair that :mod:`feedback_ik._compiled` computes, and optionally the null-space posture below
+it, is stepped by one compiled call. It is chosen when the stepper is built, from what each
+stage declares it can do. It computes the same step as the numpy path here, which is its
+test oracle, and hands a step back to it whenever it cannot take it (the PD+SMC law changes
+its linear piece, or a joint sits on a limit).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from . import _compiled
+from .exceptions import InvalidParameterError
+from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext
+from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
+from .limits import LimitedJoints, clamp_bounds, limits_by_velocity, within_velocity_limits
+from .maps import JacobianTranspose, JointMap
+from .robot import Robot
+from .stack import StackSolver, build_levels
+from .tasks.base import Task
+from .tasks.joint import JointTask
+
+FloatArray = NDArray[np.float64]
+
+# Joints whose configuration is a plain vector that Pinocchio integrates as q + v.
+_VECTOR_JOINTS = frozenset(
+    f"JointModel{kind}" for kind in ("RX", "RY", "RZ", "RevoluteUnaligned", "PX", "PY", "PZ", "PrismaticUnaligned")
+)
+_DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
+
+
+class Stepper:
+    """One step of the feedback loop for a stack of tasks (see the module docstring).
+
+    Args:
+        robot: The robot.
+        tasks: The tasks; their ``priority`` sets the levels.
+        law: The law of the tasks that have none; the paper's PD+SMC by default.
+        joint_map: The map of the tasks that have none; the Jacobian transpose by default.
+        dt: Control period [s].
+        velocity_limits: Whether to scale each step to the URDF's joint velocity limits.
+        compiled: Whether to use the compiled stage where one applies.
+        regularization: ``eps`` of the stack's projectors, > 0.
+        midpoint: Whether task Jacobians are extrapolated to the step's midpoint (step 2 of
+            the module docstring); ``False`` takes them at ``q_k``, as a fixed-point iteration
+            toward a constant target (the pose solve) wants.
+
+    The configuration is frozen: a stepper's attributes cannot be set after it is built
+    (build a new one; :class:`~feedback_ik.integrator.FeedbackIK` does so when one of its
+    fields changes).
+
+    Raises:
+        InvalidParameterError: for a bad ``dt``, an empty task list or a bad velocity limit.
+        FrameNotFoundError: if a task names a frame the robot does not have.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        tasks: Sequence[Task],
+        law: FeedbackLaw | None = None,
+        joint_map: JointMap | None = None,
+        dt: float = 1e-3,
+        *,
+        velocity_limits: bool = False,
+        compiled: bool = True,
+        regularization: float = 1e-9,
+        midpoint: bool = True,
+    ) -> None:
+        if isinstance(dt, bool) or not isinstance(dt, int | float) or not math.isfinite(dt) or dt <= 0.0:
+            raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt!r}")
+        tasks = tuple(tasks)
+        if not tasks:
+            raise InvalidParameterError("a stepper needs at least one task")
+        for task in tasks:
+            if not isinstance(task, Task):
+                raise InvalidParameterError(
+                    f"tasks must be feedback_ik Task objects, got {type(task).__name__}: {task!r}"
+                )
+            task.bind(robot)
+        set_ = object.__setattr__
+        set_(self, "robot", robot)
+        set_(self, "tasks", tasks)
+        set_(self, "dt", float(dt))
+        set_(self, "midpoint", bool(midpoint))
+        set_(self, "levels", build_levels(tasks, law or PDSMCLaw(), joint_map or JacobianTranspose(), float(dt)))
+        set_(self, "stack", StackSolver(self.levels, regularization))
+        set_(self, "dim", sum(task.dim for task in tasks))
+        frames = {frame for task in tasks for frame in task.frames}
+        set_(self, "context", KinematicsContext(robot, frames, any(task.needs_center_of_mass for task in tasks)))
+        model = robot.model
+        set_(self, "lower", clamp_bounds(model)[0])
+        set_(self, "upper", clamp_bounds(model)[1])
+        set_(self, "limits_table", limits_by_velocity(model))
+        set_(self, "limited_joints", LimitedJoints.of(self.limits_table))
+        velocity_limit = None
+        if velocity_limits:
+            velocity_limit = np.array(model.velocityLimit, dtype=float)
+            if not np.all(np.isfinite(velocity_limit) & (velocity_limit > 0.0)):
+                raise InvalidParameterError(
+                    f"velocity_limits=True needs a positive, finite velocity limit on every joint of "
+                    f"{robot.name!r}; the URDF gives {velocity_limit}"
+                )
+        set_(self, "velocity_limit", velocity_limit)
+        # Rows of each task in the stacked error log, in the order of `tasks`.
+        rows, row = [], 0
+        for task in tasks:
+            rows.append(slice(row, row + task.dim))
+            row += task.dim
+        set_(self, "rows", tuple(rows))
+        position = {id(task): index for index, task in enumerate(tasks)}
+        set_(self, "_level_members", [[position[id(task)] for task in level.tasks] for level in self.levels])
+        set_(self, "_run", {"held": set()})  # what the last sample() held, for the compiled stage
+        set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
+        set_(self, "compiled_stage", _CompiledStage.build(self) if compiled and _compiled.AVAILABLE else None)
+        if self.compiled_stage is not None:
+            self._previous[0] = self.compiled_stage.tables.previous_jacobian
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"a Stepper is frozen: build a new one to change {name!r}")
+
+    @property
+    def uses_compiled_stage(self) -> bool:
+        """Whether steps go through the compiled stage."""
+        return self.compiled_stage is not None
+
+    def reset(self, held: frozenset[int] = frozenset()) -> None:
+        """Start a run: the laws forget their warm start and the midpoint rule its last
+        Jacobian, so that a run does not depend on the runs before it.
+
+        Args:
+            held: The tasks (by index) whose targets stay where the run starts.
+        """
+        for level in self.levels:
+            level.law.reset()
+        for previous in self._previous:
+            previous[:] = np.nan
+        self.reset_held(held)
+
+    def reset_held(self, held: frozenset[int]) -> None:
+        """Say which tasks (by index) hold a constant target in the steps to come."""
+        self._run["held"] = held
+
+    def sample(
+        self, trajectories: dict[int, Any], t: FloatArray, q0: FloatArray
+    ) -> tuple[list[Sequence[Any]], list[FloatArray | None]]:
+        """Every task's targets at the times ``t`` and their state-free secant rates.
+
+        Args:
+            trajectories: A trajectory per task index; a task without one holds the target
+                it meets at ``q0`` (:meth:`~feedback_ik.tasks.base.Task.current_target`).
+            t: The sample times [s].
+            q0: The start configuration.
+        """
+        self.context.update(q0)
+        targets, rates = [], []
+        held_tasks = set()
+        for index, task in enumerate(self.tasks):
+            trajectory = trajectories.get(index)
+            if trajectory is None:
+                held = task.check_target(task.current_target(self.context), f"held target of {task.name}")
+                sampled: Sequence[Any] = [held] * t.size if isinstance(held, pin.SE3) else np.tile(held, (t.size, 1))
+                rate = np.zeros((max(t.size - 1, 0), task.dim))  # a held target does not move
+                held_tasks.add(index)
+            else:
+                sampled = task.sample(trajectory, t)
+                rate = task.target_rates(sampled, self.dt)
+            targets.append(sampled)
+            rates.append(rate)
+        self.reset_held(frozenset(held_tasks))
+        return targets, rates
+
+    def errors(self, q: FloatArray, targets: Sequence[Any]) -> FloatArray:
+        """Every task's error at ``q`` against one target each, stacked in task order."""
+        self.context.update(q)
+        return np.concatenate(
+            [task.error(self.context, target) for task, target in zip(self.tasks, targets, strict=True)]
+        )
+
+    def step(
+        self,
+        q: FloatArray,
+        k: int,
+        targets: Sequence[Sequence[Any]],
+        rates: Sequence[FloatArray | None],
+        q_log: FloatArray,
+        e_log: FloatArray,
+    ) -> FloatArray:
+        """Take step ``k``: log ``q_k`` and the errors ``e_k``, and return ``q_{k+1}``.
+
+        Args:
+            q: ``q_k``; the compiled stage may write ``q_{k+1}`` into it.
+            k: The step: targets ``[k]`` and ``[k + 1]`` are used.
+            targets: Each task's sampled targets.
+            rates: Each task's secant rates ``(N - 1, dim)``, or ``None`` where they depend on
+                the state.
+            q_log, e_log: Row ``k`` receives ``q_k`` and the stacked errors.
+
+        Returns:
+            ``q_{k+1}`` (``q`` itself when the compiled stage integrated in place).
+        """
+        stage = self.compiled_stage
+        if stage is not None:
+            q_next = stage.step(q, k, targets, rates, q_log, e_log)
+            if q_next is not None:
+                return q_next
+        increment = self.increment(q, k, targets, rates, e_log[k])
+        q_log[k] = q
+        return np.minimum(np.maximum(pin.integrate(self.robot.model, q, increment), self.lower), self.upper)
+
+    def increment(
+        self,
+        q: FloatArray,
+        k: int,
+        targets: Sequence[Sequence[Any]],
+        rates: Sequence[FloatArray | None],
+        errors_out: FloatArray,
+    ) -> FloatArray:
+        """The numpy step: the joint increment ``dq dt`` at ``q_k`` (steps 1-4 of the module
+        docstring), with the stacked errors written to ``errors_out``. Any task, law and map."""
+        context, dt = self.context, self.dt
+        context.update(q)
+        jacobians, errors, level_rates = [], [], []
+        for level, members in zip(self.levels, self._level_members, strict=True):
+            level_jacobian = np.empty((level.dim, self.robot.nv))
+            level_error = np.empty(level.dim)
+            level_rate = np.empty(level.dim)
+            for task, rows, index in zip(level.tasks, level.slices, members, strict=True):
+                target, target_next = targets[index][k], targets[index][k + 1]
+                jacobian_now = task.jacobian(context, target)
+                previous = self._previous[index]
+                if self.midpoint:
+                    jacobian = jacobian_now if math.isnan(previous[0, 0]) else 1.5 * jacobian_now - 0.5 * previous
+                    previous[:] = jacobian_now
+                else:
+                    jacobian = jacobian_now
+                e = task.error(context, target)
+                errors_out[self.rows[index]] = e
+                rate = rates[index]
+                c = task.reference_rate(context, target, target_next, dt) if rate is None else rate[k]
+                level_jacobian[rows] = jacobian
+                level_error[rows] = e
+                level_rate[rows] = c
+            if level.scales[0] != 1.0 or np.any(level.scales != 1.0):
+                level_jacobian *= level.scales[:, None]
+                level_error *= level.scales
+                level_rate *= level.scales
+            jacobians.append(level_jacobian)
+            errors.append(level_error)
+            level_rates.append(level_rate)
+        # A joint whose step would cross a position limit is moved exactly onto it and held
+        # there: it leaves every Jacobian, and every level's rate sees its fixed motion, so the
+        # priorities hold through the limit (clamping after the fact would break them).
+        limited = self.limited_joints
+        free: FloatArray | None = None
+        fixed = np.zeros(self.robot.nv)
+        velocity_index, configuration_index = limited.velocity_index, limited.configuration_index
+        while True:
+            rates_now = level_rates
+            if free is not None:
+                fixed_rate = fixed / dt
+                rates_now = [c - np.dot(j, fixed_rate) for c, j in zip(level_rates, jacobians, strict=True)]
+            step = self.stack.velocity(jacobians, errors, rates_now, free) * dt
+            if free is not None:
+                step = step * free + fixed
+            reached = q[configuration_index] + step[velocity_index]
+            below, above = reached < limited.lower, reached > limited.upper
+            if free is not None:  # a joint already fixed on its limit stays as it is
+                still_free = free[velocity_index] > 0.0
+                below, above = below & still_free, above & still_free
+            if True not in below.tolist() and True not in above.tolist():
+                break
+            if free is None:
+                free = np.ones(self.robot.nv)
+            crossing = velocity_index[below | above]
+            bound = np.where(below, limited.lower, limited.upper)[below | above]
+            fixed[crossing] = bound - q[configuration_index[below | above]]
+            free[crossing] = 0.0
+        if self.velocity_limit is not None:
+            step = within_velocity_limits(step, self.velocity_limit * dt)
+        return step
+
+
+class _CompiledStage:
+    """The compiled step of :mod:`feedback_ik._compiled` for a one-task stack (and the
+    posture below it), with its tables. Built only when every stage declares it can."""
+
+    def __init__(self, stepper: Stepper, kind: str, posture: JointTask | None, posture_gain: float) -> None:
+        self.stepper = stepper
+        self.kind = kind
+        self.function = _compiled.STEPS.get(kind)
+        self.pose = kind.startswith("pose")
+        self.sliding = not kind.endswith("-dls")
+        task = stepper.tasks[0]
+        self.task = task
+        self.task_dim = task.dim
+        self.posture = posture
+        self.posture_gain = posture_gain
+        robot = stepper.robot
+        model = robot.model
+        self.frame_id = robot.frame_id(task.frame)
+        self.owns_configuration = model.nq == model.nv and all(
+            joint.shortname() in _VECTOR_JOINTS for joint in model.joints[1:]
+        )
+        level = stepper.levels[0]
+        c = _compiled
+        scalars = {c.DT: stepper.dt}
+        if posture is not None:
+            scalars[c.POSTURE_GAIN] = posture_gain
+            scalars[c.REGULARIZATION] = stepper.stack.regularization
+        if kind == "pose-lm":
+            self.step_gain = level.law.uniform_gain * stepper.dt
+            self.lm = level.joint_map
+            self.increment = np.empty(model.nv)
+        elif not self.sliding:
+            scalars[c.KP], scalars[c.KD], scalars[c.FEEDFORWARD] = level.law.uniform_gains
+            scalars[c.MAX_DAMPING] = level.joint_map.max_damping
+            scalars[c.THRESHOLD] = level.joint_map.threshold
+            scalars[c.MIN_DAMPING] = level.joint_map.min_damping
+        reference = None
+        if posture is not None and self.owns_configuration:
+            reference = posture.configuration if posture.configuration is not None else robot.home
+        self.tables = c.StepTables(
+            task.dim,
+            stepper.limits_table,
+            np.full(model.nv, np.inf) if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt,
+            reference,
+            self.owns_configuration,
+            scalars,
+        )
+        self.law = level.law
+        self.no_piece = np.zeros((5, task.dim))
+        self.empty = np.zeros(0)
+        self._log: FloatArray = np.empty((0, task.dim))
+        _compiled.warm_up("solve" if kind == "pose-lm" else kind, model.nv, task.dim)
+
+    @classmethod
+    def build(cls, stepper: Stepper) -> _CompiledStage | None:
+        """The stage, if every part of the stack has a compiled twin; else ``None``."""
+        levels = stepper.levels
+        if len(levels) > 2 or len(levels[0].tasks) != 1:
+            return None
+        task, level = levels[0].tasks[0], levels[0]
+        twin = task.compiled_twin()
+        if twin is None or task.weight != 1.0:
+            return None
+        posture, gain = None, 0.0
+        if len(levels) == 2:
+            below = levels[1]
+            candidate = below.tasks[0]
+            law = below.law
+            if not (
+                len(below.tasks) == 1
+                and isinstance(candidate, JointTask)
+                and candidate.covers_every_joint
+                and candidate.configuration is not None
+                and candidate.weight == 1.0
+                and below.joint_map.compiled_kind == "jt"
+                and isinstance(law, RateFreeProportional)
+                and law.uniform_gain is not None
+            ):
+                return None
+            posture, gain = candidate, law.uniform_gain
+        law, map_kind = level.law, level.joint_map.compiled_kind
+        if map_kind == "lm" and twin == "pose" and posture is None:
+            if isinstance(law, RateFreeProportional) and law.uniform_gain is not None:
+                return cls(stepper, "pose-lm", None, 0.0)
+            return None
+        if map_kind == "jt" and isinstance(law, SlidingModeResolver) and law.is_pure_sliding:
+            kind = twin
+        elif map_kind == "dls" and isinstance(law, LinearResolver) and law.uniform_gains is not None:
+            kind = f"{twin}-dls"
+        else:
+            return None
+        return cls(stepper, kind, posture, gain)
+
+    def step(
+        self,
+        q: FloatArray,
+        k: int,
+        targets: Sequence[Sequence[Any]],
+        rates: Sequence[FloatArray | None],
+        q_log: FloatArray,
+        e_log: FloatArray,
+    ) -> FloatArray | None:
+        """The compiled step, or ``None`` when it declines (the numpy step then takes it)."""
+        stepper = self.stepper
+        robot = stepper.robot
+        model, data = robot.model, stepper.context.data
+        if self.posture is not None and 1 not in stepper._run["held"]:
+            return None  # the posture follows a trajectory: the compiled table holds a constant one
+        jacobian_frame = pin.computeFrameJacobian(model, data, q, self.frame_id, FRAME_JACOBIAN_REFERENCE)
+        placement = pin.updateFramePlacement(model, data, self.frame_id)
+        if self.kind == "pose-lm":
+            return self._levenberg_marquardt_step(q, k, targets[0][k], jacobian_frame, placement, q_log, e_log)
+        tables = self.tables
+        if self.posture is not None and not self.owns_configuration:
+            pull = self.posture_gain * pin.difference(model, q, self.posture.configuration)
+        else:
+            pull = self.empty
+        piece = self.law.piece if self.sliding else self.no_piece
+        log = e_log if self.posture is None else self._kernel_log(q_log.shape[0])
+        if self.pose:
+            target_to_frame = targets[0][k].actInv(placement)  # T_d^-1 T
+            head = (
+                placement.rotation,
+                pin.Jlog6(target_to_frame),
+                pin.log6(target_to_frame).vector,
+                pin.log6(placement.actInv(targets[0][k + 1])).vector,
+            )
+        else:
+            head = (placement.homogeneous, targets[0], rates[0])
+        taken = self.function(
+            jacobian_frame, *head, k, piece, tables.parameters, pull, tables.state, tables.scratch, q, q_log, log
+        )
+        if taken == _DECLINED:
+            return None
+        if self.sliding:
+            self.law.total_iterations += 1
+        if self.posture is not None:
+            e_log[k, : self.task_dim] = self._log[k]
+            e_log[k, self.task_dim :] = pin.difference(model, q_log[k], self.posture.configuration)
+        if taken == _TAKEN:
+            return q
+        return np.minimum(np.maximum(pin.integrate(model, q, tables.increment), stepper.lower), stepper.upper)
+
+    def _levenberg_marquardt_step(
+        self,
+        q: FloatArray,
+        k: int,
+        target: pin.SE3,
+        jacobian_frame: FloatArray,
+        placement: pin.SE3,
+        q_log: FloatArray,
+        e_log: FloatArray,
+    ) -> FloatArray | None:
+        """The damped Newton step of a constant pose target (rate-free P law, LM map), as
+        :func:`~feedback_ik._compiled.damped_pose_step` computes it."""
+        stepper = self.stepper
+        target_to_frame = target.actInv(placement)  # T_d^-1 T
+        e = -pin.log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
+        increment = self.increment
+        _compiled.damped_pose_step(
+            pin.Jlog6(target_to_frame), placement.rotation, jacobian_frame, e, self.lm.damping_squared(e), increment
+        )
+        increment *= self.step_gain
+        if _compiled.pushes_a_joint_past_its_limit(q, stepper.limits_table, increment):
+            return None  # the numpy step holds that joint
+        if stepper.velocity_limit is not None:
+            increment = within_velocity_limits(increment, stepper.velocity_limit * stepper.dt)
+        q_log[k] = q
+        e_log[k] = e
+        return np.minimum(np.maximum(pin.integrate(stepper.robot.model, q, increment), stepper.lower), stepper.upper)
+
+    def _kernel_log(self, rows: int) -> FloatArray:
+        """The compiled step's own ``(N, m)`` error log when the errors log holds a posture too."""
+        if self._log.shape[0] != rows:
+            self._log = np.empty((rows, self.task_dim))
+        return self._log

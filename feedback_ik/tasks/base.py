@@ -1,0 +1,285 @@
+"""The task interface: an error, its Jacobian, and the targets it follows.
+
+A task turns the robot's kinematics at one configuration (a
+:class:`~feedback_ik.kinematics.KinematicsContext`) and a target into
+
+* the error ``e = x_d - x`` of the paper's eq. (17), in the task's own coordinates, and
+* the Jacobian ``J_x`` (``m x nv``) of the measured task coordinates, such that along any
+  motion ``de/dt = (rate of the target) - J_x dq/dt``.
+
+The feedback loop needs nothing else from a robot: this is what makes the method
+independent of the number of DOF and of the geometry. A task also owns its target type:
+how a trajectory of its targets is sampled and checked, what target holds the robot where
+it is, and how its coordinates appear in results.
+
+Besides its maths, a task carries where it sits in the stack (:mod:`feedback_ik.stack`):
+
+* ``priority``: its level, 0 the highest; a level never disturbs the levels above it;
+* ``weight``: within a level, ``e``, ``J_x`` and the rate are scaled by ``sqrt(weight)``,
+  so that where tasks of one level conflict the step minimises the weighted sum of squares;
+* ``law``: its feedback law; the solver's (the paper's PD+SMC by default) when ``None``;
+* ``joint_map``: the map of its level; the solver's when ``None``.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ..exceptions import InvalidParameterError, ShapeMismatchError
+from ..trajectories import PoseTrajectory, Trajectory, VectorTrajectory
+
+if TYPE_CHECKING:
+    from ..kinematics import KinematicsContext
+    from ..laws import FeedbackLaw
+    from ..maps import JointMap
+    from ..robot import Robot
+
+FloatArray = NDArray[np.float64]
+
+_TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(angle: float) -> float:
+    """Wrap an angle to ``(-pi, pi]`` [rad]."""
+    wrapped = math.remainder(angle, _TWO_PI)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+def wrap_angles(angles: FloatArray) -> FloatArray:
+    """Wrap an array of angles to ``(-pi, pi]`` [rad]."""
+    wrapped = np.remainder(np.asarray(angles, dtype=float) + math.pi, _TWO_PI) - math.pi
+    return np.where(wrapped <= -math.pi, math.pi, wrapped)
+
+
+def yaw_of(rotation_frame_to_world: FloatArray) -> float:
+    """Heading of the frame's x axis about world z, ``atan2(R[1, 0], R[0, 0])`` [rad].
+
+    For the SCARA this is the paper's ``phi_z = theta1 + theta2 - theta4`` (eq. 11).
+    """
+    return math.atan2(rotation_frame_to_world[1, 0], rotation_frame_to_world[0, 0])
+
+
+def world_to_local(rotation_frame_to_world: FloatArray, jacobian_world_aligned: FloatArray) -> FloatArray:
+    """``diag(R^T, R^T) J``: a world-aligned frame Jacobian in the frame's own axes (``LOCAL``)."""
+    rotation_world_to_frame = rotation_frame_to_world.T
+    return np.vstack(
+        (
+            np.dot(rotation_world_to_frame, jacobian_world_aligned[:3]),
+            np.dot(rotation_world_to_frame, jacobian_world_aligned[3:]),
+        )
+    )
+
+
+def check_pose(target: Any, what: str, kind: str = "pose") -> pin.SE3:
+    """A finite ``pinocchio.SE3``, or a clear error naming ``what`` and the task ``kind``."""
+    if not isinstance(target, pin.SE3):
+        raise ShapeMismatchError(f"{what} of a {kind} task must be a pinocchio.SE3, got {type(target).__name__}")
+    if not np.isfinite(target.homogeneous).all():
+        raise InvalidParameterError(f"{what} is not finite: {target}")
+    return target
+
+
+class Task(ABC):
+    """An error extractor, with its place in the stack.
+
+    Args:
+        weight: Weight within the task's level, > 0 (see the module docstring).
+        priority: The task's level, an integer >= 0; 0 is the highest.
+        law: The task's own feedback law; the solver's when ``None``.
+        joint_map: The map of the task's level; the solver's when ``None``.
+        name: A name for results; ``"<kind>:<frame>"`` by default.
+
+    Attributes:
+        dim: Size ``m`` of the error ``e`` (and number of rows of ``J_x``).
+        coordinate_dim: Size of the task coordinates ``x`` stored in results.
+        axis_labels: Names of the error components, with units.
+        frames: The frames the task reads from the kinematics context.
+        needs_center_of_mass: Whether it reads the centre of mass.
+        rate_depends_on_state: Whether the reference rate depends on ``q`` (true when the
+            error lives in a moving frame, as the SE3 error does).
+        position_in_coordinates: Whether the first three coordinates are a position in the
+            world [m] (results then report position errors).
+    """
+
+    dim: int
+    coordinate_dim: int
+    axis_labels: tuple[str, ...]
+    kind: ClassVar[str]
+    needs_center_of_mass: ClassVar[bool] = False
+    rate_depends_on_state: ClassVar[bool] = False
+    position_in_coordinates: ClassVar[bool] = False
+
+    def __init__(
+        self,
+        *,
+        weight: float = 1.0,
+        priority: int = 0,
+        law: FeedbackLaw | None = None,
+        joint_map: JointMap | None = None,
+        name: str | None = None,
+    ) -> None:
+        if not isinstance(weight, int | float) or isinstance(weight, bool) or not math.isfinite(weight) or weight <= 0:
+            raise InvalidParameterError(f"{type(self).__name__} weight must be a finite number > 0, got {weight!r}")
+        if not isinstance(priority, int | np.integer) or isinstance(priority, bool) or priority < 0:
+            raise InvalidParameterError(f"{type(self).__name__} priority must be an integer >= 0, got {priority!r}")
+        self.weight = float(weight)
+        self.priority = int(priority)
+        self.law = law
+        self.joint_map = joint_map
+        self._name = name
+
+    @property
+    def frames(self) -> tuple[str, ...]:
+        return ()
+
+    @property
+    def name(self) -> str:
+        """The task's name in results."""
+        if self._name is not None:
+            return self._name
+        return ":".join((self.kind, *self.frames))
+
+    def __repr__(self) -> str:
+        frames = ", ".join(repr(frame) for frame in self.frames)
+        return f"{type(self).__name__}({frames}{', ' if frames else ''}priority={self.priority}, weight={self.weight})"
+
+    def bind(self, robot: Robot) -> None:
+        """Check the task against a robot (its frames exist) before a run; tasks whose size
+        depends on the robot set it here."""
+        for frame in self.frames:
+            robot.frame_id(frame)
+
+    @abstractmethod
+    def error(self, context: KinematicsContext, target: Any) -> FloatArray:
+        """Error ``e = x_d - x`` (eq. 17) between the target and the robot at ``context.q``."""
+
+    @abstractmethod
+    def jacobian(self, context: KinematicsContext, target: Any) -> FloatArray:
+        """Jacobian ``J_x`` (``dim x nv``) with ``de/dt = rate - J_x dq/dt``."""
+
+    @abstractmethod
+    def coordinates(self, context: KinematicsContext) -> FloatArray:
+        """Task coordinates ``x`` at ``context.q``, for results."""
+
+    @abstractmethod
+    def current_target(self, context: KinematicsContext) -> Any:
+        """The target that the robot meets at ``context.q``: holding it keeps it there."""
+
+    @abstractmethod
+    def check_target(self, target: Any, what: str = "target") -> Any:
+        """Validate one target; return it in the type the task computes with."""
+
+    @abstractmethod
+    def sample(self, trajectory: Trajectory, t: FloatArray) -> Sequence[Any]:
+        """The targets of a trajectory at the times ``t``, checked.
+
+        Raises:
+            ShapeMismatchError: if the trajectory does not give this task's targets.
+            InvalidParameterError: if a sample is not finite.
+        """
+
+    def coordinates_from_errors(self, targets: Any, errors: FloatArray) -> FloatArray:
+        """Task coordinates ``x = x_d - e`` of a run, from its targets and errors; only for
+        tasks whose error is a plain (or angle-wrapped) difference."""
+        raise NotImplementedError(f"{type(self).__name__} errors do not invert to coordinates")
+
+    def target_coordinates(self, target: Any) -> FloatArray:
+        """The task coordinates of a target, for results (``x_d``)."""
+        return np.asarray(target, dtype=float)
+
+    def reference_rate(self, context: KinematicsContext, target: Any, target_next: Any, dt: float) -> FloatArray:
+        """Secant rate of the error due to the target alone over one step ``dt`` [s].
+
+        ``(e(q, target_next) - e(q, target)) / dt``: the feed-forward ``dx_d`` of eq. (18)
+        as the discrete loop sees it.
+        """
+        return (self.error(context, target_next) - self.error(context, target)) / dt
+
+    def target_rates(self, targets: Any, dt: float) -> FloatArray | None:
+        """Secant rates of sampled targets, ``(N-1, dim)``, when they do not depend on the
+        state; ``None`` otherwise (the loop then calls :meth:`reference_rate`)."""
+        return None
+
+    def compiled_twin(self) -> str | None:
+        """The compiled prologue that computes this task's error and Jacobian (see
+        :mod:`feedback_ik._compiled`), or ``None``. Only a task whose maths is that
+        prologue's declares one: a subclass that overrides the maths falls back to numpy."""
+        return None
+
+
+class VectorTask(Task):
+    """A task whose targets are plain coordinate vectors, ``e = x_d - x``."""
+
+    def check_target(self, target: Any, what: str = "target") -> FloatArray:
+        try:
+            values = np.array(target, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise ShapeMismatchError(
+                f"{what} of a {self.kind} task must be {self.coordinate_dim} numbers "
+                f"({', '.join(self.axis_labels)}), got {target!r}"
+            ) from error
+        if values.shape != (self.coordinate_dim,):
+            raise ShapeMismatchError(
+                f"{what} of a {self.kind} task must have shape ({self.coordinate_dim},) "
+                f"({', '.join(self.axis_labels)}), got {values.shape}"
+            )
+        if not np.isfinite(values).all():
+            raise InvalidParameterError(f"{what} is not finite: {values}")
+        return values
+
+    def sample(self, trajectory: Trajectory, t: FloatArray) -> FloatArray:
+        if not isinstance(trajectory, VectorTrajectory):
+            raise ShapeMismatchError(
+                f"a {self.kind} task needs a VectorTrajectory of dimension "
+                f"{self.coordinate_dim}, got {type(trajectory).__name__}"
+            )
+        if trajectory.dim != self.coordinate_dim:
+            raise ShapeMismatchError(
+                f"trajectory {trajectory.name!r} has {trajectory.dim} coordinates, but the "
+                f"{self.kind} task needs {self.coordinate_dim} ({', '.join(self.axis_labels)})"
+            )
+        targets = np.ascontiguousarray(trajectory.positions(t), dtype=float)
+        finite = np.isfinite(targets)
+        if not np.all(finite):
+            index = int(np.argwhere(~finite)[0][0])
+            raise InvalidParameterError(
+                f"reference {trajectory.name!r} is not finite at t = {t[index]:.6g} s "
+                f"(sample {index}): {targets[index]}"
+            )
+        return targets
+
+    def current_target(self, context: KinematicsContext) -> FloatArray:
+        return self.coordinates(context)
+
+    def coordinates_from_errors(self, targets: FloatArray, errors: FloatArray) -> FloatArray:
+        """Task coordinates ``x = x_d - e`` of a run, from its targets and errors."""
+        return targets - errors
+
+    def target_rates(self, targets: FloatArray, dt: float) -> FloatArray | None:
+        return np.diff(targets, axis=0) / dt
+
+
+class PoseTargetTask(Task):
+    """A task whose targets are poses (``pinocchio.SE3``), sampled from a pose trajectory."""
+
+    coordinate_dim = 7
+
+    def target_coordinates(self, target: pin.SE3) -> FloatArray:
+        return pin.SE3ToXYZQUAT(target)
+
+    def check_target(self, target: Any, what: str = "target") -> pin.SE3:
+        return check_pose(target, what, self.kind)
+
+    def sample(self, trajectory: Trajectory, t: FloatArray) -> list[pin.SE3]:
+        if not isinstance(trajectory, PoseTrajectory):
+            raise ShapeMismatchError(
+                f"a {self.kind} task needs a PoseTrajectory (SE3 targets), got {type(trajectory).__name__}"
+            )
+        return trajectory.poses(t)
