@@ -119,7 +119,6 @@ class BoundLaw(ABC):
         """Forget what earlier steps left behind (a warm start), so that a new run does not
         depend on the runs before it. Laws without such state have nothing to do."""
 
-    @abstractmethod
     def axis_parameters(self) -> dict[str, FloatArray]:
         """The law per axis in the common form of every law here,
 
@@ -127,6 +126,9 @@ class BoundLaw(ABC):
 
         as arrays of ``dim`` values keyed ``r_gain, feedforward, beta, kd, H, phi``, so that
         the laws of the tasks of one level combine into one law (:func:`concatenate`)."""
+        raise NotImplementedError(
+            f"{type(self).__name__} gives no per-axis parameters, so it cannot share a level with other tasks"
+        )
 
     def scaled(self, factor: float) -> BoundLaw:
         """The same law acting on task coordinates scaled by ``factor`` (a task's

@@ -273,3 +273,13 @@ def yourdfpy_model(robot: fik.Robot):
     import yourdfpy
 
     return yourdfpy.URDF.load(str(robot.urdf_path), load_meshes=False, build_scene_graph=True)
+
+
+def test_the_whole_body_example_runs_shortened() -> None:
+    import runpy
+
+    module = runpy.run_path(str(Path(__file__).parent.parent / "examples" / "whole_body_talos.py"))
+    figures = module["main"](duration=0.5)
+    assert figures["feet_max_error"] <= 1e-6
+    assert figures["com_max_error_m"] <= 1e-3
+    assert figures["hands_position_iae_m_s"] <= 1e-4
