@@ -76,8 +76,6 @@ class _UnitParts:
     """Where the unit quaternions and (cos, sin) pairs of a model's configuration sit."""
 
     joints: tuple[tuple[str, str, int, int], ...]  # (joint, what, start, stop)
-    index: NDArray[np.intp]
-    starts: NDArray[np.intp]
 
     @classmethod
     def of(cls, model: pin.Model) -> _UnitParts:
@@ -88,24 +86,21 @@ class _UnitParts:
             if part is not None:
                 offset, size, what = part
                 joints.append((model.names[joint_id], what, joint.idx_q + offset, joint.idx_q + offset + size))
-        index = np.array([i for _, _, start, stop in joints for i in range(start, stop)], dtype=np.intp)
-        sizes = [stop - start for _, _, start, stop in joints]
-        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.intp) if joints else np.zeros(0, np.intp)
-        return cls(tuple(joints), index, starts)
+        return cls(tuple(joints))
 
     def check(self, q: FloatArray, what: str, robot: str) -> None:
         """Raise an InvalidParameterError naming the first joint whose unit part is not unit."""
         if not self.joints:
             return
-        norms = np.sqrt(np.add.reduceat(q[self.index] ** 2, self.starts))
-        bad = np.flatnonzero(np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE)
-        if bad.size:
-            joint, part, start, stop = self.joints[bad[0]]
-            values = ", ".join(f"{v:.6g}" for v in q[start:stop])
-            raise InvalidParameterError(
-                f"{what} of {robot!r}: joint {joint!r} has a {part} of norm {norms[bad[0]]:.9g} "
-                f"(q[{start}:{stop}] = ({values})); expected a unit norm, to {UNIT_NORM_TOLERANCE:g}: normalise it"
-            )
+        values = q.tolist()  # a few short sums: cheaper in Python than in numpy calls
+        for joint, part, start, stop in self.joints:
+            norm = math.sqrt(sum(v * v for v in values[start:stop]))
+            if abs(norm - 1.0) > UNIT_NORM_TOLERANCE:
+                entries = ", ".join(f"{v:.6g}" for v in values[start:stop])
+                raise InvalidParameterError(
+                    f"{what} of {robot!r}: joint {joint!r} has a {part} of norm {norm:.9g} "
+                    f"(q[{start}:{stop}] = ({entries})); expected a unit norm, to {UNIT_NORM_TOLERANCE:g}: normalise it"
+                )
 
 
 def _check_configuration(model: pin.Model, units: _UnitParts, q: ArrayLike, what: str, robot: str) -> FloatArray:
