@@ -90,6 +90,13 @@ def solve_spd(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
     return eigenpy.LLT(matrix).solve(rhs).reshape(-1)
 
 
+def linear_axis_parameters(kp: FloatArray, kd: FloatArray, feedforward: FloatArray) -> dict[str, FloatArray]:
+    """:meth:`BoundLaw.axis_parameters` of a linear law ``u = kp e + kd de/dt + feedforward c``
+    (no sliding part: ``beta = H = 0``)."""
+    zero = np.zeros(kp.size)
+    return {"r_gain": kp, "feedforward": feedforward, "beta": zero, "kd": kd, "H": zero, "phi": zero + 1.0}
+
+
 class BoundLaw(ABC):
     """A law bound to a task dimension, with its gains validated as per-axis arrays.
 
@@ -209,15 +216,7 @@ class RateFreeProportional(BoundLaw):
         return u + self.feedforward * c if self._any_feedforward else u
 
     def axis_parameters(self) -> dict[str, FloatArray]:
-        zero = np.zeros(self.dim)
-        return {
-            "r_gain": self.kp,
-            "feedforward": self.feedforward,
-            "beta": zero,
-            "kd": zero,
-            "H": zero,
-            "phi": zero + 1,
-        }
+        return linear_axis_parameters(self.kp, np.zeros(self.dim), self.feedforward)
 
 
 @dataclass(frozen=True)
@@ -268,15 +267,7 @@ class LinearResolver(BoundLaw):
         return None
 
     def axis_parameters(self) -> dict[str, FloatArray]:
-        zero = np.zeros(self.dim)
-        return {
-            "r_gain": self.kp,
-            "feedforward": self.feedforward,
-            "beta": zero,
-            "kd": self.kd,
-            "H": zero,
-            "phi": zero + 1,
-        }
+        return linear_axis_parameters(self.kp, self.kd, self.feedforward)
 
     def resolve(self, e: FloatArray, c: FloatArray, A: FloatArray) -> FloatArray:
         rhs = self.kp * e + self._rate_gain * c

@@ -53,7 +53,8 @@ def limits_by_velocity(model: pin.Model) -> FloatArray:
 @dataclass(frozen=True)
 class LimitedJoints:
     """The velocity indices of the joints with position limits, their configuration indices
-    and their limits, gathered once from :func:`limits_by_velocity`."""
+    and their limits, gathered once from :func:`limits_by_velocity`: what the step checks to
+    keep every joint within its limits (see :meth:`feedback_ik.stepper.Stepper.increment`)."""
 
     velocity_index: NDArray[np.intp]
     configuration_index: NDArray[np.intp]
@@ -65,14 +66,3 @@ class LimitedJoints:
     def of(cls, limits: FloatArray) -> LimitedJoints:
         limited = np.flatnonzero(limits[0] >= 0)
         return cls(limited, limits[0, limited].astype(np.intp), limits[1, limited], limits[2, limited], limits.shape[1])
-
-    def held(self, q: FloatArray) -> tuple[NDArray[np.bool_], NDArray[np.bool_]] | None:
-        """Which joints sit on their lower and upper limits, as two boolean ``(nv,)`` arrays,
-        or ``None`` when none does (the common case, checked first)."""
-        values = q[self.configuration_index]
-        on_lower, on_upper = values <= self.lower, values >= self.upper
-        if True not in on_lower.tolist() and True not in on_upper.tolist():  # cheaper than .any()
-            return None
-        at_lower, at_upper = np.zeros(self.nv, dtype=bool), np.zeros(self.nv, dtype=bool)
-        at_lower[self.velocity_index], at_upper[self.velocity_index] = on_lower, on_upper
-        return at_lower, at_upper

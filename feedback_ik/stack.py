@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -83,6 +84,11 @@ class Level:
     @property
     def dim(self) -> int:
         return int(self.scales.size)
+
+    @cached_property
+    def weighted(self) -> bool:
+        """Whether any task of the level has a weight other than 1 (its rows are scaled)."""
+        return bool(np.any(self.scales != 1.0))
 
 
 def build_levels(tasks: Sequence[Task], law: FeedbackLaw, joint_map: JointMap, dt: float) -> tuple[Level, ...]:

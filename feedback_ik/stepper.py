@@ -276,7 +276,7 @@ class Stepper:
                 level_jacobian[rows] = jacobian
                 level_error[rows] = e
                 level_rate[rows] = c
-            if level.scales[0] != 1.0 or np.any(level.scales != 1.0):
+            if level.weighted:
                 level_jacobian *= level.scales[:, None]
                 level_error *= level.scales
                 level_rate *= level.scales

@@ -9,13 +9,13 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidParameterError
 from ..trajectories import Trajectory
-from .base import FloatArray, VectorTask
+from .base import FloatArray, FrameTask, VectorTask
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
 
 
-class AxisTask(VectorTask):
+class AxisTask(FrameTask, VectorTask):
     """Point a tool axis along a world direction, leaving the rotation about it free
     (drilling, welding, 5-axis machining): 2 error coordinates.
 
@@ -48,8 +48,7 @@ class AxisTask(VectorTask):
     rate_depends_on_state = True
 
     def __init__(self, frame: str, axis: ArrayLike = (0.0, 0.0, 1.0), **options: Any) -> None:
-        super().__init__(**options)
-        self.frame = frame
+        super().__init__(frame, **options)
         local = np.array(axis, dtype=float)
         norm = float(np.linalg.norm(local)) if local.shape == (3,) else 0.0
         if local.shape != (3,) or not np.isfinite(norm) or norm < 1e-9:
@@ -60,10 +59,6 @@ class AxisTask(VectorTask):
         first /= np.linalg.norm(first)
         self.axis_local = local
         self._orthogonal_local = np.vstack((first, np.cross(local, first)))  # rows b1, b2
-
-    @property
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
 
     def check_target(self, target: Any, what: str = "target") -> FloatArray:
         direction = super().check_target(target, what)

@@ -207,11 +207,40 @@ class Task(ABC):
         state; ``None`` otherwise (the loop then calls :meth:`reference_rate`)."""
         return None
 
+    #: The compiled prologue (see :mod:`feedback_ik._compiled`) that computes the error and
+    #: Jacobian of the class that declares it: ``"vector"``, ``"pose"`` or ``None``.
+    compiled_prologue: ClassVar[str | None] = None
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "compiled_prologue" in cls.__dict__:
+            cls._prologue_owner = cls
+
     def compiled_twin(self) -> str | None:
-        """The compiled prologue that computes this task's error and Jacobian (see
-        :mod:`feedback_ik._compiled`), or ``None``. Only a task whose maths is that
-        prologue's declares one: a subclass that overrides the maths falls back to numpy."""
-        return None
+        """The compiled prologue that computes this task's error and Jacobian, or ``None``:
+        the declaring class's, as long as ``error`` and ``jacobian`` are still its own (a
+        subclass that overrides the maths falls back to numpy; one that does not keeps it)."""
+        owner = getattr(type(self), "_prologue_owner", None)
+        if owner is None or type(self).error is not owner.error or type(self).jacobian is not owner.jacobian:
+            return None
+        return owner.compiled_prologue
+
+
+class FrameTask(Task):
+    """A task that drives one frame.
+
+    Args:
+        frame: The frame's name.
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`Task`).
+    """
+
+    def __init__(self, frame: str, **options: Any) -> None:
+        super().__init__(**options)
+        self.frame = frame
+
+    @property
+    def frames(self) -> tuple[str, ...]:
+        return (self.frame,)
 
 
 class VectorTask(Task):

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from .base import FloatArray, PoseTargetTask
+from .base import FloatArray, FrameTask, PoseTargetTask
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
 
 
-class OrientationTask(PoseTargetTask):
+class OrientationTask(FrameTask, PoseTargetTask):
     """Orientation only: ``e = log3(R^T R_d)``, the rotation vector in the frame's axes that
     takes the current rotation ``R`` to the target ``R_d`` [rad].
 
@@ -34,14 +34,6 @@ class OrientationTask(PoseTargetTask):
     axis_labels = ("wx [rad]", "wy [rad]", "wz [rad]")
     kind = "orientation"
     rate_depends_on_state = True
-
-    def __init__(self, frame: str, **options: Any) -> None:
-        super().__init__(**options)
-        self.frame = frame
-
-    @property
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
 
     def target_coordinates(self, target: pin.SE3) -> FloatArray:
         return pin.SE3ToXYZQUAT(target)[3:]

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from .base import FloatArray, PoseTargetTask, world_to_local
+from .base import FloatArray, FrameTask, PoseTargetTask, world_to_local
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
 
 
-class PoseTask(PoseTargetTask):
+class PoseTask(FrameTask, PoseTargetTask):
     """Full SE3 pose: ``e = log6(T^-1 T_d)``, the twist in the frame (tool) that takes the
     current pose ``T`` to the target ``T_d`` in unit time, linear part first [m, rad].
 
@@ -32,15 +32,8 @@ class PoseTask(PoseTargetTask):
     axis_labels = ("vx [m]", "vy [m]", "vz [m]", "wx [rad]", "wy [rad]", "wz [rad]")
     kind = "pose"
     position_in_coordinates = True
+    compiled_prologue = "pose"
     rate_depends_on_state = True
-
-    def __init__(self, frame: str, **options: Any) -> None:
-        super().__init__(**options)
-        self.frame = frame
-
-    @property
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
 
     def coordinates(self, context: KinematicsContext) -> FloatArray:
         return pin.SE3ToXYZQUAT(context.transform_frame_to_world(self.frame))
@@ -55,7 +48,3 @@ class PoseTask(PoseTargetTask):
         transform = context.transform_frame_to_world(self.frame)
         jlog = pin.Jlog6(target.actInv(transform))
         return np.dot(jlog, world_to_local(transform.rotation, context.frame_jacobian(self.frame)))
-
-    def compiled_twin(self) -> str | None:
-        own = type(self).error is PoseTask.error and type(self).jacobian is PoseTask.jacobian
-        return "pose" if own else None

@@ -6,13 +6,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import FloatArray, VectorTask
+from .base import FloatArray, FrameTask, VectorTask
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
 
 
-class PositionTask(VectorTask):
+class PositionTask(FrameTask, VectorTask):
     """Position of a frame's origin in the world frame [m]: ``x = p``, ``e = p_d - p``.
 
     ``J_x`` is the linear part of the world-aligned frame Jacobian.
@@ -27,14 +27,7 @@ class PositionTask(VectorTask):
     axis_labels = ("x [m]", "y [m]", "z [m]")
     kind = "position"
     position_in_coordinates = True
-
-    def __init__(self, frame: str, **options: Any) -> None:
-        super().__init__(**options)
-        self.frame = frame
-
-    @property
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
+    compiled_prologue = "vector"
 
     def coordinates(self, context: KinematicsContext) -> FloatArray:
         return np.array(context.transform_frame_to_world(self.frame).translation)
@@ -44,7 +37,3 @@ class PositionTask(VectorTask):
 
     def jacobian(self, context: KinematicsContext, target: Any = None) -> FloatArray:
         return context.frame_jacobian(self.frame)[:3]
-
-    def compiled_twin(self) -> str | None:
-        own = type(self).error is PositionTask.error and type(self).jacobian is PositionTask.jacobian
-        return "vector" if own else None

@@ -7,13 +7,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .base import FloatArray, VectorTask, wrap_angle, wrap_angles, yaw_of
+from .base import FloatArray, FrameTask, VectorTask, wrap_angle, wrap_angles, yaw_of
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
 
 
-class PositionYawTask(VectorTask):
+class PositionYawTask(FrameTask, VectorTask):
     """Position [m] and yaw [rad]: the paper's ``x = [X, Y, Z, phi_z]`` (eq. 12).
 
     The yaw is the heading of the frame's x axis ``a = R e_x`` about world z,
@@ -36,15 +36,8 @@ class PositionYawTask(VectorTask):
     axis_labels = ("x [m]", "y [m]", "z [m]", "yaw [rad]")
     kind = "position_yaw"
     position_in_coordinates = True
+    compiled_prologue = "vector"
     min_horizontal_norm_squared = 1e-12
-
-    def __init__(self, frame: str, **options: Any) -> None:
-        super().__init__(**options)
-        self.frame = frame
-
-    @property
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
 
     def coordinates(self, context: KinematicsContext) -> FloatArray:
         transform = context.transform_frame_to_world(self.frame)
@@ -80,7 +73,3 @@ class PositionYawTask(VectorTask):
         rates = np.diff(targets, axis=0)
         rates[:, 3] = wrap_angles(rates[:, 3])
         return rates / dt
-
-    def compiled_twin(self) -> str | None:
-        own = type(self).error is PositionYawTask.error and type(self).jacobian is PositionYawTask.jacobian
-        return "vector" if own else None

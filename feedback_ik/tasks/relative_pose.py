@@ -7,13 +7,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .base import FloatArray, PoseTargetTask, world_to_local
+from .base import FloatArray, FrameTask, PoseTargetTask, world_to_local
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
 
 
-class RelativePoseTask(PoseTargetTask):
+class RelativePoseTask(FrameTask, PoseTargetTask):
     """The pose of ``frame`` in ``reference_frame``, ``T_rel = T_ref^-1 T``:
     ``e = log6(T_rel^-1 T_rel_d)`` [m, rad], linear part first, in ``frame``'s axes.
 
@@ -40,8 +40,7 @@ class RelativePoseTask(PoseTargetTask):
     rate_depends_on_state = True
 
     def __init__(self, frame: str, reference_frame: str, **options: Any) -> None:
-        super().__init__(**options)
-        self.frame = frame
+        super().__init__(frame, **options)
         self.reference_frame = reference_frame
 
     @property
