@@ -30,6 +30,7 @@ joint. The tests check that both paths give the same run to round-off.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -796,7 +797,10 @@ def warm_up(kind: str, nv: int, m: int) -> None:
             tables = StepTables(
                 m, limits, np.full(nv, np.inf), None, owns, {DT: 1e-3, THRESHOLD: 0.05, REGULARIZATION: 1e-3}
             )
-            for pull in (np.zeros(0), np.zeros(nv)):
+            # The errors log is the run's own (C order), or the task's columns of a log that
+            # also holds the posture's rows (any layout).
+            logs = (np.zeros((1, m)), np.zeros((1, m + nv))[:, :m])
+            for pull, e_log in itertools.product((np.zeros(0), np.zeros(nv)), logs):
                 STEPS[kind](
                     jacobian_frame,
                     *task,
@@ -808,7 +812,7 @@ def warm_up(kind: str, nv: int, m: int) -> None:
                     tables.scratch,
                     np.zeros(nv),
                     np.zeros((1, nv)),
-                    np.zeros((1, m)),
+                    e_log,
                 )
     elif kind == "solve":
         damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 1e-3, np.empty(nv))

@@ -221,12 +221,12 @@ class FeedbackIK:
             progress = ProgressBar(count - 1)
         bar = progress if isinstance(progress, ProgressBar) else None
         check_every = _FINITE_CHECK_EVERY if stepper.uses_compiled_stage else 1
-        step = stepper.step
+        step = stepper.bind(targets, rates, q_log, e_log)
         start = time.perf_counter()
         k = 0
         try:
             for k in range(count - 1):
-                q = step(q, k, targets, rates, q_log, e_log)
+                q = step(q, k)
                 if k % check_every == 0:
                     if not np.isfinite(q).all():
                         break
@@ -243,6 +243,7 @@ class FeedbackIK:
             if bar is not None:
                 bar.close()
         loop_seconds = time.perf_counter() - start
+        stepper.finish(q_log[: k + 1], e_log[: k + 1])
         _check_finite(q_log, e_log, q, t, k)
         q_log[-1] = q
         e_log[-1] = stepper.errors(q, [sampled[-1] for sampled in targets])

@@ -126,6 +126,7 @@ class FeedbackController:
             rates.append(rate)
         stepper.reset_held(frozenset(i for i in range(len(stepper.tasks)) if i not in given))
         q_next = stepper.step(self.q.copy(), 0, sequences, rates, self._q_log, self._e_log)
+        stepper.finish(self._q_log, self._e_log)
         errors = self._e_log[0]
         if not (np.isfinite(q_next).all() and np.isfinite(errors).all()):
             self._stopped = (

@@ -133,7 +133,8 @@ def solve(
     deadline = None if timeout is None else time.perf_counter() + timeout
     targets, rates = [[target_pose, target_pose]], [np.zeros((1, 6))]
     q_log, e_log = np.empty((1, robot.nq)), np.empty((1, 6))
-    step = stepper.step
+    stepper.reset(held=frozenset((0,)))
+    step = stepper.bind(targets, rates, q_log, e_log)
     dot = np.dot
     tolerance_squared = tolerance * tolerance
     start = time.perf_counter()
@@ -142,9 +143,8 @@ def solve(
     seed = 0
     for seed in range(1, max_seeds + 1):
         history = [math.inf] * _STALL_WINDOW
-        stepper.reset(held=frozenset((0,)))
         for iteration in range(iterations_per_seed):
-            q_next = step(q.copy(), 0, targets, rates, q_log, e_log)
+            q_next = step(q, 0)
             e = e_log[0]
             error_squared = float(dot(e, e))
             iterations += 1

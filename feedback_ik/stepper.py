@@ -37,7 +37,7 @@ its linear piece, or a joint sits on a limit).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -205,6 +205,12 @@ class Stepper:
         self.reset_held(frozenset(held_tasks))
         return targets, rates
 
+    def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
+        """Complete the logs of the steps taken (rows ``0 .. len(q_log) - 1``): the compiled
+        stage leaves the posture's error rows to be written here, out of the loop."""
+        if self.compiled_stage is not None:
+            self.compiled_stage.finish(q_log, e_log)
+
     def errors(self, q: FloatArray, targets: Sequence[Any]) -> FloatArray:
         """Every task's error at ``q`` against one target each, stacked in task order."""
         self.context.update(q)
@@ -234,14 +240,31 @@ class Stepper:
         Returns:
             ``q_{k+1}`` (``q`` itself when the compiled stage integrated in place).
         """
-        stage = self.compiled_stage
-        if stage is not None:
-            q_next = stage.step(q, k, targets, rates, q_log, e_log)
-            if q_next is not None:
-                return q_next
-        increment = self.increment(q, k, targets, rates, e_log[k])
-        q_log[k] = q
-        return np.minimum(np.maximum(pin.integrate(self.robot.model, q, increment), self.lower), self.upper)
+        return self.bind(targets, rates, q_log, e_log)(q, k)
+
+    def bind(
+        self,
+        targets: Sequence[Sequence[Any]],
+        rates: Sequence[FloatArray | None],
+        q_log: FloatArray,
+        e_log: FloatArray,
+    ) -> Callable[[FloatArray, int], FloatArray]:
+        """:meth:`step` for one run's targets, rates and logs, as ``step(q_k, k) -> q_{k+1}``:
+        what a loop calls at every step (the compiled stage binds its constants once here)."""
+        model, lower, upper = self.robot.model, self.lower, self.upper
+        integrate, minimum, maximum, increment = pin.integrate, np.minimum, np.maximum, self.increment
+        stage = None if self.compiled_stage is None else self.compiled_stage.bind(targets, rates, q_log, e_log)
+
+        def step(q: FloatArray, k: int) -> FloatArray:
+            if stage is not None:
+                q_next = stage(q, k)
+                if q_next is not None:
+                    return q_next
+            dq = increment(q, k, targets, rates, e_log[k])
+            q_log[k] = q
+            return minimum(maximum(integrate(model, q, dq), lower), upper)
+
+        return step
 
     def increment(
         self,
@@ -366,7 +389,6 @@ class _CompiledStage:
         self.law = level.law
         self.no_piece = np.zeros((5, task.dim))
         self.empty = np.zeros(0)
-        self._log: FloatArray = np.empty((0, task.dim))
         _compiled.warm_up("solve" if kind == "pose-lm" else kind, model.nv, task.dim)
 
     @classmethod
@@ -409,55 +431,99 @@ class _CompiledStage:
             return None
         return cls(stepper, kind, posture, gain)
 
-    def step(
+    def bind(
         self,
-        q: FloatArray,
-        k: int,
         targets: Sequence[Sequence[Any]],
         rates: Sequence[FloatArray | None],
         q_log: FloatArray,
         e_log: FloatArray,
-    ) -> FloatArray | None:
-        """The compiled step, or ``None`` when it declines (the numpy step then takes it)."""
+    ) -> Callable[[FloatArray, int], FloatArray | None]:
+        """The compiled step for one run's targets and logs: ``step(q_k, k)`` returns
+        ``q_{k+1}``, or ``None`` when it declines (the numpy step then takes it).
+
+        Everything constant over the run is bound once here, so a step costs the Pinocchio
+        calls, one compiled call and little else."""
         stepper = self.stepper
-        robot = stepper.robot
-        model, data = robot.model, stepper.context.data
+        model, data, frame_id = stepper.robot.model, stepper.context.data, self.frame_id
         if self.posture is not None and 1 not in stepper._run["held"]:
-            return None  # the posture follows a trajectory: the compiled table holds a constant one
-        jacobian_frame = pin.computeFrameJacobian(model, data, q, self.frame_id, FRAME_JACOBIAN_REFERENCE)
-        placement = pin.updateFramePlacement(model, data, self.frame_id)
-        if self.kind == "pose-lm":
-            return self._levenberg_marquardt_step(q, k, targets[0][k], jacobian_frame, placement, q_log, e_log)
-        tables = self.tables
-        if self.posture is not None and not self.owns_configuration:
-            pull = self.posture_gain * pin.difference(model, q, self.posture.configuration)
-        else:
-            pull = self.empty
-        piece = self.law.piece if self.sliding else self.no_piece
-        log = e_log if self.posture is None else self._kernel_log(q_log.shape[0])
-        if self.pose:
-            target_to_frame = targets[0][k].actInv(placement)  # T_d^-1 T
-            head = (
-                placement.rotation,
-                pin.Jlog6(target_to_frame),
-                pin.log6(target_to_frame).vector,
-                pin.log6(placement.actInv(targets[0][k + 1])).vector,
-            )
-        else:
-            head = (placement.homogeneous, targets[0], rates[0])
-        taken = self.function(
-            jacobian_frame, *head, k, piece, tables.parameters, pull, tables.state, tables.scratch, q, q_log, log
+            return lambda q, k: None  # the posture follows a trajectory: the table holds a constant one
+        frame_jacobian, frame_placement, reference = (
+            pin.computeFrameJacobian,
+            pin.updateFramePlacement,
+            FRAME_JACOBIAN_REFERENCE,
         )
-        if taken == _DECLINED:
-            return None
-        if self.sliding:
-            self.law.total_iterations += 1
-        if self.posture is not None:
-            e_log[k, : self.task_dim] = self._log[k]
-            e_log[k, self.task_dim :] = pin.difference(model, q_log[k], self.posture.configuration)
-        if taken == _TAKEN:
-            return q
-        return np.minimum(np.maximum(pin.integrate(model, q, tables.increment), stepper.lower), stepper.upper)
+        integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper
+        if self.kind == "pose-lm":
+            levenberg_marquardt, target_poses = self._levenberg_marquardt_step, targets[0]
+
+            def lm_step(q: FloatArray, k: int) -> FloatArray | None:
+                jacobian_frame = frame_jacobian(model, data, q, frame_id, reference)
+                placement = frame_placement(model, data, frame_id)
+                return levenberg_marquardt(q, k, target_poses[k], jacobian_frame, placement, q_log, e_log)
+
+            return lm_step
+        tables, function, law = self.tables, self.function, self.law
+        parameters, state, scratch, increment = tables.parameters, tables.state, tables.scratch, tables.increment
+        sliding = self.sliding
+        piece = law.piece if sliding else self.no_piece
+        log = e_log if self.posture is None else e_log[:, : self.task_dim]  # finish() writes the posture's rows
+        pull_gain, posture_reference = self.posture_gain, None
+        if self.posture is not None and not self.owns_configuration:
+            posture_reference = self.posture.configuration
+        difference, empty = pin.difference, self.empty
+        log6, jlog6 = pin.log6, pin.Jlog6
+
+        def step(q: FloatArray, k: int) -> FloatArray | None:
+            jacobian_frame = frame_jacobian(model, data, q, frame_id, reference)
+            placement = frame_placement(model, data, frame_id)
+            pull = empty if posture_reference is None else pull_gain * difference(model, q, posture_reference)
+            current = law.piece if sliding else piece  # the law may have moved to another piece
+            if pose:
+                target_to_frame = pose_targets[k].actInv(placement)  # T_d^-1 T
+                taken = function(
+                    jacobian_frame,
+                    placement.rotation,
+                    jlog6(target_to_frame),
+                    log6(target_to_frame).vector,
+                    log6(placement.actInv(pose_targets[k + 1])).vector,
+                    k,
+                    current,
+                    parameters,
+                    pull,
+                    state,
+                    scratch,
+                    q,
+                    q_log,
+                    log,
+                )
+            else:
+                taken = function(
+                    jacobian_frame,
+                    placement.homogeneous,
+                    vector_targets,
+                    vector_rates,
+                    k,
+                    current,
+                    parameters,
+                    pull,
+                    state,
+                    scratch,
+                    q,
+                    q_log,
+                    log,
+                )
+            if taken == _DECLINED:
+                return None
+            if sliding:
+                law.total_iterations += 1
+            if taken == _TAKEN:
+                return q
+            return minimum(maximum(integrate(model, q, increment), lower), upper)
+
+        pose = self.pose
+        pose_targets = targets[0]
+        vector_targets, vector_rates = (None, None) if pose else (targets[0], rates[0])
+        return step
 
     def _levenberg_marquardt_step(
         self,
@@ -487,8 +553,15 @@ class _CompiledStage:
         e_log[k] = e
         return np.minimum(np.maximum(pin.integrate(stepper.robot.model, q, increment), stepper.lower), stepper.upper)
 
-    def _kernel_log(self, rows: int) -> FloatArray:
-        """The compiled step's own ``(N, m)`` error log when the errors log holds a posture too."""
-        if self._log.shape[0] != rows:
-            self._log = np.empty((rows, self.task_dim))
-        return self._log
+    def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
+        """Write the posture's error rows of the logged steps, which the kernel leaves out of
+        its hot loop: ``q_ref (-) q_k``, as the numpy step computes it."""
+        if self.posture is None:
+            return
+        reference, rows = self.posture.configuration, slice(self.task_dim, None)
+        if self.owns_configuration:  # plain vectors: Pinocchio's difference is q_ref - q
+            np.subtract(reference, q_log, out=e_log[:, rows])
+            return
+        model = self.stepper.robot.model
+        for index, configuration in enumerate(q_log):
+            e_log[index, rows] = pin.difference(model, configuration, reference)
