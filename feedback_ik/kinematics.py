@@ -5,7 +5,9 @@ Jacobians, and for a centre-of-mass task the centre of mass and its Jacobian. Pi
 computes them all from one pass over the model:
 
 * ``computeJointJacobians(model, data, q)``: forward kinematics and every joint's
-  Jacobian, once;
+  Jacobian, once (or, when the tasks name one frame and no centre of mass, the one call
+  ``computeFrameJacobian`` for that frame, which walks only its chain: the call the compiled
+  stage makes, so that the numpy step, its oracle, sees the same numbers);
 * ``updateFramePlacement`` and ``getFrameJacobian`` for each frame a task names (cheap reads
   of that pass);
 * ``jacobianCenterOfMass(model, data, False)`` when a task asks for the centre of mass (it
@@ -55,6 +57,9 @@ class KinematicsContext:
         self.data = robot.model.createData()
         self.frame_ids: dict[str, int] = {frame: robot.frame_id(frame) for frame in frames}
         self.center_of_mass_wanted = center_of_mass
+        # One frame and no centre of mass: one computeFrameJacobian per pass.
+        self._single = next(iter(self.frame_ids)) if len(self.frame_ids) == 1 and not center_of_mass else None
+        self._full_pass = False
         self.q: FloatArray = np.array(robot.home)
         self._placements: dict[str, pin.SE3] = {}
         self._jacobians: dict[str, FloatArray] = {}
@@ -63,10 +68,24 @@ class KinematicsContext:
     def update(self, q: FloatArray) -> None:
         """Run the kinematics pass at ``q``: forward kinematics and the joint Jacobians."""
         self.q = q
-        pin.computeJointJacobians(self.model, self.data, q)
         self._placements.clear()
         self._jacobians.clear()
         self._com = None
+        frame = self._single
+        if frame is None:
+            pin.computeJointJacobians(self.model, self.data, q)
+            self._full_pass = True
+            return
+        frame_id = self.frame_ids[frame]
+        self._jacobians[frame] = pin.computeFrameJacobian(self.model, self.data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
+        self._placements[frame] = pin.updateFramePlacement(self.model, self.data, frame_id)
+        self._full_pass = False
+
+    def _ensure_full_pass(self) -> None:
+        """Run the whole-model pass when a task asks for what the one-frame pass lacks."""
+        if not self._full_pass:
+            pin.computeJointJacobians(self.model, self.data, self.q)
+            self._full_pass = True
 
     def frame_id(self, frame: str) -> int:
         """The Pinocchio index of a frame, looked up once."""
@@ -79,6 +98,7 @@ class KinematicsContext:
         """The pose of ``frame`` in the world at :attr:`q`."""
         placement = self._placements.get(frame)
         if placement is None:
+            self._ensure_full_pass()
             placement = self._placements[frame] = pin.updateFramePlacement(self.model, self.data, self.frame_id(frame))
         return placement
 
@@ -86,6 +106,7 @@ class KinematicsContext:
         """The 6 x nv world-aligned Jacobian of ``frame`` at :attr:`q` (see the module docstring)."""
         jacobian = self._jacobians.get(frame)
         if jacobian is None:
+            self._ensure_full_pass()
             self.transform_frame_to_world(frame)  # getFrameJacobian reads the frame's placement
             jacobian = self._jacobians[frame] = pin.getFrameJacobian(
                 self.model, self.data, self.frame_id(frame), FRAME_JACOBIAN_REFERENCE
@@ -95,6 +116,7 @@ class KinematicsContext:
     def center_of_mass(self) -> tuple[FloatArray, FloatArray]:
         """``(c, J_c)``: the centre of mass in the world [m] and its 3 x nv Jacobian."""
         if self._com is None:
+            self._ensure_full_pass()
             jacobian = np.array(pin.jacobianCenterOfMass(self.model, self.data, False))
             self._com = (np.array(self.data.com[0]), jacobian)
         return self._com

@@ -251,7 +251,7 @@ class LinearResolver(BoundLaw):
     def __init__(self, dim: int, kp: FloatArray, kd: FloatArray, feedforward: bool | FloatArray) -> None:
         self.dim, self.kp, self.kd = dim, kp, kd
         self.feedforward = np.broadcast_to(np.asarray(feedforward, dtype=float), (dim,)).copy()
-        self._rate_gain = kd + self.feedforward
+        self._any_feedforward = bool(np.any(self.feedforward))
         self._positive_kd = bool(np.all(kd > 0.0))
         self._inverse_kd = np.diag(1.0 / kd) if self._positive_kd else None
 
@@ -270,7 +270,9 @@ class LinearResolver(BoundLaw):
         return linear_axis_parameters(self.kp, self.kd, self.feedforward)
 
     def resolve(self, e: FloatArray, c: FloatArray, A: FloatArray) -> FloatArray:
-        rhs = self.kp * e + self._rate_gain * c
+        rhs = self.kp * e + self.kd * c
+        if self._any_feedforward:
+            rhs = rhs + self.feedforward * c
         if self._positive_kd:
             # (I + K_d A) u = rhs  <=>  (K_d^-1 + A) u = K_d^-1 rhs, symmetric positive definite.
             return solve_spd(self._inverse_kd + A, rhs / self.kd)

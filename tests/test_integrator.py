@@ -384,8 +384,7 @@ def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> No
     t = 0.966 s: the arm stretches into its elbow singularity, where the damping grows and
     the elbow chatters about theta2 = 0. There the last-bit differences of the two paths
     grow (to about 5e-2 rad by t = 0.1 s), as any chaotic motion amplifies them; once the
-    target is back in reach (t = 0.966 s) both paths settle on the same run again, to
-    round-off from t = 1.1 s (6e-11 between 1.0 and 1.1 s)."""
+    target is back in reach both paths settle on the same run again, to round-off."""
     pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
     trajectory = fik.PaperTrajectory(reachable=False, duration=2.0)
     runs = [
@@ -394,11 +393,9 @@ def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> No
         ).track(trajectory)
         for compiled in (True, False)
     ]
-    first, settled = slice(0, 15), runs[0].t >= 1.1
+    first, settled = slice(0, 15), runs[0].t >= 1.0
     for compiled_values, generic_values in ((runs[0].q, runs[1].q), (runs[0].e, runs[1].e)):
         np.testing.assert_allclose(compiled_values[first], generic_values[first], rtol=0.0, atol=1e-11)
         np.testing.assert_allclose(compiled_values[settled], generic_values[settled], rtol=0.0, atol=1e-11)
     assert np.abs(runs[0].q[:, 1]).min() < 1e-3  # the elbow did reach its singularity
-    # Through the chaos the two paths' IAE agree only as well as chaotic runs do: 2.3 % on the
-    # yaw (x, y, z to 1e-5) since the stepper's numpy path sums in another order (2 % before).
-    np.testing.assert_allclose(runs[0].iae, runs[1].iae, rtol=3e-2)
+    np.testing.assert_allclose(runs[0].iae, runs[1].iae, rtol=2e-2)
