@@ -185,6 +185,51 @@ def test_baxter_carries_a_virtual_box_with_both_hands(baxter: fik.Robot) -> None
     assert lead_iae.max() <= 3e-3  # measured 2.0e-3 m s over 3 s: the J^T map on the projected Jacobian
 
 
+def test_allegro_four_fingertips_track_their_circles() -> None:
+    """Four fingertip position tasks on one level, each on a 5 mm circle in the plane of the
+    two strongest directions of its finger's position Jacobian at home: IAE <= 1e-4 each."""
+    hand = fik.load_robot("allegro")
+    tips = ["link_3.0_tip", "link_7.0_tip", "link_11.0_tip", "link_15.0_tip"]
+    context = KinematicsContext(hand, tips)
+    context.update(hand.home)
+    tasks, paths = [], {}
+    for tip in tips:
+        directions = np.linalg.svd(context.frame_jacobian(tip)[:3])[0]
+        plane = np.column_stack([directions[:, 0], directions[:, 1], np.cross(directions[:, 0], directions[:, 1])])
+        start = pin.SE3(plane, context.transform_frame_to_world(tip).translation.copy())
+        task = fik.PositionTask(tip)
+        tasks.append(task)
+        paths[task] = fik.PoseCoordinatesTrajectory(fik.CirclePoseTrajectory(start, radius=0.005, duration=3.0))
+    result = fik.FeedbackIK(hand, tasks).track(paths, progress=False)
+    for task in tasks:
+        iae = np.trapezoid(np.abs(result.task_errors[task.name]), result.t, axis=0)
+        assert iae.max() <= 1e-4, (task.name, iae)
+
+
+def test_quadruped_body_follows_its_path_with_the_feet_planted() -> None:
+    """solo12 on its floating base: the four feet held on the top level, the body on a
+    3 cm / 0.1 rad pose path below them."""
+    robot = fik.load_robot("solo12")
+    feet = [fik.PositionTask(foot) for foot in ("FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT")]
+    body = fik.PoseTask("base_link", priority=1)
+    start = robot.transform_frame_to_world(robot.home, "base_link")
+    omega = np.pi  # [rad/s]: one period in 2 s
+
+    def wobble(t: float) -> pin.SE3:
+        s, s2 = np.sin(omega * t), np.sin(2 * omega * t)
+        return start * pin.exp6(
+            np.array([0.03 * s, 0.015 * s2, 0.015 * (1 - np.cos(omega * t)), 0.1 * s, 0.05 * s, 0.05 * s2])
+        )
+
+    result = fik.FeedbackIK(robot, [*feet, body]).track(
+        {body: fik.PoseFunctionTrajectory(wobble, duration=4.0, name="body-wobble")}, progress=False
+    )
+    for foot in feet:
+        assert np.abs(result.task_errors[foot.name]).max() <= 1e-6, foot.name
+    assert np.abs(result.task_errors[body.name]).max() <= 1e-4
+    assert np.abs(result.q[:, :3] - result.q[0, :3]).max() > 0.01  # the base did move
+
+
 class ElbowHeightTask(fik.Task):
     """A task written in a user's own file: the height of one frame [m]."""
 
