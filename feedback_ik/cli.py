@@ -22,7 +22,7 @@ from .laws import LAWS, FeedbackLaw
 from .maps import MAPS, JointMap
 from .results import TrackingResult
 from .robot import Robot
-from .robots import list_robots, load_robot, se3_test_path
+from .robots import default_stack, list_robots, load_robot, robot_descriptor, se3_test_path
 from .tasks import make_task
 from .trajectories import PaperTrajectory, PoseCoordinatesTrajectory, Trajectory
 
@@ -66,7 +66,14 @@ def _parser() -> argparse.ArgumentParser:
             "prints Table 2 beside our figures, on the literal trajectory and its reachable variant."
         ),
     )
-    track.add_argument("--robot", default="scara", help="stock robot name (see `feedback-ik robots`); default: scara")
+    track.add_argument(
+        "--robot",
+        default="scara",
+        help=(
+            "stock robot name (see `feedback-ik robots`); default: scara. A robot whose descriptor names a "
+            "stack (talos, baxter, allegro, tiago, solo12) runs that stack unless --task or --trajectory is given"
+        ),
+    )
     track.add_argument(
         "--task",
         choices=("position", "position_yaw", "pose"),
@@ -149,6 +156,8 @@ def _parser() -> argparse.ArgumentParser:
 def run_track(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik track`` and return its JSON summary."""
     robot = load_robot(args.robot)
+    if args.task is None and args.trajectory is None and robot_descriptor(robot.name).stack:
+        return _run_stack(args, robot)
     task_kind = args.task or robot.default_task
     # The paper's trajectory is the SCARA's; every other robot has its own test circle.
     trajectory_name = args.trajectory or ("paper" if robot.name == "scara" and task_kind != "pose" else "circle")
@@ -162,6 +171,27 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
 
     result = run(trajectory_name)
     summary = result.summary()
+    _outputs(args, result, summary)
+    if robot.name == "scara" and trajectory_name == "paper":
+        summary["reachable_variant"] = run("paper-reachable").summary()
+        summary["paper_table_2"] = PAPER_TABLE_2
+    return summary
+
+
+def _run_stack(args: argparse.Namespace, robot: Robot) -> dict[str, Any]:
+    """``feedback-ik track`` on a robot whose descriptor names a stack: run that stack."""
+    tasks, paths = default_stack(robot, duration=args.duration or 10.0)
+    solver = FeedbackIK(robot, tasks, LAWS[args.law](), MAPS[args.map](), dt=args.dt)
+    result = solver.track(paths)
+    summary = result.summary()
+    summary["tasks"] = result.task_report()
+    summary["priorities"] = {task.name: task.priority for task in tasks}
+    _outputs(args, result, summary)
+    return summary
+
+
+def _outputs(args: argparse.Namespace, result: TrackingResult, summary: dict[str, Any]) -> None:
+    """Save, export, plot and play a run as the flags ask, noting each in the summary."""
     if args.save:
         result.save(args.save)
         summary["saved"] = args.save
@@ -171,10 +201,6 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
         summary["plot"] = str(result.plot(args.plot))
     if args.view:
         _view(result, loop=args.loop)
-    if robot.name == "scara" and trajectory_name == "paper":
-        summary["reachable_variant"] = run("paper-reachable").summary()
-        summary["paper_table_2"] = PAPER_TABLE_2
-    return summary
 
 
 def _view(result: TrackingResult, loop: bool) -> None:
@@ -220,6 +246,13 @@ def format_track(summary: dict[str, Any]) -> str:
             f"Reachable variant: max error {max(reachable['max'][a] for a in ('x', 'y', 'z')):.2e} m, "
             f"{reachable['us_per_step']:.1f} us per step.",
         ]
+    elif summary.get("priorities"):
+        lines.append(f"{'task':34}{'priority':>9}{'max |e|':>12}{'final |e|':>12}{'off target [s]':>16}")
+        for name, report in summary["tasks"].items():
+            lines.append(
+                f"{name:34}{summary['priorities'][name]:>9}{report['max']:>12.2e}{report['residual']:>12.2e}"
+                f"{report['out_of_reach_seconds']:>16.3f}"
+            )
     else:
         lines.append(f"{'axis':10}{'IAE':>12}{'RMS':>12}{'max':>12}")
         for axis in summary["axes"]:

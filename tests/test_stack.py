@@ -328,3 +328,33 @@ def test_the_whole_body_example_runs_shortened() -> None:
     assert figures["feet_max_error"] <= 1e-6
     assert figures["com_max_error_m"] <= 1e-3
     assert figures["hands_position_iae_m_s"] <= 1e-4
+
+
+@pytest.mark.parametrize("name", ["talos", "baxter", "allegro", "tiago", "solo12"])
+def test_each_multi_limb_robot_runs_its_own_stack(name: str) -> None:
+    """The descriptor's [[stack]] on a 1 s run: every task that holds stays within 1e-5, and
+    every task that moves tracks its path within 1e-4."""
+    from feedback_ik.robots import default_stack
+
+    robot = fik.load_robot(name)
+    tasks, paths = default_stack(robot, duration=1.0)
+    assert paths, "a stock stack moves at least one task"
+    report = fik.FeedbackIK(robot, tasks).track(paths, progress=False).task_report()
+    for task in tasks:
+        if task.name != "posture":
+            assert report[task.name]["max"] <= (1e-4 if task in paths else 1e-5), (task.name, report[task.name])
+
+
+def test_cli_track_runs_the_whole_body_stack(capsys) -> None:
+    import json
+
+    from feedback_ik.cli import main
+
+    assert main(["track", "--robot", "talos", "--duration", "0.3", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["task"] == "stack"
+    assert summary["priorities"]["center_of_mass"] == 0
+    assert summary["tasks"]["pose:left_sole_link"]["max"] <= 1e-6
+    assert main(["track", "--robot", "talos", "--duration", "0.2"]) == 0
+    text = capsys.readouterr().out
+    assert "pose:gripper_right_base_link" in text and "priority" in text
