@@ -275,3 +275,92 @@ def format_methods(table: dict[str, Any], markdown: bool = False) -> str:
     out = ["  ".join(str(c).ljust(w) for c, w in zip(header, widths, strict=True))]
     out += ["  ".join(str(c).ljust(w) for c, w in zip(cells, widths, strict=True)) for cells in lines]
     return "\n".join([*out, footer])
+
+
+def bench_whole_body(
+    name: str = "talos", duration: float = 2.0, repeats: int = 3, with_pink: bool = True
+) -> dict[str, Any]:
+    """A stock robot's whole stack (its descriptor's ``[[stack]]``) side by side: feedback-ik
+    compiled and numpy, and pink on the same tasks (see :mod:`feedback_ik.baselines.pink_stack`
+    for its costs), at dt = 1 ms.
+
+    Each method's time is the wall clock around its public call (our ``track``, sampling
+    included; pink's whole run, its set-up included), per step, median of ``repeats`` taken in
+    turn. Every method's errors come from our own forward kinematics of its configurations:
+    the largest ``|e|`` over the run of the top level's tasks and of the moving tasks.
+    """
+    from .baselines.pink_stack import run_pink_stack
+    from .robots import default_stack
+
+    robot = load_robot(name)
+    tasks, paths = default_stack(robot, duration=duration)
+    dt = 1e-3
+    solvers = {
+        "feedback-ik pd-smc + jt (compiled)": FeedbackIK(robot, tasks, dt=dt),
+        "feedback-ik pd-smc + jt (numpy)": FeedbackIK(robot, tasks, dt=dt, compiled=False),
+    }
+    stepper = solvers["feedback-ik pd-smc + jt (numpy)"].stepper
+    t = next(iter(paths.values())).sample_times(dt)
+    chosen = {stepper.tasks.index(task): path for task, path in paths.items()}
+    targets, _ = stepper.sample(chosen, t, robot.home)
+    first = time.perf_counter()
+    solvers["feedback-ik pd-smc + jt (compiled)"].track(paths, progress=False)  # loads the compiled stage
+    warm_up_ms = 1e3 * (time.perf_counter() - first)
+    timings: dict[str, list[float]] = {method: [] for method in [*solvers, *(["pink (daqp)"] if with_pink else [])]}
+    configurations: dict[str, np.ndarray] = {}
+    for _ in range(repeats):
+        for method, solver in solvers.items():
+            start = time.perf_counter()
+            result = solver.track(paths, progress=False)
+            timings[method].append(time.perf_counter() - start)
+            configurations[method] = result.q
+        if with_pink:
+            q, seconds = run_pink_stack(robot, stepper.tasks, targets, dt)
+            timings["pink (daqp)"].append(seconds)
+            configurations["pink (daqp)"] = q
+    moving = {stepper.tasks.index(task) for task in paths}
+    rows = []
+    for method, seconds in timings.items():
+        errors = np.array(
+            [stepper.errors(q, [sampled[k] for sampled in targets]) for k, q in enumerate(configurations[method])]
+        )
+        top = [i for i, task in enumerate(stepper.tasks) if task.priority == 0 and i not in moving]
+        rows.append(
+            {
+                "method": method,
+                "us_per_step": 1e6 * statistics.median(seconds) / (t.size - 1),
+                "top_level_max_error": max(
+                    (float(np.abs(errors[:, stepper.rows[i]]).max()) for i in top), default=None
+                ),
+                "moving_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in moving),
+            }
+        )
+    pink_us = next((row["us_per_step"] for row in rows if row["method"].startswith("pink")), None)
+    for row in rows:
+        row["speed_vs_pink"] = None if pink_us is None else pink_us / row["us_per_step"]
+    return {
+        "robot": name,
+        "tasks": [f"{task.name} (priority {task.priority})" for task in stepper.tasks],
+        "dt": dt,
+        "duration": duration,
+        "repeats": repeats,
+        "warm_up_ms": warm_up_ms,
+        "rows": rows,
+    }
+
+
+def format_whole_body(figures: dict[str, Any]) -> str:
+    """The table of a :func:`bench_whole_body` result."""
+    lines = [
+        f"{figures['robot']}: {', '.join(figures['tasks'])}; dt = {figures['dt'] * 1e3:g} ms, "
+        f"{figures['duration']:g} s, median of {figures['repeats']} (first run with compilation: "
+        f"{figures['warm_up_ms']:.0f} ms)",
+        f"{'method':38}{'us/step':>10}{'top level max |e|':>20}{'moving max |e|':>17}{'vs pink':>9}",
+    ]
+    for row in figures["rows"]:
+        ratio = "-" if row["speed_vs_pink"] is None else f"{row['speed_vs_pink']:.1f}x"
+        lines.append(
+            f"{row['method']:38}{row['us_per_step']:>10.1f}{_figure(row['top_level_max_error']):>20}"
+            f"{_figure(row['moving_max_error']):>17}{ratio:>9}"
+        )
+    return "\n".join(lines)

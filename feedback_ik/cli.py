@@ -15,7 +15,16 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from .bench import bench_methods, bench_solve, bench_step, format_methods, format_solve, format_step
+from .bench import (
+    bench_methods,
+    bench_solve,
+    bench_step,
+    bench_whole_body,
+    format_methods,
+    format_solve,
+    format_step,
+    format_whole_body,
+)
 from .exceptions import FeedbackIKError
 from .integrator import FeedbackIK
 from .laws import LAWS, FeedbackLaw
@@ -136,11 +145,20 @@ def _parser() -> argparse.ArgumentParser:
     mode = bench.add_mutually_exclusive_group()
     mode.add_argument("--step", action="store_true", help="time the loop's step against bare Pinocchio kinematics")
     mode.add_argument("--solve", action="store_true", help="benchmark the one-call pose solve")
+    mode.add_argument(
+        "--whole-body",
+        action="store_true",
+        help="a robot's own stack (default: talos; --robot for others with a stack) against pink on the same tasks",
+    )
     bench.add_argument("--quick", action="store_true", help="methods table on 2 s runs with one repeat (< 20 s)")
     bench.add_argument("--markdown", action="store_true", help="print the methods table as Markdown")
     bench.add_argument("--no-pink", action="store_true", help="leave pink out of the methods table")
     bench.add_argument("--no-nn", action="store_true", help="leave the NN baseline out of the methods table")
-    bench.add_argument("--robot", action="append", help="robot for --solve (repeatable); default: ur5 and panda")
+    bench.add_argument(
+        "--robot",
+        action="append",
+        help="robot for --solve (default: ur5 and panda) or --whole-body (default: talos); repeatable",
+    )
     bench.add_argument("--samples", type=int, default=10_000, help="targets per robot for --solve; default: 10000")
     bench.add_argument(
         "--repeats", type=int, help="runs of each timed method; the median is kept (default: 7 for --step, 5 otherwise)"
@@ -310,6 +328,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             elif args.step:
                 figures = bench_step(repeats=args.repeats or 7, compiled=not args.numpy)
                 print(json.dumps(figures) if args.json else format_step(figures))
+            elif args.whole_body:
+                names = args.robot or ["talos"]
+                tables = [
+                    bench_whole_body(
+                        name, duration=1.0 if args.quick else 2.0, repeats=args.repeats or 3, with_pink=not args.no_pink
+                    )
+                    for name in names
+                ]
+                print(json.dumps(tables) if args.json else "\n\n".join(format_whole_body(table) for table in tables))
             else:
                 table = bench_methods(
                     quick=args.quick, repeats=args.repeats or 5, with_pink=not args.no_pink, with_nn=not args.no_nn

@@ -44,7 +44,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from . import _compiled
+from . import _compiled, _compiled_stack
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
@@ -147,9 +147,12 @@ class Stepper:
         set_(self, "_level_members", [[position[id(task)] for task in level.tasks] for level in self.levels])
         set_(self, "_run", {"held": set()})  # what the last sample() held, for the compiled stage
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
-        set_(self, "compiled_stage", _CompiledStage.build(self) if compiled and _compiled.AVAILABLE else None)
-        if self.compiled_stage is not None:
-            self._previous[0] = self.compiled_stage.tables.previous_jacobian
+        stage: _CompiledStage | _CompiledStack | None = None
+        if compiled and _compiled.AVAILABLE:
+            stage = _CompiledStage.build(self) or _CompiledStack.build(self)
+            if isinstance(stage, _CompiledStage):
+                self._previous[0] = stage.tables.previous_jacobian
+        set_(self, "compiled_stage", stage)
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"a Stepper is frozen: build a new one to change {name!r}")
@@ -565,3 +568,178 @@ class _CompiledStage:
         model = self.stepper.robot.model
         for index, configuration in enumerate(q_log):
             e_log[index, rows] = pin.difference(model, configuration, reference)
+
+
+class _CompiledStack:
+    """The compiled twin of the numpy step for any stack whose levels use the Jacobian
+    transpose map (:mod:`feedback_ik._compiled_stack`). The pose tasks' rows are computed in
+    the compiled call from Pinocchio's values; every other task writes its own rows with its
+    numpy code first. Built only when every level's law and map can be compiled."""
+
+    def __init__(self, stepper: Stepper) -> None:
+        cs = _compiled_stack
+        self.stepper = stepper
+        self.kind = "stack"
+        model = stepper.robot.model
+        nv, total = model.nv, stepper.dim
+        tasks = stepper.tasks
+        self.pose_slots = [index for index, task in enumerate(tasks) if task.compiled_twin() == "pose"]
+        self.pose_rows = np.zeros((len(self.pose_slots), 2), dtype=np.int64)
+        for slot, index in enumerate(self.pose_slots):
+            self.pose_rows[slot, 0] = stepper.rows[index].start
+        self.others = [index for index in range(len(tasks)) if index not in self.pose_slots]
+        slots = max(len(self.pose_slots), 1)
+        self.frame_jacobians = np.zeros((slots, 6, nv))
+        self.rotations = np.zeros((slots, 3, 3))
+        self.jlogs = np.zeros((slots, 6, 6))
+        self.logs = np.zeros((slots, 6))
+        self.logs_next = np.zeros((slots, 6))
+        self.jacobian = np.zeros((total, nv))
+        self.c = np.zeros(total)
+        for index, task in enumerate(tasks):  # constant Jacobians (joint tasks) are written once
+            if isinstance(task, JointTask):
+                self.jacobian[stepper.rows[index]] = task.jacobian(stepper.context)
+        rows, offsets, codes = [], [0], []
+        self.laws = np.zeros((cs.LAW_ROWS, total))
+        self.sliding: list[tuple[Any, NDArray[np.intp]]] = []
+        for level, members in zip(stepper.levels, stepper._level_members, strict=True):
+            level_rows = np.concatenate([np.arange(stepper.rows[i].start, stepper.rows[i].stop) for i in members])
+            rows.append(level_rows)
+            offsets.append(offsets[-1] + level_rows.size)
+            law = level.law
+            parameters = law.axis_parameters()
+            self.laws[cs.GAIN, level_rows] = parameters["r_gain"]
+            self.laws[cs.KD, level_rows] = parameters["kd"]
+            self.laws[cs.FEEDFORWARD, level_rows] = parameters["feedforward"]
+            self.laws[cs.BETA, level_rows] = parameters["beta"]
+            if isinstance(law, RateFreeProportional):
+                codes.append(cs.RATE_FREE)
+            elif isinstance(law, LinearResolver):
+                codes.append(cs.LINEAR)
+            else:
+                codes.append(cs.SLIDING)
+                self.sliding.append((law, level_rows))
+        self.level_rows = np.concatenate(rows).astype(np.int64)
+        self.level_offsets = np.array(offsets, dtype=np.int64)
+        self.level_codes = np.array(codes, dtype=np.int64)
+        self.order = np.array(stepper.stack._order, dtype=np.int64)
+        scales = np.empty(total)
+        for level, members in zip(stepper.levels, stepper._level_members, strict=True):
+            for task, index in zip(level.tasks, members, strict=True):
+                scales[stepper.rows[index]] = np.sqrt(task.weight)
+        self.scales = scales
+        self.scalars = np.array([stepper.dt, stepper.stack.regularization, 1.0 if stepper.midpoint else 0.0])
+        self.previous = np.full((total, nv), np.nan)
+        for index in range(len(tasks)):  # the numpy step shares the midpoint rule's memory
+            stepper._previous[index] = self.previous[stepper.rows[index]]
+        self.step_limit = np.full(nv, np.inf) if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt
+        self.increment = np.zeros(nv)
+        self.function = cs.stack_step
+        self._pieces: list[Any] = [None] * len(self.sliding)
+
+    @classmethod
+    def build(cls, stepper: Stepper) -> _CompiledStack | None:
+        """The stage, if every level's map is the Jacobian transpose and its law is one the
+        compiled call solves (rate-free P, linear with ``kd > 0``, or PD+SMC); else ``None``."""
+        for level in stepper.levels:
+            law = level.law
+            if level.joint_map.compiled_kind != "jt" or type(law) not in (
+                RateFreeProportional,
+                LinearResolver,
+                SlidingModeResolver,
+            ):
+                return None
+            if isinstance(law, LinearResolver) and not np.all(law.kd > 0.0):
+                return None
+        return cls(stepper)
+
+    def _refresh_pieces(self) -> None:
+        """Copy each PD+SMC level's current piece into the law table when it has changed."""
+        cs = _compiled_stack
+        for position, (law, rows) in enumerate(self.sliding):
+            piece = law.piece
+            if piece is not self._pieces[position]:
+                self._pieces[position] = piece
+                self.laws[cs.PIECE_P, rows] = piece[0]
+                self.laws[cs.PIECE_O, rows] = piece[1]
+                self.laws[cs.PIECE_REGION, rows] = piece[2]
+                self.laws[cs.PIECE_INVERSE_EDGE, rows] = piece[3]
+
+    def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
+        """Nothing is left out of the compiled call's logs."""
+
+    def bind(
+        self,
+        targets: Sequence[Sequence[Any]],
+        rates: Sequence[FloatArray | None],
+        q_log: FloatArray,
+        e_log: FloatArray,
+    ) -> Callable[[FloatArray, int], FloatArray | None]:
+        """The compiled step for one run (see :meth:`_CompiledStage.bind`)."""
+        stepper = self.stepper
+        context, model = stepper.context, stepper.robot.model
+        held = stepper._run["held"]
+        for slot, index in enumerate(self.pose_slots):
+            self.pose_rows[slot, 1] = 1 if index in held else 0
+        pose = [(slot, stepper.tasks[index].frame, targets[index]) for slot, index in enumerate(self.pose_slots)]
+        others = [(stepper.tasks[index], stepper.rows[index], targets[index], rates[index]) for index in self.others]
+        frame_jacobians, rotations, jlogs, logs, logs_next = (
+            self.frame_jacobians,
+            self.rotations,
+            self.jlogs,
+            self.logs,
+            self.logs_next,
+        )
+        jacobian, c, function, dt = self.jacobian, self.c, self.function, stepper.dt
+        arguments = (
+            self.pose_rows,
+            frame_jacobians,
+            rotations,
+            jlogs,
+            logs,
+            logs_next,
+            self.level_rows,
+            self.level_offsets,
+            self.level_codes,
+            self.order,
+            self.laws,
+            self.scales,
+            self.previous,
+            self.scalars,
+        )
+        limits, step_limit, increment = stepper.limits_table, self.step_limit, self.increment
+        placement_of, jacobian_of = context.transform_frame_to_world, context.frame_jacobian
+        log6, jlog6 = pin.log6, pin.Jlog6
+        integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper
+        sliding_laws = [law for law, _ in self.sliding]
+        taken = _compiled_stack.TAKEN
+        refresh = self._refresh_pieces
+        held_poses = [self.pose_rows[slot, 1] != 0 for slot in range(len(pose))]
+
+        def step(q: FloatArray, k: int) -> FloatArray | None:
+            refresh()
+            context.update(q)
+            e = e_log[k]
+            for slot, frame, sampled in pose:
+                placement = placement_of(frame)
+                frame_jacobians[slot] = jacobian_of(frame)
+                rotations[slot] = placement.rotation
+                target_to_frame = sampled[k].actInv(placement)  # T_d^-1 T
+                jlogs[slot] = jlog6(target_to_frame)
+                logs[slot] = log6(target_to_frame).vector
+                if not held_poses[slot]:
+                    logs_next[slot] = log6(placement.actInv(sampled[k + 1])).vector
+            for task, rows, sampled, rate in others:
+                target = sampled[k]
+                if not isinstance(task, JointTask):
+                    jacobian[rows] = task.jacobian(context, target)
+                e[rows] = task.error(context, target)
+                c[rows] = task.reference_rate(context, target, sampled[k + 1], dt) if rate is None else rate[k]
+            if function(jacobian, e, c, *arguments, q, limits, step_limit, increment) != taken:
+                return None
+            for law in sliding_laws:
+                law.total_iterations += 1
+            q_log[k] = q
+            return minimum(maximum(integrate(model, q, increment), lower), upper)
+
+        return step

@@ -358,3 +358,47 @@ def test_cli_track_runs_the_whole_body_stack(capsys) -> None:
     assert main(["track", "--robot", "talos", "--duration", "0.2"]) == 0
     text = capsys.readouterr().out
     assert "pose:gripper_right_base_link" in text and "priority" in text
+
+
+@pytest.mark.parametrize("name", ["talos", "baxter", "allegro", "tiago", "solo12"])
+def test_compiled_stack_matches_the_numpy_step(name: str) -> None:
+    """The compiled stack stage against its oracle, the numpy step, on each robot's stack."""
+    pytest.importorskip("numba", reason="the compiled stage needs numba (the 'fast' extra)")
+    from feedback_ik.robots import default_stack
+
+    robot = fik.load_robot(name)
+    tasks, paths = default_stack(robot, duration=0.5)
+    runs = [fik.FeedbackIK(robot, tasks, compiled=compiled) for compiled in (True, False)]
+    assert runs[0].compiled_kind == "stack" and runs[1].compiled_kind is None
+    compiled, reference = (solver.track(paths, progress=False) for solver in runs)
+    np.testing.assert_allclose(compiled.q, reference.q, rtol=0.0, atol=1e-11)
+    for task_name, errors in reference.task_errors.items():
+        np.testing.assert_allclose(compiled.task_errors[task_name], errors, rtol=0.0, atol=1e-11)
+
+
+def test_compiled_stack_with_weights_mixed_laws_and_a_joint_on_its_limit(panda: fik.Robot) -> None:
+    """Weights other than 1, a level whose tasks have different laws (P and PD+SMC), a second
+    PD level, and a start with a joint on its limit that the step pushes further."""
+    pytest.importorskip("numba", reason="the compiled stage needs numba (the 'fast' extra)")
+    q0 = panda.home.copy()
+    q0[3] = panda.upper_limits[3]  # panda_joint4 on its upper limit
+    start = panda.transform_frame_to_world(q0, panda.end_effector)
+    lowered = pin.SE3(start.rotation, start.translation + np.array([0.0, 0.0, -0.05]))
+
+    def tasks() -> list[fik.Task]:
+        return [
+            fik.PositionTask(panda.end_effector, weight=4.0),
+            fik.OrientationTask(panda.end_effector, weight=0.25, law=fik.ProportionalLaw(kp=50.0)),
+            fik.PositionTask("panda_link4", priority=1, law=fik.PDLaw(kp=20.0, kd=1.0)),
+        ]
+
+    results = []
+    for compiled in (True, False):
+        stack = tasks()
+        path = fik.PoseCoordinatesTrajectory(fik.PoseFunctionTrajectory(lambda t: lowered, duration=0.5))
+        solver = fik.FeedbackIK(panda, stack, compiled=compiled)
+        assert (solver.compiled_kind == "stack") == compiled
+        results.append(solver.track({stack[0]: path}, q0=q0, progress=False))
+    np.testing.assert_allclose(results[0].q, results[1].q, rtol=0.0, atol=1e-11)
+    assert np.all(results[0].q[:, 3] <= panda.upper_limits[3])
+    assert np.abs(results[0].task_errors["position:panda_hand_tcp"][-1]).max() < 1e-3

@@ -1,0 +1,373 @@
+"""The compiled twin of :class:`feedback_ik.stack.StackSolver`, with numba (the ``fast`` extra).
+
+One compiled call per step does what :meth:`feedback_ik.stepper.Stepper.increment` does in
+numpy for a stack whose levels use the Jacobian transpose map: the pose tasks' rows from
+Pinocchio's ``log6`` and ``Jlog6`` (see :class:`~feedback_ik.tasks.pose.PoseTask`), the
+midpoint rule, the weights, the projectors (S1)-(S3) of :mod:`feedback_ik.stack`, each
+level's law and the Gauss-Seidel sweeps over (S5), and the velocity limits. The other tasks'
+rows are written by their own numpy code before the call.
+
+It declines a step (the numpy step, its oracle, then takes it) whenever it cannot take it
+exactly as numpy would: a PD+SMC level whose solution leaves its current linear piece (the
+numpy law then moves to the new piece), a joint whose step would cross a position limit,
+or sweeps that do not settle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._compiled import _jit, cholesky_solve
+
+# Law codes per level, and the rows of the per-row law table.
+RATE_FREE, LINEAR, SLIDING = 0, 1, 2
+(
+    GAIN,  # kp of a linear or rate-free law; r_gain = kp - kd beta of a sliding one
+    KD,
+    FEEDFORWARD,
+    BETA,
+    PIECE_P,  # the sliding law's current piece: diagonal of P, offset o, region, 1 / edge
+    PIECE_O,
+    PIECE_REGION,
+    PIECE_INVERSE_EDGE,
+) = range(8)
+LAW_ROWS = 8
+# A step is TAKEN, or declined for one of three reasons (each < TAKEN).
+TAKEN, DECLINED, DECLINED_SWEEPS, DECLINED_LIMIT = 1, 0, -1, -2
+#: As :data:`feedback_ik.stack.SWEEP_TOLERANCE`, :data:`~feedback_ik.stack.ROUND_OFF` and
+#: :data:`~feedback_ik.stack.MAX_SWEEPS`.
+SWEEP_TOLERANCE, ROUND_OFF, MAX_SWEEPS = 1e-12, 1e-10, 50
+
+
+@_jit
+def _pose_rows(
+    jacobian: np.ndarray,
+    e: np.ndarray,
+    c: np.ndarray,
+    pose_rows: np.ndarray,
+    frame_jacobians: np.ndarray,
+    rotations: np.ndarray,
+    jlogs: np.ndarray,
+    logs: np.ndarray,
+    logs_next: np.ndarray,
+    dt: float,
+) -> None:
+    """Each pose task's ``J_x = Jlog6(T_d^-1 T) diag(R^T, R^T) J_world``, ``e = -log6(T_d^-1 T)``
+    and ``c = (log6(T^-1 T_d_next) - e) / dt``, from its slot of the staged Pinocchio values
+    (``pose_rows[slot] = (first row, held)``: a held target's rate is exactly 0)."""
+    nv = jacobian.shape[1]
+    local = np.empty((6, nv))
+    for slot in range(pose_rows.shape[0]):
+        row, held = pose_rows[slot, 0], pose_rows[slot, 1] != 0
+        rotation, frame_jacobian, jlog = rotations[slot], frame_jacobians[slot], jlogs[slot]
+        for n in range(nv):
+            for a in range(3):
+                linear = 0.0
+                angular = 0.0
+                for b in range(3):
+                    linear += rotation[b, a] * frame_jacobian[b, n]
+                    angular += rotation[b, a] * frame_jacobian[b + 3, n]
+                local[a, n] = linear
+                local[a + 3, n] = angular
+        for i in range(6):
+            for n in range(nv):
+                total = 0.0
+                for j in range(6):
+                    total += jlog[i, j] * local[j, n]
+                jacobian[row + i, n] = total
+            e[row + i] = -logs[slot, i]
+            c[row + i] = 0.0 if held else (logs_next[slot, i] - e[row + i]) / dt
+
+
+@_jit
+def _cholesky_factor(matrix: np.ndarray) -> np.ndarray:
+    """The lower Cholesky factor ``L`` of a symmetric positive-definite matrix (plain loops:
+    at these sizes a LAPACK call costs more than the arithmetic)."""
+    m = matrix.shape[0]
+    factor = np.zeros((m, m))
+    for i in range(m):
+        for j in range(i + 1):
+            total = matrix[i, j]
+            for n in range(j):
+                total -= factor[i, n] * factor[j, n]
+            factor[i, j] = math.sqrt(total) if i == j else total / factor[j, j]
+    return factor
+
+
+@_jit
+def _forward_substitution(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``L^-1 B`` for a lower-triangular ``L``, every column of ``B`` at once."""
+    m, columns = rhs.shape
+    out = np.empty((m, columns))
+    for i in range(m):
+        for n in range(columns):
+            total = rhs[i, n]
+            for j in range(i):
+                total -= factor[i, j] * out[j, n]
+            out[i, n] = total / factor[i, i]
+    return out
+
+
+@_jit
+def _solve_level(
+    code: int,
+    rows: np.ndarray,
+    e: np.ndarray,
+    c: np.ndarray,
+    loop: np.ndarray,
+    laws: np.ndarray,
+    u: np.ndarray,
+) -> bool:
+    """One level's law on its loop ``de/dt = c - A u`` (:meth:`~feedback_ik.laws.BoundLaw.resolve`):
+    writes ``u``; false when a sliding law's solution leaves its piece."""
+    m = rows.shape[0]
+    if code == RATE_FREE:
+        for i in range(m):
+            u[i] = laws[GAIN, rows[i]] * e[i] + laws[FEEDFORWARD, rows[i]] * c[i]
+        return True
+    system = np.empty((m, m))
+    if code == LINEAR:
+        # (K_d^-1 + A) u = (kp e + kd c + ff c) / kd, as LinearResolver.
+        for i in range(m):
+            for j in range(m):
+                system[i, j] = loop[i, j]
+            r = rows[i]
+            system[i, i] += 1.0 / laws[KD, r]
+            u[i] = (laws[GAIN, r] * e[i] + laws[KD, r] * c[i] + laws[FEEDFORWARD, r] * c[i]) / laws[KD, r]
+        cholesky_solve(system, u)
+        return True
+    # Sliding: u = r + y, r = r_gain e + ff c, (P + A) y = beta e + c - A r + o on the piece.
+    offset = np.empty(m)
+    for i in range(m):
+        offset[i] = laws[GAIN, rows[i]] * e[i] + laws[FEEDFORWARD, rows[i]] * c[i]
+    for i in range(m):
+        r = rows[i]
+        total = laws[BETA, r] * e[i] + c[i] + laws[PIECE_O, r]
+        for j in range(m):
+            total -= loop[i, j] * offset[j]
+            system[i, j] = loop[i, j]
+        system[i, i] += laws[PIECE_P, r]
+        u[i] = total
+    cholesky_solve(system, u)
+    for i in range(m):
+        r = rows[i]
+        scaled, region = u[i] * laws[PIECE_INVERSE_EDGE, r], laws[PIECE_REGION, r]
+        if (region == 0.0 and abs(scaled) > 1.0) or (region > 0.0 and scaled < 1.0) or (region < 0.0 and scaled > -1.0):
+            return False
+        u[i] += offset[i]
+    return True
+
+
+@_jit
+def _stack_velocity(
+    work: np.ndarray,
+    error: np.ndarray,
+    rate: np.ndarray,
+    free: np.ndarray,
+    masked: bool,
+    level_rows: np.ndarray,
+    level_offsets: np.ndarray,
+    level_codes: np.ndarray,
+    order: np.ndarray,
+    laws: np.ndarray,
+    eps: float,
+    total_move: np.ndarray,
+) -> int:
+    """:meth:`feedback_ik.stack.StackSolver.velocity`: ``dq`` into ``total_move`` for the levels'
+    scaled ``J``, ``e`` and ``c`` (rows in task order), with the joints where ``free`` is 0 held
+    (when ``masked``). The matrix products go to BLAS; the small solves are plain loops."""
+    nv = work.shape[1]
+    levels = level_codes.shape[0]
+    jacobian = work[level_rows]  # rows in level order: each level is one block
+    errors = error[level_rows]
+    rates = rate[level_rows]
+    projected = np.empty_like(jacobian)
+    projector = np.eye(nv)
+    if masked:
+        for n in range(nv):
+            projector[n, n] = free[n]
+    # (S1)-(S3), with the Jacobian transpose map: M_i = Jh_i^T and A_i = Jh_i Jh_i^T.
+    for level in range(levels):
+        start, stop = level_offsets[level], level_offsets[level + 1]
+        block = jacobian[start:stop]
+        if level == 0:
+            projected[start:stop] = block * free if masked else block
+        else:
+            projected[start:stop] = np.dot(block, projector)
+        if level + 1 < levels:
+            jh = projected[start:stop]
+            gram = np.dot(jh, jh.T)
+            for a in range(stop - start):
+                gram[a, a] += eps
+            # (S3) as P - Z^T Z with Z = L^-1 Jh, L the Cholesky factor of Jh Jh^T + eps I.
+            reduced = _forward_substitution(_cholesky_factor(gram), jh)
+            projector = projector - np.dot(reduced.T, reduced)
+    # Each level's loop matrix A_i = Jh_i Jh_i^T (a diagonal block) and its own leak J_i - Jh_i.
+    loops = np.zeros((jacobian.shape[0], jacobian.shape[0]))
+    for level in range(levels):
+        start, stop = level_offsets[level], level_offsets[level + 1]
+        if level_codes[level] != RATE_FREE:
+            jh = projected[start:stop]
+            loops[start:stop, start:stop] = np.dot(jh, jh.T)
+    leaks = jacobian - projected
+    # (S5): the sweeps.
+    moves = np.zeros((levels, nv))
+    total_move[:] = 0.0
+    solved = np.zeros(levels, dtype=np.bool_)
+    change = math.inf
+    one_sweep = True
+    for level in range(1, levels):
+        if level_codes[level] != RATE_FREE:
+            one_sweep = False
+    for sweep in range(1, MAX_SWEEPS + 1):
+        previous_total = total_move.copy()
+        for position in range(levels):
+            level = order[position]
+            start, stop = level_offsets[level], level_offsets[level + 1]
+            code = level_codes[level]
+            if code == RATE_FREE and solved[level]:
+                continue
+            jh = projected[start:stop]
+            level_rate = rates[start:stop].copy()
+            if code != RATE_FREE:
+                level_rate -= np.dot(jacobian[start:stop], total_move - moves[level])
+                if level > 0 and solved[level]:  # the level's own leak through a regularised projector
+                    level_rate -= np.dot(leaks[start:stop], moves[level])
+            u = np.empty(stop - start)
+            loop = loops[start:stop, start:stop]
+            if not _solve_level(code, level_rows[start:stop], errors[start:stop], level_rate, loop, laws, u):
+                return DECLINED
+            solved[level] = True
+            move = np.dot(jh.T, u)
+            total_move += move - moves[level]
+            moves[level] = move
+        if one_sweep:
+            break
+        if sweep > 1:
+            last_change = change
+            change = np.abs(total_move - previous_total).max()
+            scale = 1.0 + np.abs(total_move).max()
+            if change <= SWEEP_TOLERANCE * scale or (change >= last_change and change <= ROUND_OFF * scale):
+                break
+        if sweep == MAX_SWEEPS:
+            return DECLINED_SWEEPS
+    return TAKEN
+
+
+@_jit
+def stack_step(
+    jacobian: np.ndarray,
+    e: np.ndarray,
+    c: np.ndarray,
+    pose_rows: np.ndarray,
+    frame_jacobians: np.ndarray,
+    rotations: np.ndarray,
+    jlogs: np.ndarray,
+    logs: np.ndarray,
+    logs_next: np.ndarray,
+    level_rows: np.ndarray,
+    level_offsets: np.ndarray,
+    level_codes: np.ndarray,
+    order: np.ndarray,
+    laws: np.ndarray,
+    scales: np.ndarray,
+    previous: np.ndarray,
+    scalars: np.ndarray,
+    q: np.ndarray,
+    limits: np.ndarray,
+    step_limit: np.ndarray,
+    increment: np.ndarray,
+) -> int:
+    """One step of the stack (see the module docstring).
+
+    Args:
+        jacobian, e, c: ``(M, nv)``, ``(M,)``, ``(M,)``: every task's rows in the stepper's
+            task order, the non-pose tasks' already written; the pose tasks' are written here.
+            ``e`` is the errors log's row of the step.
+        pose_rows: ``(P, 2)``: per pose task (its slot in the staged arrays), its first row and
+            whether its target is held.
+        frame_jacobians, rotations, jlogs, logs, logs_next: Per pose task, its world-aligned
+            frame Jacobian, ``R``, ``Jlog6(T_d^-1 T)``, ``log6(T_d^-1 T)`` and
+            ``log6(T^-1 T_d_next)``.
+        level_rows, level_offsets: The rows of level ``i`` are
+            ``level_rows[level_offsets[i]:level_offsets[i + 1]]``, highest level first.
+        level_codes: Each level's law, ``RATE_FREE``, ``LINEAR`` or ``SLIDING``.
+        order: The levels in the order they are solved (rate-free ones first).
+        laws: ``(LAW_ROWS, M)``, each row's law parameters and, for sliding levels, piece.
+        scales: ``sqrt(weight)`` per row.
+        previous: ``(M, nv)``, the task Jacobians of the step before (NaN before the first);
+            receives this step's when the step is taken.
+        scalars: ``dt``, the regularization ``eps``, and whether the midpoint rule is on.
+        q: ``q_k``.
+        limits: :func:`~feedback_ik.limits.limits_by_velocity`'s table.
+        step_limit: ``(nv,)`` velocity limit times ``dt`` (inf for none).
+        increment: ``(nv,)`` output: the step ``dq dt``.
+
+    Returns:
+        ``TAKEN``, or why it declined: ``DECLINED`` (a PD+SMC level left its piece),
+        ``DECLINED_SWEEPS`` or ``DECLINED_LIMIT``.
+    """
+    dt, eps, midpoint = scalars[0], scalars[1], scalars[2] != 0.0
+    total_rows, nv = jacobian.shape
+    _pose_rows(jacobian, e, c, pose_rows, frame_jacobians, rotations, jlogs, logs, logs_next, dt)
+    # Midpoint rule and weights: J, e and c of the levels.
+    first = math.isnan(previous[0, 0])
+    work = np.empty((total_rows, nv))
+    error = np.empty(total_rows)
+    rate = np.empty(total_rows)
+    for i in range(total_rows):
+        s = scales[i]
+        for n in range(nv):
+            now = jacobian[i, n]
+            work[i, n] = s * (now if (first or not midpoint) else 1.5 * now - 0.5 * previous[i, n])
+        error[i] = s * e[i]
+        rate[i] = s * c[i]
+    # A joint whose step would cross a position limit is moved exactly onto it and held, and
+    # the stack solved again without it, as the numpy step does.
+    free = np.ones(nv)
+    fixed = np.zeros(nv)
+    any_fixed = False
+    total_move = np.zeros(nv)
+    rate_now = rate.copy()
+    while True:
+        if any_fixed:
+            for i in range(total_rows):
+                total = rate[i]
+                for n in range(nv):
+                    total -= work[i, n] * (fixed[n] / dt)
+                rate_now[i] = total
+        status = _stack_velocity(
+            work, error, rate_now, free, any_fixed, level_rows, level_offsets, level_codes, order, laws, eps, total_move
+        )
+        if status != TAKEN:
+            return status
+        crossed = False
+        for n in range(nv):
+            increment[n] = total_move[n] * dt
+            if any_fixed:
+                increment[n] = increment[n] * free[n] + fixed[n]
+        for n in range(nv):
+            index = int(limits[0, n])
+            if index < 0 or free[n] == 0.0:
+                continue
+            reached = q[index] + increment[n]
+            if reached < limits[1, n] or reached > limits[2, n]:
+                bound = limits[1, n] if reached < limits[1, n] else limits[2, n]
+                fixed[n] = bound - q[index]
+                free[n] = 0.0
+                crossed = True
+        if not crossed:
+            break
+        any_fixed = True
+    ratio = 0.0
+    for n in range(nv):
+        ratio = max(ratio, abs(increment[n]) / step_limit[n])
+    if ratio > 1.0:
+        for n in range(nv):
+            increment[n] = increment[n] / ratio
+    # Only a step taken moves the midpoint rule on: a declined one is redone by numpy from the
+    # same memory.
+    previous[:, :] = jacobian
+    return TAKEN
