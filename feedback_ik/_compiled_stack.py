@@ -9,7 +9,8 @@ rows are written by their own numpy code before the call.
 
 It declines a step (the numpy step, its oracle, then takes it) whenever it cannot take it
 exactly as numpy would: a PD+SMC level whose solution leaves its current linear piece (the
-numpy law then moves to the new piece), a joint whose step would cross a position limit,
+numpy law then moves to the new piece), a joint that newly stops on a position limit (numpy
+then re-takes the Jacobians at the step's midpoint; a joint that stays held is handled here),
 or sweeps that do not settle.
 """
 
@@ -278,6 +279,7 @@ def stack_step(
     q: np.ndarray,
     limits: np.ndarray,
     step_limit: np.ndarray,
+    held: np.ndarray,
     increment: np.ndarray,
 ) -> int:
     """One step of the stack (see the module docstring).
@@ -303,6 +305,9 @@ def stack_step(
         q: ``q_k``.
         limits: :func:`~feedback_ik.limits.limits_by_velocity`'s table.
         step_limit: ``(nv,)`` velocity limit times ``dt`` (inf for none).
+        held: ``(nv,)`` booleans: the joints held on a limit in the step before; receives this
+            step's. A joint that newly stops on a limit declines the step (the numpy step then
+            takes the Jacobians at the step's true midpoint).
         increment: ``(nv,)`` output: the step ``dq dt``.
 
     Returns:
@@ -354,6 +359,8 @@ def stack_step(
                 continue
             reached = q[index] + increment[n]
             if reached < limits[1, n] or reached > limits[2, n]:
+                if not held[n]:
+                    return DECLINED_LIMIT
                 bound = limits[1, n] if reached < limits[1, n] else limits[2, n]
                 fixed[n] = bound - q[index]
                 free[n] = 0.0
@@ -370,4 +377,6 @@ def stack_step(
     # Only a step taken moves the midpoint rule on: a declined one is redone by numpy from the
     # same memory.
     previous[:, :] = jacobian
+    for n in range(nv):
+        held[n] = free[n] == 0.0
     return TAKEN

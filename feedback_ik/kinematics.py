@@ -65,6 +65,12 @@ class KinematicsContext:
         self._jacobians: dict[str, FloatArray] = {}
         self._com: tuple[FloatArray, FloatArray] | None = None
 
+    @property
+    def whole_model_pass(self) -> bool:
+        """Whether :meth:`update` runs ``computeJointJacobians`` (more than one frame, or the
+        centre of mass), so that every frame can be read from :attr:`data` directly."""
+        return self._single is None
+
     def update(self, q: FloatArray) -> None:
         """Run the kinematics pass at ``q``: forward kinematics and the joint Jacobians."""
         self.q = q

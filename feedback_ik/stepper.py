@@ -15,9 +15,13 @@ At step ``k``, from ``q_k``:
    of the step from the last two steps, ``(3 J_x(q_k) - J_x(q_{k-1})) / 2 + O(dt^2)``, so that
    ``x(q_{k+1}) - x(q_k) = J_x (q_{k+1} - q_k) + O(dt^3)``: the chord, not the tangent;
 3. the stack's joint velocity (:mod:`feedback_ik.stack`), each level's loop solved exactly by
-   its law (:mod:`feedback_ik.laws`); a joint on a position limit that the step would push
-   further is held (its column of every Jacobian removed) and the stack solved again, so
-   that the laws see the motion they get;
+   its law (:mod:`feedback_ik.laws`); a joint whose step would cross a position limit is moved
+   exactly onto it and held (its column of every Jacobian removed, its motion in every
+   level's rate) and the stack solved again, so that the laws see the motion they get and
+   the priorities hold. In the step where a joint newly stops, and the one after, the joint
+   velocities change abruptly and the extrapolated midpoint Jacobian is wrong by
+   ``O(dt |dq_k - dq_{k-1}|)``: those two steps take the Jacobians at the step's true midpoint
+   (one more kinematics pass) and solve again;
 4. the step ``dq dt``, scaled down as a whole to the velocity limits when they are on;
 5. ``q_{k+1} = integrate(q_k, dq dt)`` on the configuration manifold (Pinocchio's), clamped to
    the joint position limits, which are therefore never violated.
@@ -145,7 +149,11 @@ class Stepper:
         set_(self, "rows", tuple(rows))
         position = {id(task): index for index, task in enumerate(tasks)}
         set_(self, "_level_members", [[position[id(task)] for task in level.tasks] for level in self.levels])
-        set_(self, "_run", {"held": set()})  # what the last sample() held, for the compiled stage
+        set_(self, "_held_joints", np.zeros(model.nv, dtype=bool))  # held on a limit in the last step
+        # The run's state between steps: the tasks whose targets are held (for the compiled
+        # stages), the step whose held joints _held_joints records, and the last step at which
+        # a joint newly stopped on a limit.
+        set_(self, "_run", {"held": set(), "held_at": -2, "event_at": -2})
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
         if compiled and _compiled.AVAILABLE:
@@ -173,6 +181,8 @@ class Stepper:
             level.law.reset()
         for previous in self._previous:
             previous[:] = np.nan
+        self._held_joints[:] = False
+        self._run["held_at"] = self._run["event_at"] = -2
         self.reset_held(held)
 
     def reset_held(self, held: frozenset[int]) -> None:
@@ -312,6 +322,43 @@ class Stepper:
         # A joint whose step would cross a position limit is moved exactly onto it and held
         # there: it leaves every Jacobian, and every level's rate sees its fixed motion, so the
         # priorities hold through the limit (clamping after the fact would break them).
+        step, stopped = self._limited_velocity(q, jacobians, errors, level_rates)
+        if not np.isfinite(step).all():
+            return step  # the loop stops on it and names the step
+        run = self._run
+        held_before = self._held_joints if run["held_at"] == k - 1 else False
+        event = stopped is not None and bool((stopped & ~held_before).any())
+        if self.midpoint and (event or run["event_at"] == k - 1):
+            # A joint stopped on its limit in this step or the one before: the joint velocities
+            # changed abruptly, so the Jacobians extrapolated from the last two steps miss the
+            # step's midpoint. Take them at the midpoint itself and solve again (the errors and
+            # rates stay those of q_k).
+            context.update(pin.integrate(self.robot.model, q, 0.5 * step))
+            jacobians = [
+                np.vstack(
+                    [
+                        targeted.jacobian(context, targets[index][k])
+                        for targeted, index in zip(level.tasks, members, strict=True)
+                    ]
+                )
+                * level.scales[:, None]
+                for level, members in zip(self.levels, self._level_members, strict=True)
+            ]
+            step, stopped = self._limited_velocity(q, jacobians, errors, level_rates)
+        self._held_joints[:] = False if stopped is None else stopped
+        run["held_at"] = k
+        if event:
+            run["event_at"] = k
+        if self.velocity_limit is not None:
+            step = within_velocity_limits(step, self.velocity_limit * dt)
+        return step
+
+    def _limited_velocity(
+        self, q: FloatArray, jacobians: list[FloatArray], errors: list[FloatArray], level_rates: list[FloatArray]
+    ) -> tuple[FloatArray, NDArray[np.bool_] | None]:
+        """The stack's step ``dq dt`` within the joint limits, and which joints it holds on a
+        limit (``None`` for none)."""
+        dt = self.dt
         limited = self.limited_joints
         free: FloatArray | None = None
         fixed = np.zeros(self.robot.nv)
@@ -337,9 +384,7 @@ class Stepper:
             bound = np.where(below, limited.lower, limited.upper)[below | above]
             fixed[crossing] = bound - q[configuration_index[below | above]]
             free[crossing] = 0.0
-        if self.velocity_limit is not None:
-            step = within_velocity_limits(step, self.velocity_limit * dt)
-        return step
+        return step, None if free is None else free == 0.0
 
 
 class _CompiledStage:
@@ -476,7 +521,11 @@ class _CompiledStage:
         difference, empty = pin.difference, self.empty
         log6, jlog6 = pin.log6, pin.Jlog6
 
+        run = stepper._run
+
         def step(q: FloatArray, k: int) -> FloatArray | None:
+            if run["event_at"] == k - 1:
+                return None  # just after a joint stopped on a limit: the numpy step's midpoint rule
             jacobian_frame = frame_jacobian(model, data, q, frame_id, reference)
             placement = frame_placement(model, data, frame_id)
             pull = empty if posture_reference is None else pull_gain * difference(model, q, posture_reference)
@@ -709,6 +758,15 @@ class _CompiledStack:
         )
         limits, step_limit, increment = stepper.limits_table, self.step_limit, self.increment
         placement_of, jacobian_of = context.transform_frame_to_world, context.frame_jacobian
+        if context.whole_model_pass:  # each update runs computeJointJacobians: read the frames directly
+            data, ids = context.data, {frame: context.frame_id(frame) for _, frame, _ in pose}
+
+            def placement_of(frame: str) -> pin.SE3:
+                return pin.updateFramePlacement(model, data, ids[frame])
+
+            def jacobian_of(frame: str) -> FloatArray:
+                return pin.getFrameJacobian(model, data, ids[frame], FRAME_JACOBIAN_REFERENCE)
+
         log6, jlog6 = pin.log6, pin.Jlog6
         integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper
         sliding_laws = [law for law, _ in self.sliding]
@@ -716,7 +774,13 @@ class _CompiledStack:
         refresh = self._refresh_pieces
         held_poses = [self.pose_rows[slot, 1] != 0 for slot in range(len(pose))]
 
+        run, held_joints = stepper._run, stepper._held_joints
+
         def step(q: FloatArray, k: int) -> FloatArray | None:
+            if run["event_at"] == k - 1:
+                return None  # just after a joint stopped on a limit: the numpy step's midpoint rule
+            if run["held_at"] != k - 1:
+                held_joints[:] = False
             refresh()
             context.update(q)
             e = e_log[k]
@@ -735,8 +799,9 @@ class _CompiledStack:
                     jacobian[rows] = task.jacobian(context, target)
                 e[rows] = task.error(context, target)
                 c[rows] = task.reference_rate(context, target, sampled[k + 1], dt) if rate is None else rate[k]
-            if function(jacobian, e, c, *arguments, q, limits, step_limit, increment) != taken:
+            if function(jacobian, e, c, *arguments, q, limits, step_limit, held_joints, increment) != taken:
                 return None
+            run["held_at"] = k
             for law in sliding_laws:
                 law.total_iterations += 1
             q_log[k] = q

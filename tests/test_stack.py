@@ -134,9 +134,8 @@ def test_strict_priority_holds_with_a_hand_out_of_reach(talos: fik.Robot) -> Non
     configurations) along a smooth 1 s path: the top level stays put, the hand reports its
     residual and its time off target, and the joint rates stay bounded.
 
-    The issue asks for top-level errors <= 1e-6; this run measures 4.8e-6, so the bound here
-    is 1e-5 and the gap is in the session note (the arm's last motion into its singularity
-    disturbs the feet at second order in the step)."""
+    On the way a leg joint stops on its limit; the steps around that event take their
+    Jacobians at the true midpoint, which keeps the feet within 1e-6 (7.5e-7 measured)."""
     tasks = whole_body_tasks(talos)
     left = tasks[3]
     start = talos.transform_frame_to_world(talos.home, left.frame)
@@ -161,7 +160,7 @@ def test_strict_priority_holds_with_a_hand_out_of_reach(talos: fik.Robot) -> Non
     result = fik.FeedbackIK(talos, tasks).track({left: path}, progress=False)
     errors = result.task_errors
     for name in ("pose:left_sole_link", "pose:right_sole_link", "center_of_mass"):
-        assert np.abs(errors[name]).max() <= 1e-5, name
+        assert np.abs(errors[name]).max() <= 1e-6, name
     report = result.task_report(tolerance=1e-3)
     hand = report["pose:gripper_left_base_link"]
     assert hand["residual"] > 0.1  # out of reach: it cannot get there

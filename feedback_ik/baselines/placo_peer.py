@@ -1,0 +1,176 @@
+"""placo (Rhoban's whole-body QP solver, C++ on Pinocchio) on Talos's whole-body stack, side by
+side with feedback-ik in one process.
+
+placo 0.10.2 requires exactly ``pin==3.8.0``, so it runs in an environment of its own, which
+this module makes and then runs itself in::
+
+    python -m feedback_ik.baselines.placo_peer --env ~/.cache/feedback-ik/placo-env
+
+The environment gets placo, and this project (with its ``fast`` extra) installed from this
+checkout, so that both solvers run on the same Pinocchio in the same process, timed in turn.
+
+The stack is the Talos descriptor's (:func:`feedback_ik.robots.default_stack`). In placo the
+top level (both feet and the centre of mass) is "hard" (equality constraints of the QP), the
+hands are "soft" with weight 1 and the posture "soft" with weight 1e-3; the floating base is
+free, joint limits are on, and placo's URDF is the same file with its meshes stripped (IK needs
+none). Each solver is timed by the wall clock around its whole run, set-up included, and every
+answer is checked by feedback-ik's own forward kinematics.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+PLACO_VERSION = "0.10.2"
+
+
+def make_environment(env: Path) -> Path:
+    """Create (once) a virtual environment with placo and this project; return its python."""
+    python = env / "bin" / "python"
+    if not python.exists():
+        subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
+    root = Path(__file__).resolve().parents[2]
+    subprocess.run(
+        [str(python), "-m", "pip", "install", "-q", f"placo=={PLACO_VERSION}", "-e", f"{root}[fast]"], check=True
+    )
+    return python
+
+
+def run_placo(robot: Any, tasks: list[Any], targets: list[Any], dt: float) -> tuple[np.ndarray, float]:
+    """placo on the stack; returns feedback-ik's configurations (by joint name) and the wall time."""
+    import placo
+
+    start = time.perf_counter()
+    xml = re.sub(r"<(collision|visual)>.*?</\1>", "", robot.urdf_xml, flags=re.S)
+    folder = Path(tempfile.mkdtemp())
+    (folder / "robot.urdf").write_text(xml)
+    wrapper = placo.RobotWrapper(str(folder / "robot.urdf"), 0)
+    names = list(robot.model.names)[2:]  # after the universe and the free flyer
+    for name in names:
+        wrapper.set_joint(name, float(robot.home[robot.model.joints[robot.model.getJointId(name)].idx_q]))
+    base = np.eye(4)
+    base[:3, :3] = _rotation(robot.home[3:7])
+    base[:3, 3] = robot.home[:3]
+    wrapper.set_T_world_fbase(base)
+    wrapper.update_kinematics()
+    solver = placo.KinematicsSolver(wrapper)
+    solver.mask_fbase(False)
+    solver.enable_joint_limits(True)
+    solver.dt = dt
+    for joint in ("gripper_left_joint", "gripper_right_joint"):
+        if joint in wrapper.joint_names():
+            solver.mask_dof(joint)
+    peers = []
+    for task, sampled in zip(tasks, targets, strict=True):
+        if task.kind == "pose":
+            peer = solver.add_frame_task(task.frame, sampled[0].homogeneous)
+            peer.configure(task.name, "hard" if task.priority == 0 else "soft", 1.0, 1.0)
+        elif task.kind == "center_of_mass":
+            peer = solver.add_com_task(np.asarray(sampled[0], dtype=float))
+            peer.configure(task.name, "hard", 1.0)
+        else:  # the posture
+            peer = solver.add_joints_task()
+            peer.set_joints({name: float(wrapper.get_joint(name)) for name in names})
+            peer.configure(task.name, "soft", 1e-3)
+        peers.append(peer)
+    count = len(targets[0])
+    q = np.empty((count, robot.nq))
+
+    def ours() -> np.ndarray:
+        state = np.array(wrapper.state.q)
+        configuration = np.empty(robot.nq)
+        configuration[:7] = state[:7]
+        for name in names:
+            configuration[robot.model.joints[robot.model.getJointId(name)].idx_q] = state[
+                wrapper.get_joint_offset(name)
+            ]
+        return configuration
+
+    for k in range(count - 1):
+        q[k] = ours()
+        for task, peer, sampled in zip(tasks, peers, targets, strict=True):
+            if task.kind == "pose" and task.priority > 0:
+                peer.T_world_frame = sampled[k + 1].homogeneous
+        solver.solve(True)
+        wrapper.update_kinematics()
+    q[-1] = ours()
+    return q, time.perf_counter() - start
+
+
+def _rotation(quaternion_xyzw: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    return pin.Quaternion(np.asarray(quaternion_xyzw, dtype=float)).toRotationMatrix()
+
+
+def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
+    """Talos's stack in feedback-ik (compiled) and in placo, timed in turn, in this process."""
+    import pinocchio as pin
+
+    import feedback_ik as fik
+    from feedback_ik.robots import default_stack
+
+    robot = fik.load_robot("talos")
+    tasks, paths = default_stack(robot, duration=duration)
+    dt = 1e-3
+    solver = fik.FeedbackIK(robot, tasks, dt=dt)
+    stepper = solver.stepper
+    t = next(iter(paths.values())).sample_times(dt)
+    targets, _ = stepper.sample({stepper.tasks.index(task): path for task, path in paths.items()}, t, robot.home)
+    solver.track(paths, progress=False)  # compiles (or loads) the compiled stage
+    timings: dict[str, list[float]] = {"feedback-ik pd-smc + jt (compiled)": [], f"placo {PLACO_VERSION}": []}
+    runs: dict[str, np.ndarray] = {}
+    for _ in range(repeats):
+        start = time.perf_counter()
+        runs["feedback-ik pd-smc + jt (compiled)"] = solver.track(paths, progress=False).q
+        timings["feedback-ik pd-smc + jt (compiled)"].append(time.perf_counter() - start)
+        q, seconds = run_placo(robot, list(stepper.tasks), targets, dt)
+        runs[f"placo {PLACO_VERSION}"] = q
+        timings[f"placo {PLACO_VERSION}"].append(seconds)
+    moving = {stepper.tasks.index(task) for task in paths}
+    top = [i for i, task in enumerate(stepper.tasks) if task.priority == 0 and i not in moving]
+    rows = []
+    for method, seconds in timings.items():
+        errors = np.array([stepper.errors(q, [sampled[k] for sampled in targets]) for k, q in enumerate(runs[method])])
+        rows.append(
+            {
+                "method": method,
+                "us_per_step": 1e6 * statistics.median(seconds) / (t.size - 1),
+                "top_level_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in top),
+                "moving_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in moving),
+            }
+        )
+    placo_us = rows[1]["us_per_step"]
+    for row in rows:
+        row["speed_vs_placo"] = placo_us / row["us_per_step"]
+    return {"pinocchio": pin.__version__, "duration": duration, "repeats": repeats, "rows": rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--env", type=Path, help="make this environment with placo and run there")
+    parser.add_argument("--duration", type=float, default=2.0, help="seconds of motion; default: 2")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each, taken in turn; default: 3")
+    args = parser.parse_args(argv)
+    if args.env is not None:
+        python = make_environment(args.env.expanduser())
+        command = [str(python), "-m", "feedback_ik.baselines.placo_peer", "--duration", str(args.duration)]
+        return subprocess.run([*command, "--repeats", str(args.repeats)], check=False).returncode
+    figures = compare(args.duration, args.repeats)
+    print(json.dumps(figures, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
