@@ -17,10 +17,21 @@ or sweeps that do not settle.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-from ._compiled import _jit, cholesky_solve
+from ._compiled import cholesky_solve, numba, pose_jacobian_into
+
+
+def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
+    """numba's njit with numpy's error model: a zero pivot gives inf or NaN, which the loop
+    reports as a non-finite state, rather than raising from inside the compiled code."""
+    if numba is None:
+        return function
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(function)
+
 
 # Law codes per level, and the rows of the per-row law table.
 RATE_FREE, LINEAR, SLIDING = 0, 1, 2
@@ -62,22 +73,8 @@ def _pose_rows(
     local = np.empty((6, nv))
     for slot in range(pose_rows.shape[0]):
         row, held = pose_rows[slot, 0], pose_rows[slot, 1] != 0
-        rotation, frame_jacobian, jlog = rotations[slot], frame_jacobians[slot], jlogs[slot]
-        for n in range(nv):
-            for a in range(3):
-                linear = 0.0
-                angular = 0.0
-                for b in range(3):
-                    linear += rotation[b, a] * frame_jacobian[b, n]
-                    angular += rotation[b, a] * frame_jacobian[b + 3, n]
-                local[a, n] = linear
-                local[a + 3, n] = angular
+        pose_jacobian_into(frame_jacobians[slot], rotations[slot], jlogs[slot], local, jacobian[row : row + 6])
         for i in range(6):
-            for n in range(nv):
-                total = 0.0
-                for j in range(6):
-                    total += jlog[i, j] * local[j, n]
-                jacobian[row + i, n] = total
             e[row + i] = -logs[slot, i]
             c[row + i] = 0.0 if held else (logs_next[slot, i] - e[row + i]) / dt
 

@@ -295,17 +295,17 @@ def bench_whole_body(
     robot = load_robot(name)
     tasks, paths = default_stack(robot, duration=duration)
     dt = 1e-3
+    first = time.perf_counter()
+    compiled = FeedbackIK(robot, tasks, dt=dt)  # compiles (or loads from numba's cache) its stage
+    warm_up_ms = 1e3 * (time.perf_counter() - first)
     solvers = {
-        "feedback-ik pd-smc + jt (compiled)": FeedbackIK(robot, tasks, dt=dt),
+        "feedback-ik pd-smc + jt (compiled)": compiled,
         "feedback-ik pd-smc + jt (numpy)": FeedbackIK(robot, tasks, dt=dt, compiled=False),
     }
     stepper = solvers["feedback-ik pd-smc + jt (numpy)"].stepper
     t = next(iter(paths.values())).sample_times(dt)
     chosen = {stepper.tasks.index(task): path for task, path in paths.items()}
     targets, _ = stepper.sample(chosen, t, robot.home)
-    first = time.perf_counter()
-    solvers["feedback-ik pd-smc + jt (compiled)"].track(paths, progress=False)  # loads the compiled stage
-    warm_up_ms = 1e3 * (time.perf_counter() - first)
     timings: dict[str, list[float]] = {method: [] for method in [*solvers, *(["pink (daqp)"] if with_pink else [])]}
     configurations: dict[str, np.ndarray] = {}
     for _ in range(repeats):
@@ -353,8 +353,8 @@ def format_whole_body(figures: dict[str, Any]) -> str:
     """The table of a :func:`bench_whole_body` result."""
     lines = [
         f"{figures['robot']}: {', '.join(figures['tasks'])}; dt = {figures['dt'] * 1e3:g} ms, "
-        f"{figures['duration']:g} s, median of {figures['repeats']} (first run with compilation: "
-        f"{figures['warm_up_ms']:.0f} ms)",
+        f"{figures['duration']:g} s, median of {figures['repeats']} (building the compiled solver, with its "
+        f"compilation or cache load: {figures['warm_up_ms']:.0f} ms)",
         f"{'method':38}{'us/step':>10}{'top level max |e|':>20}{'moving max |e|':>17}{'vs pink':>9}",
     ]
     for row in figures["rows"]:

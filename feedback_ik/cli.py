@@ -15,6 +15,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from .bench import (
     bench_methods,
     bench_solve,
@@ -32,8 +34,8 @@ from .maps import MAPS, JointMap
 from .results import TrackingResult
 from .robot import Robot
 from .robots import default_stack, list_robots, load_robot, robot_descriptor, se3_test_path
-from .tasks import make_task
-from .trajectories import PaperTrajectory, PoseCoordinatesTrajectory, Trajectory
+from .tasks import FRAME_TASKS, make_task
+from .trajectories import FunctionTrajectory, PaperTrajectory, PoseCoordinatesTrajectory, Trajectory
 
 #: The paper's Table 2 (IAE over [0, 10 s]); "~0" is reported as 0.
 PAPER_TABLE_2 = {"proposed": {"x": 0.0014, "y": 0.0020, "z": 0.0}, "nn": {"x": 0.0097, "y": 0.0048, "z": 0.0}}
@@ -44,17 +46,21 @@ TRAJECTORIES = ("paper", "paper-reachable", "circle")
 def build_trajectory(name: str, robot: Robot, task_kind: str, duration: float | None) -> Trajectory:
     """The trajectory called ``name`` for a robot and task kind."""
     if name in ("paper", "paper-reachable"):
-        if task_kind == "pose":
+        if task_kind not in ("position", "position_yaw"):
             raise FeedbackIKError(
                 f"trajectory {name!r} is a position (+ yaw) path; use --task position or position_yaw, "
-                "or --trajectory circle for a pose task"
+                f"or --trajectory circle for a {task_kind} task"
             )
         yaw = 0.0 if task_kind == "position_yaw" else None
         return PaperTrajectory(reachable=name == "paper-reachable", yaw=yaw, duration=duration or 10.0)
     if name == "circle":
         path = se3_test_path(robot, duration=duration or 10.0)
-        if task_kind == "pose":
+        if task_kind in ("pose", "orientation"):
             return path
+        if task_kind == "axis":  # the circle's tool z axis, a direction in the world
+            return FunctionTrajectory(
+                lambda t: path.poses(np.array([t]))[0].rotation[:, 2], duration=path.duration, name="circle-axis"
+            )
         return PoseCoordinatesTrajectory(path, yaw=task_kind == "position_yaw")
     raise FeedbackIKError(f"unknown trajectory {name!r}; expected one of {', '.join(TRAJECTORIES)}")
 
@@ -85,8 +91,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     track.add_argument(
         "--task",
-        choices=("position", "position_yaw", "pose"),
-        help="task-space error: position (3), position + yaw (4) or full SE3 pose (6); default: the robot's own",
+        choices=FRAME_TASKS,
+        help=(
+            "task-space error of the end effector: position (3), position + yaw (4), full SE3 pose (6), "
+            "orientation (3) or tool z axis (2); default: the robot's own"
+        ),
     )
     track.add_argument(
         "--trajectory",

@@ -55,7 +55,7 @@ from .integrator import FeedbackIK
 from .kinematics import KinematicsContext
 from .laws import ProportionalLaw
 from .robot import Robot, build_robot
-from .tasks import PoseTask, PositionTask, Task, make_task
+from .tasks import FRAME_TASKS, PoseTask, PositionTask, Task, make_task
 from .trajectories import (
     CirclePoseTrajectory,
     PoseCoordinatesTrajectory,
@@ -66,9 +66,6 @@ from .trajectories import (
 )
 from .urdf import FLOATING_BASES, read_urdf
 from .workspace import Ball, CylindricalShell, Workspace
-
-TASK_KINDS = ("position", "position_yaw", "pose")
-
 
 #: Keys of a ``[[stack]]`` entry that have a meaning of their own; any other key is a
 #: parameter of the entry's target path (``path``, ``radius``, ``period``, ...).
@@ -194,8 +191,8 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             f"robot descriptor {file}: urdf.source is {descriptor.urdf_source!r}, expected "
             "'project' or 'example-robot-data'"
         )
-    if descriptor.task not in TASK_KINDS:
-        raise FeedbackIKError(f"robot descriptor {file}: task is {descriptor.task!r}, expected one of {TASK_KINDS}")
+    if descriptor.task not in FRAME_TASKS:
+        raise FeedbackIKError(f"robot descriptor {file}: task is {descriptor.task!r}, expected one of {FRAME_TASKS}")
     if descriptor.floating_base is not None and descriptor.floating_base not in FLOATING_BASES:
         raise FeedbackIKError(
             f"robot descriptor {file}: floating_base is {descriptor.floating_base!r}; expected one of "

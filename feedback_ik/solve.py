@@ -18,6 +18,7 @@ iterations) the solve restarts from a random configuration within the limits.
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ from .limits import clamp_bounds
 from .maps import LevenbergMarquardt
 from .robot import Robot
 from .stepper import Stepper
+from .tasks.base import Task
 from .tasks.pose import PoseTask
 
 FloatArray = NDArray[np.float64]
@@ -88,8 +90,10 @@ def solve(
     damping: float = 0.1,
     rng: np.random.Generator | None = None,
     compiled: bool = True,
+    task: Task | None = None,
 ) -> SolveResult:
-    """Solve for a configuration whose ``frame`` reaches ``target``.
+    """Solve for a configuration whose ``frame`` reaches ``target`` (or that meets ``task``'s
+    target).
 
     Args:
         robot: The robot.
@@ -105,13 +109,25 @@ def solve(
         rng: Random generator for the restarts; a fixed-seed one by default.
         compiled: Whether to take the Newton step in compiled code (numba, the ``fast``
             extra) when it is installed; the iterates are the same to round-off.
+        task: Any task to solve instead of the frame's pose (then ``target`` is that task's
+            target, ``frame`` must be ``None`` and ``tolerance`` bounds ``|e|`` of the task).
 
     Returns:
         The best configuration and how it was found. ``success`` is false, with the best
         residual in ``error``, when no seed converged: a failure is never reported as a
         success.
     """
-    target_pose = _target_pose(target)
+    if task is None:
+        task = PoseTask(frame or robot.end_effector)
+        target = _target_pose(target)
+    elif frame is not None:
+        raise InvalidParameterError(f"solve takes a frame or a task, not both (frame={frame!r}, task={task!r})")
+    elif not isinstance(task, Task):
+        raise InvalidParameterError(f"solve's task must be a feedback_ik Task, got {type(task).__name__}")
+    else:
+        target = task.check_target(_target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
+        task = copy.copy(task)  # the solve's own law and map: one Levenberg-Marquardt step per iteration
+        task.law = task.joint_map = None
     for name, value in (("tolerance", tolerance), ("damping", damping)):
         if not math.isfinite(value) or value <= 0.0:
             raise InvalidParameterError(f"solve {name} must be positive and finite, got {value}")
@@ -121,7 +137,7 @@ def solve(
         )
     stepper = Stepper(
         robot,
-        [PoseTask(frame or robot.end_effector)],
+        [task],
         ProportionalLaw(kp=1.0, feedforward=False, midpoint=False),
         LevenbergMarquardt(damping=damping),
         dt=1.0,
@@ -131,8 +147,8 @@ def solve(
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)
     deadline = None if timeout is None else time.perf_counter() + timeout
-    targets, rates = [[target_pose, target_pose]], [np.zeros((1, 6))]
-    q_log, e_log = np.empty((1, robot.nq)), np.empty((1, 6))
+    targets, rates = [[target, target]], [np.zeros((1, task.dim))]
+    q_log, e_log = np.empty((1, robot.nq)), np.empty((1, task.dim))
     stepper.reset(held=frozenset((0,)))
     step = stepper.bind(targets, rates, q_log, e_log)
     dot = np.dot

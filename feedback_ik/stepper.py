@@ -685,6 +685,41 @@ class _CompiledStack:
         self.increment = np.zeros(nv)
         self.function = cs.stack_step
         self._pieces: list[Any] = [None] * len(self.sliding)
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Compile (or load from numba's cache) the stack's step for this stack's array types,
+        on copies of its tables, so that no compilation happens while a run is timed."""
+        stepper = self.stepper
+        self._refresh_pieces()
+        copies = [
+            np.array(table)
+            for table in (
+                self.jacobian,
+                np.zeros(stepper.dim),
+                self.c,
+                self.pose_rows,
+                self.frame_jacobians,
+                self.rotations,
+                self.jlogs,
+                self.logs,
+                self.logs_next,
+                self.level_rows,
+                self.level_offsets,
+                self.level_codes,
+                self.order,
+                self.laws,
+                self.scales,
+                self.previous,
+                self.scalars,
+                stepper.robot.home,
+                stepper.limits_table,
+                self.step_limit,
+                np.zeros(stepper.robot.nv, dtype=bool),
+                np.zeros(stepper.robot.nv),
+            )
+        ]
+        self.function(*copies)
 
     @classmethod
     def build(cls, stepper: Stepper) -> _CompiledStack | None:

@@ -264,7 +264,7 @@ class ElbowHeightTask(fik.Task):
         return context.frame_jacobian(self.frame)[2:3]
 
 
-def test_a_task_defined_in_a_test_file_runs_through_track_and_the_controller(panda: fik.Robot) -> None:
+def test_a_task_defined_in_a_test_file_runs_through_track_solve_and_the_controller(panda: fik.Robot) -> None:
     tool = fik.PoseTask(panda.end_effector)
     elbow = ElbowHeightTask("panda_link4", priority=1)
     solver = fik.FeedbackIK(panda, [tool, elbow])
@@ -275,6 +275,11 @@ def test_a_task_defined_in_a_test_file_runs_through_track_and_the_controller(pan
     result = solver.track({elbow: lower}, progress=False)
     assert np.abs(result.task_errors["pose:panda_hand_tcp"]).max() <= 1e-5
     assert abs(result.task_errors["elbow_height:panda_link4"][-1, 0]) <= 1e-4
+    # The pose solve runs the same step toward a constant target, for this task too.
+    solution = fik.solve(panda, [height - 0.05], task=ElbowHeightTask("panda_link4"), q0=panda.home)
+    assert solution.success and solution.error <= 1e-5
+    context.update(solution.q)
+    assert abs(float(elbow.coordinates(context)[0]) - (height - 0.05)) <= 1e-5
     # The controller runs the same step: the same joint trajectory, tick by tick.
     controller = fik.FeedbackController(solver)
     start = panda.transform_frame_to_world(panda.home, panda.end_effector)
@@ -401,3 +406,17 @@ def test_compiled_stack_with_weights_mixed_laws_and_a_joint_on_its_limit(panda: 
     np.testing.assert_allclose(results[0].q, results[1].q, rtol=0.0, atol=1e-11)
     assert np.all(results[0].q[:, 3] <= panda.upper_limits[3])
     assert np.abs(results[0].task_errors["position:panda_hand_tcp"][-1]).max() < 1e-3
+
+
+@pytest.mark.parametrize("kind", ["orientation", "axis"])
+def test_cli_track_takes_every_frame_task(kind: str, capsys) -> None:
+    """--task reads the task registry: the orientation follows the test circle's rotations and
+    the axis task its tool z axis."""
+    import json
+
+    from feedback_ik.cli import main
+
+    assert main(["track", "--robot", "ur5", "--task", kind, "--duration", "0.5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["task"] == kind
+    assert max(summary["max"].values()) <= 1e-6

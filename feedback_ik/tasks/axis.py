@@ -43,7 +43,7 @@ class AxisTask(FrameTask, VectorTask):
 
     dim = 2
     coordinate_dim = 3
-    axis_labels = ("tilt 1 [-]", "tilt 2 [-]")
+    axis_labels = ("tilt_1 [-]", "tilt_2 [-]")
     kind = "axis"
     rate_depends_on_state = True
 
