@@ -778,12 +778,17 @@ STEPS = {
 }
 
 
+_WARMED: set[tuple[str, int, int]] = set()
+
+
 def warm_up(kind: str, nv: int, m: int) -> None:
     """Compile (or load from numba's cache) the step of ``kind`` for ``nv`` joints and a task
     of dimension ``m``, with arrays of the layouts Pinocchio hands the loop (rotations are
-    column-major), so that no compilation happens while a run is timed."""
-    if not AVAILABLE:
+    column-major), so that no compilation happens while a run is timed. Once per process for
+    each ``(kind, nv, m)``."""
+    if not AVAILABLE or (kind, nv, m) in _WARMED:
         return
+    _WARMED.add((kind, nv, m))
     rotation = np.asfortranarray(np.eye(3))
     jacobian_frame = np.eye(6, nv)
     limits = np.zeros((3, nv))

@@ -66,3 +66,25 @@ class LimitedJoints:
     def of(cls, limits: FloatArray) -> LimitedJoints:
         limited = np.flatnonzero(limits[0] >= 0)
         return cls(limited, limits[0, limited].astype(np.intp), limits[1, limited], limits[2, limited], limits.shape[1])
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """A model's limit tables, built once per robot (:attr:`feedback_ik.robot.Robot.joint_limits`).
+
+    Attributes:
+        lower, upper: :func:`clamp_bounds`, per configuration entry.
+        by_velocity: :func:`limits_by_velocity`'s ``(3, nv)`` table.
+        limited: :class:`LimitedJoints` of that table.
+    """
+
+    lower: FloatArray
+    upper: FloatArray
+    by_velocity: FloatArray
+    limited: LimitedJoints
+
+    @classmethod
+    def of(cls, model: pin.Model) -> JointLimits:
+        lower, upper = clamp_bounds(model)
+        table = limits_by_velocity(model)
+        return cls(lower, upper, table, LimitedJoints.of(table))

@@ -27,6 +27,7 @@ from .exceptions import (
     ShapeMismatchError,
     unknown_name_message,
 )
+from .limits import JointLimits
 from .urdf import (
     MimicJoint,
     UrdfDocument,
@@ -393,6 +394,12 @@ class Robot:
         locked = [full_model.getJointId(name) for name in self.locked_joints]
         _, reduced = pin.buildReducedModel(full_model, geometry, locked, configuration)
         return reduced
+
+    @cached_property
+    def joint_limits(self) -> JointLimits:
+        """The model's limit tables (position bounds per configuration entry, limits per
+        velocity index), built once."""
+        return JointLimits.of(self.model)
 
     @cached_property
     def workspace(self) -> Workspace:

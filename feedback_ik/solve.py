@@ -10,9 +10,9 @@ Levenberg-Marquardt map (:class:`~feedback_ik.maps.LevenbergMarquardt`), iterate
 with ``J_x = Jlog6(T_d^-1 T) J_local`` (see :class:`~feedback_ik.tasks.PoseTask`). The
 damping follows Levenberg-Marquardt (Sugihara's choice): ``lambda^2 = damping * E + lambda_0^2``
 with ``E = |e|^2 / 2``. It is large far from the target, where the linear model is poor,
-and vanishes at the solution, where the iteration converges quadratically. Joint limits
-are the loop's: a joint on a limit that the step would push further is held, and the
-step is clamped to the limits. When a seed stalls (no progress, or too many
+and vanishes at the solution, where the iteration converges quadratically. Each step is
+clamped to the joint limits (a projected Newton method; the tracking loop holds a joint on
+its limit instead, which a solve toward one constant target does not need). When a seed stalls (no progress, or too many
 iterations) the solve restarts from a random configuration within the limits.
 """
 
@@ -21,6 +21,7 @@ from __future__ import annotations
 import copy
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,6 +118,7 @@ def solve(
         residual in ``error``, when no seed converged: a failure is never reported as a
         success.
     """
+    custom = task is not None
     if task is None:
         task = PoseTask(frame or robot.end_effector)
         target = _target_pose(target)
@@ -135,15 +137,7 @@ def solve(
         raise InvalidParameterError(
             f"solve needs iterations_per_seed >= 1 and max_seeds >= 1, got {iterations_per_seed} and {max_seeds}"
         )
-    stepper = Stepper(
-        robot,
-        [task],
-        ProportionalLaw(kp=1.0, feedforward=False, midpoint=False),
-        LevenbergMarquardt(damping=damping),
-        dt=1.0,
-        compiled=compiled,
-        midpoint=False,
-    )
+    stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)
     deadline = None if timeout is None else time.perf_counter() + timeout
@@ -179,6 +173,37 @@ def solve(
             break
         q = robot.random_configuration(rng)
     return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, time.perf_counter() - start)
+
+
+#: The pose solve's steppers by (robot, frame, damping, compiled), reused from call to call: a
+#: stepper is built once and run many times (its construction costs more than a solve).
+_STEPPERS: dict[tuple[int, str, float, bool], tuple[weakref.ref[Robot], Stepper]] = {}
+_MAX_STEPPERS = 64
+
+
+def _solve_stepper(robot: Robot, task: Task, damping: float, compiled: bool, custom: bool) -> Stepper:
+    """The solve's stepper: the rate-free P law at ``kp dt = 1`` with the Levenberg-Marquardt map,
+    the midpoint rule off and the joint limits clamped. Cached for the frame tasks of
+    :func:`solve`; a caller's own task gets a stepper of its own."""
+    key = (id(robot), task.frames[0] if task.frames else task.name, float(damping), bool(compiled))
+    cached = None if custom else _STEPPERS.get(key)
+    if cached is not None and cached[0]() is robot:
+        return cached[1]
+    stepper = Stepper(
+        robot,
+        [task],
+        ProportionalLaw(kp=1.0, feedforward=False, midpoint=False),
+        LevenbergMarquardt(damping=damping),
+        dt=1.0,
+        compiled=compiled,
+        midpoint=False,
+        hold_limits=False,
+    )
+    if not custom:
+        if len(_STEPPERS) >= _MAX_STEPPERS:
+            _STEPPERS.pop(next(iter(_STEPPERS)))
+        _STEPPERS[key] = (weakref.ref(robot), stepper)
+    return stepper
 
 
 def nominal_configuration(robot: Robot) -> FloatArray:

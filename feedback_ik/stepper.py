@@ -52,7 +52,7 @@ from . import _compiled, _compiled_stack
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
-from .limits import LimitedJoints, clamp_bounds, limits_by_velocity, within_velocity_limits
+from .limits import within_velocity_limits
 from .maps import JacobianTranspose, JointMap
 from .robot import Robot
 from .stack import StackSolver, build_levels
@@ -83,6 +83,10 @@ class Stepper:
         midpoint: Whether task Jacobians are extrapolated to the step's midpoint (step 2 of
             the module docstring); ``False`` takes them at ``q_k``, as a fixed-point iteration
             toward a constant target (the pose solve) wants.
+        hold_limits: Whether a joint whose step would cross a position limit is moved onto
+            it and held, with the stack solved again without it (step 3 of the module
+            docstring); ``False`` only clamps the configuration after the step, which makes a
+            fixed-point iteration a projected Newton method (the pose solve's).
 
     The configuration is frozen: a stepper's attributes cannot be set after it is built
     (build a new one; :class:`~feedback_ik.integrator.FeedbackIK` does so when one of its
@@ -105,6 +109,7 @@ class Stepper:
         compiled: bool = True,
         regularization: float = 1e-9,
         midpoint: bool = True,
+        hold_limits: bool = True,
     ) -> None:
         if isinstance(dt, bool) or not isinstance(dt, int | float) or not math.isfinite(dt) or dt <= 0.0:
             raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt!r}")
@@ -122,16 +127,18 @@ class Stepper:
         set_(self, "tasks", tasks)
         set_(self, "dt", float(dt))
         set_(self, "midpoint", bool(midpoint))
+        set_(self, "hold_limits", bool(hold_limits))
         set_(self, "levels", build_levels(tasks, law or PDSMCLaw(), joint_map or JacobianTranspose(), float(dt)))
         set_(self, "stack", StackSolver(self.levels, regularization))
         set_(self, "dim", sum(task.dim for task in tasks))
         frames = {frame for task in tasks for frame in task.frames}
         set_(self, "context", KinematicsContext(robot, frames, any(task.needs_center_of_mass for task in tasks)))
         model = robot.model
-        set_(self, "lower", clamp_bounds(model)[0])
-        set_(self, "upper", clamp_bounds(model)[1])
-        set_(self, "limits_table", limits_by_velocity(model))
-        set_(self, "limited_joints", LimitedJoints.of(self.limits_table))
+        limits = robot.joint_limits
+        set_(self, "lower", limits.lower)
+        set_(self, "upper", limits.upper)
+        set_(self, "limits_table", limits.by_velocity)
+        set_(self, "limited_joints", limits.limited)
         velocity_limit = None
         if velocity_limits:
             velocity_limit = np.array(model.velocityLimit, dtype=float)
@@ -267,6 +274,8 @@ class Stepper:
         model, lower, upper = self.robot.model, self.lower, self.upper
         integrate, minimum, maximum, increment = pin.integrate, np.minimum, np.maximum, self.increment
         stage = None if self.compiled_stage is None else self.compiled_stage.bind(targets, rates, q_log, e_log)
+        if getattr(stage, "never_declines", False):
+            return stage  # type: ignore[return-value]
 
         def step(q: FloatArray, k: int) -> FloatArray:
             if stage is not None:
@@ -359,6 +368,8 @@ class Stepper:
         """The stack's step ``dq dt`` within the joint limits, and which joints it holds on a
         limit (``None`` for none)."""
         dt = self.dt
+        if not self.hold_limits:
+            return self.stack.velocity(jacobians, errors, level_rates, None) * dt, None
         limited = self.limited_joints
         free: FloatArray | None = None
         fixed = np.zeros(self.robot.nv)
@@ -502,14 +513,7 @@ class _CompiledStage:
         )
         integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper
         if self.kind == "pose-lm":
-            levenberg_marquardt, target_poses = self._levenberg_marquardt_step, targets[0]
-
-            def lm_step(q: FloatArray, k: int) -> FloatArray | None:
-                jacobian_frame = frame_jacobian(model, data, q, frame_id, reference)
-                placement = frame_placement(model, data, frame_id)
-                return levenberg_marquardt(q, k, target_poses[k], jacobian_frame, placement, q_log, e_log)
-
-            return lm_step
+            return self._bind_levenberg_marquardt(targets[0], q_log, e_log)
         tables, function, law = self.tables, self.function, self.law
         parameters, state, scratch, increment = tables.parameters, tables.state, tables.scratch, tables.increment
         sliding = self.sliding
@@ -577,33 +581,40 @@ class _CompiledStage:
         vector_targets, vector_rates = (None, None) if pose else (targets[0], rates[0])
         return step
 
-    def _levenberg_marquardt_step(
-        self,
-        q: FloatArray,
-        k: int,
-        target: pin.SE3,
-        jacobian_frame: FloatArray,
-        placement: pin.SE3,
-        q_log: FloatArray,
-        e_log: FloatArray,
-    ) -> FloatArray | None:
-        """The damped Newton step of a constant pose target (rate-free P law, LM map), as
-        :func:`~feedback_ik._compiled.damped_pose_step` computes it."""
+    def _bind_levenberg_marquardt(
+        self, target_poses: Sequence[pin.SE3], q_log: FloatArray, e_log: FloatArray
+    ) -> Callable[[FloatArray, int], FloatArray | None]:
+        """The damped Newton step toward a constant pose target (rate-free P law, LM map), as
+        :func:`~feedback_ik._compiled.damped_pose_step` computes it, for one run."""
         stepper = self.stepper
-        target_to_frame = target.actInv(placement)  # T_d^-1 T
-        e = -pin.log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
-        increment = self.increment
-        _compiled.damped_pose_step(
-            pin.Jlog6(target_to_frame), placement.rotation, jacobian_frame, e, self.lm.damping_squared(e), increment
-        )
-        increment *= self.step_gain
-        if _compiled.pushes_a_joint_past_its_limit(q, stepper.limits_table, increment):
-            return None  # the numpy step holds that joint
-        if stepper.velocity_limit is not None:
-            increment = within_velocity_limits(increment, stepper.velocity_limit * stepper.dt)
-        q_log[k] = q
-        e_log[k] = e
-        return np.minimum(np.maximum(pin.integrate(stepper.robot.model, q, increment), stepper.lower), stepper.upper)
+        model, data, frame_id = stepper.robot.model, stepper.context.data, self.frame_id
+        frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
+        reference = FRAME_JACOBIAN_REFERENCE
+        log6, jlog6, integrate, minimum, maximum = pin.log6, pin.Jlog6, pin.integrate, np.minimum, np.maximum
+        damped_step, pushes = _compiled.damped_pose_step, _compiled.pushes_a_joint_past_its_limit
+        increment, gain, lower, upper = self.increment, self.step_gain, stepper.lower, stepper.upper
+        half_damping, floor_squared = 0.5 * self.lm.damping, self.lm.floor * self.lm.floor
+        hold, table = stepper.hold_limits, stepper.limits_table
+        step_limit = None if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt
+
+        def step(q: FloatArray, k: int) -> FloatArray | None:
+            jacobian_world = frame_jacobian(model, data, q, frame_id, reference)
+            placement = frame_placement(model, data, frame_id)
+            target_to_frame = target_poses[k].actInv(placement)  # T_d^-1 T
+            e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
+            damping_squared = half_damping * float(e.dot(e)) + floor_squared  # LevenbergMarquardt.damping_squared
+            damped_step(jlog6(target_to_frame), placement.rotation, jacobian_world, e, damping_squared, increment)
+            dq = increment if gain == 1.0 else gain * increment
+            if hold and pushes(q, table, dq):
+                return None  # the numpy step holds that joint
+            if step_limit is not None:
+                dq = within_velocity_limits(dq, step_limit)
+            q_log[k] = q
+            e_log[k] = e
+            return minimum(maximum(integrate(model, q, dq), lower), upper)
+
+        step.never_declines = not hold  # type: ignore[attr-defined]
+        return step
 
     def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
         """Write the posture's error rows of the logged steps, which the kernel leaves out of
