@@ -158,9 +158,10 @@ class Stepper:
         set_(self, "_level_members", [[position[id(task)] for task in level.tasks] for level in self.levels])
         set_(self, "_held_joints", np.zeros(model.nv, dtype=bool))  # held on a limit in the last step
         # The run's state between steps: the tasks whose targets are held (for the compiled
-        # stages), the step whose held joints _held_joints records, and the last step at which
-        # a joint newly stopped on a limit.
-        set_(self, "_run", {"held": set(), "held_at": -2, "event_at": -2})
+        # stages), the steps taken since reset() (a controller's ticks count as a run's steps),
+        # the step whose held joints _held_joints records, and the last step at which a joint
+        # newly stopped on a limit.
+        set_(self, "_run", {"held": set(), "step": 0, "held_at": -2, "event_at": -2})
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
         if compiled and _compiled.AVAILABLE:
@@ -190,6 +191,7 @@ class Stepper:
             previous[:] = np.nan
         self._held_joints[:] = False
         self._run["held_at"] = self._run["event_at"] = -2
+        self._run["step"] = 0
         self.reset_held(held)
 
     def reset_held(self, held: frozenset[int]) -> None:
@@ -277,14 +279,16 @@ class Stepper:
         if getattr(stage, "never_declines", False):
             return stage  # type: ignore[return-value]
 
+        run = self._run
+
         def step(q: FloatArray, k: int) -> FloatArray:
-            if stage is not None:
-                q_next = stage(q, k)
-                if q_next is not None:
-                    return q_next
-            dq = increment(q, k, targets, rates, e_log[k])
-            q_log[k] = q
-            return minimum(maximum(integrate(model, q, dq), lower), upper)
+            q_next = None if stage is None else stage(q, k)
+            if q_next is None:
+                dq = increment(q, k, targets, rates, e_log[k])
+                q_log[k] = q
+                q_next = minimum(maximum(integrate(model, q, dq), lower), upper)
+            run["step"] += 1
+            return q_next
 
         return step
 
@@ -335,9 +339,10 @@ class Stepper:
         if not np.isfinite(step).all():
             return step  # the loop stops on it and names the step
         run = self._run
-        held_before = self._held_joints if run["held_at"] == k - 1 else False
+        now = run["step"]
+        held_before = self._held_joints if run["held_at"] == now - 1 else False
         event = stopped is not None and bool((stopped & ~held_before).any())
-        if self.midpoint and (event or run["event_at"] == k - 1):
+        if self.midpoint and (event or run["event_at"] == now - 1):
             # A joint stopped on its limit in this step or the one before: the joint velocities
             # changed abruptly, so the Jacobians extrapolated from the last two steps miss the
             # step's midpoint. Take them at the midpoint itself and solve again (the errors and
@@ -355,9 +360,9 @@ class Stepper:
             ]
             step, stopped = self._limited_velocity(q, jacobians, errors, level_rates)
         self._held_joints[:] = False if stopped is None else stopped
-        run["held_at"] = k
+        run["held_at"] = now
         if event:
-            run["event_at"] = k
+            run["event_at"] = now
         if self.velocity_limit is not None:
             step = within_velocity_limits(step, self.velocity_limit * dt)
         return step
@@ -528,7 +533,7 @@ class _CompiledStage:
         run = stepper._run
 
         def step(q: FloatArray, k: int) -> FloatArray | None:
-            if run["event_at"] == k - 1:
+            if run["event_at"] == run["step"] - 1:
                 return None  # just after a joint stopped on a limit: the numpy step's midpoint rule
             jacobian_frame = frame_jacobian(model, data, q, frame_id, reference)
             placement = frame_placement(model, data, frame_id)
@@ -823,9 +828,10 @@ class _CompiledStack:
         run, held_joints = stepper._run, stepper._held_joints
 
         def step(q: FloatArray, k: int) -> FloatArray | None:
-            if run["event_at"] == k - 1:
+            now = run["step"]
+            if run["event_at"] == now - 1:
                 return None  # just after a joint stopped on a limit: the numpy step's midpoint rule
-            if run["held_at"] != k - 1:
+            if run["held_at"] != now - 1:
                 held_joints[:] = False
             refresh()
             context.update(q)
@@ -847,7 +853,7 @@ class _CompiledStack:
                 c[rows] = task.reference_rate(context, target, sampled[k + 1], dt) if rate is None else rate[k]
             if function(jacobian, e, c, *arguments, q, limits, step_limit, held_joints, increment) != taken:
                 return None
-            run["held_at"] = k
+            run["held_at"] = now
             for law in sliding_laws:
                 law.total_iterations += 1
             q_log[k] = q

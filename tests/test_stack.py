@@ -129,6 +129,29 @@ def test_talos_whole_body_feet_and_com_hold_while_both_hands_track(talos: fik.Ro
     assert np.abs(result.q[-1, :3] - result.q[0, :3]).max() > 1e-5
 
 
+def out_of_reach_path(talos: fik.Robot, frame: str, duration: float = 2.0) -> fik.PoseFunctionTrajectory:
+    """The hand's pose sent 20 cm beyond its reach (measured from the shoulder over random arm
+    configurations) along a smooth 1 s path, then held there."""
+    start = talos.transform_frame_to_world(talos.home, frame)
+    rng = np.random.default_rng(0)
+    reach = 0.0
+    for _ in range(2000):
+        q = talos.random_configuration(rng)
+        q[:7] = talos.home[:7]
+        hand = talos.transform_frame_to_world(q, frame).translation
+        arm_base = talos.transform_frame_to_world(q, "arm_left_1_link").translation
+        reach = max(reach, float(np.linalg.norm(hand - arm_base)))
+    shoulder = talos.transform_frame_to_world(talos.home, "arm_left_1_link").translation
+    direction = (start.translation - shoulder) / np.linalg.norm(start.translation - shoulder)
+    far = shoulder + direction * (reach + 0.2)
+
+    def pose(t: float) -> pin.SE3:
+        a = min(t, 1.0) ** 2 * (3.0 - 2.0 * min(t, 1.0))
+        return pin.SE3(start.rotation, (1.0 - a) * start.translation + a * far)
+
+    return fik.PoseFunctionTrajectory(pose, duration=duration, name="out-of-reach")
+
+
 def test_strict_priority_holds_with_a_hand_out_of_reach(talos: fik.Robot) -> None:
     """A hand sent 20 cm beyond its reach (measured from the shoulder over random arm
     configurations) along a smooth 1 s path: the top level stays put, the hand reports its
@@ -138,25 +161,7 @@ def test_strict_priority_holds_with_a_hand_out_of_reach(talos: fik.Robot) -> Non
     Jacobians at the true midpoint, which keeps the feet within 1e-6 (7.5e-7 measured)."""
     tasks = whole_body_tasks(talos)
     left = tasks[3]
-    start = talos.transform_frame_to_world(talos.home, left.frame)
-    rng = np.random.default_rng(0)
-    reach = 0.0
-    for _ in range(2000):
-        q = talos.random_configuration(rng)
-        q[:7] = talos.home[:7]
-        hand = talos.transform_frame_to_world(q, left.frame).translation
-        reach = max(
-            reach, float(np.linalg.norm(hand - talos.transform_frame_to_world(q, "arm_left_1_link").translation))
-        )
-    shoulder = talos.transform_frame_to_world(talos.home, "arm_left_1_link").translation
-    direction = (start.translation - shoulder) / np.linalg.norm(start.translation - shoulder)
-    far = shoulder + direction * (reach + 0.2)
-
-    def pose(t: float) -> pin.SE3:
-        a = min(t, 1.0) ** 2 * (3.0 - 2.0 * min(t, 1.0))
-        return pin.SE3(start.rotation, (1.0 - a) * start.translation + a * far)
-
-    path = fik.PoseFunctionTrajectory(pose, duration=2.0, name="out-of-reach")
+    path = out_of_reach_path(talos, left.frame)
     result = fik.FeedbackIK(talos, tasks).track({left: path}, progress=False)
     errors = result.task_errors
     for name in ("pose:left_sole_link", "pose:right_sole_link", "center_of_mass"):
@@ -420,3 +425,24 @@ def test_cli_track_takes_every_frame_task(kind: str, capsys) -> None:
     summary = json.loads(capsys.readouterr().out)
     assert summary["task"] == kind
     assert max(summary["max"].values()) <= 1e-6
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_the_controller_gives_track_s_run_through_a_limit_event(talos: fik.Robot, compiled: bool) -> None:
+    """The out-of-reach run, in which a leg joint stops on its limit at t = 0.55 s (the steps
+    around it take the true midpoint): tick by tick, the controller gives track's joint
+    trajectory exactly."""
+    tasks = whole_body_tasks(talos)
+    left = tasks[3]
+    path = out_of_reach_path(talos, left.frame, duration=0.6)
+    solver = fik.FeedbackIK(talos, tasks, compiled=compiled)
+    result = solver.track({left: path}, progress=False)
+    on_limit = np.isclose(result.q[:, 7:], talos.lower_limits[7:], rtol=0.0, atol=1e-12) | np.isclose(
+        result.q[:, 7:], talos.upper_limits[7:], rtol=0.0, atol=1e-12
+    )
+    assert on_limit[-1].any() and not on_limit[0].any(), "a joint reached its limit during the run"
+    controller = fik.FeedbackController(solver)
+    poses = path.poses(result.t)
+    for k in range(result.t.size - 1):
+        q = controller.step(targets={left: (poses[k], poses[k + 1])})
+        np.testing.assert_array_equal(q, result.q[k + 1])
