@@ -446,3 +446,25 @@ def test_the_controller_gives_track_s_run_through_a_limit_event(talos: fik.Robot
     for k in range(result.t.size - 1):
         q = controller.step(targets={left: (poses[k], poses[k + 1])})
         np.testing.assert_array_equal(q, result.q[k + 1])
+
+
+def test_a_locked_joint_never_moves() -> None:
+    """A joint locked at load time is out of the model: through track and solve its value
+    stays the one it was locked at, while the mimic rules still hold."""
+    robot = fik.load_urdf(DATA / "mimic_gripper.urdf", locked_joints=["joint2"])
+    assert "joint2" not in robot.joint_names
+    locked = robot.joint_values(robot.home)["joint2"]
+    tip = robot.end_effector
+    q0 = robot.random_configuration(np.random.default_rng(0))  # the all-zero home is a stretched singularity
+    start = robot.transform_frame_to_world(q0, tip)
+    circle = fik.PoseCoordinatesTrajectory(fik.CirclePoseTrajectory(start, radius=0.01, duration=0.5))
+    run = fik.FeedbackIK(robot, fik.PositionTask(tip)).track(circle, q0=q0, progress=False)
+    reachable = robot.transform_frame_to_world(robot.random_configuration(np.random.default_rng(1)), tip)
+    solution = fik.solve(robot, reachable.translation, task=fik.PositionTask(tip))
+    assert solution.success
+    assert np.abs(run.q - run.q[0]).max() > 1e-3  # the other joints did move
+    for q in [*run.q[::25], solution.q]:
+        values = robot.joint_values(q)
+        assert values["joint2"] == locked
+        for mimic, primary, multiplier, offset in robot.mimic_joints:
+            assert abs(values[mimic] - (multiplier * values[primary] + offset)) <= 1e-12
