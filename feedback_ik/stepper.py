@@ -68,6 +68,23 @@ _VECTOR_JOINTS = frozenset(
 _DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
 
 
+class _RunState:
+    """What a stepper carries from step to step of a run (reset by :meth:`Stepper.reset`).
+
+    Attributes:
+        held_tasks: The tasks (by index) whose targets stay constant (for the compiled stages).
+        step: Steps taken since the reset (a controller's ticks count as a run's steps).
+        held_at: The step whose held joints the stepper's ``_held_joints`` records.
+        event_at: The last step at which a joint newly stopped on a limit.
+    """
+
+    __slots__ = ("event_at", "held_at", "held_tasks", "step")
+
+    def __init__(self) -> None:
+        self.held_tasks: frozenset[int] = frozenset()
+        self.step, self.held_at, self.event_at = 0, -2, -2
+
+
 class Stepper:
     """One step of the feedback loop for a stack of tasks (see the module docstring).
 
@@ -157,11 +174,7 @@ class Stepper:
         position = {id(task): index for index, task in enumerate(tasks)}
         set_(self, "_level_members", [[position[id(task)] for task in level.tasks] for level in self.levels])
         set_(self, "_held_joints", np.zeros(model.nv, dtype=bool))  # held on a limit in the last step
-        # The run's state between steps: the tasks whose targets are held (for the compiled
-        # stages), the steps taken since reset() (a controller's ticks count as a run's steps),
-        # the step whose held joints _held_joints records, and the last step at which a joint
-        # newly stopped on a limit.
-        set_(self, "_run", {"held": set(), "step": 0, "held_at": -2, "event_at": -2})
+        set_(self, "_run", _RunState())
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
         if compiled and _compiled.AVAILABLE:
@@ -190,13 +203,13 @@ class Stepper:
         for previous in self._previous:
             previous[:] = np.nan
         self._held_joints[:] = False
-        self._run["held_at"] = self._run["event_at"] = -2
-        self._run["step"] = 0
+        self._run.held_at = self._run.event_at = -2
+        self._run.step = 0
         self.reset_held(held)
 
     def reset_held(self, held: frozenset[int]) -> None:
         """Say which tasks (by index) hold a constant target in the steps to come."""
-        self._run["held"] = held
+        self._run.held_tasks = held
 
     def sample(
         self, trajectories: dict[int, Any], t: FloatArray, q0: FloatArray
@@ -275,22 +288,18 @@ class Stepper:
         what a loop calls at every step (the compiled stage binds its constants once here)."""
         model, lower, upper = self.robot.model, self.lower, self.upper
         integrate, minimum, maximum, increment = pin.integrate, np.minimum, np.maximum, self.increment
-        stage = None if self.compiled_stage is None else self.compiled_stage.bind(targets, rates, q_log, e_log)
-        if getattr(stage, "never_declines", False):
-            return stage  # type: ignore[return-value]
-
         run = self._run
 
-        def step(q: FloatArray, k: int) -> FloatArray:
-            q_next = None if stage is None else stage(q, k)
-            if q_next is None:
-                dq = increment(q, k, targets, rates, e_log[k])
-                q_log[k] = q
-                q_next = minimum(maximum(integrate(model, q, dq), lower), upper)
-            run["step"] += 1
-            return q_next
+        def numpy_step(q: FloatArray, k: int) -> FloatArray:
+            dq = increment(q, k, targets, rates, e_log[k])
+            q_log[k] = q
+            run.step += 1
+            return minimum(maximum(integrate(model, q, dq), lower), upper)
 
-        return step
+        if self.compiled_stage is None:
+            return numpy_step
+        # The compiled stage's closure takes the numpy step itself when it declines.
+        return self.compiled_stage.bind(targets, rates, q_log, e_log, numpy_step)
 
     def increment(
         self,
@@ -339,10 +348,10 @@ class Stepper:
         if not np.isfinite(step).all():
             return step  # the loop stops on it and names the step
         run = self._run
-        now = run["step"]
-        held_before = self._held_joints if run["held_at"] == now - 1 else False
+        now = run.step
+        held_before = self._held_joints if run.held_at == now - 1 else False
         event = stopped is not None and bool((stopped & ~held_before).any())
-        if self.midpoint and (event or run["event_at"] == now - 1):
+        if self.midpoint and (event or run.event_at == now - 1):
             # A joint stopped on its limit in this step or the one before: the joint velocities
             # changed abruptly, so the Jacobians extrapolated from the last two steps miss the
             # step's midpoint. Take them at the midpoint itself and solve again (the errors and
@@ -360,9 +369,9 @@ class Stepper:
             ]
             step, stopped = self._limited_velocity(q, jacobians, errors, level_rates)
         self._held_joints[:] = False if stopped is None else stopped
-        run["held_at"] = now
+        run.held_at = now
         if event:
-            run["event_at"] = now
+            run.event_at = now
         if self.velocity_limit is not None:
             step = within_velocity_limits(step, self.velocity_limit * dt)
         return step
@@ -501,16 +510,18 @@ class _CompiledStage:
         rates: Sequence[FloatArray | None],
         q_log: FloatArray,
         e_log: FloatArray,
-    ) -> Callable[[FloatArray, int], FloatArray | None]:
+        fallback: Callable[[FloatArray, int], FloatArray],
+    ) -> Callable[[FloatArray, int], FloatArray]:
         """The compiled step for one run's targets and logs: ``step(q_k, k)`` returns
-        ``q_{k+1}``, or ``None`` when it declines (the numpy step then takes it).
+        ``q_{k+1}``, through ``fallback`` (the numpy step) whenever the compiled call declines.
 
         Everything constant over the run is bound once here, so a step costs the Pinocchio
-        calls, one compiled call and little else."""
+        calls, one compiled call and little else. (The pose and vector calls are written out
+        in two branches: packing their arguments into one call costs more per step.)"""
         stepper = self.stepper
         model, data, frame_id = stepper.robot.model, stepper.context.data, self.frame_id
-        if self.posture is not None and 1 not in stepper._run["held"]:
-            return lambda q, k: None  # the posture follows a trajectory: the table holds a constant one
+        if self.posture is not None and 1 not in stepper._run.held_tasks:
+            return fallback  # the posture follows a trajectory: the table holds a constant one
         frame_jacobian, frame_placement, reference = (
             pin.computeFrameJacobian,
             pin.updateFramePlacement,
@@ -518,7 +529,7 @@ class _CompiledStage:
         )
         integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper
         if self.kind == "pose-lm":
-            return self._bind_levenberg_marquardt(targets[0], q_log, e_log)
+            return self._bind_levenberg_marquardt(targets[0], q_log, e_log, fallback)
         tables, function, law = self.tables, self.function, self.law
         parameters, state, scratch, increment = tables.parameters, tables.state, tables.scratch, tables.increment
         sliding = self.sliding
@@ -532,9 +543,9 @@ class _CompiledStage:
 
         run = stepper._run
 
-        def step(q: FloatArray, k: int) -> FloatArray | None:
-            if run["event_at"] == run["step"] - 1:
-                return None  # just after a joint stopped on a limit: the numpy step's midpoint rule
+        def step(q: FloatArray, k: int) -> FloatArray:
+            if run.event_at == run.step - 1:
+                return fallback(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
             jacobian_frame = frame_jacobian(model, data, q, frame_id, reference)
             placement = frame_placement(model, data, frame_id)
             pull = empty if posture_reference is None else pull_gain * difference(model, q, posture_reference)
@@ -574,9 +585,10 @@ class _CompiledStage:
                     log,
                 )
             if taken == _DECLINED:
-                return None
+                return fallback(q, k)
             if sliding:
                 law.total_iterations += 1
+            run.step += 1
             if taken == _TAKEN:
                 return q
             return minimum(maximum(integrate(model, q, increment), lower), upper)
@@ -587,8 +599,12 @@ class _CompiledStage:
         return step
 
     def _bind_levenberg_marquardt(
-        self, target_poses: Sequence[pin.SE3], q_log: FloatArray, e_log: FloatArray
-    ) -> Callable[[FloatArray, int], FloatArray | None]:
+        self,
+        target_poses: Sequence[pin.SE3],
+        q_log: FloatArray,
+        e_log: FloatArray,
+        fallback: Callable[[FloatArray, int], FloatArray],
+    ) -> Callable[[FloatArray, int], FloatArray]:
         """The damped Newton step toward a constant pose target (rate-free P law, LM map), as
         :func:`~feedback_ik._compiled.damped_pose_step` computes it, for one run."""
         stepper = self.stepper
@@ -599,7 +615,7 @@ class _CompiledStage:
         damped_step, pushes = _compiled.damped_pose_step, _compiled.pushes_a_joint_past_its_limit
         increment, gain, lower, upper = self.increment, self.step_gain, stepper.lower, stepper.upper
         half_damping, floor_squared = 0.5 * self.lm.damping, self.lm.floor * self.lm.floor
-        hold, table = stepper.hold_limits, stepper.limits_table
+        hold, table, run = stepper.hold_limits, stepper.limits_table, stepper._run
         step_limit = None if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt
 
         def step(q: FloatArray, k: int) -> FloatArray | None:
@@ -611,14 +627,14 @@ class _CompiledStage:
             damped_step(jlog6(target_to_frame), placement.rotation, jacobian_world, e, damping_squared, increment)
             dq = increment if gain == 1.0 else gain * increment
             if hold and pushes(q, table, dq):
-                return None  # the numpy step holds that joint
+                return fallback(q, k)  # the numpy step holds that joint
             if step_limit is not None:
                 dq = within_velocity_limits(dq, step_limit)
             q_log[k] = q
             e_log[k] = e
+            run.step += 1
             return minimum(maximum(integrate(model, q, dq), lower), upper)
 
-        step.never_declines = not hold  # type: ignore[attr-defined]
         return step
 
     def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
@@ -774,11 +790,12 @@ class _CompiledStack:
         rates: Sequence[FloatArray | None],
         q_log: FloatArray,
         e_log: FloatArray,
-    ) -> Callable[[FloatArray, int], FloatArray | None]:
+        fallback: Callable[[FloatArray, int], FloatArray],
+    ) -> Callable[[FloatArray, int], FloatArray]:
         """The compiled step for one run (see :meth:`_CompiledStage.bind`)."""
         stepper = self.stepper
         context, model = stepper.context, stepper.robot.model
-        held = stepper._run["held"]
+        held = stepper._run.held_tasks
         for slot, index in enumerate(self.pose_slots):
             self.pose_rows[slot, 1] = 1 if index in held else 0
         pose = [(slot, stepper.tasks[index].frame, targets[index]) for slot, index in enumerate(self.pose_slots)]
@@ -828,10 +845,10 @@ class _CompiledStack:
         run, held_joints = stepper._run, stepper._held_joints
 
         def step(q: FloatArray, k: int) -> FloatArray | None:
-            now = run["step"]
-            if run["event_at"] == now - 1:
-                return None  # just after a joint stopped on a limit: the numpy step's midpoint rule
-            if run["held_at"] != now - 1:
+            now = run.step
+            if run.event_at == now - 1:
+                return fallback(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
+            if run.held_at != now - 1:
                 held_joints[:] = False
             refresh()
             context.update(q)
@@ -852,8 +869,9 @@ class _CompiledStack:
                 e[rows] = task.error(context, target)
                 c[rows] = task.reference_rate(context, target, sampled[k + 1], dt) if rate is None else rate[k]
             if function(jacobian, e, c, *arguments, q, limits, step_limit, held_joints, increment) != taken:
-                return None
-            run["held_at"] = now
+                return fallback(q, k)
+            run.held_at = now
+            run.step = now + 1
             for law in sliding_laws:
                 law.total_iterations += 1
             q_log[k] = q
