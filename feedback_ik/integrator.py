@@ -271,7 +271,7 @@ class FeedbackIK:
             context = stepper.context
             x = np.empty((t.size, task.coordinate_dim))
             for index, configuration in enumerate(q_log):
-                context.update(configuration)
+                context.update(configuration, jacobians=False)  # placements only, unless the task asks
                 x[index] = task.coordinates(context)
         else:
             x = task.coordinates_from_errors(np.asarray(primary_targets), e)

@@ -60,6 +60,7 @@ class KinematicsContext:
         # One frame and no centre of mass: one computeFrameJacobian per pass.
         self._single = next(iter(self.frame_ids)) if len(self.frame_ids) == 1 and not center_of_mass else None
         self._full_pass = False
+        self._all_placements = False
         self.q: FloatArray = np.array(robot.home)
         self._placements: dict[str, pin.SE3] = {}
         self._jacobians: dict[str, FloatArray] = {}
@@ -71,27 +72,37 @@ class KinematicsContext:
         centre of mass), so that every frame can be read from :attr:`data` directly."""
         return self._single is None
 
-    def update(self, q: FloatArray) -> None:
-        """Run the kinematics pass at ``q``: forward kinematics and the joint Jacobians."""
+    def update(self, q: FloatArray, jacobians: bool = True) -> None:
+        """Run the kinematics pass at ``q``: forward kinematics and the joint Jacobians.
+
+        Args:
+            q: The configuration.
+            jacobians: ``False`` runs forward kinematics alone, for reading placements (the
+                Jacobians are then computed if a task still asks for one).
+        """
         self.q = q
         self._placements.clear()
         self._jacobians.clear()
         self._com = None
+        if not jacobians:
+            pin.forwardKinematics(self.model, self.data, q)
+            self._all_placements, self._full_pass = True, False
+            return
         frame = self._single
         if frame is None:
             pin.computeJointJacobians(self.model, self.data, q)
-            self._full_pass = True
+            self._all_placements, self._full_pass = True, True
             return
         frame_id = self.frame_ids[frame]
         self._jacobians[frame] = pin.computeFrameJacobian(self.model, self.data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
         self._placements[frame] = pin.updateFramePlacement(self.model, self.data, frame_id)
-        self._full_pass = False
+        self._all_placements, self._full_pass = False, False
 
     def _ensure_full_pass(self) -> None:
-        """Run the whole-model pass when a task asks for what the one-frame pass lacks."""
+        """Run the whole-model pass when a task asks for what the last pass lacks."""
         if not self._full_pass:
             pin.computeJointJacobians(self.model, self.data, self.q)
-            self._full_pass = True
+            self._all_placements, self._full_pass = True, True
 
     def frame_id(self, frame: str) -> int:
         """The Pinocchio index of a frame, looked up once."""
@@ -104,7 +115,8 @@ class KinematicsContext:
         """The pose of ``frame`` in the world at :attr:`q`."""
         placement = self._placements.get(frame)
         if placement is None:
-            self._ensure_full_pass()
+            if not self._all_placements:
+                self._ensure_full_pass()
             placement = self._placements[frame] = pin.updateFramePlacement(self.model, self.data, self.frame_id(frame))
         return placement
 
