@@ -49,21 +49,35 @@ def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
     return numba.njit(cache=True, nogil=True)(function) if numba is not None else function
 
 
+def _jit_inline(function: Callable[..., Any]) -> Callable[..., Any]:
+    """As :func:`_jit`, inlined into its callers (a call between compiled functions costs
+    about 0.1 us at these sizes)."""
+    return numba.njit(cache=True, nogil=True, inline="always")(function) if numba is not None else function
+
+
+@_jit_inline
+def cholesky_factor_into(matrix: np.ndarray) -> None:
+    """Overwrite the lower triangle of a small symmetric positive-definite matrix with its
+    Cholesky factor ``L`` (``matrix = L L^T``); only the lower triangle is read. Plain loops:
+    at these sizes a LAPACK call costs more than the arithmetic."""
+    m = matrix.shape[0]
+    for i in range(m):
+        for j in range(i + 1):
+            total = matrix[i, j]
+            for n in range(j):
+                total -= matrix[i, n] * matrix[j, n]
+            matrix[i, j] = math.sqrt(total) if i == j else total / matrix[j, j]
+
+
 @_jit
 def cholesky_solve(system: np.ndarray, rhs: np.ndarray) -> None:
     """Solve ``system x = rhs`` in place for a small symmetric positive-definite matrix.
 
     Only the lower triangle of ``system`` is read; it is overwritten by the Cholesky factor
-    ``L`` (``system = L L^T``), and ``rhs`` by the solution. Plain loops: at ``m <= 6`` a
-    LAPACK call costs more than the arithmetic.
+    ``L`` (:func:`cholesky_factor_into`), and ``rhs`` by the solution.
     """
     m = rhs.shape[0]
-    for i in range(m):
-        for j in range(i + 1):
-            total = system[i, j]
-            for n in range(j):
-                total -= system[i, n] * system[j, n]
-            system[i, j] = math.sqrt(total) if i == j else total / system[j, j]
+    cholesky_factor_into(system)
     for i in range(m):
         total = rhs[i]
         for j in range(i):

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ._compiled import cholesky_solve, numba, pose_jacobian_into
+from ._compiled import cholesky_factor_into, cholesky_solve, numba, pose_jacobian_into
 
 
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -81,16 +81,10 @@ def _pose_rows(
 
 @_jit
 def _cholesky_factor(matrix: np.ndarray) -> np.ndarray:
-    """The lower Cholesky factor ``L`` of a symmetric positive-definite matrix (plain loops:
-    at these sizes a LAPACK call costs more than the arithmetic)."""
-    m = matrix.shape[0]
-    factor = np.zeros((m, m))
-    for i in range(m):
-        for j in range(i + 1):
-            total = matrix[i, j]
-            for n in range(j):
-                total -= factor[i, n] * factor[j, n]
-            factor[i, j] = math.sqrt(total) if i == j else total / factor[j, j]
+    """The lower Cholesky factor ``L`` of a symmetric positive-definite matrix, in a new array
+    (its upper triangle is not used)."""
+    factor = matrix.copy()
+    cholesky_factor_into(factor)
     return factor
 
 
