@@ -21,7 +21,7 @@ so two tasks on one frame share it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 import pinocchio as pin
@@ -33,6 +33,22 @@ FloatArray = NDArray[np.float64]
 
 #: The Pinocchio frame in which every task wants the frame Jacobian.
 FRAME_JACOBIAN_REFERENCE = pin.LOCAL_WORLD_ALIGNED
+
+
+def frame_jacobian_calls(model: pin.Model) -> tuple[Callable[..., FloatArray], Callable[..., FloatArray]]:
+    """Pinocchio's ``computeFrameJacobian`` and ``getFrameJacobian`` for a model, returning
+    ``6 x nv`` matrices whatever ``nv`` is: for ``nv = 1`` Pinocchio returns a ``(6,)`` vector,
+    which these reshape (for ``nv > 1`` they are Pinocchio's own functions, at no cost)."""
+    if model.nv != 1:
+        return pin.computeFrameJacobian, pin.getFrameJacobian
+
+    def compute(*arguments: object) -> FloatArray:
+        return pin.computeFrameJacobian(*arguments).reshape(6, 1)
+
+    def get(*arguments: object) -> FloatArray:
+        return pin.getFrameJacobian(*arguments).reshape(6, 1)
+
+    return compute, get
 
 
 class KinematicsContext:
@@ -62,6 +78,7 @@ class KinematicsContext:
         self._full_pass = False
         self._all_placements = False
         self.q: FloatArray = np.array(robot.home)
+        self._compute_frame_jacobian, self._get_frame_jacobian = frame_jacobian_calls(robot.model)
         self._placements: dict[str, pin.SE3] = {}
         self._jacobians: dict[str, FloatArray] = {}
         self._com: tuple[FloatArray, FloatArray] | None = None
@@ -94,7 +111,9 @@ class KinematicsContext:
             self._all_placements, self._full_pass = True, True
             return
         frame_id = self.frame_ids[frame]
-        self._jacobians[frame] = pin.computeFrameJacobian(self.model, self.data, q, frame_id, FRAME_JACOBIAN_REFERENCE)
+        self._jacobians[frame] = self._compute_frame_jacobian(
+            self.model, self.data, q, frame_id, FRAME_JACOBIAN_REFERENCE
+        )
         self._placements[frame] = pin.updateFramePlacement(self.model, self.data, frame_id)
         self._all_placements, self._full_pass = False, False
 
@@ -126,7 +145,7 @@ class KinematicsContext:
         if jacobian is None:
             self._ensure_full_pass()
             self.transform_frame_to_world(frame)  # getFrameJacobian reads the frame's placement
-            jacobian = self._jacobians[frame] = pin.getFrameJacobian(
+            jacobian = self._jacobians[frame] = self._get_frame_jacobian(
                 self.model, self.data, self.frame_id(frame), FRAME_JACOBIAN_REFERENCE
             )
         return jacobian
@@ -135,6 +154,6 @@ class KinematicsContext:
         """``(c, J_c)``: the centre of mass in the world [m] and its 3 x nv Jacobian."""
         if self._com is None:
             self._ensure_full_pass()
-            jacobian = np.array(pin.jacobianCenterOfMass(self.model, self.data, False))
+            jacobian = np.array(pin.jacobianCenterOfMass(self.model, self.data, False)).reshape(3, self.model.nv)
             self._com = (np.array(self.data.com[0]), jacobian)
         return self._com

@@ -414,12 +414,16 @@ def estimate_reach(robot: Robot, frame: str, samples: int = 4096, seed: int = 0)
 
     The centre is the origin of the first movable joint at the home posture; the radius is
     the largest distance of ``frame`` from it over ``samples`` random configurations, which
-    is a slight underestimate of the true reach.
+    is a slight underestimate of the true reach. A robot with no movable joint reaches only
+    where its frame is.
     """
     rng = np.random.default_rng(seed)
     frame_id = robot.frame_id(frame)
     model, data = robot.model, robot.data
     pin.forwardKinematics(model, data, robot.home)
+    if model.njoints < 2:  # no movable joint: the frame stays where it is
+        position = pin.updateFramePlacement(model, data, frame_id).translation
+        return Ball(center=(float(position[0]), float(position[1]), float(position[2])), radius=1e-9)
     center = np.array(data.oMi[1].translation)
     radius = 0.0
     for _ in range(samples):

@@ -34,7 +34,7 @@ from .limits import clamp_bounds
 from .maps import LevenbergMarquardt
 from .robot import Robot
 from .stepper import Stepper
-from .tasks.base import Task
+from .tasks.base import Task, check_rotation
 from .tasks.pose import PoseTask
 
 FloatArray = NDArray[np.float64]
@@ -68,14 +68,26 @@ def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
     if isinstance(target, pin.SE3):
         pose = target
     else:
-        matrix = np.asarray(target, dtype=float)
+        try:
+            matrix = np.asarray(target, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise ShapeMismatchError(
+                f"target must be a pinocchio.SE3 or a 4x4 homogeneous matrix, got {target!r}"
+            ) from error
         if matrix.shape != (4, 4):
             raise ShapeMismatchError(
                 f"target must be a pinocchio.SE3 or a 4x4 homogeneous matrix, got shape {matrix.shape}"
             )
+        if not np.all(np.isfinite(matrix)):
+            raise InvalidParameterError(f"target pose is not finite: {matrix.tolist()}")
+        if not np.array_equal(matrix[3], [0.0, 0.0, 0.0, 1.0]):
+            raise InvalidParameterError(
+                f"target's bottom row is {matrix[3].tolist()}; a homogeneous transform has [0, 0, 0, 1]"
+            )
         pose = pin.SE3(matrix)
     if not (np.all(np.isfinite(pose.translation)) and np.all(np.isfinite(pose.rotation))):
         raise InvalidParameterError(f"target pose is not finite: {pose}")
+    check_rotation(pose.rotation, "target pose")
     return pose
 
 

@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 
 from . import _compiled, _compiled_stack
 from .exceptions import InvalidParameterError
-from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext
+from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacobian_calls
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
 from .limits import within_velocity_limits
 from .maps import JacobianTranspose, JointMap
@@ -133,6 +133,10 @@ class Stepper:
         tasks = tuple(tasks)
         if not tasks:
             raise InvalidParameterError("a stepper needs at least one task")
+        if robot.nv == 0:
+            raise InvalidParameterError(
+                f"robot {robot.name!r} has no movable joint (nv = 0): there is nothing for the loop to move"
+            )
         for task in tasks:
             if not isinstance(task, Task):
                 raise InvalidParameterError(
@@ -523,7 +527,7 @@ class _CompiledStage:
         if self.posture is not None and 1 not in stepper._run.held_tasks:
             return fallback  # the posture follows a trajectory: the table holds a constant one
         frame_jacobian, frame_placement, reference = (
-            pin.computeFrameJacobian,
+            frame_jacobian_calls(model)[0],
             pin.updateFramePlacement,
             FRAME_JACOBIAN_REFERENCE,
         )
@@ -609,7 +613,7 @@ class _CompiledStage:
         :func:`~feedback_ik._compiled.damped_pose_step` computes it, for one run."""
         stepper = self.stepper
         model, data, frame_id = stepper.robot.model, stepper.context.data, self.frame_id
-        frame_jacobian, frame_placement = pin.computeFrameJacobian, pin.updateFramePlacement
+        frame_jacobian, frame_placement = frame_jacobian_calls(model)[0], pin.updateFramePlacement
         reference = FRAME_JACOBIAN_REFERENCE
         log6, jlog6, integrate, minimum, maximum = pin.log6, pin.Jlog6, pin.integrate, np.minimum, np.maximum
         damped_step, pushes = _compiled.damped_pose_step, _compiled.pushes_a_joint_past_its_limit
@@ -828,12 +832,13 @@ class _CompiledStack:
         placement_of, jacobian_of = context.transform_frame_to_world, context.frame_jacobian
         if context.whole_model_pass:  # each update runs computeJointJacobians: read the frames directly
             data, ids = context.data, {frame: context.frame_id(frame) for _, frame, _ in pose}
+            get_frame_jacobian = frame_jacobian_calls(model)[1]
 
             def placement_of(frame: str) -> pin.SE3:
                 return pin.updateFramePlacement(model, data, ids[frame])
 
             def jacobian_of(frame: str) -> FloatArray:
-                return pin.getFrameJacobian(model, data, ids[frame], FRAME_JACOBIAN_REFERENCE)
+                return get_frame_jacobian(model, data, ids[frame], FRAME_JACOBIAN_REFERENCE)
 
         log6, jlog6 = pin.log6, pin.Jlog6
         integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper

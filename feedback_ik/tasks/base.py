@@ -77,12 +77,39 @@ def world_to_local(rotation_frame_to_world: FloatArray, jacobian_world_aligned: 
     )
 
 
+#: How far a rotation may be from orthonormal with det +1 (``|R^T R - I|`` and ``|det R - 1|``,
+#: largest entry) and still count as one: round-off of a few products of rotations is 1e-15.
+RIGID_TOLERANCE = 1e-9
+
+
+def rigid_motion_error(rotations: FloatArray) -> tuple[float, float]:
+    """``(max |R^T R - I|, max |det R - 1|)`` over one ``(3, 3)`` rotation or an ``(N, 3, 3)``
+    stack of them."""
+    stack = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    gram = np.einsum("nji,njk->nik", stack, stack)
+    return float(np.abs(gram - np.eye(3)).max()), float(np.abs(np.linalg.det(stack) - 1.0).max())
+
+
+def check_rotation(rotations: FloatArray, what: str) -> None:
+    """Raise :class:`InvalidParameterError` unless every rotation is orthonormal with det +1
+    within :data:`RIGID_TOLERANCE`, saying how far off the worst one is."""
+    orthonormal, determinant = rigid_motion_error(rotations)
+    if not (orthonormal <= RIGID_TOLERANCE and determinant <= RIGID_TOLERANCE):
+        raise InvalidParameterError(
+            f"{what} is not a rigid motion: its rotation is {orthonormal:.3g} from orthonormal "
+            f"(largest |R^T R - I|) and its determinant {determinant:.3g} from +1; expected both "
+            f"within {RIGID_TOLERANCE:g} (a sheared or scaled matrix is not a pose)"
+        )
+
+
 def check_pose(target: Any, what: str, kind: str = "pose") -> pin.SE3:
-    """A finite ``pinocchio.SE3``, or a clear error naming ``what`` and the task ``kind``."""
+    """A finite, rigid ``pinocchio.SE3`` (see :func:`check_rotation`), or a clear error naming
+    ``what`` and the task ``kind``."""
     if not isinstance(target, pin.SE3):
         raise ShapeMismatchError(f"{what} of a {kind} task must be a pinocchio.SE3, got {type(target).__name__}")
     if not np.isfinite(target.homogeneous).all():
         raise InvalidParameterError(f"{what} is not finite: {target}")
+    check_rotation(target.rotation, what)
     return target
 
 
@@ -311,4 +338,14 @@ class PoseTargetTask(Task):
             raise ShapeMismatchError(
                 f"a {self.kind} task needs a PoseTrajectory (SE3 targets), got {type(trajectory).__name__}"
             )
-        return trajectory.poses(t)
+        poses = trajectory.poses(t)
+        rotations = np.array([pose.rotation for pose in poses])
+        if not np.isfinite(rotations).all():
+            index = int(np.argmax(~np.isfinite(rotations).reshape(len(poses), -1).all(axis=1)))
+            raise InvalidParameterError(f"reference {trajectory.name!r} is not finite at t = {t[index]:.6g} s")
+        orthonormal, determinant = rigid_motion_error(rotations)
+        if not (orthonormal <= RIGID_TOLERANCE and determinant <= RIGID_TOLERANCE):
+            errors = [max(rigid_motion_error(rotation)) for rotation in rotations]
+            index = int(np.argmax(errors))
+            check_rotation(rotations[index], f"reference {trajectory.name!r} at t = {t[index]:.6g} s")
+        return poses
