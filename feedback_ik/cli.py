@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -180,8 +182,40 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_track_flags(args: argparse.Namespace) -> None:
+    """Refuse, before any computation, flags that would be ignored or would lose output: a
+    duration or dt that is not positive, --loop without --view, an output path that cannot be
+    written or that two outputs share.
+
+    Raises:
+        FeedbackIKError: naming the flag and what was expected.
+    """
+    if args.duration is not None and not args.duration > 0.0:
+        raise FeedbackIKError(f"--duration must be a positive number of seconds, got {args.duration}")
+    if not args.dt > 0.0:
+        raise FeedbackIKError(f"--dt must be a positive number of seconds, got {args.dt}")
+    if args.loop and not args.view:
+        raise FeedbackIKError("--loop replays a --view run; give --view too, or drop --loop")
+    outputs = [
+        (flag, value) for flag, value in (("--save", args.save), ("--html", args.html), ("--plot", args.plot)) if value
+    ]
+    seen: dict[Path, str] = {}
+    for flag, value in outputs:
+        path = Path(value).expanduser().resolve()
+        if path in seen:
+            raise FeedbackIKError(f"{seen[path]} and {flag} both write {value}; give each output its own file")
+        seen[path] = flag
+        if path.is_dir():
+            raise FeedbackIKError(f"{flag} {value} is a directory; expected a file name")
+        if not path.parent.is_dir():
+            raise FeedbackIKError(f"{flag} {value}: the folder {path.parent} does not exist")
+        if not os.access(path.parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+            raise FeedbackIKError(f"{flag} {value} cannot be written (permission denied)")
+
+
 def run_track(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik track`` and return its JSON summary."""
+    check_track_flags(args)
     robot = load_robot(args.robot)
     if args.task is None and args.trajectory is None and robot_descriptor(robot.name).stack:
         return _run_stack(args, robot)
@@ -364,6 +398,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FeedbackIKError as error:
         print(f"feedback-ik: error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("feedback-ik: interrupted", file=sys.stderr)
+        return 130
     return 0
 
 

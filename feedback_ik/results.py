@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -223,21 +224,42 @@ class TrackingResult:
 
     def save(self, path: str | Path) -> Path:
         """Write the arrays ``t, q, x, x_d, e`` to ``.npz`` (with the summary as JSON in
-        ``summary``) or to ``.csv`` (one row per sample, one column per component)."""
+        ``summary``) or to ``.csv`` (one row per sample, one column per component).
+
+        The file is written next to its target and renamed over it only once complete, so a
+        failed or interrupted write never leaves a broken file in place of a good one.
+        """
         path = Path(path)
-        if path.suffix == ".npz":
-            np.savez(
-                path,
-                t=self.t,
-                q=self.q,
-                x=self.x,
-                x_d=self.x_d,
-                e=self.e,
-                position=self.position,
-                position_d=self.position_d,
-                summary=np.array(json.dumps(self.summary())),
-            )
-        elif path.suffix == ".csv":
+        if path.suffix not in (".npz", ".csv"):
+            raise InvalidParameterError(f"cannot save to {path}: expected a .npz or .csv file name")
+        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+        try:
+            self._write(partial, path.suffix)
+            os.replace(partial, path)
+        except OSError as error:
+            partial.unlink(missing_ok=True)
+            raise InvalidParameterError(f"cannot save to {path}: {error.strerror or error}") from error
+        except BaseException:
+            partial.unlink(missing_ok=True)
+            raise
+        return path
+
+    def _write(self, path: Path, suffix: str) -> None:
+        """Write the arrays to ``path`` in the format of ``suffix``."""
+        if suffix == ".npz":
+            with path.open("wb") as stream:
+                np.savez(
+                    stream,
+                    t=self.t,
+                    q=self.q,
+                    x=self.x,
+                    x_d=self.x_d,
+                    e=self.e,
+                    position=self.position,
+                    position_d=self.position_d,
+                    summary=np.array(json.dumps(self.summary())),
+                )
+        else:
             with path.open("w", newline="", encoding="utf-8") as stream:
                 writer = csv.writer(stream)
                 names = (
@@ -249,6 +271,3 @@ class TrackingResult:
                 )
                 writer.writerow(names)
                 writer.writerows(np.column_stack([self.t, self.q, self.x, self.x_d, self.e]).tolist())
-        else:
-            raise InvalidParameterError(f"cannot save to {path}: expected a .npz or .csv file name")
-        return path

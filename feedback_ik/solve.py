@@ -68,6 +68,8 @@ def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
     if isinstance(target, pin.SE3):
         pose = target
     else:
+        if np.iscomplexobj(target):
+            raise InvalidParameterError(f"target pose has complex values: {target!r}")
         try:
             matrix = np.asarray(target, dtype=float)
         except (TypeError, ValueError) as error:

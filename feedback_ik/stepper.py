@@ -41,6 +41,7 @@ its linear piece, or a joint sits on a limit).
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -128,7 +129,7 @@ class Stepper:
         midpoint: bool = True,
         hold_limits: bool = True,
     ) -> None:
-        if isinstance(dt, bool) or not isinstance(dt, int | float) or not math.isfinite(dt) or dt <= 0.0:
+        if isinstance(dt, bool | np.bool_) or not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0.0:
             raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt!r}")
         tasks = tuple(tasks)
         if not tasks:

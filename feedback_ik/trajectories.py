@@ -258,6 +258,11 @@ class PoseCoordinatesTrajectory(VectorTrajectory):
         return rows
 
 
+#: The closest two waypoints may be, relative to the spline's span (and at least this in
+#: seconds): closer ones make the spline's second derivatives blow up as 1 / spacing^2.
+MIN_WAYPOINT_SPACING = 1e-9
+
+
 class CubicSpline:
     """A C2 cubic spline through ``(times[i], values[i])``, per column.
 
@@ -287,6 +292,14 @@ class CubicSpline:
             raise InvalidParameterError(
                 f"waypoint times must be strictly increasing; times[{index}] = {t[index]} and "
                 f"times[{index + 1}] = {t[index + 1]}"
+            )
+        shortest = MIN_WAYPOINT_SPACING * max(1.0, float(t[-1] - t[0]))
+        if np.any(steps < shortest):
+            index = int(np.argmin(steps))
+            raise InvalidParameterError(
+                f"waypoints {index} and {index + 1} are {steps[index]:.3g} s apart (times {t[index]} and "
+                f"{t[index + 1]}); a spline through waypoints closer than {shortest:.3g} s overshoots by the "
+                "inverse of their spacing: merge them or space them out"
             )
         if boundary not in ("natural", "clamped"):
             raise InvalidParameterError(f"spline boundary must be 'natural' or 'clamped', got {boundary!r}")

@@ -274,6 +274,8 @@ class VectorTask(Task):
     """A task whose targets are plain coordinate vectors, ``e = x_d - x``."""
 
     def check_target(self, target: Any, what: str = "target") -> FloatArray:
+        if np.iscomplexobj(target):
+            raise InvalidParameterError(f"{what} of a {self.kind} task has complex values: {target!r}")
         try:
             values = np.array(target, dtype=float)
         except (TypeError, ValueError) as error:

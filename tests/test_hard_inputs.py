@@ -1,0 +1,99 @@
+"""Hard inputs, round 2: flags that were silently reinterpreted, outputs that could destroy
+output, interrupted runs, numeric types, complex values and nearly coincident waypoints."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import feedback_ik as fik
+from feedback_ik.cli import main
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--save", "{tmp}/run.npz", "--html", "{tmp}/run.npz"], r"--save and --html both write"),
+        (["--save", "{tmp}"], r"--save .* is a directory"),
+        (["--save", "{tmp}/missing/run.npz"], r"the folder .*missing does not exist"),
+        (["--duration", "0"], r"--duration must be a positive number of seconds, got 0\.0"),
+        (["--dt=-1e-3"], r"--dt must be a positive number"),
+        (["--loop"], r"--loop replays a --view run"),
+    ],
+)
+def test_track_refuses_bad_flags_before_running(flags, message, tmp_path, capsys) -> None:
+    arguments = [flag.replace("{tmp}", str(tmp_path)) for flag in flags]
+    start = time.perf_counter()
+    assert main(["track", *arguments]) == 2
+    assert time.perf_counter() - start < 2.0  # refused up front, not after a 10 s run
+    error = capsys.readouterr().err
+    assert error.startswith("feedback-ik: error: ")
+    import re
+
+    assert re.search(message, error), error
+
+
+def test_ctrl_c_ends_a_run_with_one_line_and_exit_130(tmp_path) -> None:
+    process = subprocess.Popen(
+        [sys.executable, "-m", "feedback_ik.cli", "track", "--robot", "talos", "--duration", "600"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4.0)
+    process.send_signal(signal.SIGINT)
+    _, error = process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert error.strip().splitlines() == ["feedback-ik: interrupted"]
+
+
+def test_a_failed_save_raises_a_project_error_and_leaves_no_partial_file(tmp_path) -> None:
+    robot = fik.load_robot("scara")
+    result = fik.FeedbackIK(robot, fik.PositionYawTask("tool")).track(
+        fik.PaperTrajectory(reachable=True, duration=0.05), progress=False
+    )
+    good = tmp_path / "run.npz"
+    result.save(good)
+    before = good.read_bytes()
+    with pytest.raises(fik.InvalidParameterError, match=r"cannot save to /proc/self/run\.npz"):
+        result.save("/proc/self/run.npz")
+    result.save(good)  # rewriting goes through a temporary file, renamed over the old one
+    assert good.read_bytes() == before
+    assert [path.name for path in tmp_path.iterdir()] == ["run.npz"]
+
+
+def test_dt_takes_any_real_number_but_not_a_boolean(ur5: fik.Robot) -> None:
+    solver = fik.FeedbackIK(ur5, fik.PoseTask("tool0"), dt=np.float32(1e-3))
+    assert solver.dt == pytest.approx(1e-3)
+    with pytest.raises(fik.InvalidParameterError, match=r"dt must be a positive number of seconds, got True"):
+        fik.FeedbackIK(ur5, fik.PoseTask("tool0"), dt=True)
+
+
+def test_complex_targets_are_refused(ur5: fik.Robot) -> None:
+    controller = fik.FeedbackController(fik.FeedbackIK(ur5, fik.PositionTask("tool0")))
+    with pytest.raises(fik.InvalidParameterError, match="complex values"):
+        controller.step(np.array([0.1 + 1j, 0.2, 0.3]))
+    pose = ur5.transform_frame_to_world(ur5.home).homogeneous.astype(complex)
+    with pytest.raises(fik.InvalidParameterError, match="complex values"):
+        fik.solve(ur5, pose)
+
+
+def test_waypoints_nearly_on_top_of_each_other_are_refused() -> None:
+    with pytest.raises(fik.InvalidParameterError, match=r"waypoints 1 and 2 are [\d.e-]+ s apart"):
+        fik.WaypointTrajectory([0.0, 0.5, 0.5 + 1e-15, 1.0], np.zeros((4, 3)))
+    spline = fik.WaypointTrajectory([0.0, 0.5, 0.5 + 1e-6, 1.0], np.array([[0.0], [1.0], [1.0], [0.0]]))
+    assert np.abs(spline.positions(np.linspace(0.0, 1.0, 101))).max() < 10.0
+
+
+def test_module_entry_point_runs(tmp_path) -> None:
+    """``python -m feedback_ik.cli`` is the same command (used above for the interrupt)."""
+    done = subprocess.run(
+        [sys.executable, "-m", "feedback_ik.cli", "robots", "--json"], capture_output=True, text=True, env=os.environ
+    )
+    assert done.returncode == 0 and '"talos"' in done.stdout
