@@ -12,6 +12,7 @@ which :meth:`FeedbackIK.track`, the online controller and the pose solve all run
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -39,6 +40,17 @@ FloatArray = NDArray[np.float64]
 __all__ = ["FeedbackIK", "clamp_bounds", "limits_by_velocity", "track", "within_velocity_limits"]
 
 _FINITE_CHECK_EVERY = 512  # compiled steps between checks that the state is still finite
+#: The share of the machine's memory that a run's logs may take; a larger run is refused up front.
+MAX_MEMORY_SHARE = 0.5
+
+
+def _physical_memory() -> float:
+    """The machine's memory [bytes] (16 GiB where the system does not say)."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 16.0 * 2**30
+
 
 TrajectoryLike = Trajectory | Mapping[Any, Trajectory | None] | Sequence[Trajectory | None]
 
@@ -202,6 +214,7 @@ class FeedbackIK:
         chosen = self._trajectories(trajectory)
         if not chosen:
             raise InvalidParameterError("track needs at least one trajectory, to set the run's duration")
+        self._check_memory(max(float(value.duration) for value in chosen.values()))
         times = [value.sample_times(self.dt) for value in chosen.values()]
         t = times[0]
         if any(other.shape != t.shape for other in times[1:]):
@@ -248,6 +261,21 @@ class FeedbackIK:
         q_log[-1] = q
         e_log[-1] = stepper.errors(q, [sampled[-1] for sampled in targets])
         return self._result(trajectory, chosen, t, q_log, e_log, targets, loop_seconds, law, iterations_before)
+
+    def _check_memory(self, duration: float) -> None:
+        """Refuse a run whose logs would not fit: more than :data:`MAX_MEMORY_SHARE` of the
+        machine's memory, estimated from the number of samples before anything is allocated."""
+        samples = duration / self.dt + 1.0
+        task_columns = sum(task.dim + 2 * task.coordinate_dim for task in self.stepper.tasks)
+        per_sample = 8 * (2 * self.robot.nq + task_columns + 16) + 256 * len(self.stepper.tasks)
+        needed = samples * per_sample
+        available = MAX_MEMORY_SHARE * _physical_memory()
+        if needed > available:
+            raise InvalidParameterError(
+                f"a {duration:g} s run at dt = {self.dt:g} s has {samples:.3g} samples, whose logs need about "
+                f"{needed / 2**30:.3g} GiB, more than {MAX_MEMORY_SHARE:.0%} of this machine's memory "
+                f"({available / 2**30:.3g} GiB); use a longer dt or a shorter run"
+            )
 
     def _result(
         self,

@@ -97,3 +97,12 @@ def test_module_entry_point_runs(tmp_path) -> None:
         [sys.executable, "-m", "feedback_ik.cli", "robots", "--json"], capture_output=True, text=True, env=os.environ
     )
     assert done.returncode == 0 and '"talos"' in done.stdout
+
+
+@pytest.mark.parametrize("dt", [1e-7, 1e-300])
+def test_a_run_too_large_for_memory_is_refused_up_front(dt: float) -> None:
+    solver = fik.FeedbackIK(fik.load_robot("scara"), fik.PositionYawTask("tool"), dt=dt)
+    start = time.perf_counter()
+    with pytest.raises(fik.InvalidParameterError, match=r"logs need about .* GiB, more than 50% of this machine"):
+        solver.track(fik.PaperTrajectory(), progress=False)
+    assert time.perf_counter() - start < 1.0
