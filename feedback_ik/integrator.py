@@ -13,6 +13,7 @@ which :meth:`FeedbackIK.track`, the online controller and the pose solve all run
 from __future__ import annotations
 
 import os
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
@@ -22,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import FeedbackIKError, InvalidParameterError, NonFiniteStateError, ShapeMismatchError
+from .exceptions import FeedbackIKError, InvalidParameterError, NonFiniteStateError, ShapeMismatchError, SolverError
 from .laws import FeedbackLaw, PDSMCLaw, ProportionalLaw
 from .limits import clamp_bounds, limits_by_velocity, within_velocity_limits
 from .maps import JacobianTranspose, JointMap
@@ -78,6 +79,10 @@ class FeedbackIK:
 
     Setting any of these after construction rebuilds the stepper, so nothing stays bound to
     an old value.
+
+    Threads: solvers on one :class:`~feedback_ik.robot.Robot` may run in different threads at
+    once (each has its own stepper and Pinocchio data). One solver runs one run at a time: a
+    second concurrent :meth:`track` raises :class:`~feedback_ik.exceptions.SolverError`.
     """
 
     robot: Robot
@@ -136,6 +141,8 @@ class FeedbackIK:
             compiled=self.compiled,
             regularization=regularization,
         )
+        if "_running" not in self.__dict__:
+            object.__setattr__(self, "_running", threading.Lock())
         object.__setattr__(self, "active_posture", posture)
         object.__setattr__(self, "tasks", tuple(given))
         object.__setattr__(self, "stepper", stepper)
@@ -209,6 +216,19 @@ class FeedbackIK:
             JointLimitError: if ``q0`` is outside the joint limits.
             NonFiniteStateError: if the state stops being finite (names the step and time).
         """
+        if not self._running.acquire(blocking=False):
+            raise SolverError(
+                "this FeedbackIK is already running (in another thread): a solver's stepper holds one run's "
+                "state, so give each thread its own FeedbackIK (they may share the Robot)"
+            )
+        try:
+            return self._track(trajectory, q0, progress)
+        finally:
+            self._running.release()
+
+    def _track(
+        self, trajectory: TrajectoryLike, q0: ArrayLike | None, progress: ProgressBar | bool | None
+    ) -> TrackingResult:
         robot, stepper = self.robot, self.stepper
         q = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
         chosen = self._trajectories(trajectory)

@@ -8,6 +8,7 @@ mimic joints), its home configuration, and the joints locked out of it.
 from __future__ import annotations
 
 import math
+import threading
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -170,9 +171,11 @@ class Robot:
     mimic_joints: tuple[MimicJoint, ...] = ()
     mimic: bool = False
     _frame_names: tuple[str, ...] = field(init=False, repr=False)
+    _thread_local: threading.local = field(init=False, repr=False, compare=False)
     _units: _UnitParts = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        self._thread_local = threading.local()
         self.floating_base = floating_base_kind(self.floating_base)
         self._frame_names = tuple(frame.name for frame in self.model.frames)
         self._units = _UnitParts.of(self.model)
@@ -254,8 +257,18 @@ class Robot:
         """Forward kinematics: the pose of ``frame`` (default: the end effector) in the world."""
         frame_id = self.frame_id(frame or self.end_effector)
         q_array = np.asarray(q, dtype=float)
-        pin.forwardKinematics(self.model, self.data, q_array)
-        return pin.updateFramePlacement(self.model, self.data, frame_id).copy()
+        data = self.thread_data()
+        pin.forwardKinematics(self.model, data, q_array)
+        return pin.updateFramePlacement(self.model, data, frame_id).copy()
+
+    def thread_data(self) -> pin.Data:
+        """A Pinocchio data buffer of this robot for the calling thread alone, made on its first
+        use there: the robot's own computations use it, so that threads never share one."""
+        local = self._thread_local
+        data = getattr(local, "data", None)
+        if data is None:
+            data = local.data = self.model.createData()
+        return data
 
     def random_configuration(self, rng: np.random.Generator | None = None) -> FloatArray:
         """A configuration drawn within the joint limits, from ``rng`` alone.
@@ -419,7 +432,7 @@ def estimate_reach(robot: Robot, frame: str, samples: int = 4096, seed: int = 0)
     """
     rng = np.random.default_rng(seed)
     frame_id = robot.frame_id(frame)
-    model, data = robot.model, robot.data
+    model, data = robot.model, robot.model.createData()  # its own buffer: safe beside other threads
     pin.forwardKinematics(model, data, robot.home)
     if model.njoints < 2:  # no movable joint: the frame stays where it is
         position = pin.updateFramePlacement(model, data, frame_id).translation

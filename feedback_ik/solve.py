@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import copy
 import math
+import threading
 import time
 import weakref
 from dataclasses import dataclass
@@ -189,9 +190,9 @@ def solve(
     return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, time.perf_counter() - start)
 
 
-#: The pose solve's steppers by (robot, frame, damping, compiled), reused from call to call: a
-#: stepper is built once and run many times (its construction costs more than a solve).
-_STEPPERS: dict[tuple[int, str, float, bool], tuple[weakref.ref[Robot], Stepper]] = {}
+#: The pose solve's steppers by (robot, thread, frame, damping, compiled), reused from call to
+#: call: a stepper is built once and run many times (its construction costs more than a solve).
+_STEPPERS: dict[tuple[int, int, str, float, bool], tuple[weakref.ref[Robot], Stepper]] = {}
 _MAX_STEPPERS = 64
 
 
@@ -199,7 +200,14 @@ def _solve_stepper(robot: Robot, task: Task, damping: float, compiled: bool, cus
     """The solve's stepper: the rate-free P law at ``kp dt = 1`` with the Levenberg-Marquardt map,
     the midpoint rule off and the joint limits clamped. Cached for the frame tasks of
     :func:`solve`; a caller's own task gets a stepper of its own."""
-    key = (id(robot), task.frames[0] if task.frames else task.name, float(damping), bool(compiled))
+    # One stepper per thread: a stepper holds one run's state.
+    key = (
+        id(robot),
+        threading.get_ident(),
+        task.frames[0] if task.frames else task.name,
+        float(damping),
+        bool(compiled),
+    )
     cached = None if custom else _STEPPERS.get(key)
     if cached is not None and cached[0]() is robot:
         return cached[1]
