@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from typing import Any
@@ -363,4 +364,162 @@ def format_whole_body(figures: dict[str, Any]) -> str:
             f"{row['method']:38}{row['us_per_step']:>10.1f}{_figure(row['top_level_max_error']):>20}"
             f"{_figure(row['moving_max_error']):>17}{ratio:>9}"
         )
+    return "\n".join(lines)
+
+
+def chain_urdf(joints: int) -> str:
+    """A serial chain of ``joints`` revolute joints, 0.1 m apart, each link with an inertia."""
+    lines = ['<robot name="chain">', '<link name="link_0"/>']
+    for i in range(joints):
+        lines.append(
+            f'<link name="link_{i + 1}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
+            'ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        )
+        lines.append(
+            f'<joint name="joint_{i}" type="revolute"><parent link="link_{i}"/><child link="link_{i + 1}"/>'
+            f'<origin xyz="0 0 0.1"/><axis xyz="0 {1 - i % 2} {i % 2}"/>'
+            '<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+        )
+    lines.append("</robot>")
+    return "\n".join(lines)
+
+
+def tree_urdf(leaves: int) -> str:
+    """One revolute arm with ``leaves`` fixed child links, each with a box visual: a tree of
+    ``leaves + 2`` links (a sensor skin, a point cloud of markers)."""
+    lines = [
+        '<robot name="tree">',
+        '<link name="base"/>',
+        '<link name="arm"/>',
+        '<joint name="arm_joint" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>'
+        '<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>',
+    ]
+    for i in range(leaves):
+        lines.append(f'<link name="leaf_{i}"><visual><geometry><box size="0.01 0.01 0.01"/></geometry></visual></link>')
+        lines.append(
+            f'<joint name="leaf_joint_{i}" type="fixed"><parent link="arm"/><child link="leaf_{i}"/>'
+            f'<origin xyz="{1e-4 * i:.6g} 0 0"/></joint>'
+        )
+    lines.append("</robot>")
+    return "\n".join(lines)
+
+
+def _resident_bytes() -> float | None:
+    """This process's resident memory [bytes], where Linux's ``/proc`` says it."""
+    try:
+        with open("/proc/self/statm", encoding="ascii") as statm:
+            return float(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def pinocchio_data_bytes_measured(nv: int) -> float | None:
+    """The resident memory one Pinocchio ``Data`` of an ``nv``-joint chain adds [bytes]."""
+    model = pin.Model()
+    parent = 0
+    for i in range(nv):
+        parent = model.addJoint(parent, pin.JointModelRY(), pin.SE3.Identity(), f"joint_{i}")
+    before = _resident_bytes()
+    data = model.createData()
+    after = _resident_bytes()
+    del data
+    return None if before is None or after is None else after - before
+
+
+def bench_urdf_scale(
+    chains: tuple[int, ...] = (100, 200, 300), leaves: int = 40_000, repeats: int = 3
+) -> dict[str, Any]:
+    """Load times of large URDFs against Pinocchio's own, side by side in one process.
+
+    Each file is written once; then, in turn and ``repeats`` times (once for the tree, whose
+    Pinocchio build alone takes tens of seconds), the wall clock of Pinocchio's
+    ``buildModelFromUrdf(path)`` + ``model.createData()`` and of our ``load_urdf(path)``
+    (reading, validation, Pinocchio's build, the memory check and our robot, with its one
+    ``Data``), medians kept. Also: one chain longer than :func:`~feedback_ik.memory.largest_nv`
+    allows, and how fast it is refused; and the measured size of Pinocchio's ``Data``, against
+    the ``32 nv^3`` bytes that :mod:`feedback_ik.memory` budgets.
+    """
+    import tempfile
+    from pathlib import Path
+
+    from .exceptions import MemoryBudgetError
+    from .memory import DATA_BYTES_PER_NV_CUBED, largest_nv
+    from .robot import load_urdf
+
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        cases = [(f"chain of {n} joints", chain_urdf(n), repeats) for n in chains]
+        cases.append((f"tree of {leaves + 2} links", tree_urdf(leaves), 1))
+        for label, xml, times in cases:
+            path = Path(folder) / "model.urdf"
+            path.write_text(xml, encoding="utf-8")
+            pinocchio_seconds, ours_seconds = [], []
+            for _ in range(times):
+                start = time.perf_counter()
+                model = pin.buildModelFromUrdf(str(path))
+                data = model.createData()
+                pinocchio_seconds.append(time.perf_counter() - start)
+                del model, data
+                start = time.perf_counter()
+                robot = load_urdf(path)
+                ours_seconds.append(time.perf_counter() - start)
+                del robot
+            ours, theirs = statistics.median(ours_seconds), statistics.median(pinocchio_seconds)
+            rows.append(
+                {
+                    "case": label,
+                    "megabytes": len(xml) / 1e6,
+                    "pinocchio_s": theirs,
+                    "feedback_ik_s": ours,
+                    "ratio": ours / theirs,
+                }
+            )
+        limit = largest_nv()
+        path = Path(folder) / "long.urdf"
+        path.write_text(chain_urdf(limit + 1), encoding="utf-8")
+        start = time.perf_counter()
+        try:
+            load_urdf(path)
+            refusal = None
+        except MemoryBudgetError as error:
+            refusal = str(error)
+        refused_seconds = time.perf_counter() - start
+    probe = 200
+    measured = pinocchio_data_bytes_measured(probe)
+    return {
+        "rows": rows,
+        "largest_nv": limit,
+        "refused_chain": limit + 1,
+        "refused_seconds": refused_seconds,
+        "refusal": refusal,
+        "data_probe_nv": probe,
+        "data_bytes_per_nv_cubed_measured": None if measured is None else measured / probe**3,
+        "data_bytes_per_nv_cubed_budgeted": DATA_BYTES_PER_NV_CUBED,
+        "repeats": repeats,
+    }
+
+
+def format_urdf_scale(figures: dict[str, Any]) -> str:
+    """The table of a :func:`bench_urdf_scale` result."""
+    lines = [
+        f"load_urdf against Pinocchio's buildModelFromUrdf + createData, same file, median of {figures['repeats']} "
+        "(the tree: 1)",
+        f"{'case':26}{'MB':>7}{'pinocchio s':>13}{'feedback-ik s':>15}{'ratio':>8}",
+    ]
+    for row in figures["rows"]:
+        lines.append(
+            f"{row['case']:26}{row['megabytes']:>7.2f}{row['pinocchio_s']:>13.3f}{row['feedback_ik_s']:>15.3f}"
+            f"{row['ratio']:>7.2f}x"
+        )
+    measured = figures["data_bytes_per_nv_cubed_measured"]
+    lines.append(
+        f"Pinocchio Data at nv = {figures['data_probe_nv']}: "
+        + ("not measurable here" if measured is None else f"{measured:.1f}")
+        + f" bytes per nv^3 (budgeted: {figures['data_bytes_per_nv_cubed_budgeted']:g})"
+    )
+    outcome = "loaded" if figures["refusal"] is None else "refused"
+    lines.append(
+        f"chain of {figures['refused_chain']} joints (the limit here is nv <= {figures['largest_nv']}): {outcome} in "
+        f"{figures['refused_seconds'] * 1e3:.0f} ms" + ("" if figures["refusal"] is None else f": {figures['refusal']}")
+    )
     return "\n".join(lines)

@@ -23,10 +23,12 @@ from .bench import (
     bench_methods,
     bench_solve,
     bench_step,
+    bench_urdf_scale,
     bench_whole_body,
     format_methods,
     format_solve,
     format_step,
+    format_urdf_scale,
     format_whole_body,
 )
 from .exceptions import FeedbackIKError
@@ -156,6 +158,11 @@ def _parser() -> argparse.ArgumentParser:
     mode = bench.add_mutually_exclusive_group()
     mode.add_argument("--step", action="store_true", help="time the loop's step against bare Pinocchio kinematics")
     mode.add_argument("--solve", action="store_true", help="benchmark the one-call pose solve")
+    mode.add_argument(
+        "--urdf-scale",
+        action="store_true",
+        help="load times of 100- to 300-joint chains and a 40,002-link tree against Pinocchio's own build",
+    )
     mode.add_argument(
         "--whole-body",
         action="store_true",
@@ -371,6 +378,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             elif args.step:
                 figures = bench_step(repeats=args.repeats or 7, compiled=not args.numpy)
                 print(json.dumps(figures) if args.json else format_step(figures))
+            elif args.urdf_scale:
+                figures = bench_urdf_scale(repeats=args.repeats or 3)
+                print(json.dumps(figures) if args.json else format_urdf_scale(figures))
             elif args.whole_body:
                 names = args.robot or ["talos"]
                 tables = [

@@ -42,6 +42,11 @@ class ShapeMismatchError(InvalidParameterError):
     """An array has a shape that does not match the robot, task or trajectory."""
 
 
+class MemoryBudgetError(InvalidParameterError, MemoryError):
+    """A model or a run would need more memory than its budget (see :mod:`feedback_ik.memory`);
+    refused before anything is allocated."""
+
+
 class JointLimitError(FeedbackIKError, ValueError):
     """A configuration lies outside the model's joint position limits."""
 

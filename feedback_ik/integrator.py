@@ -12,7 +12,8 @@ which :meth:`FeedbackIK.track`, the online controller and the pose solve all run
 
 from __future__ import annotations
 
-import os
+import math
+import numbers
 import threading
 import time
 from collections.abc import Mapping, Sequence
@@ -23,10 +24,18 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import FeedbackIKError, InvalidParameterError, NonFiniteStateError, ShapeMismatchError, SolverError
+from .exceptions import (
+    FeedbackIKError,
+    InvalidParameterError,
+    MemoryBudgetError,
+    NonFiniteStateError,
+    ShapeMismatchError,
+    SolverError,
+)
 from .laws import FeedbackLaw, PDSMCLaw, ProportionalLaw
 from .limits import clamp_bounds, limits_by_velocity, within_velocity_limits
 from .maps import JacobianTranspose, JointMap
+from .memory import MAX_MEMORY_SHARE, physical_memory
 from .posture import Posture
 from .progress import ProgressBar
 from .results import TrackingResult
@@ -41,16 +50,7 @@ FloatArray = NDArray[np.float64]
 __all__ = ["FeedbackIK", "clamp_bounds", "limits_by_velocity", "track", "within_velocity_limits"]
 
 _FINITE_CHECK_EVERY = 512  # compiled steps between checks that the state is still finite
-#: The share of the machine's memory that a run's logs may take; a larger run is refused up front.
-MAX_MEMORY_SHARE = 0.5
-
-
-def _physical_memory() -> float:
-    """The machine's memory [bytes] (16 GiB where the system does not say)."""
-    try:
-        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):
-        return 16.0 * 2**30
+_WINDOW_STEPS = 65_536  # steps per window of references and full logs, when not every sample is kept
 
 
 TrajectoryLike = Trajectory | Mapping[Any, Trajectory | None] | Sequence[Trajectory | None]
@@ -194,7 +194,11 @@ class FeedbackIK:
         )
 
     def track(
-        self, trajectory: TrajectoryLike, q0: ArrayLike | None = None, progress: ProgressBar | bool | None = None
+        self,
+        trajectory: TrajectoryLike,
+        q0: ArrayLike | None = None,
+        progress: ProgressBar | bool | None = None,
+        log_every: int = 1,
     ) -> TrackingResult:
         """Run the loop along trajectories.
 
@@ -206,35 +210,44 @@ class FeedbackIK:
             q0: The start configuration; the robot's home by default.
             progress: A progress bar; by default one on standard error, which draws only on
                 a terminal and only for runs longer than about a second; ``False`` for none.
+            log_every: Keep every ``log_every``-th sample of the run in the result, and the
+                last one: for long runs at a small ``dt``. The loop still steps every ``dt``;
+                the references are sampled in windows, so memory grows with the samples kept.
+                The result's figures (IAE, RMS, max) are then over the samples kept.
 
         Returns:
             The sampled run and its metrics; ``task_errors`` holds every task's errors.
 
         Raises:
             ShapeMismatchError: if a trajectory does not match its task.
-            InvalidParameterError: if a reference is not finite, or none is given.
+            InvalidParameterError: if a reference is not finite, none is given, or
+                ``log_every`` is not a positive integer.
+            MemoryBudgetError: if the run's logs would need more than
+                :data:`~feedback_ik.memory.MAX_MEMORY_SHARE` of the machine's memory.
             JointLimitError: if ``q0`` is outside the joint limits.
             NonFiniteStateError: if the state stops being finite (names the step and time).
         """
+        if isinstance(log_every, bool) or not isinstance(log_every, numbers.Integral) or log_every < 1:
+            raise InvalidParameterError(f"log_every must be a positive integer number of steps, got {log_every!r}")
         if not self._running.acquire(blocking=False):
             raise SolverError(
                 "this FeedbackIK is already running (in another thread): a solver's stepper holds one run's "
                 "state, so give each thread its own FeedbackIK (they may share the Robot)"
             )
         try:
-            return self._track(trajectory, q0, progress)
+            return self._track(trajectory, q0, progress, int(log_every))
         finally:
             self._running.release()
 
     def _track(
-        self, trajectory: TrajectoryLike, q0: ArrayLike | None, progress: ProgressBar | bool | None
+        self, trajectory: TrajectoryLike, q0: ArrayLike | None, progress: ProgressBar | bool | None, log_every: int
     ) -> TrackingResult:
         robot, stepper = self.robot, self.stepper
         q = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
         chosen = self._trajectories(trajectory)
         if not chosen:
             raise InvalidParameterError("track needs at least one trajectory, to set the run's duration")
-        self._check_memory(max(float(value.duration) for value in chosen.values()))
+        self._check_memory(max(float(value.duration) for value in chosen.values()), log_every)
         times = [value.sample_times(self.dt) for value in chosen.values()]
         t = times[0]
         if any(other.shape != t.shape for other in times[1:]):
@@ -244,27 +257,54 @@ class FeedbackIK:
             )
             raise ShapeMismatchError(f"the trajectories of one run must have the same duration; got {durations}")
         stepper.reset()  # a run does not depend on the runs before it
-        targets, rates = stepper.sample(chosen, t, q)
-        count = t.size
-        q_log = np.empty((count, robot.nq))
-        e_log = np.empty((count, stepper.dim))
+        held = stepper.held_targets(chosen, q)
+        steps = t.size - 1
+        kept = np.arange(0, t.size, log_every)
+        if kept[-1] != steps:
+            kept = np.append(kept, steps)  # the last sample is always kept
+        q_log = np.empty((kept.size, robot.nq))
+        e_log = np.empty((kept.size, stepper.dim))
+        # One window is the whole run when every sample is kept. Otherwise the run steps
+        # through windows of at most _WINDOW_STEPS steps, each sampled and logged in full,
+        # and the kept rows of each are copied out.
+        window = steps if log_every == 1 else min(steps, _WINDOW_STEPS)
+        q_window, e_window = q_log, e_log
+        if log_every > 1:
+            q_window, e_window = np.empty((window + 1, robot.nq)), np.empty((window + 1, stepper.dim))
         law = self.bound_law
         iterations_before = getattr(law, "total_iterations", 0)
         if progress is None or progress is True:
-            progress = ProgressBar(count - 1)
+            progress = ProgressBar(steps)
         bar = progress if isinstance(progress, ProgressBar) else None
         check_every = _FINITE_CHECK_EVERY if stepper.uses_compiled_stage else 1
-        step = stepper.bind(targets, rates, q_log, e_log)
-        start = time.perf_counter()
+        loop_seconds = 0.0
+        targets: list[Any] = []
         k = 0
         try:
-            for k in range(count - 1):
-                q = step(q, k)
-                if k % check_every == 0:
-                    if not np.isfinite(q).all():
-                        break
-                    if bar is not None and k % _FINITE_CHECK_EVERY == 0:
-                        bar.update(k)
+            for first in range(0, steps, window):
+                last = min(first + window, steps)  # this window steps from sample `first` to sample `last`
+                targets, rates = stepper.sample(chosen, t[first : last + 1], held=held)
+                if log_every == 1:
+                    q_window, e_window = q_log[first : last + 1], e_log[first : last + 1]
+                step = stepper.bind(targets, rates, q_window, e_window)
+                start = time.perf_counter()
+                j = 0
+                for j in range(last - first):
+                    k = first + j
+                    q = step(q, j)
+                    if k % check_every == 0:
+                        if not np.isfinite(q).all():
+                            break
+                        if bar is not None and k % _FINITE_CHECK_EVERY == 0:
+                            bar.update(k)
+                loop_seconds += time.perf_counter() - start
+                stepper.finish(q_window[: j + 1], e_window[: j + 1])
+                _check_finite(q_window, e_window, q, t, j, first)
+                if log_every > 1:
+                    rows = kept[(kept >= first) & (kept < last)]
+                    slots = np.searchsorted(kept, rows)
+                    q_log[slots] = q_window[rows - first]
+                    e_log[slots] = e_window[rows - first]
         except FeedbackIKError as error:
             raise type(error)(f"at step {k} (t = {t[k]:.6g} s): {error}") from error
         except np.linalg.LinAlgError as error:
@@ -275,26 +315,33 @@ class FeedbackIK:
         finally:
             if bar is not None:
                 bar.close()
-        loop_seconds = time.perf_counter() - start
-        stepper.finish(q_log[: k + 1], e_log[: k + 1])
-        _check_finite(q_log, e_log, q, t, k)
         q_log[-1] = q
         e_log[-1] = stepper.errors(q, [sampled[-1] for sampled in targets])
-        return self._result(trajectory, chosen, t, q_log, e_log, targets, loop_seconds, law, iterations_before)
+        if log_every > 1:
+            targets, _ = stepper.sample(chosen, t[kept], held=held)
+        return self._result(
+            trajectory, chosen, t[kept], q_log, e_log, targets, loop_seconds, law, iterations_before, steps, log_every
+        )
 
-    def _check_memory(self, duration: float) -> None:
-        """Refuse a run whose logs would not fit: more than :data:`MAX_MEMORY_SHARE` of the
-        machine's memory, estimated from the number of samples before anything is allocated."""
+    def _check_memory(self, duration: float, log_every: int = 1) -> None:
+        """Refuse a run whose logs would not fit in :data:`~feedback_ik.memory.MAX_MEMORY_SHARE`
+        of the machine's memory, estimated from the number of samples before anything is allocated."""
         samples = duration / self.dt + 1.0
+        kept = samples / log_every + 1.0
+        window = 0.0 if log_every == 1 else min(samples, _WINDOW_STEPS + 1.0)
         task_columns = sum(task.dim + 2 * task.coordinate_dim for task in self.stepper.tasks)
         per_sample = 8 * (2 * self.robot.nq + task_columns + 16) + 256 * len(self.stepper.tasks)
-        needed = samples * per_sample
-        available = MAX_MEMORY_SHARE * _physical_memory()
+        # The whole run's sample times, then the samples kept and one window of references and logs.
+        needed = 8.0 * samples + (kept + window) * per_sample
+        available = MAX_MEMORY_SHARE * physical_memory()
         if needed > available:
-            raise InvalidParameterError(
-                f"a {duration:g} s run at dt = {self.dt:g} s has {samples:.3g} samples, whose logs need about "
-                f"{needed / 2**30:.3g} GiB, more than {MAX_MEMORY_SHARE:.0%} of this machine's memory "
-                f"({available / 2**30:.3g} GiB); use a longer dt or a shorter run"
+            suggestion = max(2 * log_every, math.ceil(2.0 * log_every * needed / available))
+            raise MemoryBudgetError(
+                f"a {duration:g} s run at dt = {self.dt:g} s has {samples:.3g} samples"
+                + (f", {kept:.3g} of them kept (log_every = {log_every})" if log_every > 1 else "")
+                + f", whose logs need about {needed / 2**30:.3g} GiB, more than {MAX_MEMORY_SHARE:.0%} of this "
+                f"machine's memory ({available / 2**30:.3g} GiB); use a longer dt, a shorter run, or keep fewer "
+                f"samples (log_every = {suggestion} or more)"
             )
 
     def _result(
@@ -308,6 +355,8 @@ class FeedbackIK:
         loop_seconds: float,
         law: Any,
         iterations_before: int,
+        loop_steps: int,
+        log_every: int,
     ) -> TrackingResult:
         """The run's result, with the primary task's coordinates (kept out of the loop)."""
         robot, stepper = self.robot, self.stepper
@@ -362,17 +411,20 @@ class FeedbackIK:
             orientation_error=orientation_error,
             source_robot=robot,
             task_errors=task_errors,
+            loop_steps=loop_steps,
+            log_every=log_every,
         )
 
 
 _CONFIGURATION = frozenset(f.name for f in fields(FeedbackIK))
 
 
-def _check_finite(q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, t: FloatArray, k: int) -> None:
-    """Stop with the first non-finite step, rather than return NaN."""
-    finite = np.isfinite(q_log[: k + 1]).all(axis=1) & np.isfinite(e_log[: k + 1]).all(axis=1)
+def _check_finite(q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, t: FloatArray, j: int, first: int) -> None:
+    """Stop with the first non-finite step of a window, rather than return NaN: its rows
+    ``0 .. j`` are steps ``first .. first + j``, and ``q_last`` the state after them."""
+    finite = np.isfinite(q_log[: j + 1]).all(axis=1) & np.isfinite(e_log[: j + 1]).all(axis=1)
     if not finite.all() or not np.isfinite(q_last).all():
-        bad = int(np.argmin(finite)) if not finite.all() else k + 1
+        bad = first + (int(np.argmin(finite)) if not finite.all() else j + 1)
         raise NonFiniteStateError(
             f"the loop produced a non-finite state at step {bad} (t = {t[min(bad, t.size - 1)]:.6g} s); "
             "the run was stopped. Check the gains, dt and the reference."

@@ -55,6 +55,10 @@ class TrackingResult:
         source_robot: The robot that ran, for playback.
         task_errors: Every task's errors by task name, ``(N, m_task)`` each; for a one-task
             run, the task's ``e`` (and the posture's, when it ran).
+        loop_steps: The steps the loop took (``N - 1`` when every sample is kept; 0 for a
+            result not made by a loop).
+        log_every: Every ``log_every``-th sample was kept (and the last); the figures are over
+            the samples kept.
     """
 
     t: FloatArray
@@ -77,6 +81,8 @@ class TrackingResult:
     orientation_error: FloatArray | None = field(default=None, repr=False)
     source_robot: Robot | None = field(default=None, repr=False)
     task_errors: dict[str, FloatArray] = field(default_factory=dict, repr=False)
+    loop_steps: int = 0
+    log_every: int = 1
 
     @property
     def steps(self) -> int:
@@ -86,7 +92,11 @@ class TrackingResult:
     @property
     def us_per_step(self) -> float:
         """Mean wall time of one loop step [us]."""
-        return 1e6 * self.loop_seconds / max(self.steps - 1, 1)
+        return 1e6 * self.loop_seconds / self._loop_steps
+
+    @property
+    def _loop_steps(self) -> int:
+        return max(self.loop_steps or self.steps - 1, 1)
 
     @property
     def iae(self) -> FloatArray:
@@ -157,7 +167,7 @@ class TrackingResult:
             report[name] = {
                 "residual": float(norms[-1]),
                 "max": float(norms[kept].max()) if kept.any() else float("nan"),
-                "out_of_reach_seconds": float(np.count_nonzero(above[1:]) * self.dt),
+                "out_of_reach_seconds": float(np.sum(np.diff(self.t)[above[1:]])),
             }
         return report
 
@@ -184,7 +194,7 @@ class TrackingResult:
             if self.orientation_iae is None
             else dict(zip("xyz", self.orientation_iae.tolist(), strict=True)),
             "us_per_step": self.us_per_step,
-            "solver_iterations_per_step": self.solver_iterations / max(self.steps - 1, 1),
+            "solver_iterations_per_step": self.solver_iterations / self._loop_steps,
             "tasks": self.task_report() if len(self.task_errors) > 1 else None,
         }
 

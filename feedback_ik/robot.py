@@ -29,6 +29,7 @@ from .exceptions import (
     unknown_name_message,
 )
 from .limits import JointLimits
+from .memory import check_model_memory
 from .urdf import (
     MimicJoint,
     UrdfDocument,
@@ -621,6 +622,8 @@ def build_robot(
         ShapeMismatchError: if ``home`` or ``locked_configuration`` has a size that fits no layout.
         JointLimitError: if a locked joint's value or the home is outside the limits.
         URDFError: if the URDF or the SRDF cannot be read or built.
+        MemoryBudgetError: if Pinocchio's data for the model would not fit in memory
+            (:func:`~feedback_ik.memory.check_model_memory`: nv <= 500 or so on 24 GiB).
         FrameNotFoundError: if ``end_effector`` is not a frame of the model.
     """
     kind = floating_base_kind(floating_base)
@@ -660,6 +663,7 @@ def build_robot(
     # The full configuration: the home of the kept joints, the values of the locked ones.
     full_home = _check_configuration(full_model, units, full_home, "home configuration", robot_name)
     model = full_model
+    check_model_memory(full_model.nv - int(np.count_nonzero(~kept_velocity)), f"{where} ({document.origin})")
     if locked:
         try:
             model = pin.buildReducedModel(full_model, [full_model.getJointId(j) for j in locked], full_home)
@@ -723,6 +727,8 @@ def load_urdf(
 
     Raises:
         URDFError: if the URDF cannot be read or built.
+        MemoryBudgetError: if Pinocchio's data for the model would not fit in memory (a
+            model with more than about 500 DOF on 24 GiB; see :mod:`feedback_ik.memory`).
         InvalidParameterError: for a ``floating_base`` that is not one of those above, or an
             unknown locked joint (the message lists the joints that exist).
         FrameNotFoundError: if ``end_effector`` is not a frame of the model.

@@ -216,33 +216,58 @@ class Stepper:
         """Say which tasks (by index) hold a constant target in the steps to come."""
         self._run.held_tasks = held
 
+    def held_targets(self, trajectories: dict[int, Any], q0: FloatArray) -> dict[int, Any]:
+        """The targets of the tasks without a trajectory: each holds the target it meets at
+        ``q0`` (:meth:`~feedback_ik.tasks.base.Task.current_target`) for the whole run.
+
+        Args:
+            trajectories: A trajectory per task index.
+            q0: The start configuration.
+
+        Returns:
+            The held target of each task (by index) that has no trajectory.
+        """
+        self.context.update(q0)
+        return {
+            index: task.check_target(task.current_target(self.context), f"held target of {task.name}")
+            for index, task in enumerate(self.tasks)
+            if trajectories.get(index) is None
+        }
+
     def sample(
-        self, trajectories: dict[int, Any], t: FloatArray, q0: FloatArray
+        self,
+        trajectories: dict[int, Any],
+        t: FloatArray,
+        q0: FloatArray | None = None,
+        held: dict[int, Any] | None = None,
     ) -> tuple[list[Sequence[Any]], list[FloatArray | None]]:
         """Every task's targets at the times ``t`` and their state-free secant rates.
 
         Args:
             trajectories: A trajectory per task index; a task without one holds the target
-                it meets at ``q0`` (:meth:`~feedback_ik.tasks.base.Task.current_target`).
-            t: The sample times [s].
-            q0: The start configuration.
+                it meets at ``q0`` (:meth:`held_targets`).
+            t: The sample times [s]: the whole run, or a window of it.
+            q0: The start configuration, for the held targets.
+            held: The held targets, when a window of a run is sampled (instead of ``q0``).
         """
-        self.context.update(q0)
+        if held is None:
+            if q0 is None:
+                raise InvalidParameterError("sample needs the start configuration q0 or the held targets")
+            held = self.held_targets(trajectories, q0)
         targets, rates = [], []
-        held_tasks = set()
         for index, task in enumerate(self.tasks):
-            trajectory = trajectories.get(index)
-            if trajectory is None:
-                held = task.check_target(task.current_target(self.context), f"held target of {task.name}")
-                sampled: Sequence[Any] = [held] * t.size if isinstance(held, pin.SE3) else np.tile(held, (t.size, 1))
+            if index in held:
+                target = held[index]
+                sampled: Sequence[Any] = (
+                    [target] * t.size if isinstance(target, pin.SE3) else np.tile(target, (t.size, 1))
+                )
                 rate = np.zeros((max(t.size - 1, 0), task.dim))  # a held target does not move
-                held_tasks.add(index)
             else:
-                sampled = task.sample(trajectory, t)
+                sampled = task.sample(trajectories[index], t)
                 rate = task.target_rates(sampled, self.dt)
             targets.append(sampled)
             rates.append(rate)
-        self.reset_held(frozenset(held_tasks))
+        self.reset_held(frozenset(held))
         return targets, rates
 
     def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:

@@ -56,15 +56,14 @@ def validate_urdf(root: ET.Element, origin: str) -> None:
     Raises:
         URDFError: for the first problem found.
     """
-    links: list[str] = []
+    links: dict[str, None] = {}  # insertion-ordered, with O(1) membership
     for index, link in enumerate(root.findall("link")):
         name = link.get("name")
         if not name:
             raise URDFError(f"{origin}: <link> number {index + 1} has no name")
         if name in links:
             raise URDFError(f"{origin}: two links are named {name!r}; link names must be unique")
-        links.append(name)
-    known_links = set(links)
+        links[name] = None
 
     joints: dict[str, ET.Element] = {}
     parent_of: dict[str, tuple[str, str]] = {}  # child link -> (parent link, joint)
@@ -85,8 +84,8 @@ def validate_urdf(root: ET.Element, origin: str) -> None:
             link = None if element is None else element.get("link")
             if not link:
                 raise URDFError(f"{where} has no <{end} link=...>")
-            if link not in known_links:
-                raise URDFError(f"{where} names {end} link {link!r}, which does not exist; links: {', '.join(links)}")
+            if link not in links:
+                raise URDFError(f"{where} names {end} link {link!r}, which does not exist; links: {_listing(links)}")
             ends[end] = link
         if ends["child"] in parent_of:
             other = parent_of[ends["child"]][1]
@@ -127,21 +126,43 @@ def validate_urdf(root: ET.Element, origin: str) -> None:
         if mimic is not None and mimic.get("joint") not in joints:
             raise URDFError(
                 f"{origin}: joint {name!r} mimics joint {mimic.get('joint')!r}, which does not exist; "
-                f"joints: {', '.join(joints)}"
+                f"joints: {_listing(joints)}"
             )
 
-    # A tree: following parents from any link must end at the root, never loop.
+    _check_tree(links, parent_of, origin)
+
+
+def _listing(names: dict[str, object], most: int = 20) -> str:
+    """The names, comma-separated; the first ``most`` and a count when there are more."""
+    shown = list(names)[:most]
+    rest = len(names) - len(shown)
+    return ", ".join(shown) + (f", ... ({rest} more)" if rest > 0 else "")
+
+
+def _check_tree(links: dict[str, None], parent_of: dict[str, tuple[str, str]], origin: str) -> None:
+    """Check that the parent map is one tree: no cycle, one root.
+
+    Each link is walked up towards the root until a link already proven to reach the root
+    is met, so every link is visited once: linear in the number of links, whatever the depth.
+
+    Raises:
+        URDFError: naming the cycle, or the roots when there are several.
+    """
+    reaches_root: set[str] = set()
     for start in links:
-        seen = [start]
+        path: dict[str, None] = {}
         link = start
-        while link in parent_of:
-            link = parent_of[link][0]
-            if link in seen:
-                loop = " -> ".join([*seen[seen.index(link) :], link])
+        while link not in reaches_root and link in parent_of:
+            if link in path:
+                chain = list(path)
+                loop = " -> ".join([*chain[chain.index(link) :], link])
                 raise URDFError(f"{origin}: the joints form a cycle: {loop}; a URDF must be a tree")
-            seen.append(link)
-    roots = [link for link in links if link not in parent_of]
+            path[link] = None
+            link = parent_of[link][0]
+        reaches_root.update(path)
+        reaches_root.add(link)
+    roots = {link: None for link in links if link not in parent_of}
     if len(roots) != 1:
         raise URDFError(
-            f"{origin}: the links form {len(roots)} separate trees (roots: {', '.join(roots)}); expected one"
+            f"{origin}: the links form {len(roots)} separate trees (roots: {_listing(roots)}); expected one"
         )

@@ -29,6 +29,7 @@ ERROR_CLASSES = (
     "FrameNotFoundError",
     "InvalidParameterError",
     "JointLimitError",
+    "MemoryBudgetError",
     "NonFiniteStateError",
     "RobotNotFoundError",
     "ShapeMismatchError",
