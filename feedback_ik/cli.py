@@ -125,6 +125,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     track.add_argument("--dt", type=float, default=1e-3, help="control period in seconds; default: 0.001")
     track.add_argument("--duration", type=float, help="trajectory length in seconds; default: 10")
+    track.add_argument(
+        "--log-every",
+        type=int,
+        default=1,
+        metavar="N",
+        help="keep every N-th sample (and the last) of a long run; default: 1, every sample",
+    )
     track.add_argument("--json", action="store_true", help="print the run's summary as one JSON object")
     track.add_argument("--save", metavar="FILE", help="write t, q, x, x_d and e to FILE (.npz or .csv)")
     track.add_argument(
@@ -201,6 +208,8 @@ def check_track_flags(args: argparse.Namespace) -> None:
         raise FeedbackIKError(f"--duration must be a positive number of seconds, got {args.duration}")
     if not args.dt > 0.0:
         raise FeedbackIKError(f"--dt must be a positive number of seconds, got {args.dt}")
+    if args.log_every < 1:
+        raise FeedbackIKError(f"--log-every must be a positive number of steps, got {args.log_every}")
     if args.loop and not args.view:
         raise FeedbackIKError("--loop replays a --view run; give --view too, or drop --loop")
     outputs = [
@@ -235,7 +244,7 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
     def run(name: str) -> TrackingResult:
         trajectory = build_trajectory(name, robot, task_kind, args.duration)
         solver = FeedbackIK(robot, make_task(task_kind, robot.end_effector), law, joint_map, dt=args.dt)
-        return solver.track(trajectory)
+        return solver.track(trajectory, log_every=args.log_every)
 
     result = run(trajectory_name)
     summary = result.summary()
@@ -250,7 +259,7 @@ def _run_stack(args: argparse.Namespace, robot: Robot) -> dict[str, Any]:
     """``feedback-ik track`` on a robot whose descriptor names a stack: run that stack."""
     tasks, paths = default_stack(robot, duration=args.duration or 10.0)
     solver = FeedbackIK(robot, tasks, LAWS[args.law](), MAPS[args.map](), dt=args.dt)
-    result = solver.track(paths)
+    result = solver.track(paths, log_every=args.log_every)
     summary = result.summary()
     summary["tasks"] = result.task_report()
     summary["priorities"] = {task.name: task.priority for task in tasks}

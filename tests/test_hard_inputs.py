@@ -25,6 +25,7 @@ from feedback_ik.cli import main
         (["--duration", "0"], r"--duration must be a positive number of seconds, got 0\.0"),
         (["--dt=-1e-3"], r"--dt must be a positive number"),
         (["--loop"], r"--loop replays a --view run"),
+        (["--log-every", "0"], r"--log-every must be a positive number of steps, got 0"),
     ],
 )
 def test_track_refuses_bad_flags_before_running(flags, message, tmp_path, capsys) -> None:

@@ -3,6 +3,7 @@ before it is allocated, and long runs kept in memory by keeping every N-th sampl
 
 from __future__ import annotations
 
+import json
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -114,3 +115,12 @@ def test_the_memory_refusal_suggests_a_log_every_that_fits(scara) -> None:
         solver.track(fik.PaperTrajectory(), progress=False)
     suggested = int(refused.value.args[0].rsplit("log_every = ", 1)[1].split()[0])
     solver._check_memory(fik.PaperTrajectory().duration, log_every=suggested)  # fits: no error
+
+
+def test_the_command_line_keeps_every_nth_sample(capsys) -> None:
+    from feedback_ik.cli import main
+
+    assert main(["track", "--dt", "1e-4", "--duration", "0.5", "--log-every", "10", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["steps"] == 5001 and summary["log_every"] == 10
+    assert summary["reachable_variant"]["max"]["x"] < 1e-5
