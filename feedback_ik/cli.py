@@ -336,7 +336,9 @@ def format_track(summary: dict[str, Any]) -> str:
             lines.append(
                 f"{axis:10}{summary['iae'][axis]:>12.3e}{summary['rms'][axis]:>12.3e}{summary['max'][axis]:>12.3e}"
             )
-        if summary["out_of_reach"]:
+        if summary["out_of_reach"] is None:
+            lines.append(f"Reach: {summary['reach_model']}; no out-of-reach time or error bound is claimed.")
+        elif summary["out_of_reach"]:
             intervals = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in summary["out_of_reach"])
             lines.append(f"Out of reach for t in {intervals} s; reach lower bound {summary['reach_lower_bound']:.4g}.")
     lines.append(

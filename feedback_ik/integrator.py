@@ -41,7 +41,7 @@ from .progress import ProgressBar
 from .results import TrackingResult
 from .robot import Robot
 from .stepper import Stepper
-from .tasks.base import Task, VectorTask
+from .tasks.base import FrameTask, Task, VectorTask
 from .tasks.joint import JointTask
 from .trajectories import Trajectory
 
@@ -390,6 +390,12 @@ class FeedbackIK:
             for candidate, span in zip(stepper.tasks, stepper.rows, strict=True)
         }
         names = [value.name for value in chosen.values()]
+        workspace, reach_note = None, "no reach model: the run has several tasks"
+        if len(self.tasks) == 1:
+            if task.position_in_coordinates and isinstance(task, FrameTask):
+                workspace, reach_note = robot.reach_model(task.frame)
+            else:
+                reach_note = f"no reach model: a {task.kind} task's coordinates hold no position"
         return TrackingResult(
             t=t,
             q=q_log,
@@ -407,7 +413,8 @@ class FeedbackIK:
             dt=self.dt,
             loop_seconds=loop_seconds,
             solver_iterations=getattr(law, "total_iterations", 0) - iterations_before,
-            workspace=robot.workspace if len(self.tasks) == 1 and task.position_in_coordinates else None,
+            workspace=workspace,
+            reach_note=reach_note,
             orientation_error=orientation_error,
             source_robot=robot,
             task_errors=task_errors,

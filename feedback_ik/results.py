@@ -49,7 +49,8 @@ class TrackingResult:
         dt: Control period [s].
         loop_seconds: Wall time of the loop alone [s].
         solver_iterations: Newton iterations of the law's loop solve, summed over the run.
-        workspace: The reach model used for the out-of-reach analysis, if any.
+        workspace: The proven reach model of the task's frame used for the out-of-reach
+            analysis, or ``None`` where none is proven (then nothing is claimed).
         orientation_error: For pose runs, ``log3(R^T R_d)`` [rad], ``(N, 3)``: the rotation
             that takes the frame to the target, in the frame's axes.
         source_robot: The robot that ran, for playback.
@@ -59,6 +60,7 @@ class TrackingResult:
             result not made by a loop).
         log_every: Every ``log_every``-th sample was kept (and the last); the figures are over
             the samples kept.
+        reach_note: Where ``workspace`` comes from, or why there is none.
     """
 
     t: FloatArray
@@ -83,6 +85,7 @@ class TrackingResult:
     task_errors: dict[str, FloatArray] = field(default_factory=dict, repr=False)
     loop_steps: int = 0
     log_every: int = 1
+    reach_note: str = ""
 
     @property
     def steps(self) -> int:
@@ -131,14 +134,20 @@ class TrackingResult:
         return self.workspace.distance(self.position_d)
 
     @property
-    def out_of_reach(self) -> list[tuple[float, float]]:
-        """Time intervals ``[(start, end)]`` [s] where the reference was out of reach."""
+    def out_of_reach(self) -> list[tuple[float, float]] | None:
+        """Time intervals ``[(start, end)]`` [s] where the reference was provably out of
+        reach; ``None`` without a proven reach model (see ``reach_note``)."""
+        if self.workspace is None:
+            return None
         return out_of_reach_intervals(self.t, self.reach_distance > 1e-9)
 
     @property
-    def reach_lower_bound(self) -> float:
+    def reach_lower_bound(self) -> float | None:
         """``int ||p_d - proj_W(p_d)|| dt`` [m s]: no method can do better than this on
-        ``int ||p_d - p|| dt``, and so on the sum of the position axes' IAE."""
+        ``int ||p_d - p|| dt``, and so on the sum of the position axes' IAE. ``None`` without a
+        proven reach model (see ``reach_note``)."""
+        if self.workspace is None:
+            return None
         return float(integral(self.t, self.reach_distance))
 
     @property
@@ -187,8 +196,9 @@ class TrackingResult:
             "iae": dict(zip(axes, self.iae.tolist(), strict=True)),
             "rms": dict(zip(axes, self.rms.tolist(), strict=True)),
             "max": dict(zip(axes, self.max_error.tolist(), strict=True)),
-            "out_of_reach": [list(interval) for interval in self.out_of_reach],
+            "out_of_reach": None if self.out_of_reach is None else [list(interval) for interval in self.out_of_reach],
             "reach_lower_bound": self.reach_lower_bound,
+            "reach_model": self.reach_note,
             "max_projected_error": float(self.projected_error.max()),
             "position_iae": dict(zip("xyz", self.position_iae.tolist(), strict=True)),
             "orientation_iae": None

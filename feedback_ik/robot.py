@@ -415,35 +415,133 @@ class Robot:
         velocity index), built once."""
         return JointLimits.of(self.model)
 
-    @cached_property
-    def workspace(self) -> Workspace:
-        """The reach model: the descriptor's, or a ball estimated by sampling."""
-        if self.workspace_model is not None:
-            return self.workspace_model
-        return estimate_reach(self, self.end_effector)
+    @property
+    def workspace(self) -> Workspace | None:
+        """The proven reach model of the end-effector frame, or ``None`` (see :meth:`reach_model`)."""
+        return self.reach_model()[0]
+
+    def reach_model(self, frame: str | None = None) -> tuple[Workspace | None, str]:
+        """A reach model of ``frame`` that is proven, and how it was obtained.
+
+        The descriptor's model (the SCARA's cylindrical shell, from its geometry) for its own
+        end-effector; otherwise :func:`reach_ball`, a bound from the chain's link lengths.
+        Where neither holds (a floating base, an unbounded prismatic joint, a joint kind
+        without a bound), the model is ``None`` and the text says why: no out-of-reach time
+        or lower bound on the error is then claimed.
+
+        Args:
+            frame: The frame; the end-effector by default.
+
+        Returns:
+            ``(workspace or None, reason)``, cached per frame.
+        """
+        frame = self.end_effector if frame is None else frame
+        cache = self.__dict__.setdefault("_reach_models", {})
+        if frame not in cache:
+            if self.workspace_model is not None and frame == self.end_effector:
+                cache[frame] = (self.workspace_model, f"the descriptor's {type(self.workspace_model).__name__}")
+            else:
+                try:
+                    ball = reach_ball(self, frame)
+                    cache[frame] = (ball, f"a ball of radius {ball.radius:.6g} m: the chain's link lengths")
+                except InvalidParameterError as error:
+                    cache[frame] = (None, f"no proven reach model: {error}")
+        return cache[frame]
 
 
-def estimate_reach(robot: Robot, frame: str, samples: int = 4096, seed: int = 0) -> Ball:
-    """Estimate an arm's reach as a ball around its first joint.
+#: Joints that keep the distance of every point of their child from their origin: rotations.
+_ROTATIONS = {
+    "JointModelRX",
+    "JointModelRY",
+    "JointModelRZ",
+    "JointModelRevoluteUnaligned",
+    "JointModelRUBX",
+    "JointModelRUBY",
+    "JointModelRUBZ",
+    "JointModelRevoluteUnboundedUnaligned",
+    "JointModelSpherical",
+    "JointModelSphericalZYX",
+}
+#: Joints that translate their child along one axis, by their coordinate [m].
+_TRANSLATIONS = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
 
-    The centre is the origin of the first movable joint at the home posture; the radius is
-    the largest distance of ``frame`` from it over ``samples`` random configurations, which
-    is a slight underestimate of the true reach. A robot with no movable joint reaches only
-    where its frame is.
+
+def _joint_travel(robot: Robot, joint_id: int) -> float:
+    """The farthest a joint moves the origin of its child frame from where it sits at zero
+    [m]: 0 for a rotation, the larger limit's size for a translation.
+
+    Raises:
+        InvalidParameterError: for a joint with no such bound, naming it and why.
     """
-    rng = np.random.default_rng(seed)
+    model = robot.model
+    joint, name = model.joints[joint_id], model.names[joint_id]
+    kind = joint.shortname()
+    if kind == "JointModelMimic":
+        rule = next((m for m in robot.mimic_joints if m[0] == name), None)
+        if rule is None or rule[1] not in model.names:
+            raise InvalidParameterError(f"joint {name!r} is a mimic joint whose primary joint is not in the model")
+        primary = model.getJointId(rule[1])
+        travel = _joint_travel(robot, primary)
+        if travel == 0.0:
+            return 0.0
+        index = model.joints[primary].idx_q
+        low, high = float(model.lowerPositionLimit[index]), float(model.upperPositionLimit[index])
+        return max(abs(rule[2] * low + rule[3]), abs(rule[2] * high + rule[3]))
+    if kind in _ROTATIONS:
+        return 0.0
+    if kind in _TRANSLATIONS:
+        low = float(model.lowerPositionLimit[joint.idx_q])
+        high = float(model.upperPositionLimit[joint.idx_q])
+        if not (math.isfinite(low) and math.isfinite(high)):
+            raise InvalidParameterError(f"prismatic joint {name!r} has no finite limits, so its reach is unbounded")
+        return max(abs(low), abs(high))
+    if kind in ("JointModelFreeFlyer", "JointModelPlanar", "JointModelTranslation"):
+        raise InvalidParameterError(f"joint {name!r} is a {kind[10:]} joint (a moving base), so the reach is unbounded")
+    raise InvalidParameterError(f"joint {name!r} is a {kind}, for which no reach bound is derived")
+
+
+def reach_ball(robot: Robot, frame: str) -> Ball:
+    """A proven outer bound on the positions a frame can take: a ball around the origin of
+    the first movable joint of its chain.
+
+    Let ``j_1 .. j_n`` be the movable joints from the root to ``frame``, ``o_i`` the origin
+    of joint ``i``'s frame at zero and ``c_i`` that origin after the joint moves. A rotation
+    keeps ``c_i = o_i`` and every point of its subtree at a fixed distance from it; a
+    translation moves ``c_i`` by at most ``s_i``, the larger of its limits' sizes. Joint
+    ``i+1`` sits at the fixed offset ``T_i,i+1`` from ``c_i`` (Pinocchio's joint placement), and
+    the frame at ``T_n,f`` from ``c_n``, so by the triangle inequality, for every configuration,
+
+        ``|p_f - o_1| <= sum_i s_i + sum_{i<n} |t(T_i,i+1)| + |t(T_n,f)|``,
+
+    and ``o_1`` is fixed in the world because nothing above ``j_1`` moves. The bound ignores
+    the joint limits of rotations, so it is an outer bound, never an estimate; the error of
+    any method is at least the reference's distance outside it.
+
+    Args:
+        robot: The robot.
+        frame: The frame.
+
+    Returns:
+        The ball; for a frame no joint moves, the frame's own position (radius 1e-9 m).
+
+    Raises:
+        InvalidParameterError: if no bound holds, naming the joint: a floating or planar base,
+            a prismatic joint without finite limits, or a joint kind with no derived bound.
+    """
+    model = robot.model
     frame_id = robot.frame_id(frame)
-    model, data = robot.model, robot.model.createData()  # its own buffer: safe beside other threads
+    chain = [int(i) for i in model.supports[model.frames[frame_id].parentJoint]][1:]  # root first, universe dropped
+    data = model.createData()  # its own buffer: safe beside other threads
     pin.forwardKinematics(model, data, robot.home)
-    if model.njoints < 2:  # no movable joint: the frame stays where it is
+    if not chain:
         position = pin.updateFramePlacement(model, data, frame_id).translation
-        return Ball(center=(float(position[0]), float(position[1]), float(position[2])), radius=1e-9)
-    center = np.array(data.oMi[1].translation)
-    radius = 0.0
-    for _ in range(samples):
-        pin.forwardKinematics(model, data, robot.random_configuration(rng))
-        position = pin.updateFramePlacement(model, data, frame_id).translation
-        radius = max(radius, float(np.linalg.norm(position - center)))
+        return Ball(center=tuple(float(v) for v in position), radius=1e-9)  # type: ignore[arg-type]
+    first = chain[0]
+    origin = data.oMi[model.parents[first]] * model.jointPlacements[first]
+    radius = sum(_joint_travel(robot, joint) for joint in chain)
+    radius += sum(float(np.linalg.norm(model.jointPlacements[joint].translation)) for joint in chain[1:])
+    radius += float(np.linalg.norm(model.frames[frame_id].placement.translation))
+    center = origin.translation
     return Ball(center=(float(center[0]), float(center[1]), float(center[2])), radius=max(radius, 1e-9))
 
 

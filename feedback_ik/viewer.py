@@ -61,7 +61,8 @@ class Viewer:
         self.visual_data = self._pinocchio_viewer.visual_data
         self._data = robot.model.createData()
         self.display(robot.home)
-        reach = getattr(robot.workspace, "radius", None) or getattr(robot.workspace, "radius_max", 1.0)
+        workspace = robot.workspace
+        reach = getattr(workspace, "radius", None) or getattr(workspace, "radius_max", None) or 1.0
         self.set_camera(distance=2.2 * float(reach) + 0.5)
 
     def url(self) -> str:

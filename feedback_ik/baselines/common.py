@@ -77,7 +77,8 @@ def result_from_configurations(
         trajectory=trajectory.name,
         dt=dt,
         loop_seconds=loop_seconds,
-        workspace=robot.workspace,
+        workspace=robot.reach_model(task.frame)[0],
+        reach_note=robot.reach_model(task.frame)[1],
         orientation_error=orientation_error,
         source_robot=robot,
     )
