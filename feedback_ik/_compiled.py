@@ -117,25 +117,35 @@ def damped_pose_step(
     rotation_frame_to_world: np.ndarray,
     jacobian_world: np.ndarray,
     e: np.ndarray,
-    damping_squared: float,
+    half_damping: float,
+    floor_squared: float,
     step: np.ndarray,
 ) -> None:
     """The damped Newton step of :func:`feedback_ik.solve.solve`, in one compiled call.
 
-    ``J_x = Jlog6 diag(R^T, R^T) J_world``, then ``step = J_x^T (J_x J_x^T + lambda^2 I)^-1 e``.
+    ``J_x = Jlog6 diag(R^T, R^T) J_world``, then ``step = J_x^T (J_x J_x^T + lambda^2 I)^-1 e``
+    with ``lambda^2 = min(damping |e|^2 / 2, tr(J_x J_x^T) / 6) + floor^2``
+    (:meth:`feedback_ik.maps.LevenbergMarquardt.damping_squared`).
 
     Args:
         jlog: ``Jlog6(T_d^-1 T)``, 6 x 6.
         rotation_frame_to_world: ``R`` of the frame pose ``T``.
         jacobian_world: 6 x nv world-aligned frame Jacobian.
         e: The pose error ``log6(T^-1 T_d)``.
-        damping_squared: ``lambda^2``.
+        half_damping: ``damping / 2``.
+        floor_squared: ``floor^2``.
         step: ``(nv,)`` output, the joint increment.
     """
     jacobian = pose_jacobian(jacobian_world, rotation_frame_to_world, jlog)
     nv = jacobian.shape[1]
     system = gram(jacobian)
     y = e.copy()
+    scale = 0.0
+    norm_squared = 0.0
+    for i in range(6):
+        scale += system[i, i]
+        norm_squared += e[i] * e[i]
+    damping_squared = min(half_damping * norm_squared, scale / 6.0) + floor_squared
     for i in range(6):
         system[i, i] += damping_squared
     cholesky_solve(system, y)
@@ -834,4 +844,4 @@ def warm_up(kind: str, nv: int, m: int) -> None:
                     e_log,
                 )
     elif kind == "solve":
-        damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 1e-3, np.empty(nv))
+        damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 0.05, 1e-12, np.empty(nv))

@@ -114,10 +114,16 @@ class DampedLeastSquares(JointMap):
 
 @dataclass(frozen=True)
 class LevenbergMarquardt(JointMap):
-    """``M = J^T (J J^T + lambda^2 I)^-1`` with ``lambda^2 = damping E + floor^2``, ``E = |e|^2 / 2``:
-    large far from the target, where the linear model is poor, and vanishing at the solution
-    (Sugihara's choice). With a rate-free P law at ``kp dt = 1`` the step is the
-    Levenberg-Marquardt step of :func:`feedback_ik.solve.solve`.
+    """``M = J^T (J J^T + lambda^2 I)^-1`` with ``lambda^2 = min(damping E, tr(J J^T) / m) + floor^2``
+    and ``E = |e|^2 / 2``: large far from the target, where the linear model is poor, and
+    vanishing at the solution (Sugihara's choice), but never above the Jacobian's own scale.
+
+    Sugihara's ``damping E`` alone grows without bound with the error: a 30 m error on a
+    prismatic gantry (``J J^T = I``) gives ``lambda^2 = 45`` and a step of 1/46 of the error,
+    which the solve's stall rule reads as no progress. With the cap, in the directions whose
+    squared gain ``sigma_i^2`` is at least the mean ``tr(J J^T) / m``, each step takes at least
+    half of the Gauss-Newton step ``sigma_i^2 / (sigma_i^2 + lambda^2) >= 1/2``, whatever the
+    error's size; near the target, where ``damping E`` is the smaller, the step is Sugihara's.
 
     Attributes:
         damping: The factor on ``E`` [-].
@@ -135,15 +141,16 @@ class LevenbergMarquardt(JointMap):
             if not isinstance(value, int | float) or not np.isfinite(value) or value <= 0.0:
                 raise InvalidParameterError(f"LevenbergMarquardt.{field_name} must be finite and > 0, got {value!r}")
 
-    def damping_squared(self, error: FloatArray) -> float:
-        """``lambda^2`` for an error."""
-        return 0.5 * self.damping * float(np.dot(error, error)) + self.floor * self.floor
+    def damping_squared(self, error: FloatArray, gram: FloatArray) -> float:
+        """``lambda^2`` for an error and the Gram matrix ``J J^T``."""
+        scale = float(np.trace(gram)) / gram.shape[0]
+        return min(0.5 * self.damping * float(np.dot(error, error)), scale) + self.floor * self.floor
 
     def compute(self, jacobian: FloatArray, error: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
         if error is None:
             raise InvalidParameterError("the Levenberg-Marquardt map needs the task error")
         gram = np.dot(jacobian, jacobian.T)
-        system = gram + self.damping_squared(error) * np.eye(gram.shape[0])
+        system = gram + self.damping_squared(error, gram) * np.eye(gram.shape[0])
         inverse = np.linalg.inv(system)
         return np.dot(jacobian.T, inverse), np.dot(gram, inverse)
 

@@ -653,8 +653,9 @@ class _CompiledStage:
             placement = frame_placement(model, data, frame_id)
             target_to_frame = target_poses[k].actInv(placement)  # T_d^-1 T
             e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
-            damping_squared = half_damping * float(e.dot(e)) + floor_squared  # LevenbergMarquardt.damping_squared
-            damped_step(jlog6(target_to_frame), placement.rotation, jacobian_world, e, damping_squared, increment)
+            damped_step(
+                jlog6(target_to_frame), placement.rotation, jacobian_world, e, half_damping, floor_squared, increment
+            )
             dq = increment if gain == 1.0 else gain * increment
             if hold and pushes(q, table, dq):
                 return fallback(q, k)  # the numpy step holds that joint

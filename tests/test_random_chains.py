@@ -1,6 +1,6 @@
 """Property tests over random serial chains, generated as URDF text.
 
-Hypothesis draws a serial chain of 2 to 10 joints: each joint is revolute (limits
+Hypothesis draws a serial chain of 1 to 10 joints: each joint is revolute (limits
 ``[-2.5, 2.5]`` rad) or prismatic (``[-0.3, 0.3]`` m) about its local z axis, placed by a
 random ``<origin xyz rpy>`` (each coordinate within 0.4 m, each angle within pi), and a
 fixed joint carries the ``tip`` link. The chain is loaded with
@@ -14,7 +14,7 @@ forward kinematics of a configuration within the limits, so it is reachable by c
     regular point of the position map, and the target configuration keeps a margin of
     0.5 rad (0.1 m) from every limit, so that the task itself never needs a joint at a limit;
   - for any chain and any target within the limits, ends closer to the target than it
-    started (a 2-DOF chain cannot always reach a 3-D target with the Jacobian transpose, and a
+    started (a 1- or 2-DOF chain cannot always reach a 3-D target with the Jacobian transpose, and a
     joint clamped at a limit slows the loop down, but neither may push it away).
 
   Both run with the default null-space posture (``posture="auto"``) and without it.
@@ -149,7 +149,7 @@ def coordinates(bound: float) -> st.SearchStrategy[tuple[float, float, float]]:
 
 
 @st.composite
-def chains(draw: st.DrawFn, min_dof: int = 2, max_dof: int = 10) -> Chain:
+def chains(draw: st.DrawFn, min_dof: int = 1, max_dof: int = 10) -> Chain:
     """A random serial chain with ``min_dof`` to ``max_dof`` joints."""
     dof = draw(st.integers(min_dof, max_dof))
     joints = tuple(
@@ -330,7 +330,7 @@ def test_loop_reaches_a_reachable_target(problem, posture):
 
 
 @POSTURES
-@given(problem=problems(min_dof=2, max_dof=10, margin=False))
+@given(problem=problems(min_dof=1, max_dof=10, margin=False))
 @example(problem=CLAMPED_AT_THE_TARGET)
 @chain_settings(30)
 def test_loop_ends_closer_to_the_target(problem, posture):
