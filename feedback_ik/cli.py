@@ -196,6 +196,10 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Image formats every matplotlib build writes.
+_IMAGE_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
 def check_track_flags(args: argparse.Namespace) -> None:
     """Refuse, before any computation, flags that would be ignored or would lose output: a
     duration or dt that is not positive, --loop without --view, an output path that cannot be
@@ -227,6 +231,10 @@ def check_track_flags(args: argparse.Namespace) -> None:
             raise FeedbackIKError(f"{flag} {value}: the folder {path.parent} does not exist")
         if not os.access(path.parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
             raise FeedbackIKError(f"{flag} {value} cannot be written (permission denied)")
+        if flag == "--save" and path.suffix not in (".npz", ".csv"):
+            raise FeedbackIKError(f"--save {value}: expected a .npz or .csv file name")
+        if flag == "--plot" and path.suffix.lower() not in _IMAGE_SUFFIXES:
+            raise FeedbackIKError(f"--plot {value}: expected an image file name ({', '.join(_IMAGE_SUFFIXES)})")
 
 
 def run_track(args: argparse.Namespace) -> dict[str, Any]:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import FeedbackIKError
+from .files import write_atomically
 from .results import TrackingResult
 
 
@@ -45,6 +46,13 @@ def plot_result(result: TrackingResult, path: str | Path, title: str | None = No
     pyplot = _pyplot()
     path = Path(path)
     figure = pyplot.figure(figsize=(15, 4.8), constrained_layout=True)
+    formats = figure.canvas.get_supported_filetypes()
+    if path.suffix.lstrip(".").lower() not in formats:
+        pyplot.close(figure)
+        raise FeedbackIKError(
+            f"cannot plot to {path}: the suffix {path.suffix!r} is not an image format; expected one of "
+            + ", ".join(f".{name}" for name in sorted(formats))
+        )
     figure.suptitle(
         title or f"{result.robot}: {result.trajectory}, law {result.law}, map {result.joint_map}, dt = {result.dt:g} s"
     )
@@ -79,9 +87,10 @@ def plot_result(result: TrackingResult, path: str | Path, title: str | None = No
     errors = result.position_d - result.position
     for axis, label in enumerate("xyz"):
         error_axes.plot(result.t, errors[:, axis], label=f"e_{label}")
-    for start, end in result.out_of_reach:
+    intervals = result.out_of_reach or []
+    for start, end in intervals:
         error_axes.axvspan(start, end, color="tab:gray", alpha=0.25, linewidth=0)
-    if result.out_of_reach:
+    if intervals:
         error_axes.axvspan(0, 0, color="tab:gray", alpha=0.25, label="out of reach")
     error_axes.set_xlabel("t [s]")
     error_axes.set_ylabel("x_d - x [m]")
@@ -91,6 +100,7 @@ def plot_result(result: TrackingResult, path: str | Path, title: str | None = No
         error_axes.set_ylim(-1.1 * spread, 1.1 * spread)
     error_axes.legend(loc="best")
 
-    figure.savefig(path, dpi=110)
-    pyplot.close(figure)
-    return path
+    try:
+        return write_atomically(path, lambda partial: figure.savefig(partial, dpi=110), "plot")
+    finally:
+        pyplot.close(figure)

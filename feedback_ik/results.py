@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InvalidParameterError
+from .files import write_atomically
 from .workspace import Workspace, out_of_reach_intervals
 
 if TYPE_CHECKING:
@@ -253,17 +253,7 @@ class TrackingResult:
         path = Path(path)
         if path.suffix not in (".npz", ".csv"):
             raise InvalidParameterError(f"cannot save to {path}: expected a .npz or .csv file name")
-        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
-        try:
-            self._write(partial, path.suffix)
-            os.replace(partial, path)
-        except OSError as error:
-            partial.unlink(missing_ok=True)
-            raise InvalidParameterError(f"cannot save to {path}: {error.strerror or error}") from error
-        except BaseException:
-            partial.unlink(missing_ok=True)
-            raise
-        return path
+        return write_atomically(path, lambda partial: self._write(partial, path.suffix), "run")
 
     def _write(self, path: Path, suffix: str) -> None:
         """Write the arrays to ``path`` in the format of ``suffix``."""

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from pinocchio.visualize import MeshcatVisualizer
 
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
+from .files import write_atomically
 from .results import TrackingResult
 from .robot import Robot
 
@@ -173,8 +174,8 @@ class Viewer:
         path = Path(path)
         animation = self.record(result, fps)
         self.visualizer.set_animation(animation, play=True, repetitions=10_000)
-        path.write_text(self.visualizer.static_html(), encoding="utf-8")
-        return path
+        page = self.visualizer.static_html()
+        return write_atomically(path, lambda partial: partial.write_text(page, encoding="utf-8"), "HTML page")
 
     def _check_result(self, result: TrackingResult) -> None:
         if result.q.shape[1] != self.robot.nq:

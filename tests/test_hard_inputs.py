@@ -62,7 +62,7 @@ def test_a_failed_save_raises_a_project_error_and_leaves_no_partial_file(tmp_pat
     good = tmp_path / "run.npz"
     result.save(good)
     before = good.read_bytes()
-    with pytest.raises(fik.InvalidParameterError, match=r"cannot save to /proc/self/run\.npz"):
+    with pytest.raises(fik.InvalidParameterError, match=r"cannot write the run to /proc/self/run\.npz"):
         result.save("/proc/self/run.npz")
     result.save(good)  # rewriting goes through a temporary file, renamed over the old one
     assert good.read_bytes() == before
@@ -107,3 +107,37 @@ def test_a_run_too_large_for_memory_is_refused_up_front(dt: float) -> None:
     with pytest.raises(fik.InvalidParameterError, match=r"logs need about .* GiB, more than 50% of this machine"):
         solver.track(fik.PaperTrajectory(), progress=False)
     assert time.perf_counter() - start < 1.0
+
+
+def test_an_interrupted_write_leaves_the_old_file_and_no_partial_one(tmp_path) -> None:
+    from feedback_ik.files import write_atomically
+
+    good = tmp_path / "page.html"
+    good.write_text("<html>good</html>", encoding="utf-8")
+
+    def interrupted(partial):
+        partial.write_text("<html>half", encoding="utf-8")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        write_atomically(good, interrupted, "HTML page")
+    assert good.read_text(encoding="utf-8") == "<html>good</html>"
+    assert [path.name for path in tmp_path.iterdir()] == ["page.html"]
+
+
+def test_plots_and_pages_are_written_whole_and_a_bad_image_suffix_is_refused(tmp_path) -> None:
+    pytest.importorskip("matplotlib", reason="the plot extra (matplotlib) draws the figures")
+    robot = fik.load_robot("scara")
+    result = fik.FeedbackIK(robot, fik.PositionYawTask("tool")).track(
+        fik.PaperTrajectory(reachable=True, duration=0.05), progress=False
+    )
+    figure = tmp_path / "run.png"
+    result.plot(figure)
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    before = figure.read_bytes()
+    with pytest.raises(fik.FeedbackIKError, match=r"the suffix '\.txt' is not an image format; expected one of"):
+        result.plot(tmp_path / "run.txt")
+    assert figure.read_bytes() == before
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["run.png"]
+    code = main(["track", "--duration", "0.05", "--plot", str(tmp_path / "run.txt")])
+    assert code == 2
