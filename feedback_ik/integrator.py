@@ -141,12 +141,29 @@ class FeedbackIK:
             compiled=self.compiled,
             regularization=regularization,
         )
+        object.__setattr__(self, "_stepper_arguments", (tasks, regularization))
         if "_running" not in self.__dict__:
             object.__setattr__(self, "_running", threading.Lock())
         object.__setattr__(self, "active_posture", posture)
         object.__setattr__(self, "tasks", tuple(given))
         object.__setattr__(self, "stepper", stepper)
         object.__setattr__(self, "dt", stepper.dt)
+
+    def make_stepper(self) -> Stepper:
+        """A new stepper of this solver's configuration, with its own Pinocchio data and run
+        state (what each :class:`~feedback_ik.online.FeedbackController` runs), so that it can
+        run beside :meth:`track` and other controllers of the solver."""
+        tasks, regularization = self._stepper_arguments
+        return Stepper(
+            self.robot,
+            tasks,
+            self.law,
+            self.joint_map,
+            self.dt,
+            velocity_limits=self.velocity_limits,
+            compiled=self.compiled,
+            regularization=regularization,
+        )
 
     @property
     def primary_task(self) -> Task:

@@ -17,13 +17,14 @@ tasks not given a target hold what they met at ``q0`` (feet stay planted).
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidParameterError, NonFiniteStateError
+from .exceptions import InvalidParameterError, NonFiniteStateError, SolverError
 from .integrator import FeedbackIK
 from .tasks.base import Task
 
@@ -47,8 +48,13 @@ class FeedbackController:
     Raises:
         JointLimitError: if ``q0`` is outside the joint limits.
 
-    The controller shares the solver's stepper (its kinematics buffer and law state), so run
-    one controller (or one ``track``) of a solver at a time.
+    Threads: each controller has a stepper of its own (:meth:`FeedbackIK.make_stepper
+    <feedback_ik.integrator.FeedbackIK.make_stepper>`: its Pinocchio data and law state), so
+    controllers of one solver, and the solver's own ``track``, may run in different threads at
+    once, each with the results it would have alone. One controller takes one step at a time:
+    a :meth:`step` called while another thread is inside one raises
+    :class:`~feedback_ik.exceptions.SolverError`. The solver's configuration is read when the
+    controller is made; changing the solver later does not change the controller.
     """
 
     def __init__(self, solver: FeedbackIK, q0: ArrayLike | None = None) -> None:
@@ -61,8 +67,9 @@ class FeedbackController:
         self.errors: dict[str, FloatArray] = {}
         self.steps = 0
         self._stopped: str | None = None
-        stepper = solver.stepper
+        stepper = solver.make_stepper()
         self._stepper = stepper
+        self._stepping = threading.Lock()
         stepper.context.update(self.q)
         self._held = [task.check_target(task.current_target(stepper.context)) for task in stepper.tasks]
         stepper.reset(held=frozenset(range(1, len(stepper.tasks))))  # as track: the run does not depend on earlier ones
@@ -100,6 +107,17 @@ class FeedbackController:
                 :attr:`error` stay those of step ``k``, and the controller is stopped:
                 every later call raises too (make a new controller to go on).
         """
+        if not self._stepping.acquire(blocking=False):
+            raise SolverError(
+                "this FeedbackController is taking a step in another thread: a controller holds one run's "
+                "state, so give each thread its own controller (they may share the solver)"
+            )
+        try:
+            return self._step(target, target_next, targets)
+        finally:
+            self._stepping.release()
+
+    def _step(self, target: Any, target_next: Any | None, targets: Mapping[Any, Any] | None) -> FloatArray:
         if self._stopped is not None:
             raise NonFiniteStateError(self._stopped)
         stepper = self._stepper

@@ -177,14 +177,19 @@ def test_every_link_of_a_random_tree_stays_in_its_reach_ball(joints, seed) -> No
             assert np.linalg.norm(position - ball.center) <= ball.radius + 1e-12, frame
 
 
-@given(joints=trees(), seed=st.integers(0, 2**16), pick=st.integers(0, 8))
-@tree_settings(60)
-def test_the_loop_on_a_random_tree_is_safe_and_compiled_equals_numpy(joints, seed, pick) -> None:
+def leaf_problem(joints: tuple[TreeJoint, ...], seed: int, pick: int) -> tuple[fik.Robot, str, np.ndarray]:
+    """The tree, one of its leaves, and a position of that leaf reached at a random configuration."""
     robot = load_tree(joints)
     frames = leaves(joints)
     frame = frames[pick % len(frames)]
-    rng = np.random.default_rng(seed)
-    target = robot.transform_frame_to_world(any_configuration(robot, rng), frame).translation
+    configuration = any_configuration(robot, np.random.default_rng(seed))
+    return robot, frame, robot.transform_frame_to_world(configuration, frame).translation
+
+
+@given(joints=trees(), seed=st.integers(0, 2**16), pick=st.integers(0, 8))
+@tree_settings(60)
+def test_the_loop_on_a_random_tree_is_safe_and_compiled_equals_numpy(joints, seed, pick) -> None:
+    robot, frame, target = leaf_problem(joints, seed, pick)
     path = fik.FunctionTrajectory(lambda t: target, 0.3, name="hold")
     runs = {}
     for compiled in (True, False):
@@ -203,11 +208,7 @@ def test_the_loop_on_a_random_tree_is_safe_and_compiled_equals_numpy(joints, see
 @given(joints=trees(), seed=st.integers(0, 2**16), pick=st.integers(0, 8))
 @tree_settings(80)
 def test_solve_on_a_random_tree_never_reports_a_false_success(joints, seed, pick) -> None:
-    robot = load_tree(joints)
-    frames = leaves(joints)
-    frame = frames[pick % len(frames)]
-    rng = np.random.default_rng(seed)
-    target = robot.transform_frame_to_world(any_configuration(robot, rng), frame).translation
+    robot, frame, target = leaf_problem(joints, seed, pick)
     task = fik.PositionTask(frame)
     result = fik.solve(robot, target, task=task, max_seeds=5)
     reached = robot.transform_frame_to_world(result.q, frame).translation

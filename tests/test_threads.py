@@ -3,6 +3,7 @@ one solver used by two threads at once refuses rather than mix their runs."""
 
 from __future__ import annotations
 
+import itertools
 import threading
 
 import numpy as np
@@ -66,3 +67,69 @@ def test_one_solver_in_two_threads_refuses_the_second_run(ur5: fik.Robot) -> Non
         thread.join()
     assert "different" not in outcomes
     assert outcomes.count("equal") >= 20  # every run either ran alone or was refused
+
+
+def controller_run(controller: fik.FeedbackController, targets: list) -> np.ndarray:
+    return np.array([controller.step(now, following) for now, following in itertools.pairwise(targets)])
+
+
+def test_controllers_of_one_solver_and_its_track_run_in_parallel_with_their_own_results(ur5: fik.Robot) -> None:
+    """Each controller has its own stepper: two controllers of one solver, stepped in two
+    threads while a third tracks with the solver itself, give bit for bit their results alone."""
+    solver = fik.FeedbackIK(ur5, fik.PoseTask("tool0"))
+    path = fik.se3_test_path(ur5, duration=0.2)
+    targets = path.poses(path.sample_times(solver.dt))
+    starts = [ur5.home, ur5.home + 0.01]
+    expected = [controller_run(fik.FeedbackController(solver, q0), targets) for q0 in starts]
+    expected_track = solver.track(path, progress=False).q
+    failures: list[str] = []
+
+    def step_along(index: int) -> None:
+        for _ in range(10):
+            if not np.array_equal(
+                controller_run(fik.FeedbackController(solver, starts[index]), targets), expected[index]
+            ):
+                failures.append(f"controller {index} differs")
+
+    def track_along() -> None:
+        for _ in range(10):
+            if not np.array_equal(solver.track(path, progress=False).q, expected_track):
+                failures.append("track differs")
+
+    threads = [threading.Thread(target=step_along, args=(i,)) for i in (0, 1)] + [threading.Thread(target=track_along)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not failures, failures[:3]
+
+
+class _GatedPosition(fik.PositionTask):
+    """A user's task whose error waits, once, until released: a step held inside a controller."""
+
+    def __init__(self, frame: str, entered: threading.Event, release: threading.Event) -> None:
+        super().__init__(frame)
+        self.entered, self.release = entered, release
+
+    def error(self, context, target):
+        if not self.entered.is_set():
+            self.entered.set()
+            self.release.wait(10.0)
+        return super().error(context, target)
+
+
+def test_one_controller_stepped_from_two_threads_refuses_the_second_step(ur5: fik.Robot) -> None:
+    entered, release = threading.Event(), threading.Event()
+    solver = fik.FeedbackIK(ur5, _GatedPosition("tool0", entered, release), compiled=False)
+    controller = fik.FeedbackController(solver)
+    target = ur5.transform_frame_to_world(ur5.home).translation
+    first = threading.Thread(target=controller.step, args=(target,))
+    first.start()
+    assert entered.wait(10.0)
+    with pytest.raises(fik.SolverError, match=r"this FeedbackController is taking a step in another thread"):
+        controller.step(target)
+    release.set()
+    first.join()
+    assert controller.steps == 1
+    controller.step(target)  # once the first step is done, the controller steps again
+    assert controller.steps == 2
