@@ -16,8 +16,11 @@ moves. The tree is loaded with :func:`feedback_ik.load_urdf`; every leaf link is
 * **Reach.** Every link stays inside its proven reach ball
   (:func:`~feedback_ik.robot.reach_ball`) at 40 random configurations, rotations anywhere.
 * **Loop.** Tracking a constant position of a random leaf, reachable by construction, for
-  0.3 s from the home: no NaN, joint limits held at every sample, the final error no larger
-  than the first, and the compiled step equal to the numpy step (its oracle) to 1e-9.
+  0.3 s from the home: no NaN and joint limits held at every sample, under the PD+SMC law
+  (compiled and numpy, equal to 1e-9: the numpy step is the oracle) and the PD law; the PD
+  law's final error no larger than its first. (Under the PD+SMC law the error can grow where
+  the task Jacobian is rank-deficient: its per-axis switching term is then not a descent
+  direction; see docs/method.md.)
 * **Solve.** :func:`feedback_ik.solve` on that leaf's position never reports a false success.
 
 Hypothesis runs derandomized, without a database, with bounded examples and no shrinking, so
@@ -192,17 +195,19 @@ def test_the_loop_on_a_random_tree_is_safe_and_compiled_equals_numpy(joints, see
     robot, frame, target = leaf_problem(joints, seed, pick)
     path = fik.FunctionTrajectory(lambda t: target, 0.3, name="hold")
     runs = {}
-    for compiled in (True, False):
-        solver = fik.FeedbackIK(robot, fik.PositionTask(frame), compiled=compiled)
-        runs[compiled] = result = solver.track(path, progress=False)
+    for law, compiled in ((fik.PDSMCLaw(), True), (fik.PDSMCLaw(), False), (fik.PDLaw(), False)):
+        solver = fik.FeedbackIK(robot, fik.PositionTask(frame), law=law, compiled=compiled)
+        runs[law.name, compiled] = result = solver.track(path, progress=False)
         assert np.isfinite(result.q).all() and np.isfinite(result.e).all()
         lower, upper = robot.lower_limits, robot.upper_limits
         bounded = np.isfinite(lower) & np.isfinite(upper)
         assert (result.q[:, bounded] >= lower[bounded] - 1e-12).all()
         assert (result.q[:, bounded] <= upper[bounded] + 1e-12).all()
-        norms = np.linalg.norm(result.e, axis=1)
-        assert norms[-1] <= norms[0] + 1e-9
-    np.testing.assert_allclose(runs[True].q, runs[False].q, atol=1e-9)
+    np.testing.assert_allclose(runs["pd-smc", True].q, runs["pd-smc", False].q, atol=1e-9)
+    # The PD law's loop gives de/dt = -A (I + kd A)^-1 kp e with A = J J^T >= 0: a descent for
+    # any rank of J. (The PD+SMC law's per-axis switching is not, where J J^T is singular.)
+    norms = np.linalg.norm(runs["pd", False].e, axis=1)
+    assert norms[-1] <= norms[0] + 1e-9
 
 
 @given(joints=trees(), seed=st.integers(0, 2**16), pick=st.integers(0, 8))
