@@ -4,10 +4,12 @@ half-written file in place of a good one."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable
 from pathlib import Path
 
+from .checks import check_output_path
 from .exceptions import InvalidParameterError
 
 __all__ = ["write_atomically"]
@@ -32,15 +34,21 @@ def write_atomically(path: str | Path, write: Callable[[Path], None], what: str 
         InvalidParameterError: if the file cannot be written (the system's reason is given);
             the target is left as it was.
     """
-    path = Path(path)
+    path = check_output_path(path, f"the {what}'s path")
     partial = path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
     try:
         write(partial)
         os.replace(partial, path)
     except OSError as error:
-        partial.unlink(missing_ok=True)
+        _remove(partial)
         raise InvalidParameterError(f"cannot write the {what} to {path}: {error.strerror or error}") from error
     except BaseException:
-        partial.unlink(missing_ok=True)
+        _remove(partial)
         raise
     return path
+
+
+def _remove(partial: Path) -> None:
+    """Remove a temporary file, if it was made (a name too long never was)."""
+    with contextlib.suppress(OSError):
+        partial.unlink(missing_ok=True)

@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import check_flag, check_instance
 from .exceptions import (
     FeedbackIKError,
     InvalidParameterError,
@@ -104,11 +105,24 @@ class FeedbackIK:
 
     def _bind(self) -> None:
         """Build the stepper from the configuration (see the class docstring)."""
-        given = [self.task] if isinstance(self.task, Task) else list(self.task)
+        check_instance(self.robot, Robot, "FeedbackIK robot")
+        if isinstance(self.task, Task):
+            given = [self.task]
+        elif isinstance(self.task, Sequence) and not isinstance(self.task, str):
+            given = list(self.task)
+        else:
+            given = []
         if not given or not all(isinstance(task, Task) for task in given):
-            raise InvalidParameterError(f"task must be a Task or a non-empty list of Tasks, got {self.task!r}")
+            hint = "; call the class: PositionTask('tool')" if isinstance(self.task, type) else ""
+            raise InvalidParameterError(
+                f"task must be a Task or a non-empty list of Tasks, got {self.task!r:.80}{hint}"
+            )
+        check_instance(self.law, FeedbackLaw, "FeedbackIK law")
+        check_instance(self.joint_map, JointMap, "FeedbackIK joint_map")
+        check_flag(self.compiled, "FeedbackIK compiled")
+        check_flag(self.velocity_limits, "FeedbackIK velocity_limits")
         posture = self.posture
-        if posture == "auto":
+        if isinstance(posture, str) and posture == "auto":
             for task in given:
                 task.bind(self.robot)
             posture = Posture() if self.robot.nv > sum(task.dim for task in given) else None
@@ -192,6 +206,14 @@ class FeedbackIK:
         tasks = self.stepper.tasks
         if isinstance(trajectory, Trajectory):
             return {0: trajectory}
+        values = list(trajectory.values()) if isinstance(trajectory, Mapping) else trajectory
+        if isinstance(values, Sequence) and not isinstance(values, str):
+            for value in values:
+                if value is not None and not isinstance(value, Trajectory):
+                    raise ShapeMismatchError(
+                        f"track's trajectories must be Trajectory objects (or None), got {type(value).__name__} "
+                        f"{value!r:.80}"
+                    )
         if isinstance(trajectory, Mapping):
             chosen = {}
             for key, value in trajectory.items():
@@ -246,6 +268,7 @@ class FeedbackIK:
         """
         if isinstance(log_every, bool) or not isinstance(log_every, numbers.Integral) or log_every < 1:
             raise InvalidParameterError(f"log_every must be a positive integer number of steps, got {log_every!r}")
+        log_every = min(int(log_every), 2**62)  # beyond the run's length, only the first and last samples are kept
         if not self._running.acquire(blocking=False):
             raise SolverError(
                 "this FeedbackIK is already running (in another thread): a solver's stepper holds one run's "
@@ -276,7 +299,7 @@ class FeedbackIK:
         stepper.reset()  # a run does not depend on the runs before it
         held = stepper.held_targets(chosen, q)
         steps = t.size - 1
-        kept = np.arange(0, t.size, log_every)
+        kept = np.arange(0, t.size, min(log_every, t.size))
         if kept[-1] != steps:
             kept = np.append(kept, steps)  # the last sample is always kept
         q_log = np.empty((kept.size, robot.nq))
@@ -306,14 +329,22 @@ class FeedbackIK:
                 step = stepper.bind(targets, rates, q_window, e_window)
                 start = time.perf_counter()
                 j = 0
-                for j in range(last - first):
-                    k = first + j
-                    q = step(q, j)
-                    if k % check_every == 0:
-                        if not np.isfinite(q).all():
-                            break
-                        if bar is not None and k % _FINITE_CHECK_EVERY == 0:
-                            bar.update(k)
+                try:
+                    for j in range(last - first):
+                        k = first + j
+                        q = step(q, j)
+                        if k % check_every == 0:
+                            if not np.isfinite(q).all():
+                                break
+                            if bar is not None and k % _FINITE_CHECK_EVERY == 0:
+                                bar.update(k)
+                except FeedbackIKError as error:
+                    raise type(error)(f"at step {k} (t = {t[k]:.6g} s): {error}") from error
+                except np.linalg.LinAlgError as error:
+                    raise NonFiniteStateError(
+                        f"the loop's linear algebra failed at step {k} (t = {t[k]:.6g} s): {error}; the state is "
+                        "probably no longer finite. Check the gains, dt and the reference."
+                    ) from error
                 loop_seconds += time.perf_counter() - start
                 stepper.finish(q_window[: j + 1], e_window[: j + 1])
                 _check_finite(q_window, e_window, q, t, j, first)
@@ -322,13 +353,6 @@ class FeedbackIK:
                     slots = np.searchsorted(kept, rows)
                     q_log[slots] = q_window[rows - first]
                     e_log[slots] = e_window[rows - first]
-        except FeedbackIKError as error:
-            raise type(error)(f"at step {k} (t = {t[k]:.6g} s): {error}") from error
-        except np.linalg.LinAlgError as error:
-            raise NonFiniteStateError(
-                f"the loop's linear algebra failed at step {k} (t = {t[k]:.6g} s): {error}; the state is "
-                "probably no longer finite. Check the gains, dt and the reference."
-            ) from error
         finally:
             if bar is not None:
                 bar.close()
@@ -351,8 +375,9 @@ class FeedbackIK:
         # The whole run's sample times, then the samples kept and one window of references and logs.
         needed = 8.0 * samples + (kept + window) * per_sample
         available = MAX_MEMORY_SHARE * physical_memory()
-        if needed > available:
-            suggestion = max(2 * log_every, math.ceil(2.0 * log_every * needed / available))
+        if not needed <= available:  # a NaN or infinite estimate is refused too
+            ratio = needed / available
+            suggestion = max(2 * log_every, math.ceil(2.0 * log_every * ratio)) if math.isfinite(ratio) else "far more"
             raise MemoryBudgetError(
                 f"a {duration:g} s run at dt = {self.dt:g} s has {samples:.3g} samples"
                 + (f", {kept:.3g} of them kept (log_every = {log_every})" if log_every > 1 else "")

@@ -35,6 +35,7 @@ import eigenpy
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import LARGEST, check_flag, check_text, real_array
 from .exceptions import InvalidParameterError, ShapeMismatchError, SolverError
 
 FloatArray = NDArray[np.float64]
@@ -59,9 +60,7 @@ def per_axis(name: str, value: GainLike, dim: int, minimum: float = 0.0, strict:
             has off-diagonal terms.
         InvalidParameterError: if a value is not finite or is below ``minimum``.
     """
-    array = np.array(value, dtype=float)
-    if not np.all(np.isfinite(array)):
-        raise InvalidParameterError(f"gain {name} has non-finite values: {array}")
+    array = real_array(value, f"gain {name}")
     if array.ndim == 0:
         array = np.full(dim, float(array))
     elif array.shape == (dim, dim):
@@ -81,6 +80,8 @@ def per_axis(name: str, value: GainLike, dim: int, minimum: float = 0.0, strict:
     if np.any(bad):
         relation = ">" if strict else ">="
         raise InvalidParameterError(f"gain {name} must be {relation} {minimum} on every axis, got {array}")
+    if strict and np.any(array < 1.0 / LARGEST):
+        raise InvalidParameterError(f"gain {name} must be at least {1.0 / LARGEST:g} on every axis, got {array}")
     return array
 
 
@@ -88,6 +89,23 @@ def solve_spd(matrix: FloatArray, rhs: FloatArray) -> FloatArray:
     """Solve a small symmetric positive-definite system by Eigen's Cholesky (through eigenpy,
     which Pinocchio ships): a few times cheaper than ``numpy.linalg.solve`` at this size."""
     return eigenpy.LLT(matrix).solve(rhs).reshape(-1)
+
+
+def per_axis_flag(name: str, value: bool | ArrayLike, dim: int) -> FloatArray:
+    """A switch for every axis: ``True``/``False`` for all, or ``dim`` values of 0 or 1.
+
+    Raises:
+        InvalidParameterError: for other values.
+        ShapeMismatchError: for a size other than ``dim``.
+    """
+    if isinstance(value, bool | np.bool_):
+        return np.full(dim, float(value))
+    array = real_array(value, name)
+    if array.shape != (dim,):
+        raise ShapeMismatchError(f"{name} must be True, False or {dim} values of 0 or 1, got shape {array.shape}")
+    if not np.all((array == 0.0) | (array == 1.0)):
+        raise InvalidParameterError(f"{name} must be True, False or per-axis values of 0 or 1, got {array}")
+    return array
 
 
 def linear_axis_parameters(kp: FloatArray, kd: FloatArray, feedforward: FloatArray) -> dict[str, FloatArray]:
@@ -149,6 +167,9 @@ class FeedbackLaw(ABC):
 
     name: str
 
+    def __post_init__(self) -> None:
+        check_text(self.name, f"{type(self).__name__} name")
+
     @abstractmethod
     def bind(self, dim: int, dt: float | None = None) -> BoundLaw:
         """Validate the gains for a task of dimension ``dim`` and return the resolver.
@@ -188,7 +209,7 @@ class ProportionalLaw(FeedbackLaw):
 
     def bind(self, dim: int, dt: float | None = None) -> BoundLaw:
         kp = per_axis("kp", self.kp, dim)
-        if dt is None or not self.midpoint:
+        if dt is None or not check_flag(self.midpoint, "ProportionalLaw midpoint"):
             return RateFreeProportional(dim, kp, self.feedforward)
         # At the midpoint error the P law gains a derivative term, kd = kp dt / 2.
         return LinearResolver(dim, kp, 0.5 * dt * kp, self.feedforward)
@@ -201,7 +222,7 @@ class RateFreeProportional(BoundLaw):
 
     def __init__(self, dim: int, kp: FloatArray, feedforward: bool | FloatArray) -> None:
         self.dim, self.kp = dim, kp
-        self.feedforward = np.broadcast_to(np.asarray(feedforward, dtype=float), (dim,)).copy()
+        self.feedforward = per_axis_flag("feedforward", feedforward, dim)
         self._any_feedforward = bool(np.any(self.feedforward))
 
     @property
@@ -250,7 +271,7 @@ class LinearResolver(BoundLaw):
 
     def __init__(self, dim: int, kp: FloatArray, kd: FloatArray, feedforward: bool | FloatArray) -> None:
         self.dim, self.kp, self.kd = dim, kp, kd
-        self.feedforward = np.broadcast_to(np.asarray(feedforward, dtype=float), (dim,)).copy()
+        self.feedforward = per_axis_flag("feedforward", feedforward, dim)
         self._any_feedforward = bool(np.any(self.feedforward))
         self._positive_kd = bool(np.all(kd > 0.0))
         self._inverse_kd = np.diag(1.0 / kd) if self._positive_kd else None
@@ -370,7 +391,7 @@ class SlidingModeResolver(BoundLaw):
     ) -> None:
         self.dim = kp.size
         self.kp, self.kd, self.H, self.phi, self.beta = kp, kd, H, phi, beta
-        self.feedforward = np.broadcast_to(np.asarray(feedforward, dtype=float), (self.dim,)).copy()
+        self.feedforward = per_axis_flag("feedforward", feedforward, self.dim)
         self._any_feedforward = bool(np.any(self.feedforward))
         self._r_gain = kp - kd * beta
         self._r_zero = not self._any_feedforward and bool(np.all(self._r_gain == 0.0))

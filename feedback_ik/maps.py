@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_real, check_text
 from .exceptions import InvalidParameterError
 
 FloatArray = NDArray[np.float64]
@@ -29,6 +30,11 @@ class JointMap(ABC):
 
     name: str
     compiled_kind: str | None = None
+
+    def __post_init__(self) -> None:
+        check_text(self.name, f"{type(self).__name__} name")
+        if self.compiled_kind is not None:
+            check_text(self.compiled_kind, f"{type(self).__name__} compiled_kind")
 
     @abstractmethod
     def compute(self, jacobian: FloatArray, error: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
@@ -85,10 +91,10 @@ class DampedLeastSquares(JointMap):
     compiled_kind: str | None = "dls"
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         for field_name in ("max_damping", "threshold", "min_damping"):
-            value = getattr(self, field_name)
-            if not np.isfinite(value) or value < 0.0:
-                raise InvalidParameterError(f"DampedLeastSquares.{field_name} must be finite and >= 0, got {value}")
+            value = check_real(getattr(self, field_name), f"DampedLeastSquares.{field_name}", nonnegative=True)
+            object.__setattr__(self, field_name, value)
         if self.threshold == 0.0 and self.max_damping > 0.0:
             raise InvalidParameterError("DampedLeastSquares.threshold must be > 0 when max_damping > 0")
 
@@ -136,10 +142,10 @@ class LevenbergMarquardt(JointMap):
     compiled_kind: str | None = "lm"
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         for field_name in ("damping", "floor"):
-            value = getattr(self, field_name)
-            if not isinstance(value, int | float) or not np.isfinite(value) or value <= 0.0:
-                raise InvalidParameterError(f"LevenbergMarquardt.{field_name} must be finite and > 0, got {value!r}")
+            value = check_real(getattr(self, field_name), f"LevenbergMarquardt.{field_name}", positive=True)
+            object.__setattr__(self, field_name, value)
 
     def damping_squared(self, error: FloatArray, gram: FloatArray) -> float:
         """``lambda^2`` for an error and the Gram matrix ``J J^T``."""

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidParameterError, NonFiniteStateError, SolverError
+from .exceptions import InvalidParameterError, NonFiniteStateError, ShapeMismatchError, SolverError
 from .integrator import FeedbackIK
 from .tasks.base import Task
 
@@ -124,11 +124,19 @@ class FeedbackController:
         given: dict[int, tuple[Any, Any]] = {}
         if target is not None:
             given[0] = (target, target_next)
+        if targets is not None and not isinstance(targets, Mapping):
+            raise InvalidParameterError(
+                f"targets must be a mapping from tasks (or task names) to targets, got {type(targets).__name__}"
+            )
         for key, value in (targets or {}).items():
             matches = [i for i, task in enumerate(stepper.tasks) if task is key or task.name == key]
             if not matches:
                 names = ", ".join(task.name for task in stepper.tasks)
-                raise InvalidParameterError(f"a target was given for {key!r}, which is not a task here ({names})")
+                raise InvalidParameterError(f"a target was given for {key!r:.80}, which is not a task here ({names})")
+            if isinstance(value, tuple) and len(value) != 2:
+                raise ShapeMismatchError(
+                    f"the target of {key!r} is a tuple of {len(value)}; expected a target or (target, target_next)"
+                )
             given[matches[0]] = value if isinstance(value, tuple) else (value, None)
         sequences, rates = [], []
         for index, task in enumerate(stepper.tasks):

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .checks import check_output_path
 from .exceptions import InvalidParameterError
 from .files import write_atomically
 from .workspace import Workspace, out_of_reach_intervals
@@ -250,7 +251,7 @@ class TrackingResult:
         The file is written next to its target and renamed over it only once complete, so a
         failed or interrupted write never leaves a broken file in place of a good one.
         """
-        path = Path(path)
+        path = check_output_path(path, "save path")
         if path.suffix not in (".npz", ".csv"):
             raise InvalidParameterError(f"cannot save to {path}: expected a .npz or .csv file name")
         return write_atomically(path, lambda partial: self._write(partial, path.suffix), "run")

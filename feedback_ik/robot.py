@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import check_generator, real_array
 from .exceptions import (
     FeedbackIKError,
     FeedbackIKWarning,
@@ -106,9 +107,12 @@ class _UnitParts:
                 )
 
 
-def _check_configuration(model: pin.Model, units: _UnitParts, q: ArrayLike, what: str, robot: str) -> FloatArray:
-    """Size, finiteness, unit quaternions and (cos, sin) pairs, and position limits of ``q``."""
-    q_array = np.array(q, dtype=float)
+def _check_configuration(
+    model: pin.Model, units: _UnitParts, q: ArrayLike, what: str, robot: str, limits: bool = True
+) -> FloatArray:
+    """Size, finiteness, unit quaternions and (cos, sin) pairs, and (with ``limits``) the
+    position limits of ``q``."""
+    q_array = real_array(q, what)
     if q_array.shape != (model.nq,):
         joints = ", ".join(model.names[i] for i in range(1, model.njoints) if model.joints[i].nq)
         raise ShapeMismatchError(
@@ -117,6 +121,8 @@ def _check_configuration(model: pin.Model, units: _UnitParts, q: ArrayLike, what
     if not np.all(np.isfinite(q_array)):
         raise InvalidParameterError(f"{what} has non-finite entries: {q_array}")
     units.check(q_array, what, robot)
+    if not limits:
+        return q_array
     low, high = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
     outside = np.flatnonzero((q_array < low - 1e-12) | (q_array > high + 1e-12))
     if outside.size:
@@ -222,6 +228,8 @@ class Robot:
             FrameNotFoundError: if the model has no such frame; the message lists the
                 frames that exist and the closest names.
         """
+        if not isinstance(frame, str):
+            raise FrameNotFoundError(f"a frame is named by a string, got {type(frame).__name__} {frame!r:.80}")
         matches = [i for i, name in enumerate(self._frame_names) if name == frame]
         if not matches:
             raise FrameNotFoundError(unknown_name_message("frame", str(frame), self._frame_names))
@@ -255,9 +263,15 @@ class Robot:
         return _check_configuration(self.model, self._units, q, what, self.name)
 
     def transform_frame_to_world(self, q: ArrayLike, frame: str | None = None) -> pin.SE3:
-        """Forward kinematics: the pose of ``frame`` (default: the end effector) in the world."""
-        frame_id = self.frame_id(frame or self.end_effector)
-        q_array = np.asarray(q, dtype=float)
+        """Forward kinematics: the pose of ``frame`` (default: the end effector) in the world.
+
+        Raises:
+            ShapeMismatchError, InvalidParameterError: for a ``q`` that is not a finite vector
+                of size ``nq`` with unit quaternions (it may lie outside the joint limits).
+            FrameNotFoundError: for an unknown frame.
+        """
+        frame_id = self.frame_id(self.end_effector if frame is None else frame)
+        q_array = _check_configuration(self.model, self._units, q, "configuration", self.name, limits=False)
         data = self.thread_data()
         pin.forwardKinematics(self.model, data, q_array)
         return pin.updateFramePlacement(self.model, data, frame_id).copy()
@@ -283,7 +297,7 @@ class Robot:
         ``[-pi, pi]`` and are placed by Pinocchio's ``integrate`` from neutral. Mimic joints
         follow their primary: they have no configuration of their own.
         """
-        rng = rng or np.random.default_rng()
+        rng = check_generator(rng) or np.random.default_rng()
         model = self.model
         velocity = np.zeros(model.nv)
         bounded = np.zeros(model.nq, dtype=bool)
@@ -340,9 +354,7 @@ class Robot:
         Raises:
             ShapeMismatchError: if ``q`` is not a vector of size ``nq``.
         """
-        q_array = np.asarray(q, dtype=float)
-        if q_array.shape != (self.nq,):
-            raise ShapeMismatchError(f"q has shape {q_array.shape}, expected ({self.nq},) for robot {self.name!r}")
+        q_array = _check_configuration(self.model, self._units, q, "q", self.name, limits=False)
         model = self.model
         # The joints of the URDF, and where locked_configuration keeps the locked ones.
         urdf_model = self._urdf_model if self.locked_joints and self.locked_configuration is not None else model
@@ -436,6 +448,7 @@ class Robot:
             ``(workspace or None, reason)``, cached per frame.
         """
         frame = self.end_effector if frame is None else frame
+        self.frame_id(frame)
         cache = self.__dict__.setdefault("_reach_models", {})
         if frame not in cache:
             if self.workspace_model is not None and frame == self.end_effector:
@@ -610,9 +623,7 @@ def _resolve_full(
     gives the locked joints' values)`` when joints are locked, so that a configuration of the
     model without them can be given too.
     """
-    array = np.array(value, dtype=float).ravel()
-    if not np.all(np.isfinite(array)):
-        raise InvalidParameterError(f"{where}: {what} has non-finite entries: {array}")
+    array = real_array(value, f"{where}: {what}").ravel()
     mimics = _mimic_count(model)
     if array.size == model.nq:
         return array
@@ -646,8 +657,10 @@ def _joints_to_lock(
     model: pin.Model, names: Sequence[str], mimic_joints: tuple[MimicJoint, ...], mimic: bool, where: str
 ) -> tuple[str, ...]:
     """The joints to remove: ``names``, checked, and (Pinocchio mimic joints) their mimic joints."""
-    if isinstance(names, str):
-        raise InvalidParameterError(f"{where}: locked_joints is the string {names!r}; expected a sequence of names")
+    if isinstance(names, str) or not isinstance(names, Sequence | set | frozenset):
+        raise InvalidParameterError(
+            f"{where}: locked_joints is {names!r:.80}; expected a sequence of joint names such as ['finger']"
+        )
     known = [model.names[i] for i in range(1, model.njoints)]
     for name in names:
         if not isinstance(name, str) or not model.existJointName(name) or name == "universe":
@@ -727,6 +740,9 @@ def build_robot(
     kind = floating_base_kind(floating_base)
     if not isinstance(mimic, bool):
         raise InvalidParameterError(f"{where}: mimic is {mimic!r}; expected True or False")
+    for label, value in (("end_effector", end_effector), ("name", name)):
+        if value is not None and not isinstance(value, str):
+            raise InvalidParameterError(f"{where}: {label} must be a string or None, got {value!r:.80}")
     full_model = build_model(document, kind, mimic)
     mimic_joints = read_mimic_joints(document)
     if mimic_joints and not mimic:

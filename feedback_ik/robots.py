@@ -50,6 +50,7 @@ import pinocchio as pin
 import tomllib
 
 from ._resources import descriptor_dir, example_robot_data_dir, urdf_dir
+from .checks import check_instance
 from .exceptions import FeedbackIKError, FrameNotFoundError, RobotNotFoundError, unknown_name_message
 from .integrator import FeedbackIK
 from .kinematics import KinematicsContext
@@ -226,6 +227,8 @@ def robot_descriptor(name: str) -> RobotDescriptor:
         RobotNotFoundError: if there is none of that name; the message lists them all.
     """
     descriptors = _descriptors()
+    if not isinstance(name, str):
+        raise RobotNotFoundError(f"a stock robot is named by a string, got {type(name).__name__} {name!r:.80}")
     if name not in descriptors:
         raise RobotNotFoundError(unknown_name_message("robot", name, descriptors))
     return descriptors[name]
@@ -296,6 +299,7 @@ def se3_test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:
     (position task) and the path keeps the orientations the arm reached, so that the pose
     path is feasible by construction.
     """
+    check_instance(robot, Robot, "se3_test_path robot")
     descriptor = _descriptors().get(robot.name)
     spec = dict(descriptor.test_path) if descriptor is not None else {}
     start = robot.transform_frame_to_world(robot.home)

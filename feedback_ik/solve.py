@@ -29,13 +29,23 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import (
+    check_flag,
+    check_generator,
+    check_instance,
+    check_integer,
+    check_real,
+    check_rotation,
+    check_translation,
+    float_array,
+)
 from .exceptions import InvalidParameterError, ShapeMismatchError
 from .laws import ProportionalLaw
 from .limits import clamp_bounds
 from .maps import LevenbergMarquardt
 from .robot import Robot
 from .stepper import Stepper
-from .tasks.base import Task, check_rotation
+from .tasks.base import Task
 from .tasks.pose import PoseTask
 
 FloatArray = NDArray[np.float64]
@@ -69,14 +79,7 @@ def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
     if isinstance(target, pin.SE3):
         pose = target
     else:
-        if np.iscomplexobj(target):
-            raise InvalidParameterError(f"target pose has complex values: {target!r}")
-        try:
-            matrix = np.asarray(target, dtype=float)
-        except (TypeError, ValueError) as error:
-            raise ShapeMismatchError(
-                f"target must be a pinocchio.SE3 or a 4x4 homogeneous matrix, got {target!r}"
-            ) from error
+        matrix = float_array(target, "target", "a pinocchio.SE3 or a 4x4 homogeneous matrix")
         if matrix.shape != (4, 4):
             raise ShapeMismatchError(
                 f"target must be a pinocchio.SE3 or a 4x4 homogeneous matrix, got shape {matrix.shape}"
@@ -90,6 +93,7 @@ def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
         pose = pin.SE3(matrix)
     if not (np.all(np.isfinite(pose.translation)) and np.all(np.isfinite(pose.rotation))):
         raise InvalidParameterError(f"target pose is not finite: {pose}")
+    check_translation(pose.translation, "target pose")
     check_rotation(pose.rotation, "target pose")
     return pose
 
@@ -133,9 +137,20 @@ def solve(
         residual in ``error``, when no seed converged: a failure is never reported as a
         success.
     """
+    check_instance(robot, Robot, "solve's robot")
+    if frame is not None:
+        robot.frame_id(frame)  # a string naming a frame of the robot
+    tolerance = check_real(tolerance, "solve tolerance", positive=True)
+    damping = check_real(damping, "solve damping", positive=True)
+    iterations_per_seed = check_integer(iterations_per_seed, "solve iterations_per_seed", minimum=1)
+    max_seeds = check_integer(max_seeds, "solve max_seeds", minimum=1)
+    if timeout is not None:
+        timeout = check_real(timeout, "solve timeout", positive=True)
+    rng = check_generator(rng, "solve rng")
+    compiled = check_flag(compiled, "solve compiled")
     custom = task is not None
     if task is None:
-        task = PoseTask(frame or robot.end_effector)
+        task = PoseTask(robot.end_effector if frame is None else frame)
         target = _target_pose(target)
     elif frame is not None:
         raise InvalidParameterError(f"solve takes a frame or a task, not both (frame={frame!r}, task={task!r})")
@@ -145,13 +160,6 @@ def solve(
         target = task.check_target(_target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
         task = copy.copy(task)  # the solve's own law and map: one Levenberg-Marquardt step per iteration
         task.law = task.joint_map = None
-    for name, value in (("tolerance", tolerance), ("damping", damping)):
-        if not math.isfinite(value) or value <= 0.0:
-            raise InvalidParameterError(f"solve {name} must be positive and finite, got {value}")
-    if iterations_per_seed < 1 or max_seeds < 1:
-        raise InvalidParameterError(
-            f"solve needs iterations_per_seed >= 1 and max_seeds >= 1, got {iterations_per_seed} and {max_seeds}"
-        )
     stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)

@@ -41,7 +41,6 @@ its linear piece, or a joint sits on a limit).
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -50,6 +49,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from . import _compiled, _compiled_stack
+from .checks import check_real
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacobian_calls
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
@@ -129,8 +129,7 @@ class Stepper:
         midpoint: bool = True,
         hold_limits: bool = True,
     ) -> None:
-        if isinstance(dt, bool | np.bool_) or not isinstance(dt, numbers.Real) or not math.isfinite(dt) or dt <= 0.0:
-            raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt!r}")
+        dt = check_real(dt, "dt", positive=True, expected="a positive number of seconds")
         tasks = tuple(tasks)
         if not tasks:
             raise InvalidParameterError("a stepper needs at least one task")

@@ -17,21 +17,44 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import check_flag, check_real, check_text, check_translation, real_array
 from .exceptions import InvalidParameterError, ShapeMismatchError
 
 FloatArray = NDArray[np.float64]
 
 
 def _check_duration(duration: float) -> float:
-    duration = float(duration)
-    if not math.isfinite(duration) or duration <= 0.0:
-        raise InvalidParameterError(f"trajectory duration must be a positive number of seconds, got {duration}")
-    return duration
+    return check_real(duration, "trajectory duration", positive=True, expected="a positive number of seconds")
+
+
+def _check_step(step: float, name: str) -> float:
+    """A finite-difference step [s]: positive and at least 1e-12 s."""
+    value = check_real(step, name, positive=True)
+    if value < 1e-12:
+        raise InvalidParameterError(f"{name} must be at least 1e-12 s, got {value!r}")
+    return value
+
+
+def _check_name(name: Any) -> str:
+    return check_text(name, "trajectory name")
+
+
+def _angle_columns(columns: Any, dim: int) -> list[int]:
+    """Column indices within ``[0, dim)``, from a sequence of integers."""
+    if isinstance(columns, str) or not isinstance(columns, Sequence | np.ndarray) or np.ndim(columns) != 1:
+        raise InvalidParameterError(f"angle_columns must be a sequence of column indices, got {columns!r:.80}")
+    chosen = []
+    for column in columns:
+        if isinstance(column, bool) or not isinstance(column, int | np.integer) or not 0 <= column < dim:
+            raise InvalidParameterError(f"angle_columns must hold column indices in [0, {dim}), got {column!r:.80}")
+        chosen.append(int(column))
+    return chosen
 
 
 def _check_finite(name: str, values: FloatArray, t: FloatArray | None = None) -> FloatArray:
@@ -122,11 +145,9 @@ class PaperTrajectory(VectorTrajectory):
 
     def __init__(self, reachable: bool = False, yaw: float | None = 0.0, duration: float = 10.0) -> None:
         self.duration = _check_duration(duration)
-        self.offset = 0.0 if reachable else 0.1
-        self.reachable = reachable
-        self.yaw = None if yaw is None else float(yaw)
-        if self.yaw is not None and not math.isfinite(self.yaw):
-            raise InvalidParameterError(f"yaw reference must be finite, got {yaw}")
+        self.reachable = check_flag(reachable, "PaperTrajectory reachable")
+        self.offset = 0.0 if self.reachable else 0.1
+        self.yaw = None if yaw is None else check_real(yaw, "yaw reference")
         self.dim = 3 if yaw is None else 4
         self.name = "paper-reachable" if reachable else "paper"
 
@@ -181,15 +202,19 @@ class FunctionTrajectory(VectorTrajectory):
         if not callable(position) or (velocity is not None and not callable(velocity)):
             raise InvalidParameterError("FunctionTrajectory needs callables of t for position (and velocity)")
         self.duration = _check_duration(duration)
-        self._position, self._velocity, self._step = position, velocity, float(step)
-        first = np.asarray(position(0.0), dtype=float)
+        self._position, self._velocity = position, velocity
+        self._step = _check_step(step, "FunctionTrajectory step [s]")
+        first = real_array(position(0.0), "position(t) at t = 0", finite=False)
         if first.ndim != 1 or first.size == 0:
             raise ShapeMismatchError(f"position(t) must return a 1-D array, got shape {first.shape} at t = 0")
         self.dim = first.size
-        self.name = name
+        self.name = _check_name(name)
 
     def _evaluate(self, function: Callable[[float], ArrayLike], t: FloatArray, what: str) -> FloatArray:
-        rows = [np.asarray(function(float(time)), dtype=float) for time in np.atleast_1d(t)]
+        rows = [
+            real_array(function(float(time)), f"{what}(t) at t = {time:.6g} s", finite=False)
+            for time in np.atleast_1d(t)
+        ]
         for time, row in zip(np.atleast_1d(t), rows, strict=True):
             if row.shape != (self.dim,):
                 raise ShapeMismatchError(
@@ -231,10 +256,10 @@ class PoseCoordinatesTrajectory(VectorTrajectory):
             raise InvalidParameterError(
                 f"PoseCoordinatesTrajectory needs a PoseTrajectory, got {type(trajectory).__name__}"
             )
-        self._trajectory, self._yaw = trajectory, bool(yaw)
+        self._trajectory, self._yaw = trajectory, check_flag(yaw, "PoseCoordinatesTrajectory yaw")
         self.dim = 4 if self._yaw else 3
         self.duration = trajectory.duration
-        self.name = trajectory.name if name is None else name
+        self.name = trajectory.name if name is None else _check_name(name)
 
     def positions(self, t: FloatArray) -> FloatArray:
         poses = self._trajectory.poses(np.atleast_1d(t))
@@ -274,8 +299,8 @@ class CubicSpline:
     """
 
     def __init__(self, times: ArrayLike, values: ArrayLike, boundary: str = "natural") -> None:
-        t = np.asarray(times, dtype=float)
-        y = np.asarray(values, dtype=float)
+        t = real_array(times, "waypoint times", finite=False)
+        y = real_array(values, "waypoints", finite=False)
         if y.ndim == 1:
             y = y[:, None]
         if t.ndim != 1 or t.size < 2:
@@ -301,7 +326,7 @@ class CubicSpline:
                 f"{t[index + 1]}); a spline through waypoints closer than {shortest:.3g} s overshoots by the "
                 "inverse of their spacing: merge them or space them out"
             )
-        if boundary not in ("natural", "clamped"):
+        if not isinstance(boundary, str) or boundary not in ("natural", "clamped"):
             raise InvalidParameterError(f"spline boundary must be 'natural' or 'clamped', got {boundary!r}")
         self.times, self.values = t, y
         self._second = self._second_derivatives(t, y, steps, boundary)
@@ -366,14 +391,17 @@ class WaypointTrajectory(VectorTrajectory):
         angle_columns: Sequence[int] = (),
         name: str = "waypoints",
     ) -> None:
-        t = np.asarray(times, dtype=float)
-        values = np.array(points, dtype=float)
-        if values.ndim == 2 and len(angle_columns):
-            values[:, list(angle_columns)] = np.unwrap(values[:, list(angle_columns)], axis=0)
+        t = real_array(times, "waypoint times", finite=False)
+        values = real_array(points, "waypoints", finite=False)
+        if t.ndim != 1:
+            raise ShapeMismatchError(f"waypoint times must be a 1-D array of at least 2 times, got shape {t.shape}")
+        columns = _angle_columns(angle_columns, values.shape[1] if values.ndim == 2 else 1)
+        if values.ndim == 2 and columns:
+            values[:, columns] = np.unwrap(values[:, columns], axis=0)
         self._spline = CubicSpline(t - (t[0] if t.size else 0.0), values, boundary)
         self.dim = self._spline.values.shape[1]
         self.duration = _check_duration(self._spline.times[-1])
-        self.name = name
+        self.name = _check_name(name)
 
     def positions(self, t: FloatArray) -> FloatArray:
         return self._spline(t)
@@ -427,11 +455,20 @@ class CirclePoseTrajectory(PoseTrajectory):
     ) -> None:
         if not isinstance(start, pin.SE3):
             raise InvalidParameterError(f"start must be a pinocchio.SE3, got {type(start).__name__}")
-        for label, value in (("radius", radius), ("period", period), ("wobble", wobble)):
-            if not math.isfinite(value) or value < 0.0 or (label == "period" and value == 0.0):
-                raise InvalidParameterError(f"circle {label} must be finite and positive, got {value}")
-        if len(set(plane_axes)) != 2 or not set(plane_axes) <= {0, 1, 2}:
-            raise InvalidParameterError(f"plane_axes must be two different axes among 0, 1, 2, got {plane_axes}")
+        radius = check_real(radius, "circle radius [m]", nonnegative=True)
+        period = check_real(period, "circle period [s]", positive=True)
+        wobble = check_real(wobble, "circle wobble [rad]", nonnegative=True, largest=math.pi)
+        if (
+            not isinstance(plane_axes, tuple | list)
+            or len(plane_axes) != 2
+            or not all(isinstance(a, int | np.integer) and not isinstance(a, bool) for a in plane_axes)
+            or len(set(plane_axes)) != 2
+            or not set(plane_axes) <= {0, 1, 2}
+        ):
+            raise InvalidParameterError(
+                f"plane_axes must be two different axes among 0, 1, 2, such as (1, 2); got {plane_axes!r:.80}"
+            )
+        plane_axes = (int(plane_axes[0]), int(plane_axes[1]))
         self.start, self.radius, self.wobble = start.copy(), float(radius), float(wobble)
         self.omega = 2.0 * math.pi / float(period)
         self.duration = _check_duration(duration)
@@ -491,9 +528,9 @@ class PoseFunctionTrajectory(PoseTrajectory):
     ) -> None:
         if not callable(pose):
             raise InvalidParameterError("PoseFunctionTrajectory needs a callable of t returning pinocchio.SE3")
-        self._pose, self._step = pose, float(step)
+        self._pose, self._step = pose, _check_step(step, "PoseFunctionTrajectory step [s]")
         self.duration = _check_duration(duration)
-        self.name = name
+        self.name = _check_name(name)
         self._checked(0.0)
 
     def _checked(self, t: float) -> pin.SE3:
@@ -504,6 +541,7 @@ class PoseFunctionTrajectory(PoseTrajectory):
             )
         if not (np.all(np.isfinite(pose.translation)) and np.all(np.isfinite(pose.rotation))):
             raise InvalidParameterError(f"pose(t) is not finite at t = {t:.6g} s")
+        check_translation(pose.translation, f"pose(t) at t = {t:.6g} s")
         return pose
 
     def poses(self, t: FloatArray) -> list[pin.SE3]:
@@ -528,7 +566,9 @@ class SampledPoseTrajectory(PoseTrajectory):
     """
 
     def __init__(self, times: ArrayLike, poses: Sequence[pin.SE3], name: str = "sampled-poses") -> None:
-        t = _check_finite("pose sample times", np.asarray(times, dtype=float))
+        t = real_array(times, "pose sample times")
+        if isinstance(poses, pin.SE3) or not isinstance(poses, Sequence):
+            raise InvalidParameterError(f"poses must be a list of pinocchio.SE3, one per time, got {poses!r:.80}")
         if t.ndim != 1 or t.size < 2 or len(poses) != t.size:
             raise ShapeMismatchError(
                 f"need at least 2 times and one pose per time, got {t.size} times and {len(poses)} poses"

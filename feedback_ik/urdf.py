@@ -53,6 +53,11 @@ def read_urdf(source: UrdfSource) -> UrdfDocument:
     Raises:
         URDFError: if the file does not exist or cannot be read, or the text is empty.
     """
+    if isinstance(source, bytes) or not isinstance(source, str | os.PathLike):
+        raise URDFError(
+            f"a URDF is a file path (str or pathlib.Path) or its XML text (str), got {type(source).__name__}"
+            + (": decode bytes first, such as data.decode('utf-8')" if isinstance(source, bytes) else "")
+        )
     if isinstance(source, str) and "<" in source:
         return UrdfDocument(xml=source.lstrip("\ufeff \t\r\n"), path=None)
     if isinstance(source, str) and not source.strip():

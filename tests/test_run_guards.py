@@ -58,31 +58,44 @@ def test_singular_stretch_keeps_joint_rates_bounded(scara: fik.Robot, joint_map:
     assert result.out_of_reach  # the run says where the reference was out of reach
 
 
+def test_a_gain_that_would_overflow_the_loop_is_refused_up_front(panda: fik.Robot) -> None:
+    """A posture gain of 1e308 overflowed the first step; gains are now refused beyond 1e12."""
+    with pytest.raises(fik.InvalidParameterError, match=r"gain kp has a value of 1e\+308, larger than the 1e\+12"):
+        fik.FeedbackIK(panda, fik.PositionTask(panda.end_effector), posture=fik.Posture(gain=1e308))
+
+
+class _Overflowing(fik.PositionTask):
+    """A user's task whose error overflows from its second evaluation on."""
+
+    def __init__(self, frame: str) -> None:
+        super().__init__(frame)
+        self.calls = 0
+
+    def error(self, context, target):
+        self.calls += 1
+        error = super().error(context, target)
+        return error if self.calls < 2 else error * np.inf
+
+
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning", "ignore:invalid value:RuntimeWarning")
-@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
 @pytest.mark.parametrize(
     ("law", "joint_map"),
     [(fik.ProportionalLaw(), fik.DampedLeastSquares()), (fik.PDSMCLaw(), fik.JacobianTranspose())],
     ids=["p-dls", "pd-smc-jt"],
 )
-def test_an_overflowing_posture_stops_with_a_clear_error(
-    panda: fik.Robot, law: fik.FeedbackLaw, joint_map: fik.JointMap, compiled: bool
+def test_an_overflowing_task_stops_with_a_clear_error(
+    panda: fik.Robot, law: fik.FeedbackLaw, joint_map: fik.JointMap
 ) -> None:
-    """A posture gain of 1e308 overflows the first step. The run stops with
-    NonFiniteStateError, never a raw linear-algebra error from the next step's map, in
-    ``track`` and in the online controller, which then stays stopped."""
-    reference = panda.home + 0.3
-    solver = fik.FeedbackIK(
-        panda,
-        fik.PositionTask(panda.end_effector),
-        law,
-        joint_map,
-        compiled=compiled,
-        posture=fik.Posture(gain=1e308, configuration=reference),
-    )
-    target = panda.transform_frame_to_world(panda.home).translation
-    with pytest.raises(fik.NonFiniteStateError, match=r"non-finite state at step \d \(t = 0\.00\d s\)"):
-        solver.track(fik.FunctionTrajectory(lambda _t: target, duration=0.05))
+    """A task whose error overflows mid-run: the run stops with NonFiniteStateError, never a
+    raw linear-algebra error from the next step's map, in ``track`` and in the online
+    controller, which then stays stopped."""
+    target = panda.transform_frame_to_world(panda.home).translation + 0.01
+    solver = fik.FeedbackIK(panda, _Overflowing(panda.end_effector), law, joint_map)
+    with pytest.raises(
+        fik.NonFiniteStateError, match=r"^the loop produced a non-finite state at step \d \(t = 0\.00\d s\)"
+    ):
+        solver.track(fik.FunctionTrajectory(lambda _t: target, duration=0.05), progress=False)
+    solver.task.calls = 0
     controller = fik.FeedbackController(solver)
     with pytest.raises(fik.NonFiniteStateError, match=r"left a non-finite state"):
         for _ in range(3):

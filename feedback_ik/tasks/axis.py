@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..checks import real_array
 from ..exceptions import InvalidParameterError
 from ..trajectories import Trajectory
 from .base import FloatArray, FrameTask, VectorTask
@@ -49,9 +50,9 @@ class AxisTask(FrameTask, VectorTask):
 
     def __init__(self, frame: str, axis: ArrayLike = (0.0, 0.0, 1.0), **options: Any) -> None:
         super().__init__(frame, **options)
-        local = np.array(axis, dtype=float)
-        norm = float(np.linalg.norm(local)) if local.shape == (3,) else 0.0
-        if local.shape != (3,) or not np.isfinite(norm) or norm < 1e-9:
+        local = real_array(axis, "AxisTask axis", shape=(3,))
+        norm = float(np.linalg.norm(local))
+        if norm < 1e-9:
             raise InvalidParameterError(f"AxisTask axis must be a non-zero, finite 3-vector, got {axis!r}")
         local = local / norm
         helper = np.eye(3)[int(np.argmin(np.abs(local)))]

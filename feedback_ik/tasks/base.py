@@ -32,13 +32,25 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ..checks import (
+    LARGEST,
+    RIGID_TOLERANCE,
+    check_instance,
+    check_pose,
+    check_real,
+    check_rotation,
+    check_text,
+    check_translation,
+    float_array,
+    rigid_motion_error,
+)
 from ..exceptions import InvalidParameterError, ShapeMismatchError
+from ..laws import FeedbackLaw
+from ..maps import JointMap
 from ..trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
-    from ..laws import FeedbackLaw
-    from ..maps import JointMap
     from ..robot import Robot
 
 FloatArray = NDArray[np.float64]
@@ -75,42 +87,6 @@ def world_to_local(rotation_frame_to_world: FloatArray, jacobian_world_aligned: 
             np.dot(rotation_world_to_frame, jacobian_world_aligned[3:]),
         )
     )
-
-
-#: How far a rotation may be from orthonormal with det +1 (``|R^T R - I|`` and ``|det R - 1|``,
-#: largest entry) and still count as one: round-off of a few products of rotations is 1e-15.
-RIGID_TOLERANCE = 1e-9
-
-
-def rigid_motion_error(rotations: FloatArray) -> tuple[float, float]:
-    """``(max |R^T R - I|, max |det R - 1|)`` over one ``(3, 3)`` rotation or an ``(N, 3, 3)``
-    stack of them."""
-    stack = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
-    gram = np.einsum("nji,njk->nik", stack, stack)
-    return float(np.abs(gram - np.eye(3)).max()), float(np.abs(np.linalg.det(stack) - 1.0).max())
-
-
-def check_rotation(rotations: FloatArray, what: str) -> None:
-    """Raise :class:`InvalidParameterError` unless every rotation is orthonormal with det +1
-    within :data:`RIGID_TOLERANCE`, saying how far off the worst one is."""
-    orthonormal, determinant = rigid_motion_error(rotations)
-    if not (orthonormal <= RIGID_TOLERANCE and determinant <= RIGID_TOLERANCE):
-        raise InvalidParameterError(
-            f"{what} is not a rigid motion: its rotation is {orthonormal:.3g} from orthonormal "
-            f"(largest |R^T R - I|) and its determinant {determinant:.3g} from +1; expected both "
-            f"within {RIGID_TOLERANCE:g} (a sheared or scaled matrix is not a pose)"
-        )
-
-
-def check_pose(target: Any, what: str, kind: str = "pose") -> pin.SE3:
-    """A finite, rigid ``pinocchio.SE3`` (see :func:`check_rotation`), or a clear error naming
-    ``what`` and the task ``kind``."""
-    if not isinstance(target, pin.SE3):
-        raise ShapeMismatchError(f"{what} of a {kind} task must be a pinocchio.SE3, got {type(target).__name__}")
-    if not np.isfinite(target.homogeneous).all():
-        raise InvalidParameterError(f"{what} is not finite: {target}")
-    check_rotation(target.rotation, what)
-    return target
 
 
 class Task(ABC):
@@ -152,10 +128,19 @@ class Task(ABC):
         joint_map: JointMap | None = None,
         name: str | None = None,
     ) -> None:
-        if not isinstance(weight, int | float) or isinstance(weight, bool) or not math.isfinite(weight) or weight <= 0:
-            raise InvalidParameterError(f"{type(self).__name__} weight must be a finite number > 0, got {weight!r}")
+        weight = check_real(weight, f"{type(self).__name__} weight", positive=True, expected="a finite number > 0")
+        if weight < 1.0 / LARGEST:
+            raise InvalidParameterError(
+                f"{type(self).__name__} weight must be at least {1.0 / LARGEST:g}, got {weight!r}"
+            )
         if not isinstance(priority, int | np.integer) or isinstance(priority, bool) or priority < 0:
             raise InvalidParameterError(f"{type(self).__name__} priority must be an integer >= 0, got {priority!r}")
+        if law is not None:
+            check_instance(law, FeedbackLaw, f"{type(self).__name__} law")
+        if joint_map is not None:
+            check_instance(joint_map, JointMap, f"{type(self).__name__} joint_map")
+        if name is not None:
+            check_text(name, f"{type(self).__name__} name")
         self.weight = float(weight)
         self.priority = int(priority)
         self.law = law
@@ -263,7 +248,7 @@ class FrameTask(Task):
 
     def __init__(self, frame: str, **options: Any) -> None:
         super().__init__(**options)
-        self.frame = frame
+        self.frame = check_text(frame, f"{type(self).__name__} frame")
 
     @property
     def frames(self) -> tuple[str, ...]:
@@ -274,15 +259,8 @@ class VectorTask(Task):
     """A task whose targets are plain coordinate vectors, ``e = x_d - x``."""
 
     def check_target(self, target: Any, what: str = "target") -> FloatArray:
-        if np.iscomplexobj(target):
-            raise InvalidParameterError(f"{what} of a {self.kind} task has complex values: {target!r}")
-        try:
-            values = np.array(target, dtype=float)
-        except (TypeError, ValueError) as error:
-            raise ShapeMismatchError(
-                f"{what} of a {self.kind} task must be {self.coordinate_dim} numbers "
-                f"({', '.join(self.axis_labels)}), got {target!r}"
-            ) from error
+        labels = ", ".join(self.axis_labels)
+        values = float_array(target, f"{what} of a {self.kind} task", f"{self.coordinate_dim} numbers ({labels})")
         if values.shape != (self.coordinate_dim,):
             raise ShapeMismatchError(
                 f"{what} of a {self.kind} task must have shape ({self.coordinate_dim},) "
@@ -290,6 +268,8 @@ class VectorTask(Task):
             )
         if not np.isfinite(values).all():
             raise InvalidParameterError(f"{what} is not finite: {values}")
+        if values.size and float(np.abs(values).max()) > LARGEST:
+            raise InvalidParameterError(f"{what} has a value of {np.abs(values).max():.3g}; at most {LARGEST:g}")
         return values
 
     def sample(self, trajectory: Trajectory, t: FloatArray) -> FloatArray:
@@ -303,12 +283,19 @@ class VectorTask(Task):
                 f"trajectory {trajectory.name!r} has {trajectory.dim} coordinates, but the "
                 f"{self.kind} task needs {self.coordinate_dim} ({', '.join(self.axis_labels)})"
             )
-        targets = np.ascontiguousarray(trajectory.positions(t), dtype=float)
-        finite = np.isfinite(targets)
-        if not np.all(finite):
-            index = int(np.argwhere(~finite)[0][0])
+        targets = float_array(
+            trajectory.positions(t), f"reference {trajectory.name!r}", "an array of numbers at the sample times"
+        )
+        if targets.shape != (t.size, self.coordinate_dim):
+            raise ShapeMismatchError(
+                f"reference {trajectory.name!r} gave shape {targets.shape} at {t.size} sample times, expected "
+                f"({t.size}, {self.coordinate_dim})"
+            )
+        valid = np.abs(targets) <= LARGEST  # False for NaN too
+        if not np.all(valid):
+            index = int(np.argwhere(~valid)[0][0])
             raise InvalidParameterError(
-                f"reference {trajectory.name!r} is not finite at t = {t[index]:.6g} s "
+                f"reference {trajectory.name!r} is not finite or larger than {LARGEST:g} at t = {t[index]:.6g} s "
                 f"(sample {index}): {targets[index]}"
             )
         return targets
@@ -344,6 +331,11 @@ class PoseTargetTask(Task):
         rotations = np.array([pose.rotation for pose in poses])
         if not np.isfinite(rotations).all():
             index = int(np.argmax(~np.isfinite(rotations).reshape(len(poses), -1).all(axis=1)))
+            raise InvalidParameterError(f"reference {trajectory.name!r} is not finite at t = {t[index]:.6g} s")
+        translations = np.array([pose.translation for pose in poses])
+        if not np.isfinite(translations).all() or float(np.abs(translations).max()) > LARGEST:
+            index = int(np.argmax(~(np.abs(translations) <= LARGEST).all(axis=1)))
+            check_translation(translations[index], f"reference {trajectory.name!r} at t = {t[index]:.6g} s")
             raise InvalidParameterError(f"reference {trajectory.name!r} is not finite at t = {t[index]:.6g} s")
         orthonormal, determinant = rigid_motion_error(rotations)
         if not (orthonormal <= RIGID_TOLERANCE and determinant <= RIGID_TOLERANCE):

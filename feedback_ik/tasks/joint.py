@@ -10,7 +10,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..exceptions import FeedbackIKError, unknown_name_message
+from ..checks import real_array
+from ..exceptions import FeedbackIKError, InvalidParameterError, unknown_name_message
 from ..maps import JacobianTranspose
 from .base import FloatArray, VectorTask
 
@@ -46,7 +47,11 @@ class JointTask(VectorTask):
     ) -> None:
         options.setdefault("joint_map", JacobianTranspose())
         super().__init__(**options)
-        self.configuration = None if configuration is None else np.array(configuration, dtype=float)
+        self.configuration = None if configuration is None else real_array(configuration, "JointTask configuration")
+        if joints is not None and (
+            isinstance(joints, str) or not isinstance(joints, Sequence) or not all(isinstance(j, str) for j in joints)
+        ):
+            raise InvalidParameterError(f"JointTask joints must be a list of joint names, got {joints!r:.80}")
         self.joints = None if joints is None else tuple(joints)
         self.dim = 0
         self.coordinate_dim = 0

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from ..checks import check_text
 from .base import FloatArray, FrameTask, PoseTargetTask, world_to_local
 
 if TYPE_CHECKING:
@@ -41,7 +42,7 @@ class RelativePoseTask(FrameTask, PoseTargetTask):
 
     def __init__(self, frame: str, reference_frame: str, **options: Any) -> None:
         super().__init__(frame, **options)
-        self.reference_frame = reference_frame
+        self.reference_frame = check_text(reference_frame, "RelativePoseTask reference_frame")
 
     @property
     def frames(self) -> tuple[str, ...]:
