@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -381,25 +382,45 @@ def run_robots(args: argparse.Namespace) -> list[dict[str, Any]]:
     return rows
 
 
+def _plain(value: Any) -> Any:
+    """``value`` with NaN and infinities as ``None`` and NumPy scalars and arrays as Python values."""
+    if isinstance(value, dict):
+        return {str(key): _plain(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return _plain(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def strict_json(value: Any) -> str:
+    """Strict JSON (RFC 8259): an undefined number is ``null``, never ``NaN`` or ``Infinity``."""
+    return json.dumps(_plain(value), allow_nan=False)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``feedback-ik``; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
         if args.command == "track":
             summary = run_track(args)
-            print(json.dumps(summary) if args.json else format_track(summary))
+            print(strict_json(summary) if args.json else format_track(summary))
         elif args.command == "bench":
             if args.samples < 1 or (args.repeats is not None and args.repeats < 1):
                 raise FeedbackIKError(f"--samples and --repeats must be >= 1, got {args.samples} and {args.repeats}")
             if args.solve:
                 rows = [bench_solve(name, samples=args.samples) for name in (args.robot or ["ur5", "panda"])]
-                print(json.dumps(rows) if args.json else "\n".join(format_solve(row) for row in rows))
+                print(strict_json(rows) if args.json else "\n".join(format_solve(row) for row in rows))
             elif args.step:
                 figures = bench_step(repeats=args.repeats or 7, compiled=not args.numpy)
-                print(json.dumps(figures) if args.json else format_step(figures))
+                print(strict_json(figures) if args.json else format_step(figures))
             elif args.urdf_scale:
                 figures = bench_urdf_scale(repeats=args.repeats or 3)
-                print(json.dumps(figures) if args.json else format_urdf_scale(figures))
+                print(strict_json(figures) if args.json else format_urdf_scale(figures))
             elif args.whole_body:
                 names = args.robot or ["talos"]
                 tables = [
@@ -408,28 +429,35 @@ def main(argv: Sequence[str] | None = None) -> int:
                     )
                     for name in names
                 ]
-                print(json.dumps(tables) if args.json else "\n\n".join(format_whole_body(table) for table in tables))
+                print(strict_json(tables) if args.json else "\n\n".join(format_whole_body(table) for table in tables))
             else:
                 table = bench_methods(
                     quick=args.quick, repeats=args.repeats or 5, with_pink=not args.no_pink, with_nn=not args.no_nn
                 )
-                print(json.dumps(table) if args.json else format_methods(table, markdown=args.markdown))
+                print(strict_json(table) if args.json else format_methods(table, markdown=args.markdown))
         elif args.command == "robots":
             rows = run_robots(args)
             if args.json:
-                print(json.dumps(rows))
+                print(strict_json(rows))
             else:
                 for row in rows:
                     print(
                         f"{row['name']:10}{row['dof']:>4} DOF  frame {row['end_effector']:18} task {row['task']:13}"
                         f" {row['description']}"
                     )
+        sys.stdout.flush()  # here, so that a closed pipe is met inside the handlers below
     except FeedbackIKError as error:
         print(f"feedback-ik: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("feedback-ik: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader closed the pipe (``feedback-ik robots --json | head``): stop quietly,
+        # with the shells' code for SIGPIPE, and keep Python from flushing into it again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     return 0
 
 

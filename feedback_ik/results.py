@@ -88,6 +88,14 @@ class TrackingResult:
     log_every: int = 1
     reach_note: str = ""
 
+    def __repr__(self) -> str:
+        worst = float(np.abs(self.e).max()) if self.e.size else 0.0
+        return (
+            f"TrackingResult(robot={self.robot!r}, task={self.task!r}, law={self.law!r}, joint_map={self.joint_map!r}, "
+            f"trajectory={self.trajectory!r}, samples={self.steps}, dt={self.dt:g}, max_error={worst:.3g}, "
+            f"us_per_step={self.us_per_step:.3g})"
+        )
+
     @property
     def steps(self) -> int:
         """Number of samples ``N`` (the loop takes ``N - 1`` steps)."""

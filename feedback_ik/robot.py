@@ -189,6 +189,15 @@ class Robot:
         self.frame_id(self.end_effector)
         self.home = self.check_configuration(self.home, what="home configuration")
 
+    def __repr__(self) -> str:
+        source = str(self.urdf_path) if self.urdf_path is not None else "<URDF string>"
+        base = "" if self.floating_base is None else f", floating_base={self.floating_base!r}"
+        locked = f", locked_joints={len(self.locked_joints)}" if self.locked_joints else ""
+        return (
+            f"Robot(name={self.name!r}, nq={self.nq}, nv={self.nv}, end_effector={self.end_effector!r}"
+            f"{base}{locked}, urdf={source!r})"
+        )
+
     @property
     def nq(self) -> int:
         """Size of a configuration vector."""

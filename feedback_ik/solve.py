@@ -74,6 +74,13 @@ class SolveResult:
     success: bool
     seconds: float
 
+    def __repr__(self) -> str:
+        q = np.array2string(np.asarray(self.q), precision=4, max_line_width=10_000, threshold=12)
+        return (
+            f"SolveResult(success={self.success}, error={self.error:.3g}, iterations={self.iterations}, "
+            f"seeds={self.seeds}, seconds={self.seconds:.3g}, q={q})"
+        )
+
 
 def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
     if isinstance(target, pin.SE3):
