@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import csv
 import json
 import math
 import os
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from .bench import (
     bench_methods,
@@ -32,15 +34,24 @@ from .bench import (
     format_urdf_scale,
     format_whole_body,
 )
+from .checks import real_array
 from .exceptions import FeedbackIKError
+from .inputs import read_waypoints, robot_from_argument
 from .integrator import FeedbackIK
 from .laws import LAWS, FeedbackLaw
 from .maps import MAPS, JointMap
 from .results import TrackingResult
 from .robot import Robot
 from .robots import default_stack, list_robots, load_robot, robot_descriptor, se3_test_path
+from .solve import solve
 from .tasks import FRAME_TASKS, make_task
-from .trajectories import FunctionTrajectory, PaperTrajectory, PoseCoordinatesTrajectory, Trajectory
+from .trajectories import (
+    FunctionTrajectory,
+    PaperTrajectory,
+    PoseCoordinatesTrajectory,
+    PoseTrajectory,
+    Trajectory,
+)
 
 #: The paper's Table 2 (IAE over [0, 10 s]); "~0" is reported as 0.
 PAPER_TABLE_2 = {"proposed": {"x": 0.0014, "y": 0.0020, "z": 0.0}, "nn": {"x": 0.0097, "y": 0.0048, "z": 0.0}}
@@ -90,10 +101,12 @@ def _parser() -> argparse.ArgumentParser:
         "--robot",
         default="scara",
         help=(
-            "stock robot name (see `feedback-ik robots`); default: scara. A robot whose descriptor names a "
-            "stack (talos, baxter, allegro, tiago, solo12) runs that stack unless --task or --trajectory is given"
+            "a stock robot name (see `feedback-ik robots`) or a path to any .urdf file; default: scara. A robot "
+            "whose descriptor names a stack (talos, baxter, allegro, tiago, solo12) runs that stack unless --task, "
+            "--trajectory or --frame is given"
         ),
     )
+    _robot_flags(track)
     track.add_argument(
         "--task",
         choices=FRAME_TASKS,
@@ -104,12 +117,15 @@ def _parser() -> argparse.ArgumentParser:
     )
     track.add_argument(
         "--trajectory",
-        choices=TRAJECTORIES,
+        metavar="NAME|FILE",
         help=(
             "reference: 'paper' is eq. (20)-(22) as printed (it leaves the SCARA's reach), 'paper-reachable' "
             "drops its 0.1 cos t offset, 'circle' is the robot's SE3 test circle in front of its home pose "
             "(its position, and yaw, for the position and position_yaw tasks); default: paper for the SCARA's "
-            "position tasks, circle otherwise"
+            "position tasks, circle otherwise. Or a file of time-stamped waypoints: a .csv with a header "
+            "t,x,y,z (position), t,x,y,z,yaw (position + yaw) or t,x,y,z,qx,qy,qz,qw (pose), or a .npz with "
+            "an array t and one of position (N, 3), position_yaw (N, 4) or pose (N, 7); times in s, "
+            "positions in m, yaw in rad, quaternions scalar last. The columns set the task unless --task does"
         ),
     )
     track.add_argument(
@@ -149,6 +165,41 @@ def _parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="draw the paper's Fig. 5-7 for the run to FILE (.png, .svg, .pdf; needs matplotlib)",
     )
+
+    solve_command = commands.add_parser(
+        "solve",
+        help="one-call pose solve: a configuration whose end effector reaches a target pose",
+        description=(
+            "Solve for a configuration whose --frame reaches a pose: Levenberg-Marquardt iterations with random "
+            "restarts within the joint limits (feedback_ik.solve). Prints q, the residual and whether it met the "
+            "tolerance; exit code 1 when it did not."
+        ),
+    )
+    solve_command.add_argument("--robot", default="ur5", help="a stock robot name or a .urdf path; default: ur5")
+    _robot_flags(solve_command)
+    goal = solve_command.add_mutually_exclusive_group(required=True)
+    goal.add_argument(
+        "--target",
+        nargs=7,
+        type=float,
+        metavar=("X", "Y", "Z", "QX", "QY", "QZ", "QW"),
+        help="the target pose in the world: position [m] and unit quaternion, scalar last",
+    )
+    goal.add_argument(
+        "--target-file",
+        metavar="FILE",
+        help="targets, one per row: a .csv with the header x,y,z,qx,qy,qz,qw or a .npz with an array pose (N, 7)",
+    )
+    solve_command.add_argument("--tolerance", type=float, default=1e-5, help="pose error to meet; default: 1e-5")
+    solve_command.add_argument("--json", action="store_true", help="print the solutions as JSON")
+
+    inspect = commands.add_parser(
+        "inspect",
+        help="list a robot's joints, limits and frames, and suggest an end effector",
+        description="Load a stock robot or a URDF and list its joints (type, limits), frames and home.",
+    )
+    inspect.add_argument("robot", metavar="PATH|NAME", help="a .urdf path or a stock robot name")
+    inspect.add_argument("--json", action="store_true", help="print the listing as JSON")
 
     bench = commands.add_parser(
         "bench",
@@ -238,20 +289,52 @@ def check_track_flags(args: argparse.Namespace) -> None:
             raise FeedbackIKError(f"--plot {value}: expected an image file name ({', '.join(_IMAGE_SUFFIXES)})")
 
 
+def _robot_flags(command: argparse.ArgumentParser) -> None:
+    command.add_argument(
+        "--frame", help="the end-effector frame; default: the descriptor's, or for a URDF the tip of its longest chain"
+    )
+    command.add_argument(
+        "--home",
+        metavar="Q1,Q2,...",
+        help="the start configuration, nq numbers separated by commas; default: the descriptor's, or for a URDF "
+        "a well-conditioned one within the limits",
+    )
+
+
+def _is_stock(name: str) -> bool:
+    return name in {descriptor.name for descriptor in list_robots()}
+
+
 def run_track(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik track`` and return its JSON summary."""
     check_track_flags(args)
-    robot = load_robot(args.robot)
-    if args.task is None and args.trajectory is None and robot_descriptor(robot.name).stack:
+    robot = robot_from_argument(args.robot, args.frame, args.home)
+    stock = _is_stock(args.robot)
+    chosen = args.task is not None or args.trajectory is not None or args.frame is not None
+    if stock and not chosen and robot_descriptor(robot.name).stack:
         return _run_stack(args, robot)
-    task_kind = args.task or robot.default_task
+    from_file: tuple[str, Trajectory] | None = None
+    if args.trajectory is not None and args.trajectory not in TRAJECTORIES:
+        if Path(args.trajectory).suffix.lower() not in (".csv", ".npz"):
+            raise FeedbackIKError(
+                f"--trajectory {args.trajectory!r} is neither one of {', '.join(TRAJECTORIES)} nor a .csv or .npz "
+                "file of waypoints"
+            )
+        if args.duration is not None:
+            raise FeedbackIKError("--duration does not apply to a waypoint file: its times set the run's length")
+        from_file = read_waypoints(args.trajectory)
+    task_kind = args.task or (from_file[0] if from_file else robot.default_task)
     # The paper's trajectory is the SCARA's; every other robot has its own test circle.
     trajectory_name = args.trajectory or ("paper" if robot.name == "scara" and task_kind != "pose" else "circle")
     law: FeedbackLaw = LAWS[args.law]()
     joint_map: JointMap = MAPS[args.map]()
 
     def run(name: str) -> TrackingResult:
-        trajectory = build_trajectory(name, robot, task_kind, args.duration)
+        trajectory = (
+            _file_trajectory(from_file, task_kind, args.trajectory)
+            if from_file is not None and name == args.trajectory
+            else build_trajectory(name, robot, task_kind, args.duration)
+        )
         solver = FeedbackIK(robot, make_task(task_kind, robot.end_effector), law, joint_map, dt=args.dt)
         return solver.track(trajectory, log_every=args.log_every)
 
@@ -262,6 +345,131 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
         summary["reachable_variant"] = run("paper-reachable").summary()
         summary["paper_table_2"] = PAPER_TABLE_2
     return summary
+
+
+def _file_trajectory(loaded: tuple[str, Trajectory], task_kind: str, path: str) -> Trajectory:
+    """A waypoint file's trajectory for the task asked: a pose file also feeds the position
+    (and position + yaw) tasks, from its poses' positions (and headings)."""
+    kind, trajectory = loaded
+    if kind == task_kind:
+        return trajectory
+    if kind == "pose" and task_kind in ("position", "position_yaw") and isinstance(trajectory, PoseTrajectory):
+        return PoseCoordinatesTrajectory(trajectory, yaw=task_kind == "position_yaw")
+    if kind == "pose" and task_kind == "orientation":
+        return trajectory
+    raise FeedbackIKError(f"--trajectory {path} holds {kind} waypoints, which a {task_kind} task cannot track")
+
+
+def run_solve(args: argparse.Namespace) -> dict[str, Any]:
+    """Run ``feedback-ik solve`` and return its JSON summary."""
+    robot = robot_from_argument(args.robot, args.frame, args.home)
+    rows = np.array([args.target], dtype=float) if args.target is not None else _target_rows(args.target_file)
+    solutions = []
+    for index, row in enumerate(rows):
+        norm = float(np.linalg.norm(row[3:]))
+        if abs(norm - 1.0) > 1e-6:
+            raise FeedbackIKError(
+                f"target {index}: the quaternion (qx, qy, qz, qw) has norm {norm:.6g}; expected a unit quaternion"
+            )
+        target = pin.XYZQUATToSE3(np.concatenate([row[:3], row[3:] / norm]))
+        result = solve(robot, target, frame=robot.end_effector, tolerance=args.tolerance)
+        solutions.append(
+            {
+                "target": row.tolist(),
+                "q": result.q.tolist(),
+                "error": result.error,
+                "success": result.success,
+                "iterations": result.iterations,
+                "seeds": result.seeds,
+                "seconds": result.seconds,
+            }
+        )
+    return {"robot": robot.name, "frame": robot.end_effector, "tolerance": args.tolerance, "solutions": solutions}
+
+
+def _target_rows(path_text: str) -> np.ndarray:
+    path = Path(path_text).expanduser()
+    if not path.is_file():
+        raise FeedbackIKError(f"--target-file {path_text}: no such file")
+    if path.suffix.lower() == ".npz":
+        try:
+            with np.load(path, allow_pickle=False) as archive:
+                if "pose" not in archive.files:
+                    raise FeedbackIKError(f"{path} holds {', '.join(archive.files)}; expected an array pose (N, 7)")
+                rows = real_array(archive["pose"], f"{path}: pose")
+        except (OSError, ValueError) as error:
+            raise FeedbackIKError(f"cannot read {path}: {error}") from None
+    elif path.suffix.lower() == ".csv":
+        try:
+            with path.open(newline="", encoding="utf-8") as stream:
+                table = [row for row in csv.reader(stream) if row]
+        except (OSError, UnicodeDecodeError, csv.Error) as error:
+            raise FeedbackIKError(f"cannot read {path}: {error}") from None
+        header = tuple(cell.strip().lower() for cell in table[0]) if table else ()
+        if header != ("x", "y", "z", "qx", "qy", "qz", "qw"):
+            raise FeedbackIKError(f"{path}: the header is {','.join(header)}; expected x,y,z,qx,qy,qz,qw")
+        try:
+            rows = real_array([[float(cell) for cell in row] for row in table[1:]], str(path))
+        except ValueError as error:
+            raise FeedbackIKError(f"{path}: a target is not a number ({error})") from None
+    else:
+        raise FeedbackIKError(f"--target-file {path_text}: expected a .csv or .npz file")
+    if rows.ndim != 2 or rows.shape[1] != 7 or rows.shape[0] < 1:
+        raise FeedbackIKError(f"{path}: expected rows of 7 values (x, y, z, qx, qy, qz, qw), got shape {rows.shape}")
+    return rows
+
+
+def run_inspect(args: argparse.Namespace) -> dict[str, Any]:
+    """Run ``feedback-ik inspect``: the robot's joints, limits, frames and suggested end effector."""
+    robot = robot_from_argument(args.robot)
+    model = robot.model
+    joints = []
+    for index in range(1, model.njoints):
+        joint = model.joints[index]
+        entry: dict[str, Any] = {"name": model.names[index], "type": joint.shortname().removeprefix("JointModel")}
+        if joint.nq == joint.nv == 1:
+            entry["lower"] = float(model.lowerPositionLimit[joint.idx_q])
+            entry["upper"] = float(model.upperPositionLimit[joint.idx_q])
+            entry["velocity"] = float(model.velocityLimit[joint.idx_v])
+        joints.append(entry)
+    frames = [frame.name for frame in model.frames if frame.type == pin.FrameType.BODY]
+    return {
+        "robot": robot.name,
+        "nq": robot.nq,
+        "nv": robot.nv,
+        "floating_base": robot.floating_base,
+        "joints": joints,
+        "frames": frames,
+        "end_effector": robot.end_effector,
+        "home": robot.home.tolist(),
+    }
+
+
+def format_inspect(listing: dict[str, Any]) -> str:
+    lines = [
+        f"{listing['robot']}: nq = {listing['nq']}, nv = {listing['nv']}, floating base: {listing['floating_base']}"
+    ]
+    lines.append(f"{'joint':32}{'type':>14}{'lower':>11}{'upper':>11}{'velocity':>10}")
+    for joint in listing["joints"]:
+        limits = f"{joint['lower']:>11.4g}{joint['upper']:>11.4g}{joint['velocity']:>10.4g}" if "lower" in joint else ""
+        lines.append(f"{joint['name']:32}{joint['type']:>14}{limits}")
+    lines.append(f"frames ({len(listing['frames'])} bodies): {', '.join(listing['frames'])}")
+    lines.append(f"suggested end effector: {listing['end_effector']}")
+    lines.append("home: " + ",".join(f"{value:.6g}" for value in listing["home"]))
+    return "\n".join(lines)
+
+
+def format_solutions(summary: dict[str, Any]) -> str:
+    lines = []
+    for solution in summary["solutions"]:
+        status = "solved" if solution["success"] else "NOT solved"
+        q = ",".join(f"{value:.6g}" for value in solution["q"])
+        lines.append(
+            f"{status}: residual {solution['error']:.3g} (tolerance {summary['tolerance']:g}), "
+            f"{solution['iterations']} iterations, {solution['seeds']} seeds, "
+            f"{solution['seconds'] * 1e3:.3g} ms\nq = {q}"
+        )
+    return "\n".join(lines)
 
 
 def _run_stack(args: argparse.Namespace, robot: Robot) -> dict[str, Any]:
@@ -435,6 +643,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                     quick=args.quick, repeats=args.repeats or 5, with_pink=not args.no_pink, with_nn=not args.no_nn
                 )
                 print(strict_json(table) if args.json else format_methods(table, markdown=args.markdown))
+        elif args.command == "solve":
+            summary = run_solve(args)
+            print(strict_json(summary) if args.json else format_solutions(summary))
+            if not all(solution["success"] for solution in summary["solutions"]):
+                sys.stdout.flush()
+                return 1
+        elif args.command == "inspect":
+            listing = run_inspect(args)
+            print(strict_json(listing) if args.json else format_inspect(listing))
         elif args.command == "robots":
             rows = run_robots(args)
             if args.json:

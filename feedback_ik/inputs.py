@@ -1,0 +1,196 @@
+"""What the command line reads: a robot from a stock name or a URDF path, a configuration
+from text, and time-stamped waypoints from a ``.csv`` or ``.npz`` file.
+
+Waypoint files (``--trajectory FILE``):
+
+* ``.csv``: a header row, then one row per waypoint. The header names the columns:
+  ``t,x,y,z`` (a position [s, m]), ``t,x,y,z,yaw`` (position + yaw [rad]) or
+  ``t,x,y,z,qx,qy,qz,qw`` (a pose: position and unit quaternion, scalar last).
+* ``.npz``: an array ``t`` of shape ``(N,)`` and one of ``position`` ``(N, 3)``,
+  ``position_yaw`` ``(N, 4)`` or ``pose`` ``(N, 7)``, with the columns above.
+
+Times are strictly increasing (at least two), in seconds, and the run starts at the first.
+Positions and yaws are joined by a C2 cubic spline that starts and stops at rest; poses by
+geodesics between the samples.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .checks import check_rotation, real_array
+from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
+from .robot import Robot, load_urdf
+from .robots import list_robots, load_robot
+from .trajectories import SampledPoseTrajectory, Trajectory, WaypointTrajectory
+
+__all__ = ["WAYPOINT_COLUMNS", "parse_numbers", "read_waypoints", "robot_from_argument", "suggest_end_effector"]
+
+#: The waypoint columns after ``t``, by the task kind they give.
+WAYPOINT_COLUMNS = {
+    "position": ("x", "y", "z"),
+    "position_yaw": ("x", "y", "z", "yaw"),
+    "pose": ("x", "y", "z", "qx", "qy", "qz", "qw"),
+}
+
+
+def parse_numbers(text: str, what: str, count: int | None = None) -> np.ndarray:
+    """Numbers separated by commas or spaces, such as ``"0.1,-0.5,1.2"``.
+
+    Raises:
+        InvalidParameterError: for text that is not numbers, or not ``count`` of them.
+    """
+    tokens = [token for token in text.replace(",", " ").split() if token]
+    try:
+        values = [float(token) for token in tokens]
+    except ValueError:
+        raise InvalidParameterError(f"{what} must be numbers separated by commas, got {text!r}") from None
+    if count is not None and len(values) != count:
+        raise InvalidParameterError(f"{what} must be {count} numbers, got {len(values)}: {text!r}")
+    return real_array(values, what)
+
+
+def robot_from_argument(value: str, frame: str | None = None, home: str | None = None) -> Robot:
+    """A stock robot by name, or any URDF by path, with its end effector and home as asked.
+
+    Args:
+        value: A stock name (``feedback-ik robots``) or a path to a ``.urdf`` file.
+        frame: The end-effector frame; by default the descriptor's, or for a URDF the frame
+            :func:`suggest_end_effector` picks.
+        home: The start configuration as text, ``"q1,q2,..."`` (``nq`` values); by default
+            the descriptor's home, or for a URDF a well-conditioned one
+            (:func:`~feedback_ik.robot.load_urdf`).
+
+    Raises:
+        RobotNotFoundError: for a name that is neither a stock robot nor an existing file.
+        URDFError, FrameNotFoundError, JointLimitError, InvalidParameterError: as the loaders do.
+    """
+    path = Path(value).expanduser()
+    stock = {descriptor.name for descriptor in list_robots()}
+    if value in stock or not (path.suffix.lower() == ".urdf" or path.is_file()):
+        robot = load_robot(value)
+    else:
+        if not path.is_file():
+            raise FeedbackIKError(f"--robot {value}: no such URDF file")
+        robot = load_urdf(path)
+        if frame is None:
+            robot = replace(robot, end_effector=suggest_end_effector(robot))
+    if frame is not None and frame != robot.end_effector:
+        robot.frame_id(frame)
+        # The descriptor's reach model is its own end effector's: another frame gets its own.
+        robot = replace(robot, end_effector=frame, workspace_model=None)
+    if home is not None:
+        q = parse_numbers(home, "--home", robot.nq)
+        robot = replace(robot, home=robot.check_configuration(q, what="--home"))
+    return robot
+
+
+def suggest_end_effector(robot: Robot) -> str:
+    """The tip of the longest chain: the body frame with the most movable joints between it
+    and the root, and of those the farthest from the root at the home configuration."""
+    model = robot.model
+    best, best_key = robot.end_effector, (-1, -1.0)
+    for frame in model.frames:
+        if frame.type != pin.FrameType.BODY:
+            continue
+        depth = len(model.supports[frame.parentJoint]) - 1
+        distance = float(np.linalg.norm(robot.transform_frame_to_world(robot.home, frame.name).translation))
+        if (depth, distance) > best_key:
+            best, best_key = frame.name, (depth, distance)
+    return best
+
+
+def read_waypoints(path: str | Path) -> tuple[str, Trajectory]:
+    """Read a waypoint file (see the module docstring).
+
+    Returns:
+        The task kind the columns give (``"position"``, ``"position_yaw"`` or ``"pose"``) and
+        the trajectory.
+
+    Raises:
+        InvalidParameterError: for a missing or unreadable file, an unknown suffix, columns
+            that are none of the three layouts, or values that are not finite numbers.
+        ShapeMismatchError: for rows of different lengths.
+    """
+    path = Path(path).expanduser()
+    if not path.is_file():
+        raise InvalidParameterError(f"--trajectory {path}: no such file (expected a .csv or .npz of waypoints)")
+    if path.suffix.lower() == ".csv":
+        kind, t, values = _read_csv(path)
+    elif path.suffix.lower() == ".npz":
+        kind, t, values = _read_npz(path)
+    else:
+        raise InvalidParameterError(f"--trajectory {path}: expected a .csv or .npz file of waypoints")
+    if t.ndim != 1 or t.size < 2 or values.shape != (t.size, len(WAYPOINT_COLUMNS[kind])):
+        raise ShapeMismatchError(
+            f"{path}: need at least 2 waypoints of {len(WAYPOINT_COLUMNS[kind])} values each after t, got "
+            f"t of shape {t.shape} and values of shape {values.shape}"
+        )
+    name = path.stem
+    if kind != "pose":
+        return kind, WaypointTrajectory(
+            t, values, boundary="clamped", angle_columns=(3,) if kind == "position_yaw" else (), name=name
+        )
+    poses = []
+    for index, row in enumerate(values):
+        quaternion = row[3:]
+        norm = float(np.linalg.norm(quaternion))
+        if abs(norm - 1.0) > 1e-6:
+            raise InvalidParameterError(
+                f"{path}: waypoint {index} has a quaternion of norm {norm:.6g}; expected a unit quaternion "
+                "(qx, qy, qz, qw), to 1e-6"
+            )
+        pose = pin.XYZQUATToSE3(np.concatenate([row[:3], quaternion / norm]))
+        check_rotation(pose.rotation, f"{path}: waypoint {index}")
+        poses.append(pose)
+    return kind, SampledPoseTrajectory(t, poses, name=name)
+
+
+def _kind_of(columns: tuple[str, ...], origin: str) -> str:
+    for kind, names in WAYPOINT_COLUMNS.items():
+        if columns == ("t", *names):
+            return kind
+    layouts = "; ".join(",".join(("t", *names)) for names in WAYPOINT_COLUMNS.values())
+    raise InvalidParameterError(f"{origin}: the columns are {','.join(columns)}; expected one of: {layouts}")
+
+
+def _read_csv(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
+    try:
+        with path.open(newline="", encoding="utf-8") as stream:
+            rows = [row for row in csv.reader(stream) if row and any(cell.strip() for cell in row)]
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise InvalidParameterError(f"cannot read {path}: {error}") from None
+    if len(rows) < 2:
+        raise InvalidParameterError(f"{path}: expected a header row and at least 2 waypoints")
+    kind = _kind_of(tuple(cell.strip().lower() for cell in rows[0]), str(path))
+    width = len(rows[0])
+    for number, row in enumerate(rows[1:], start=2):
+        if len(row) != width:
+            raise ShapeMismatchError(f"{path}: row {number} has {len(row)} values, the header {width}")
+    try:
+        table = np.array([[float(cell) for cell in row] for row in rows[1:]])
+    except ValueError as error:
+        raise InvalidParameterError(f"{path}: a waypoint is not a number ({error})") from None
+    table = real_array(table, str(path))
+    return kind, table[:, 0], table[:, 1:]
+
+
+def _read_npz(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+    except (OSError, ValueError) as error:
+        raise InvalidParameterError(f"cannot read {path}: {error}") from None
+    kinds = [kind for kind in WAYPOINT_COLUMNS if kind in arrays]
+    if "t" not in arrays or len(kinds) != 1:
+        raise InvalidParameterError(
+            f"{path} holds {', '.join(sorted(arrays)) or 'nothing'}; expected t and one of "
+            + ", ".join(WAYPOINT_COLUMNS)
+        )
+    kind = kinds[0]
+    return kind, real_array(arrays["t"], f"{path}: t"), real_array(arrays[kind], f"{path}: {kind}")

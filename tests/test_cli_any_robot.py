@@ -1,0 +1,134 @@
+"""The command line on any robot: a URDF by path, its end-effector frame and home, waypoint
+files, the one-call solve and the inspection of a model."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import feedback_ik as fik
+from feedback_ik.cli import main
+from feedback_ik.robots import robot_descriptor
+
+UR5_URDF = str(robot_descriptor("ur5").urdf_path)
+
+
+def run(argv, capsys):
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_inspect_lists_joints_frames_and_a_suggested_end_effector(capsys) -> None:
+    code, out, _ = run(["inspect", UR5_URDF, "--json"], capsys)
+    listing = json.loads(out)
+    assert code == 0 and listing["nv"] == 6 and len(listing["joints"]) == 6
+    assert listing["joints"][0]["name"] == "shoulder_pan_joint" and listing["joints"][0]["type"] == "RZ"
+    assert "tool0" in listing["frames"]
+    assert listing["end_effector"] in ("tool0", "wrist_3_link", "ee_link")
+    code, out, _ = run(["inspect", "ur5"], capsys)
+    assert code == 0 and "suggested end effector: tool0" in out
+
+
+def test_track_takes_a_urdf_path_a_frame_and_a_home(capsys) -> None:
+    home = fik.load_robot("ur5").home
+    argv = ["track", "--robot", UR5_URDF, "--frame", "tool0", "--home", ",".join(map(str, home))]
+    code, out, err = run([*argv, "--duration", "0.5", "--json"], capsys)
+    summary = json.loads(out)
+    assert code == 0, err
+    assert summary["task"] == "pose" and summary["steps"] == 501
+    assert max(summary["position_iae"].values()) < 1e-5
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--robot", "no/such/arm.urdf"], r"no such URDF file"),
+        (["--robot", UR5_URDF, "--frame", "nose"], r"frame 'nose'"),
+        (["--robot", UR5_URDF, "--home", "0,0,0"], r"--home must be 6 numbers, got 3"),
+        (["--robot", UR5_URDF, "--home", "a,b,c,d,e,f"], r"--home must be numbers separated by commas"),
+        (["--robot", UR5_URDF, "--home", "9,0,0,0,0,0"], r"outside the joint limits"),
+        (["--trajectory", "spiral"], r"neither one of paper, paper-reachable, circle nor a \.csv or \.npz"),
+        (["--trajectory", "missing.csv"], r"no such file"),
+    ],
+)
+def test_track_refuses_what_it_cannot_honour(argv, message, capsys) -> None:
+    code, _, err = run(["track", *argv], capsys)
+    assert code == 2
+    assert __import__("re").search(message, err), err
+
+
+def waypoint_rows(robot: fik.Robot, count: int = 6) -> tuple[np.ndarray, list[pin.SE3]]:
+    start = robot.transform_frame_to_world(robot.home)
+    times = np.linspace(0.0, 0.5, count)
+    poses = [
+        start * pin.SE3(pin.exp3(np.array([0.0, 0.0, 0.2 * t])), np.array([0.05 * t, 0.02 * t, 0.0])) for t in times
+    ]
+    return times, poses
+
+
+@pytest.mark.parametrize("layout", ["position", "position_yaw", "pose"])
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_track_reads_waypoint_files(layout: str, suffix: str, tmp_path, capsys) -> None:
+    robot = fik.load_robot("ur5")
+    times, poses = waypoint_rows(robot)
+    columns = {
+        "position": [pose.translation for pose in poses],
+        "position_yaw": [
+            np.append(pose.translation, np.arctan2(pose.rotation[1, 0], pose.rotation[0, 0])) for pose in poses
+        ],
+        "pose": [pin.SE3ToXYZQUAT(pose) for pose in poses],
+    }[layout]
+    values = np.array(columns)
+    path = tmp_path / f"path{suffix}"
+    if suffix == ".csv":
+        header = {"position": "t,x,y,z", "position_yaw": "t,x,y,z,yaw", "pose": "t,x,y,z,qx,qy,qz,qw"}[layout]
+        rows = "\n".join(",".join(repr(float(v)) for v in (t, *row)) for t, row in zip(times, values, strict=True))
+        path.write_text(header + "\n" + rows + "\n", encoding="utf-8")
+    else:
+        np.savez(path, t=times, **{layout: values})
+    code, out, err = run(["track", "--robot", "ur5", "--trajectory", str(path), "--json"], capsys)
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["task"] == layout and summary["trajectory"] == "path"
+    assert summary["steps"] == 501
+    assert max(summary["max"].values()) < 1e-3
+
+
+def test_a_pose_file_feeds_a_position_task_and_a_bad_quaternion_is_refused(tmp_path, capsys) -> None:
+    robot = fik.load_robot("ur5")
+    times, poses = waypoint_rows(robot)
+    path = tmp_path / "poses.npz"
+    np.savez(path, t=times, pose=np.array([pin.SE3ToXYZQUAT(pose) for pose in poses]))
+    code, out, _ = run(["track", "--robot", "ur5", "--trajectory", str(path), "--task", "position", "--json"], capsys)
+    assert code == 0 and json.loads(out)["task"] == "position"
+    table = np.array([pin.SE3ToXYZQUAT(pose) for pose in poses])
+    table[2, 3:] *= 2.0
+    np.savez(path, t=times, pose=table)
+    code, _, err = run(["track", "--robot", "ur5", "--trajectory", str(path)], capsys)
+    assert code == 2 and "waypoint 2 has a quaternion of norm 2" in err
+
+
+def test_solve_from_the_command_line(tmp_path, capsys) -> None:
+    robot = fik.load_robot("ur5")
+    rng = np.random.default_rng(4)
+    targets = [pin.SE3ToXYZQUAT(robot.transform_frame_to_world(robot.random_configuration(rng))) for _ in range(3)]
+    code, out, err = run(
+        ["solve", "--robot", UR5_URDF, "--frame", "tool0", "--target", *map(str, targets[0]), "--json"], capsys
+    )
+    assert code == 0, err
+    solution = json.loads(out)["solutions"][0]
+    reached = robot.transform_frame_to_world(np.array(solution["q"]))
+    assert solution["success"] and np.linalg.norm(pin.log6(reached.actInv(pin.XYZQUATToSE3(targets[0]))).vector) < 1e-5
+    path = tmp_path / "targets.csv"
+    path.write_text("x,y,z,qx,qy,qz,qw\n" + "\n".join(",".join(map(str, row)) for row in targets), encoding="utf-8")
+    code, out, _ = run(["solve", "--robot", "ur5", "--target-file", str(path)], capsys)
+    assert code == 0 and out.count("solved:") == 3
+    far = [5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+    code, out, _ = run(["solve", "--robot", "ur5", "--target", *map(str, far)], capsys)
+    assert code == 1 and "NOT solved" in out
+    code, _, err = run(["solve", "--robot", "ur5", "--target", "0", "0", "0", "0", "0", "0", "2"], capsys)
+    assert code == 2 and "norm 2" in err
