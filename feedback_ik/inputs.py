@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from .checks import check_rotation, real_array
+from .conditioning import well_conditioned_configuration
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
 from .robot import Robot, load_urdf
 from .robots import list_robots, load_robot
@@ -77,9 +78,13 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
     else:
         if not path.is_file():
             raise FeedbackIKError(f"--robot {value}: no such URDF file")
-        robot = load_urdf(path)
+        robot = load_urdf(path, end_effector=frame)
         if frame is None:
-            robot = replace(robot, end_effector=suggest_end_effector(robot))
+            suggested = suggest_end_effector(robot)
+            if suggested != robot.end_effector:
+                robot = replace(robot, end_effector=suggested)
+                if not robot.locked_joints:
+                    robot = replace(robot, home=well_conditioned_configuration(robot))
     if frame is not None and frame != robot.end_effector:
         robot.frame_id(frame)
         # The descriptor's reach model is its own end effector's: another frame gets its own.
@@ -91,17 +96,28 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
 
 
 def suggest_end_effector(robot: Robot) -> str:
-    """The tip of the longest chain: the body frame with the most movable joints between it
-    and the root, and of those the farthest from the root at the home configuration."""
+    """The tip of the arm: the body frame with the most revolute joints between it and the
+    root; among those, one not moved by a last prismatic joint (a gripper's finger), then
+    the one with the most joints, then the farthest from the root at the home."""
     model = robot.model
-    best, best_key = robot.end_effector, (-1, -1.0)
+    kinds = [joint.shortname() for joint in model.joints]
+    primaries = {name: primary for name, primary, _, _ in robot.mimic_joints}
+    for index, kind in enumerate(kinds):  # a mimic joint moves as its primary does
+        primary = primaries.get(model.names[index])
+        if kind == "JointModelMimic" and primary is not None and model.existJointName(primary):
+            kinds[index] = kinds[model.getJointId(primary)]
+    revolute = [("R" in kind[10:12]) or "Revolute" in kind or "Spherical" in kind for kind in kinds]
+    any_revolute = any(revolute[1:])
+    best, best_key = robot.end_effector, (-1, -1, -1, -1.0)
     for frame in model.frames:
         if frame.type != pin.FrameType.BODY:
             continue
-        depth = len(model.supports[frame.parentJoint]) - 1
+        chain = [int(joint) for joint in model.supports[frame.parentJoint]][1:]
+        finger = any_revolute and bool(chain) and "JointModelP" in kinds[chain[-1]]
         distance = float(np.linalg.norm(robot.transform_frame_to_world(robot.home, frame.name).translation))
-        if (depth, distance) > best_key:
-            best, best_key = frame.name, (depth, distance)
+        key = (sum(revolute[joint] for joint in chain), 0 if finger else 1, len(chain), distance)
+        if key > best_key:
+            best, best_key = frame.name, key
     return best
 
 

@@ -25,6 +25,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_instance
+from .conditioning import warn_if_singular
 from .exceptions import (
     FeedbackIKError,
     InvalidParameterError,
@@ -432,6 +433,8 @@ class FeedbackIK:
             for candidate, span in zip(stepper.tasks, stepper.rows, strict=True)
         }
         names = [value.name for value in chosen.values()]
+        if len(self.tasks) == 1 and isinstance(task, FrameTask):
+            warn_if_singular(robot, task.frame, task.kind, q_log, t, stacklevel=5)
         workspace, reach_note = None, "no reach model: the run has several tasks"
         if len(self.tasks) == 1:
             if task.position_in_coordinates and isinstance(task, FrameTask):

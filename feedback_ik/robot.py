@@ -11,7 +11,7 @@ import math
 import threading
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -826,10 +826,11 @@ def load_urdf(
         source: A path to a ``.urdf`` file, or the URDF text itself.
         end_effector: The end-effector frame; by default the model's last frame, which for a
             serial chain is the tip link.
-        home: The start configuration; by default Pinocchio's neutral configuration, moved
-            inside the limits where neutral is outside them. A configuration of the URDF's
-            model or of the model without its locked joints (see :func:`build_robot` for the
-            sizes accepted).
+        home: The start configuration; by default a well-conditioned one for the end effector,
+            the best of the middle of the joint limits and 256 fixed-seed samples within them
+            (:mod:`feedback_ik.conditioning`), or with ``locked_joints`` Pinocchio's neutral
+            configuration moved inside the limits. A configuration of the URDF's model or of
+            the model without its locked joints (see :func:`build_robot` for the sizes accepted).
         name: A short name; by default the URDF's ``<robot name>``.
         floating_base: ``False`` for a fixed base; ``True`` or ``"free-flyer"`` for a 6-DOF
             free-flyer root joint (``pin.JointModelFreeFlyer``: nq 7, nv 6, configuration
@@ -868,4 +869,8 @@ def load_urdf(
         mimic=mimic,
     )
     warn_missing_meshes(document, default_package_dirs(document))
+    if home is None and not robot.locked_joints:
+        from .conditioning import well_conditioned_configuration
+
+        robot = replace(robot, home=well_conditioned_configuration(robot))
     return robot

@@ -1,0 +1,183 @@
+"""How far a configuration is from a singularity, and a well-conditioned home for a URDF
+that comes without one.
+
+The measure is the smallest singular value of the frame's Jacobian, made dimensionless: the
+position rows are divided by the arm's length ``L`` (the radius of its proven reach ball,
+:func:`~feedback_ik.robot.reach_ball`), so that a rotation of 1 rad and a displacement of
+``L`` weigh the same,
+
+    ``sigma(q) = sigma_k( S diag(I / L, I) J(q) )``,   ``J`` the 6 x nv world-aligned Jacobian,
+
+where ``S`` keeps the rows the task drives (all six for a pose, the linear three for a
+position, those and the yaw rate for position + yaw) and ``sigma_k`` is the ``k``-th largest
+singular value, ``k`` the number of those rows or of the joints that move the frame, if
+fewer. It is 0 at a singularity and of order 0.1 to 1 for a well-conditioned arm (measured:
+the UR5 at its descriptor's home 0.18, pybullet's iiwa at its all-zero pose, stretched straight
+up, 9e-17, and at the home chosen below 0.22).
+
+The default home of :func:`~feedback_ik.robot.load_urdf` maximises ``sigma`` over a
+deterministic sample set: the middle of the joint limits and 256 configurations drawn from a
+fixed-seed generator within them (a floating base kept at its neutral pose), each scored
+``sigma(q)`` times a margin factor that falls from 1 to 0 over the last 10 % of any joint's
+range, so that the home is not against a limit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from .exceptions import FeedbackIKWarning, InvalidParameterError
+from .robot import Robot, reach_ball
+
+__all__ = ["SINGULAR", "TASK_ROWS", "conditioning", "warn_if_singular", "well_conditioned_configuration"]
+
+FloatArray = NDArray[np.float64]
+
+#: Below this ``sigma`` a configuration counts as singular: a run that starts there, or passes
+#: there, is warned about.
+SINGULAR = 1e-2
+
+_SAMPLES = 256
+_MARGIN = 0.1  # the share of a joint's range, at each end, over which the margin factor falls
+
+
+def _length(robot: Robot, frame: str) -> float:
+    try:
+        return max(reach_ball(robot, frame).radius, 1e-3)
+    except InvalidParameterError:  # a moving base: no proven length; 1 m is the scale then
+        return 1.0
+
+
+#: The rows of the world-aligned frame Jacobian (linear, then angular) that a task kind drives.
+TASK_ROWS = {
+    "position": (0, 1, 2),
+    "position_yaw": (0, 1, 2, 5),
+    "pose": (0, 1, 2, 3, 4, 5),
+    "orientation": (3, 4, 5),
+}
+
+
+def _scaled_jacobian(
+    robot: Robot, q: FloatArray, frame_id: int, length: float, data: pin.Data, rows: tuple[int, ...]
+) -> FloatArray:
+    model = robot.model
+    jacobian = np.array(pin.computeFrameJacobian(model, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED))
+    jacobian = jacobian.reshape(6, model.nv)
+    jacobian[:3] /= length
+    return jacobian[list(rows)]
+
+
+def _directions(robot: Robot, frame_id: int, rows: tuple[int, ...]) -> int:
+    """How many directions the frame can move in: the task's rows, or fewer when fewer joints
+    move the frame (a forearm has three)."""
+    model = robot.model
+    chain = [int(joint) for joint in model.supports[model.frames[frame_id].parentJoint]][1:]
+    return max(1, min(len(rows), sum(model.joints[joint].nv for joint in chain)))
+
+
+def conditioning(
+    robot: Robot, q: FloatArray, frame: str | None = None, data: pin.Data | None = None, task: str = "pose"
+) -> float:
+    """``sigma(q)`` of the module docstring for ``frame`` (the end effector by default), over
+    the rows a ``task`` kind drives (:data:`TASK_ROWS`)."""
+    frame = robot.end_effector if frame is None else frame
+    if robot.nv == 0:
+        return 0.0
+    data = robot.thread_data() if data is None else data
+    frame_id, rows = robot.frame_id(frame), TASK_ROWS[task]
+    jacobian = _scaled_jacobian(robot, q, frame_id, _length(robot, frame), data, rows)
+    return float(np.linalg.svd(jacobian, compute_uv=False)[_directions(robot, frame_id, rows) - 1])
+
+
+def _margins(robot: Robot, candidates: FloatArray) -> FloatArray:
+    """The margin factor of each candidate (rows): 1 away from the limits, falling to 0 at one."""
+    low, high = robot.lower_limits, robot.upper_limits
+    bounded = np.isfinite(low) & np.isfinite(high) & (high - low > 0.0) & (np.abs(high - low) < 1e100)
+    if not bounded.any():
+        return np.ones(len(candidates))
+    span = (high - low)[bounded]
+    distance = np.minimum(candidates[:, bounded] - low[bounded], high[bounded] - candidates[:, bounded])
+    return np.clip(distance / (_MARGIN * span), 0.0, 1.0).min(axis=1)
+
+
+def well_conditioned_configuration(robot: Robot, frame: str | None = None, seed: int = 0) -> FloatArray:
+    """The best-scored configuration of the sample set of the module docstring.
+
+    Args:
+        robot: The robot.
+        frame: The frame to condition; the end effector by default.
+        seed: The seed of the sample set.
+
+    Returns:
+        A configuration within the joint limits.
+    """
+    from .solve import nominal_configuration
+
+    frame = robot.end_effector if frame is None else frame
+    if robot.nv == 0:
+        return np.array(robot.home)
+    model = robot.model
+    data = model.createData()
+    rng = np.random.default_rng(seed)
+    if all(joint.nq == joint.nv for joint in model.joints[1:]):  # revolute and prismatic joints: one draw
+        low, high = robot.lower_limits, robot.upper_limits
+        low = np.where(np.isfinite(low) & (np.abs(low) < 1e100), low, -np.pi)
+        high = np.where(np.isfinite(high) & (np.abs(high) < 1e100), high, np.pi)
+        drawn = rng.uniform(low, high, (_SAMPLES, model.nq))
+    else:
+        drawn = np.array([robot.random_configuration(rng) for _ in range(_SAMPLES)])
+    candidates = np.vstack([nominal_configuration(robot), drawn])
+    neutral = np.array(pin.neutral(model))
+    for joint in model.joints[1:]:
+        if joint.shortname() in ("JointModelFreeFlyer", "JointModelPlanar"):  # the base stays where it is
+            candidates[:, joint.idx_q : joint.idx_q + joint.nq] = neutral[joint.idx_q : joint.idx_q + joint.nq]
+    frame_id, length, rows = robot.frame_id(frame), _length(robot, frame), TASK_ROWS["pose"]
+    jacobians = np.array([_scaled_jacobian(robot, q, frame_id, length, data, rows) for q in candidates])
+    sigma = np.linalg.svd(jacobians, compute_uv=False)[:, _directions(robot, frame_id, rows) - 1]
+    return np.array(candidates[int(np.argmax(sigma * _margins(robot, candidates)))])
+
+
+def warn_if_singular(
+    robot: Robot,
+    frame: str,
+    task: str,
+    q_log: FloatArray,
+    t: FloatArray,
+    samples: int = 100,
+    stacklevel: int = 2,
+) -> None:
+    """Warn (:class:`~feedback_ik.exceptions.FeedbackIKWarning`) when a run starts at, or
+    passes close to, a singular configuration of ``frame``: ``sigma < SINGULAR`` at its first
+    sample, or at one of ``samples`` samples spread evenly over the run."""
+    import warnings
+
+    if robot.nv == 0 or task not in TASK_ROWS:
+        return
+    data = robot.model.createData()
+    start = conditioning(robot, q_log[0], frame, data, task)
+    if start < SINGULAR:
+        warnings.warn(
+            FeedbackIKWarning(
+                f"the run starts at a singular configuration of {frame!r}: sigma = {start:.3g} < {SINGULAR:g} "
+                "(feedback_ik.conditioning); the loop cannot move the frame along the lost directions there. "
+                "Start elsewhere (q0=...), or load the URDF without home= for a well-conditioned one"
+            ),
+            stacklevel=stacklevel,
+        )
+        return
+    picks = np.unique(np.linspace(0, len(q_log) - 1, min(samples, len(q_log))).astype(int))
+    frame_id, length, rows = robot.frame_id(frame), _length(robot, frame), TASK_ROWS[task]
+    jacobians = np.array([_scaled_jacobian(robot, q_log[index], frame_id, length, data, rows) for index in picks])
+    values = np.linalg.svd(jacobians, compute_uv=False)[:, _directions(robot, frame_id, rows) - 1]
+    worst = int(np.argmin(values))
+    if values[worst] < SINGULAR:
+        warnings.warn(
+            FeedbackIKWarning(
+                f"the run passes close to a singular configuration of {frame!r} at t = {t[picks[worst]]:.4g} s: "
+                f"sigma = {values[worst]:.3g} < {SINGULAR:g} (feedback_ik.conditioning); errors and joint rates "
+                "grow there"
+            ),
+            stacklevel=stacklevel,
+        )
