@@ -14,7 +14,9 @@ import csv
 import json
 import math
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -610,9 +612,21 @@ def strict_json(value: Any) -> str:
     return json.dumps(_plain(value), allow_nan=False)
 
 
+def _terminated(signum: int, frame: object) -> None:
+    raise SystemExit(128 + signum)
+
+
+def _end_on_sigterm() -> None:
+    """End on SIGTERM as on Ctrl-C: by an exception, so that the viewer's server is stopped
+    on the way out (in the main thread only; elsewhere Python cannot install handlers)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminated)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``feedback-ik``; returns the exit code."""
     args = _parser().parse_args(argv)
+    _end_on_sigterm()
     try:
         if args.command == "track":
             summary = run_track(args)

@@ -1,7 +1,8 @@
 """Meshcat playback of a run: live in a browser, or exported as one self-contained HTML file.
 
-A :class:`Viewer` starts a meshcat server on loopback (meshcat picks free ports and
-reports them through :meth:`Viewer.url`), loads the robot's visual geometry through
+A :class:`Viewer` starts a meshcat server bound to 127.0.0.1 only, which exits with the
+process that started it (:mod:`feedback_ik._meshcat_server`; meshcat picks free ports and
+:meth:`Viewer.url` reports the page), loads the robot's visual geometry through
 Pinocchio's ``MeshcatVisualizer`` (example-robot-data meshes, or the SCARA's primitives),
 and draws the desired path and the end-effector's actual trace as lines. It plays a
 :class:`~feedback_ik.results.TrackingResult` in real time (:meth:`Viewer.play`), or records
@@ -14,7 +15,11 @@ The server is a subprocess: :meth:`Viewer.close` (or a ``with`` block) stops it.
 from __future__ import annotations
 
 import contextlib
+import io
+import os
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from types import TracebackType
@@ -34,8 +39,36 @@ from .robot import Robot
 
 FloatArray = NDArray[np.float64]
 
+#: Seconds to wait for a new meshcat server to report its addresses.
+SERVER_START_TIMEOUT = 30.0
+
 DESIRED_PATH_COLOR = 0x22AA44  # green
 ACTUAL_TRACE_COLOR = 0xDD2222  # red
+
+
+def _start_server() -> tuple[subprocess.Popen[bytes], str]:
+    """Start :mod:`feedback_ik._meshcat_server` (loopback only, tied to this process) and
+    return it with its ZMQ address."""
+    # A file, not a pipe, for the server's logs: they never fill it up and block the server.
+    errors = tempfile.TemporaryFile()  # noqa: SIM115 (closed below, on both paths)
+    process = subprocess.Popen(
+        [sys.executable, "-u", "-m", "feedback_ik._meshcat_server", str(os.getpid())],
+        stdout=subprocess.PIPE,
+        stderr=errors,
+    )
+    deadline = time.monotonic() + SERVER_START_TIMEOUT
+    line = ""
+    while not line.startswith("zmq_url="):
+        if process.poll() is not None or time.monotonic() > deadline:
+            process.kill()
+            process.wait()
+            errors.seek(0)
+            error = errors.read().decode(errors="replace").strip()[-400:]
+            errors.close()
+            raise FeedbackIKError(f"the meshcat server did not start: {error or 'no output'}")
+        line = process.stdout.readline().decode(errors="replace").strip() if process.stdout is not None else ""
+    errors.close()  # the server keeps its own handle
+    return process, line.removeprefix("zmq_url=")
 
 
 class Viewer:
@@ -48,13 +81,24 @@ class Viewer:
 
     def __init__(self, robot: Robot, zmq_url: str | None = None) -> None:
         self.robot = robot
+        self._server: subprocess.Popen[bytes] | None = None
+        self.visualizer = None
+        if zmq_url is None:
+            self._server, zmq_url = _start_server()
         try:
-            # meshcat announces its URL on standard output; keep stdout for the caller's data.
-            with contextlib.redirect_stdout(sys.stderr):
+            # meshcat announces its URL on standard output: say nothing, the caller prints url().
+            with contextlib.redirect_stdout(io.StringIO()):
                 self.visualizer = meshcat.Visualizer(zmq_url=zmq_url)
-        except Exception as error:  # meshcat raises plain exceptions from zmq and its server
-            raise FeedbackIKError(f"could not start or reach a meshcat server: {error}") from error
-        self._owns_server = zmq_url is None
+        except Exception as error:  # meshcat raises plain exceptions from zmq
+            self.close()
+            raise FeedbackIKError(f"could not reach the meshcat server at {zmq_url}: {error}") from error
+        try:
+            self._load(robot)
+        except BaseException:
+            self.close()
+            raise
+
+    def _load(self, robot: Robot) -> None:
         self.visual_model = robot.visual_model()
         self._pinocchio_viewer = MeshcatVisualizer(robot.model, None, self.visual_model)
         self._pinocchio_viewer.initViewer(viewer=self.visualizer)
@@ -65,6 +109,11 @@ class Viewer:
         workspace = robot.workspace
         reach = getattr(workspace, "radius", None) or getattr(workspace, "radius_max", None) or 1.0
         self.set_camera(distance=2.2 * float(reach) + 0.5)
+
+    @property
+    def server_process(self) -> subprocess.Popen[bytes] | None:
+        """The meshcat server process this viewer started, or ``None`` when it connected to one."""
+        return self._server
 
     def url(self) -> str:
         """The page to open in a browser."""
@@ -81,13 +130,16 @@ class Viewer:
     def close(self) -> None:
         """Stop the meshcat server this viewer started (idempotent)."""
         window = getattr(self.visualizer, "window", None)
-        process = getattr(window, "server_proc", None)
-        if self._owns_server and process is not None and process.poll() is None:
+        process = self._server
+        if process is not None and process.poll() is None:
             process.terminate()
             try:
                 process.wait(timeout=5)
-            except Exception:
+            except subprocess.TimeoutExpired:
                 process.kill()
+                process.wait(timeout=5)
+        if process is not None and process.stdout is not None:
+            process.stdout.close()
         if window is not None:
             for socket_name in ("zmq_socket",):
                 socket = getattr(window, socket_name, None)

@@ -65,12 +65,12 @@ def test_live_server_page_shows_the_robot_in_chromium(scara: fik.Robot, scara_ru
         assert_scara_visible(screenshot_live(url))
     finally:
         viewer.close()
-    assert viewer.visualizer.window.server_proc.poll() is not None
+    assert viewer.server_process.poll() is not None
 
 
 def test_viewer_close_stops_its_server(scara: fik.Robot) -> None:
     with Viewer(scara) as viewer:
-        process = viewer.visualizer.window.server_proc
+        process = viewer.server_process
         assert process.poll() is None
     assert process.poll() is not None
 
