@@ -74,29 +74,9 @@ def test_the_server_listens_on_loopback_only(scara: fik.Robot) -> None:
             assert not reachable(address, port), f"the viewer's server answers on {address}:{port}"
 
 
-def test_sigterm_to_a_viewing_run_leaves_no_server() -> None:
-    before = set(children_running("feedback_ik._meshcat_server"))
-    process = subprocess.Popen(
-        [sys.executable, "-m", "feedback_ik.cli", "track", "--duration", "2", "--view", "--loop"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-    deadline = time.monotonic() + 60.0
-    line = b""
-    while b"meshcat viewer:" not in line and time.monotonic() < deadline:
-        line = process.stderr.readline()
-        assert process.poll() is None, "the run ended before its viewer started"
-    servers = set(children_running("feedback_ik._meshcat_server")) - before
-    assert len(servers) == 1
-    process.send_signal(signal.SIGTERM)
-    assert process.wait(timeout=30) != 0
-    process.stderr.close()
-    time.sleep(1.0)
-    assert not servers & set(children_running("feedback_ik._meshcat_server"))
-
-
-def test_sigkill_to_a_viewing_run_leaves_no_server() -> None:
-    """Even when the parent cannot clean up, the server follows it."""
+def start_viewing_run() -> tuple[subprocess.Popen[bytes], set[int]]:
+    """``feedback-ik track --view --loop`` in a subprocess, once its viewer is up, and the
+    process id of the server it started."""
     before = set(children_running("feedback_ik._meshcat_server"))
     process = subprocess.Popen(
         [sys.executable, "-m", "feedback_ik.cli", "track", "--duration", "2", "--view", "--loop"],
@@ -106,8 +86,24 @@ def test_sigkill_to_a_viewing_run_leaves_no_server() -> None:
     line = b""
     while b"meshcat viewer:" not in line:
         line = process.stderr.readline()
-        assert process.poll() is None
+        assert process.poll() is None, "the run ended before its viewer started"
     servers = set(children_running("feedback_ik._meshcat_server")) - before
+    assert len(servers) == 1
+    return process, servers
+
+
+def test_sigterm_to_a_viewing_run_leaves_no_server() -> None:
+    process, servers = start_viewing_run()
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=30) != 0
+    process.stderr.close()
+    time.sleep(1.0)
+    assert not servers & set(children_running("feedback_ik._meshcat_server"))
+
+
+def test_sigkill_to_a_viewing_run_leaves_no_server() -> None:
+    """Even when the parent cannot clean up, the server follows it."""
+    process, servers = start_viewing_run()
     process.kill()
     process.wait(timeout=30)
     process.stderr.close()
