@@ -45,7 +45,7 @@ def plot_result(result: TrackingResult, path: str | Path, title: str | None = No
     """
     pyplot = _pyplot()
     path = Path(path)
-    figure = pyplot.figure(figsize=(15, 4.8), constrained_layout=True)
+    figure = draw_result(result, title)
     formats = figure.canvas.get_supported_filetypes()
     if path.suffix.lstrip(".").lower() not in formats:
         pyplot.close(figure)
@@ -53,6 +53,17 @@ def plot_result(result: TrackingResult, path: str | Path, title: str | None = No
             f"cannot plot to {path}: the suffix {path.suffix!r} is not an image format; expected one of "
             + ", ".join(f".{name}" for name in sorted(formats))
         )
+    try:
+        return write_atomically(path, lambda partial: figure.savefig(partial, dpi=110), "plot")
+    finally:
+        pyplot.close(figure)
+
+
+def draw_result(result: TrackingResult, title: str | None = None) -> Any:
+    """The figure of :func:`plot_result`, drawn but not saved (a ``matplotlib.figure.Figure``;
+    close it with ``matplotlib.pyplot.close``)."""
+    pyplot = _pyplot()
+    figure = pyplot.figure(figsize=(15, 4.8), constrained_layout=True)
     figure.suptitle(
         title or f"{result.robot}: {result.trajectory}, law {result.law}, map {result.joint_map}, dt = {result.dt:g} s"
     )
@@ -65,6 +76,20 @@ def plot_result(result: TrackingResult, path: str | Path, title: str | None = No
     path_axes.set_zlabel("z [m]")
     path_axes.set_title("end-effector path (Fig. 5)")
     path_axes.legend(loc="upper left")
+    # The same span on the three axes, so that the path keeps its shape (a flat circle is not
+    # stretched into a wave of round-off), and no offset notation over the labels.
+    points = np.vstack([result.position_d, result.position])
+    low, high = points.min(axis=0), points.max(axis=0)
+    half = max(0.5 * float((high - low).max()) * 1.05, 5e-4)
+    for set_limits, centre in zip(
+        (path_axes.set_xlim, path_axes.set_ylim, path_axes.set_zlim), 0.5 * (low + high), strict=True
+    ):
+        set_limits(centre - half, centre + half)
+    for axis in (path_axes.xaxis, path_axes.yaxis, path_axes.zaxis):
+        axis.get_major_formatter().set_useOffset(False)
+    # Constrained layout does not see a 3-D panel's tick labels and axis labels outside its
+    # box: shrink the box inside its cell, so that the z label clears the next panel.
+    path_axes.set_box_aspect((1.0, 1.0, 1.0), zoom=0.8)
 
     angle_axes = figure.add_subplot(1, 3, 2)
     if result.task == "position_yaw":
@@ -99,8 +124,4 @@ def plot_result(result: TrackingResult, path: str | Path, title: str | None = No
     if spread > 0.0:
         error_axes.set_ylim(-1.1 * spread, 1.1 * spread)
     error_axes.legend(loc="best")
-
-    try:
-        return write_atomically(path, lambda partial: figure.savefig(partial, dpi=110), "plot")
-    finally:
-        pyplot.close(figure)
+    return figure
