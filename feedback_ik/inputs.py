@@ -98,7 +98,8 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
 def suggest_end_effector(robot: Robot) -> str:
     """The tip of the arm: the body frame with the most revolute joints between it and the
     root; among those, one not moved by a last prismatic joint (a gripper's finger), then
-    the one with the most joints, then the farthest from the root at the home."""
+    the one with the most joints, then the farthest from the last joint that moves it (a
+    tool centre point beyond the flange)."""
     model = robot.model
     kinds = [joint.shortname() for joint in model.joints]
     primaries = {name: primary for name, primary, _, _ in robot.mimic_joints}
@@ -114,8 +115,8 @@ def suggest_end_effector(robot: Robot) -> str:
             continue
         chain = [int(joint) for joint in model.supports[frame.parentJoint]][1:]
         finger = any_revolute and bool(chain) and "JointModelP" in kinds[chain[-1]]
-        distance = float(np.linalg.norm(robot.transform_frame_to_world(robot.home, frame.name).translation))
-        key = (sum(revolute[joint] for joint in chain), 0 if finger else 1, len(chain), distance)
+        reach = float(np.linalg.norm(frame.placement.translation))  # beyond the last joint that moves it
+        key = (sum(revolute[joint] for joint in chain), 0 if finger else 1, len(chain), reach)
         if key > best_key:
             best, best_key = frame.name, key
     return best

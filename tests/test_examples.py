@@ -1,0 +1,41 @@
+"""Every user-loop example runs, shortened, and does what its docstring says."""
+
+from __future__ import annotations
+
+import runpy
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).parent.parent / "examples"
+
+
+def example(name: str):
+    return runpy.run_path(str(EXAMPLES / f"{name}.py"))["main"]
+
+
+def test_circle_ur5() -> None:
+    figures = example("circle_ur5")(duration=1.0)
+    assert figures["max_position_error_m"] < 1e-5
+
+
+def test_urdf_path_panda() -> None:
+    figures = example("urdf_path_panda")(duration=1.0)
+    assert figures["position_iae_m_s"] < 1e-4 and figures["solve_success"] == 1.0
+
+
+def test_bimanual_baxter() -> None:
+    figures = example("bimanual_baxter")(duration=1.0)
+    assert figures["left_position_iae_m_s"] < 1e-4 and figures["right_max_error"] < 1e-6
+
+
+def test_solve_panda() -> None:
+    figures = example("solve_panda")(targets=5)
+    assert figures["solved_share"] == 1.0
+    assert figures["unreachable_success"] == 0.0 and figures["unreachable_residual"] > 0.5
+
+
+@pytest.mark.parametrize("name", sorted(path.stem for path in EXAMPLES.glob("*.py")), ids=lambda name: name)
+def test_every_example_has_a_main_guard_and_a_docstring(name: str) -> None:
+    text = (EXAMPLES / f"{name}.py").read_text(encoding="utf-8")
+    assert text.startswith('"""') and 'if __name__ == "__main__":' in text
