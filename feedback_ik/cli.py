@@ -17,6 +17,7 @@ import os
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -623,10 +624,25 @@ def _end_on_sigterm() -> None:
         signal.signal(signal.SIGTERM, _terminated)
 
 
+def _show_warning(
+    message: Warning | str, category: type[Warning], filename: str, lineno: int, file: Any = None, line: Any = None
+) -> None:
+    """A warning on the command line: one line, ``feedback-ik: warning: ...``."""
+    print(f"feedback-ik: warning: {message}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``feedback-ik``; returns the exit code."""
     args = _parser().parse_args(argv)
     _end_on_sigterm()
+    shown, warnings.showwarning = warnings.showwarning, _show_warning
+    try:
+        return _main(args)
+    finally:
+        warnings.showwarning = shown
+
+
+def _main(args: argparse.Namespace) -> int:
     try:
         if args.command == "track":
             summary = run_track(args)

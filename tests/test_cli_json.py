@@ -8,8 +8,10 @@ import math
 import subprocess
 import sys
 
+import jsonschema
 import pytest
 
+from feedback_ik import schemas
 from feedback_ik.cli import main, strict_json
 
 
@@ -30,18 +32,27 @@ def test_undefined_numbers_are_null() -> None:
 
 
 @pytest.mark.parametrize(
-    "argv",
+    ("argv", "schema"),
     [
-        ["track", "--duration", "0.2", "--json"],
-        ["track", "--robot", "talos", "--duration", "0.1", "--json"],
-        ["robots", "--json"],
-        ["bench", "--step", "--repeats", "1", "--json"],
+        (["track", "--duration", "0.2", "--json"], schemas.TRACK),
+        (["track", "--robot", "talos", "--duration", "0.1", "--json"], schemas.TRACK),
+        (["track", "--robot", "ur5", "--duration", "0.1", "--json"], schemas.TRACK),
+        (["solve", "--robot", "ur5", "--target", "0.4", "0.2", "0.4", "0", "0", "0", "1", "--json"], schemas.SOLVE),
+        (["robots", "--json"], schemas.ROBOTS),
+        (["inspect", "panda", "--json"], schemas.INSPECT),
+        (["bench", "--step", "--repeats", "1", "--json"], schemas.BENCH_STEP),
     ],
-    ids=["track", "track-stack", "robots", "bench-step"],
+    ids=["track", "track-stack", "track-pose", "solve", "robots", "inspect", "bench-step"],
 )
-def test_json_outputs_parse_strictly(argv, capsys) -> None:
-    assert main(argv) == 0
-    strict_loads(capsys.readouterr().out)
+def test_json_outputs_parse_strictly_and_follow_their_schema(argv, schema, capsys) -> None:
+    code = main(argv)
+    assert code in (0, 1)  # solve exits 1 when a target is not met; its JSON is still printed
+    jsonschema.validate(strict_loads(capsys.readouterr().out), schema)
+
+
+def test_the_schemas_are_valid_json_schemas() -> None:
+    for schema in (schemas.TRACK, schemas.SOLVE, schemas.ROBOTS, schemas.INSPECT, schemas.BENCH_STEP):
+        jsonschema.Draft202012Validator.check_schema(schema)
 
 
 def test_a_closed_pipe_ends_quietly() -> None:
