@@ -16,6 +16,7 @@ import math
 import numbers
 import threading
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -28,6 +29,7 @@ from .checks import check_flag, check_instance
 from .conditioning import warn_if_singular
 from .exceptions import (
     FeedbackIKError,
+    FeedbackIKWarning,
     InvalidParameterError,
     MemoryBudgetError,
     NonFiniteStateError,
@@ -441,7 +443,7 @@ class FeedbackIK:
                 workspace, reach_note = robot.reach_model(task.frame)
             else:
                 reach_note = f"no reach model: a {task.kind} task's coordinates hold no position"
-        return TrackingResult(
+        result = TrackingResult(
             t=t,
             q=q_log,
             x=x,
@@ -466,6 +468,19 @@ class FeedbackIK:
             loop_steps=loop_steps,
             log_every=log_every,
         )
+        intervals = result.out_of_reach
+        if intervals:
+            spans = ", ".join(f"[{start:.4g}, {end:.4g}]" for start, end in intervals[:3])
+            more = f" and {len(intervals) - 3} more" if len(intervals) > 3 else ""
+            warnings.warn(
+                FeedbackIKWarning(
+                    f"the reference of {task.name} is out of reach for t in {spans}{more} s ({reach_note}): no "
+                    f"configuration reaches it there; any method's error is at least {result.reach_lower_bound:.3g} "
+                    "m s in IAE (reach_lower_bound)"
+                ),
+                stacklevel=4,
+            )
+        return result
 
 
 _CONFIGURATION = frozenset(f.name for f in fields(FeedbackIK))

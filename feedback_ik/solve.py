@@ -22,6 +22,7 @@ import copy
 import math
 import threading
 import time
+import warnings
 import weakref
 from dataclasses import dataclass
 
@@ -39,7 +40,7 @@ from .checks import (
     check_translation,
     float_array,
 )
-from .exceptions import InvalidParameterError, ShapeMismatchError
+from .exceptions import FeedbackIKWarning, InvalidParameterError, ShapeMismatchError
 from .laws import ProportionalLaw
 from .limits import clamp_bounds
 from .maps import LevenbergMarquardt
@@ -167,6 +168,8 @@ def solve(
         target = task.check_target(_target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
         task = copy.copy(task)  # the solve's own law and map: one Levenberg-Marquardt step per iteration
         task.law = task.joint_map = None
+    if not custom:
+        _warn_if_out_of_reach(robot, task.frame, target)
     stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)
@@ -203,6 +206,24 @@ def solve(
             break
         q = robot.random_configuration(rng)
     return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, time.perf_counter() - start)
+
+
+def _warn_if_out_of_reach(robot: Robot, frame: str, target: pin.SE3) -> None:
+    """Warn when the target's position is provably out of reach: outside the frame's proven
+    reach model (:meth:`~feedback_ik.robot.Robot.reach_model`), so that no configuration
+    reaches it. Without a proven model nothing is said."""
+    workspace, reason = robot.reach_model(frame)
+    if workspace is None:
+        return
+    distance = float(workspace.distance(target.translation[None, :])[0])
+    if distance > 1e-9:
+        warnings.warn(
+            FeedbackIKWarning(
+                f"the target is {distance:.4g} m beyond the reach of {frame!r} ({reason}): no configuration "
+                "reaches it; the solve returns its best attempt with success=False"
+            ),
+            stacklevel=3,
+        )
 
 
 #: The pose solve's steppers by (robot, thread, frame, damping, compiled), reused from call to

@@ -110,3 +110,35 @@ def test_a_stack_claims_no_reach_bound() -> None:
     tasks, paths = fik.robots.default_stack(robot, duration=0.05)
     result = fik.FeedbackIK(robot, tasks).track(paths, progress=False)
     assert result.reach_lower_bound is None and "several tasks" in result.reach_note
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "baxter", "kinova"])
+def test_the_ball_of_an_all_revolute_arm_is_tight(name: str) -> None:
+    """Sliding each joint's point along its axis makes the bound nearly the true reach: the
+    farthest of 3,000 random configurations is within 1 % of the radius, and never beyond."""
+    robot = fik.load_robot(name)
+    ball = reach_ball(robot, robot.end_effector)
+    rng = np.random.default_rng(0)
+    farthest = max(
+        float(np.linalg.norm(robot.transform_frame_to_world(robot.random_configuration(rng)).translation - ball.center))
+        for _ in range(3000)
+    )
+    assert farthest <= ball.radius + 1e-12
+    assert farthest >= 0.99 * ball.radius
+
+
+def test_a_pose_target_twenty_centimetres_out_of_reach_is_flagged() -> None:
+    robot = fik.load_robot("ur5")
+    ball = reach_ball(robot, robot.end_effector)
+    home = robot.transform_frame_to_world(robot.home)
+    direction = (home.translation - np.array(ball.center)) / np.linalg.norm(home.translation - np.array(ball.center))
+    far = pin.SE3(home.rotation, np.array(ball.center) + (ball.radius + 0.2) * direction)
+    with pytest.warns(fik.FeedbackIKWarning, match=r"the target is 0\.2 m beyond the reach of 'tool0'"):
+        result = fik.solve(robot, far, max_seeds=3)
+    assert not result.success
+    path = fik.SampledPoseTrajectory([0.0, 0.5, 1.0], [home, far, far])
+    with pytest.warns(fik.FeedbackIKWarning, match=r"the reference of pose:tool0 is out of reach for t in \["):
+        run = fik.FeedbackIK(robot, fik.PoseTask("tool0")).track(path, progress=False)
+    start, end = run.out_of_reach[0]
+    assert 0.0 < start < 0.5 and end == 1.0
+    assert run.reach_lower_bound > 0.1
