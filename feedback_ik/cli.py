@@ -343,6 +343,7 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
 
     result = run(trajectory_name)
     summary = result.summary()
+    summary["frame"] = robot.end_effector
     _outputs(args, result, summary)
     if robot.name == "scara" and trajectory_name == "paper":
         summary["reachable_variant"] = run("paper-reachable").summary()

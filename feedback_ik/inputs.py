@@ -96,10 +96,10 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
 
 
 def suggest_end_effector(robot: Robot) -> str:
-    """The tip of the arm: the body frame with the most revolute joints between it and the
-    root; among those, one not moved by a last prismatic joint (a gripper's finger), then
-    the one with the most joints, then the farthest from the last joint that moves it (a
-    tool centre point beyond the flange)."""
+    """The tip of the arm: among the body frames that are not a gripper's finger (moved last
+    by a prismatic joint, or at most two joints past a fork of the tree), the one with the
+    most revolute joints between it and the root, then the most joints, then the farthest
+    from the last joint that moves it (a tool centre point beyond the flange)."""
     model = robot.model
     kinds = [joint.shortname() for joint in model.joints]
     primaries = {name: primary for name, primary, _, _ in robot.mimic_joints}
@@ -109,14 +109,20 @@ def suggest_end_effector(robot: Robot) -> str:
             kinds[index] = kinds[model.getJointId(primary)]
     revolute = [("R" in kind[10:12]) or "Revolute" in kind or "Spherical" in kind for kind in kinds]
     any_revolute = any(revolute[1:])
+    children = [0] * model.njoints
+    for joint in range(1, model.njoints):
+        children[model.parents[joint]] += 1
     best, best_key = robot.end_effector, (-1, -1, -1, -1.0)
     for frame in model.frames:
         if frame.type != pin.FrameType.BODY:
             continue
         chain = [int(joint) for joint in model.supports[frame.parentJoint]][1:]
-        finger = any_revolute and bool(chain) and "JointModelP" in kinds[chain[-1]]
+        # A finger: moved last by a prismatic joint, or at most two joints past a fork of the
+        # tree (a hand whose fingers branch off it).
+        past_fork = any(children[chain[i]] >= 2 and len(chain) - i - 1 <= 2 for i in range(len(chain) - 1))
+        finger = any_revolute and bool(chain) and ("JointModelP" in kinds[chain[-1]] or past_fork)
         reach = float(np.linalg.norm(frame.placement.translation))  # beyond the last joint that moves it
-        key = (sum(revolute[joint] for joint in chain), 0 if finger else 1, len(chain), reach)
+        key = (0 if finger else 1, sum(revolute[joint] for joint in chain), len(chain), reach)
         if key > best_key:
             best, best_key = frame.name, key
     return best

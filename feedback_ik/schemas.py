@@ -81,6 +81,7 @@ _RUN: dict[str, Any] = {
         "saved": {"type": "string"},
         "html": {"type": "object", "properties": {"file": {"type": "string"}, "bytes": {"type": "integer"}}},
         "plot": {"type": "string"},
+        "frame": {"type": "string"},
     },
 }
 
