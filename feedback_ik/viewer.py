@@ -23,6 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 import meshcat
 import meshcat.animation
@@ -114,6 +115,18 @@ class Viewer:
     def server_process(self) -> subprocess.Popen[bytes] | None:
         """The meshcat server process this viewer started, or ``None`` when it connected to one."""
         return self._server
+
+    def jupyter_cell(self, height: int = 400) -> Any:
+        """The live scene inline in a Jupyter cell (make it the cell's last expression): an
+        ``IPython.display.HTML`` iframe of :meth:`url`. The kernel must run on the machine of
+        the browser, since the server listens on 127.0.0.1 only.
+
+        Args:
+            height: The cell's height [px].
+        """
+        if isinstance(height, bool) or not isinstance(height, int) or height < 1:
+            raise InvalidParameterError(f"height must be a positive number of pixels, got {height!r}")
+        return self.visualizer.jupyter_cell(height=height)
 
     def url(self) -> str:
         """The page to open in a browser."""

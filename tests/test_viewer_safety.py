@@ -128,3 +128,12 @@ def test_a_failed_export_leaves_no_server_and_an_export_prints_nothing(scara: fi
         run.to_html("/proc/self/run.html")
     assert set(children_running("feedback_ik._meshcat_server")) <= before
     assert os.getpid()  # this process is still the one that asked
+
+
+def test_the_viewer_renders_inline_in_jupyter(scara: fik.Robot) -> None:
+    with Viewer(scara) as viewer:
+        cell = viewer.jupyter_cell(height=300)
+        page = cell._repr_html_() if hasattr(cell, "_repr_html_") else cell.data
+        assert viewer.url() in page and "<iframe" in page and "300px" in page
+        with pytest.raises(fik.InvalidParameterError, match=r"height must be a positive number of pixels"):
+            viewer.jupyter_cell(height=0)
