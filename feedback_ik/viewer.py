@@ -107,9 +107,18 @@ class Viewer:
         self.visual_data = self._pinocchio_viewer.visual_data
         self._data = robot.model.createData()
         self.display(robot.home)
-        workspace = robot.workspace
-        reach = getattr(workspace, "radius", None) or getattr(workspace, "radius_max", None) or 1.0
-        self.set_camera(distance=2.2 * float(reach) + 0.5)
+        pin.framesForwardKinematics(robot.model, self._data, robot.home)
+        self._extent = max(0.2, max(float(np.linalg.norm(frame.translation)) for frame in self._data.oMf))
+        self.frame_camera()
+
+    def frame_camera(self, points: FloatArray | None = None) -> None:
+        """Aim the default camera so that the robot at home, and ``points`` (a path, ``(N, 3)``
+        [m]) if given, fill the view: its distance from the world origin, where meshcat's camera
+        looks, is 1.8 times the farthest of them (at least 0.2 m): a sphere of that radius fills
+        meshcat's 75-degree field of view (1 / sin 37.5 deg = 1.64)."""
+        if points is not None and len(points):
+            self._extent = max(self._extent, float(np.linalg.norm(np.asarray(points, dtype=float), axis=1).max()))
+        self.set_camera(distance=1.8 * self._extent)
 
     @property
     def server_process(self) -> subprocess.Popen[bytes] | None:
@@ -203,6 +212,7 @@ class Viewer:
         self._check_result(result)
         self.draw_path("desired", result.position_d, DESIRED_PATH_COLOR)
         self.draw_path("actual", result.position, ACTUAL_TRACE_COLOR)
+        self.frame_camera(np.vstack([result.position_d, result.position]))
         self.display(result.q[0])
 
     def play(self, result: TrackingResult, loop: bool = False, speed: float = 1.0, fps: float = 30.0) -> None:
