@@ -94,10 +94,11 @@ def conditioning(
 def _margins(robot: Robot, candidates: FloatArray) -> FloatArray:
     """The margin factor of each candidate (rows): 1 away from the limits, falling to 0 at one."""
     low, high = robot.lower_limits, robot.upper_limits
-    bounded = np.isfinite(low) & np.isfinite(high) & (high - low > 0.0) & (np.abs(high - low) < 1e100)
+    bounded = (np.abs(low) < 1e100) & (np.abs(high) < 1e100)  # Pinocchio's "no limit" is +-max double
+    bounded[bounded] = high[bounded] > low[bounded]
     if not bounded.any():
         return np.ones(len(candidates))
-    span = (high - low)[bounded]
+    span = high[bounded] - low[bounded]
     distance = np.minimum(candidates[:, bounded] - low[bounded], high[bounded] - candidates[:, bounded])
     return np.clip(distance / (_MARGIN * span), 0.0, 1.0).min(axis=1)
 

@@ -1349,6 +1349,8 @@ PINNED: dict[str, Callable[[], Any]] = {
     "load_robot-none": lambda: feedback_ik.load_robot(None),
     "load_robot-list": lambda: feedback_ik.load_robot([]),
     "load_urdf-none": lambda: feedback_ik.load_urdf(None),
+    "load_urdf-floating-base-default-home": lambda: feedback_ik.load_urdf(_scara_urdf(), floating_base=True),
+    "load_urdf-planar-base-default-home": lambda: feedback_ik.load_urdf(_scara_urdf(), floating_base="planar"),
     "load_urdf-bytes": lambda: feedback_ik.load_urdf(SCARA_URDF.read_bytes()),
     "load_urdf-locked_joints-none": lambda: feedback_ik.load_urdf(_scara_urdf(), locked_joints=None),
     "load_urdf-home-string": lambda: feedback_ik.load_urdf(_scara_urdf(), home="abc"),
