@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import json
 import math
 import os
@@ -37,9 +36,8 @@ from .bench import (
     format_urdf_scale,
     format_whole_body,
 )
-from .checks import real_array
 from .exceptions import FeedbackIKError
-from .inputs import read_waypoints, robot_from_argument
+from .inputs import read_targets, read_waypoints, robot_from_argument
 from .integrator import FeedbackIK
 from .laws import LAWS, FeedbackLaw
 from .maps import MAPS, JointMap
@@ -367,7 +365,7 @@ def _file_trajectory(loaded: tuple[str, Trajectory], task_kind: str, path: str) 
 def run_solve(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik solve`` and return its JSON summary."""
     robot = robot_from_argument(args.robot, args.frame, args.home)
-    rows = np.array([args.target], dtype=float) if args.target is not None else _target_rows(args.target_file)
+    rows = np.array([args.target], dtype=float) if args.target is not None else read_targets(args.target_file)
     solutions = []
     for index, row in enumerate(rows):
         norm = float(np.linalg.norm(row[3:]))
@@ -389,38 +387,6 @@ def run_solve(args: argparse.Namespace) -> dict[str, Any]:
             }
         )
     return {"robot": robot.name, "frame": robot.end_effector, "tolerance": args.tolerance, "solutions": solutions}
-
-
-def _target_rows(path_text: str) -> np.ndarray:
-    path = Path(path_text).expanduser()
-    if not path.is_file():
-        raise FeedbackIKError(f"--target-file {path_text}: no such file")
-    if path.suffix.lower() == ".npz":
-        try:
-            with np.load(path, allow_pickle=False) as archive:
-                if "pose" not in archive.files:
-                    raise FeedbackIKError(f"{path} holds {', '.join(archive.files)}; expected an array pose (N, 7)")
-                rows = real_array(archive["pose"], f"{path}: pose")
-        except (OSError, ValueError) as error:
-            raise FeedbackIKError(f"cannot read {path}: {error}") from None
-    elif path.suffix.lower() == ".csv":
-        try:
-            with path.open(newline="", encoding="utf-8") as stream:
-                table = [row for row in csv.reader(stream) if row]
-        except (OSError, UnicodeDecodeError, csv.Error) as error:
-            raise FeedbackIKError(f"cannot read {path}: {error}") from None
-        header = tuple(cell.strip().lower() for cell in table[0]) if table else ()
-        if header != ("x", "y", "z", "qx", "qy", "qz", "qw"):
-            raise FeedbackIKError(f"{path}: the header is {','.join(header)}; expected x,y,z,qx,qy,qz,qw")
-        try:
-            rows = real_array([[float(cell) for cell in row] for row in table[1:]], str(path))
-        except ValueError as error:
-            raise FeedbackIKError(f"{path}: a target is not a number ({error})") from None
-    else:
-        raise FeedbackIKError(f"--target-file {path_text}: expected a .csv or .npz file")
-    if rows.ndim != 2 or rows.shape[1] != 7 or rows.shape[0] < 1:
-        raise FeedbackIKError(f"{path}: expected rows of 7 values (x, y, z, qx, qy, qz, qw), got shape {rows.shape}")
-    return rows
 
 
 def run_inspect(args: argparse.Namespace) -> dict[str, Any]:

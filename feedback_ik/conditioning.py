@@ -24,6 +24,8 @@ range, so that the home is not against a limit.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -77,6 +79,13 @@ def _directions(robot: Robot, frame_id: int, rows: tuple[int, ...]) -> int:
     return max(1, min(len(rows), sum(model.joints[joint].nv for joint in chain)))
 
 
+def _sigmas(robot: Robot, configurations: FloatArray, frame: str, task: str, data: pin.Data) -> FloatArray:
+    """``sigma(q)`` of each configuration (rows), in one batch of singular values."""
+    frame_id, length, rows = robot.frame_id(frame), _length(robot, frame), TASK_ROWS[task]
+    jacobians = np.array([_scaled_jacobian(robot, q, frame_id, length, data, rows) for q in configurations])
+    return np.linalg.svd(jacobians, compute_uv=False)[:, _directions(robot, frame_id, rows) - 1]
+
+
 def conditioning(
     robot: Robot, q: FloatArray, frame: str | None = None, data: pin.Data | None = None, task: str = "pose"
 ) -> float:
@@ -85,10 +94,7 @@ def conditioning(
     frame = robot.end_effector if frame is None else frame
     if robot.nv == 0:
         return 0.0
-    data = robot.thread_data() if data is None else data
-    frame_id, rows = robot.frame_id(frame), TASK_ROWS[task]
-    jacobian = _scaled_jacobian(robot, q, frame_id, _length(robot, frame), data, rows)
-    return float(np.linalg.svd(jacobian, compute_uv=False)[_directions(robot, frame_id, rows) - 1])
+    return float(_sigmas(robot, np.array([q]), frame, task, robot.thread_data() if data is None else data)[0])
 
 
 def _margins(robot: Robot, candidates: FloatArray) -> FloatArray:
@@ -134,9 +140,7 @@ def well_conditioned_configuration(robot: Robot, frame: str | None = None, seed:
     for joint in model.joints[1:]:
         if joint.shortname() in ("JointModelFreeFlyer", "JointModelPlanar"):  # the base stays where it is
             candidates[:, joint.idx_q : joint.idx_q + joint.nq] = neutral[joint.idx_q : joint.idx_q + joint.nq]
-    frame_id, length, rows = robot.frame_id(frame), _length(robot, frame), TASK_ROWS["pose"]
-    jacobians = np.array([_scaled_jacobian(robot, q, frame_id, length, data, rows) for q in candidates])
-    sigma = np.linalg.svd(jacobians, compute_uv=False)[:, _directions(robot, frame_id, rows) - 1]
+    sigma = _sigmas(robot, candidates, frame, "pose", data)
     return np.array(candidates[int(np.argmax(sigma * _margins(robot, candidates)))])
 
 
@@ -152,12 +156,11 @@ def warn_if_singular(
     """Warn (:class:`~feedback_ik.exceptions.FeedbackIKWarning`) when a run starts at, or
     passes close to, a singular configuration of ``frame``: ``sigma < SINGULAR`` at its first
     sample, or at one of ``samples`` samples spread evenly over the run."""
-    import warnings
-
     if robot.nv == 0 or task not in TASK_ROWS:
         return
-    data = robot.model.createData()
-    start = conditioning(robot, q_log[0], frame, data, task)
+    picks = np.unique(np.linspace(0, len(q_log) - 1, min(samples, len(q_log))).astype(int))
+    values = _sigmas(robot, q_log[picks], frame, task, robot.model.createData())  # picks[0] is the start
+    start = float(values[0])
     if start < SINGULAR:
         warnings.warn(
             FeedbackIKWarning(
@@ -168,10 +171,6 @@ def warn_if_singular(
             stacklevel=stacklevel,
         )
         return
-    picks = np.unique(np.linspace(0, len(q_log) - 1, min(samples, len(q_log))).astype(int))
-    frame_id, length, rows = robot.frame_id(frame), _length(robot, frame), TASK_ROWS[task]
-    jacobians = np.array([_scaled_jacobian(robot, q_log[index], frame_id, length, data, rows) for index in picks])
-    values = np.linalg.svd(jacobians, compute_uv=False)[:, _directions(robot, frame_id, rows) - 1]
     worst = int(np.argmin(values))
     if values[worst] < SINGULAR:
         warnings.warn(

@@ -30,7 +30,14 @@ from .robot import Robot, load_urdf
 from .robots import list_robots, load_robot
 from .trajectories import SampledPoseTrajectory, Trajectory, WaypointTrajectory
 
-__all__ = ["WAYPOINT_COLUMNS", "parse_numbers", "read_waypoints", "robot_from_argument", "suggest_end_effector"]
+__all__ = [
+    "WAYPOINT_COLUMNS",
+    "parse_numbers",
+    "read_targets",
+    "read_waypoints",
+    "robot_from_argument",
+    "suggest_end_effector",
+]
 
 #: The waypoint columns after ``t``, by the task kind they give.
 WAYPOINT_COLUMNS = {
@@ -182,15 +189,15 @@ def _kind_of(columns: tuple[str, ...], origin: str) -> str:
     raise InvalidParameterError(f"{origin}: the columns are {','.join(columns)}; expected one of: {layouts}")
 
 
-def _read_csv(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
+def _csv_table(path: Path, rows_needed: int, what: str) -> tuple[tuple[str, ...], np.ndarray]:
+    """A CSV file's header (lower case) and its rows as a table of finite numbers."""
     try:
         with path.open(newline="", encoding="utf-8") as stream:
             rows = [row for row in csv.reader(stream) if row and any(cell.strip() for cell in row)]
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         raise InvalidParameterError(f"cannot read {path}: {error}") from None
-    if len(rows) < 2:
-        raise InvalidParameterError(f"{path}: expected a header row and at least 2 waypoints")
-    kind = _kind_of(tuple(cell.strip().lower() for cell in rows[0]), str(path))
+    if len(rows) < 1 + rows_needed:
+        raise InvalidParameterError(f"{path}: expected a header row and at least {rows_needed} {what}")
     width = len(rows[0])
     for number, row in enumerate(rows[1:], start=2):
         if len(row) != width:
@@ -198,17 +205,26 @@ def _read_csv(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
     try:
         table = np.array([[float(cell) for cell in row] for row in rows[1:]])
     except ValueError as error:
-        raise InvalidParameterError(f"{path}: a waypoint is not a number ({error})") from None
-    table = real_array(table, str(path))
+        raise InvalidParameterError(f"{path}: a {what[:-1]} is not a number ({error})") from None
+    return tuple(cell.strip().lower() for cell in rows[0]), real_array(table, str(path))
+
+
+def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            return {name: archive[name] for name in archive.files}
+    except (OSError, ValueError) as error:
+        raise InvalidParameterError(f"cannot read {path}: {error}") from None
+
+
+def _read_csv(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
+    header, table = _csv_table(path, 2, "waypoints")
+    kind = _kind_of(header, str(path))
     return kind, table[:, 0], table[:, 1:]
 
 
 def _read_npz(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
-    try:
-        with np.load(path, allow_pickle=False) as archive:
-            arrays = {name: archive[name] for name in archive.files}
-    except (OSError, ValueError) as error:
-        raise InvalidParameterError(f"cannot read {path}: {error}") from None
+    arrays = _npz_arrays(path)
     kinds = [kind for kind in WAYPOINT_COLUMNS if kind in arrays]
     if "t" not in arrays or len(kinds) != 1:
         raise InvalidParameterError(
@@ -217,3 +233,30 @@ def _read_npz(path: Path) -> tuple[str, np.ndarray, np.ndarray]:
         )
     kind = kinds[0]
     return kind, real_array(arrays["t"], f"{path}: t"), real_array(arrays[kind], f"{path}: {kind}")
+
+
+def read_targets(path: str | Path) -> np.ndarray:
+    """Pose targets, one per row ``(x, y, z, qx, qy, qz, qw)``: a ``.csv`` with that header, or a
+    ``.npz`` with an array ``pose`` of shape ``(N, 7)``.
+
+    Raises:
+        InvalidParameterError: for a missing or unreadable file, another suffix, header or array.
+        ShapeMismatchError: for rows that are not 7 values.
+    """
+    path = Path(path).expanduser()
+    if not path.is_file():
+        raise InvalidParameterError(f"--target-file {path}: no such file")
+    if path.suffix.lower() == ".npz":
+        arrays = _npz_arrays(path)
+        if "pose" not in arrays:
+            raise InvalidParameterError(f"{path} holds {', '.join(arrays)}; expected an array pose (N, 7)")
+        rows = real_array(arrays["pose"], f"{path}: pose")
+    elif path.suffix.lower() == ".csv":
+        header, rows = _csv_table(path, 1, "targets")
+        if header != WAYPOINT_COLUMNS["pose"]:
+            raise InvalidParameterError(f"{path}: the header is {','.join(header)}; expected x,y,z,qx,qy,qz,qw")
+    else:
+        raise InvalidParameterError(f"--target-file {path}: expected a .csv or .npz file")
+    if rows.ndim != 2 or rows.shape[1] != 7 or rows.shape[0] < 1:
+        raise ShapeMismatchError(f"{path}: expected rows of 7 values (x, y, z, qx, qy, qz, qw), got shape {rows.shape}")
+    return rows

@@ -148,17 +148,8 @@ class FeedbackIK:
                 )
             )
             regularization = posture.regularization
-        stepper = Stepper(
-            self.robot,
-            tasks,
-            self.law,
-            self.joint_map,
-            self.dt,
-            velocity_limits=self.velocity_limits,
-            compiled=self.compiled,
-            regularization=regularization,
-        )
         object.__setattr__(self, "_stepper_arguments", (tasks, regularization))
+        stepper = self.make_stepper()
         if "_running" not in self.__dict__:
             object.__setattr__(self, "_running", threading.Lock())
         object.__setattr__(self, "active_posture", posture)
