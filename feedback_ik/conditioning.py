@@ -30,8 +30,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .exceptions import FeedbackIKWarning, InvalidParameterError
-from .robot import Robot, reach_ball
+from .exceptions import FeedbackIKWarning
+from .robot import Robot
 
 __all__ = ["SINGULAR", "TASK_ROWS", "conditioning", "warn_if_singular", "well_conditioned_configuration"]
 
@@ -46,10 +46,8 @@ _MARGIN = 0.1  # the share of a joint's range, at each end, over which the margi
 
 
 def _length(robot: Robot, frame: str) -> float:
-    try:
-        return max(reach_ball(robot, frame).radius, 1e-3)
-    except InvalidParameterError:  # a moving base: no proven length; 1 m is the scale then
-        return 1.0
+    ball, _ = robot.proven_reach_ball(frame)
+    return 1.0 if ball is None else max(ball.radius, 1e-3)  # a moving base has no proven length: 1 m then
 
 
 #: The rows of the world-aligned frame Jacobian (linear, then angular) that a task kind drives.

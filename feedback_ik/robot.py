@@ -463,11 +463,20 @@ class Robot:
             if self.workspace_model is not None and frame == self.end_effector:
                 cache[frame] = (self.workspace_model, f"the descriptor's {type(self.workspace_model).__name__}")
             else:
-                try:
-                    ball = reach_ball(self, frame)
-                    cache[frame] = (ball, f"a proven reach ball of radius {ball.radius:.6g} m")
-                except InvalidParameterError as error:
-                    cache[frame] = (None, f"no proven reach model: {error}")
+                ball, reason = self.proven_reach_ball(frame)
+                cache[frame] = (ball, reason)
+        return cache[frame]
+
+    def proven_reach_ball(self, frame: str) -> tuple[Ball | None, str]:
+        """:func:`reach_ball` of ``frame``, computed once per frame: ``(the ball, what it is)``,
+        or ``(None, why there is none)``."""
+        cache = self.__dict__.setdefault("_reach_balls", {})
+        if frame not in cache:
+            try:
+                ball = reach_ball(self, frame)
+                cache[frame] = (ball, f"a proven reach ball of radius {ball.radius:.6g} m")
+            except InvalidParameterError as error:
+                cache[frame] = (None, f"no proven reach model: {error}")
         return cache[frame]
 
 
