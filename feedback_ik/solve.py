@@ -168,8 +168,6 @@ def solve(
         target = task.check_target(_target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
         task = copy.copy(task)  # the solve's own law and map: one Levenberg-Marquardt step per iteration
         task.law = task.joint_map = None
-    if not custom:
-        _warn_if_out_of_reach(robot, task.frame, target)
     stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)
@@ -205,13 +203,16 @@ def solve(
         if deadline is not None and time.perf_counter() > deadline:
             break
         q = robot.random_configuration(rng)
-    return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, time.perf_counter() - start)
+    seconds = time.perf_counter() - start
+    if not custom:  # say why, when the reason is that no configuration reaches the target
+        _warn_if_out_of_reach(robot, task.frame, target)
+    return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, seconds)
 
 
 def _warn_if_out_of_reach(robot: Robot, frame: str, target: pin.SE3) -> None:
-    """Warn when the target's position is provably out of reach: outside the frame's proven
-    reach model (:meth:`~feedback_ik.robot.Robot.reach_model`), so that no configuration
-    reaches it. Without a proven model nothing is said."""
+    """After a failed solve, warn when the target's position is provably out of reach: outside
+    the frame's proven reach model (:meth:`~feedback_ik.robot.Robot.reach_model`), so that no
+    configuration reaches it. Without a proven model nothing is said."""
     workspace, reason = robot.reach_model(frame)
     if workspace is None:
         return
