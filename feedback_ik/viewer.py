@@ -2,12 +2,13 @@
 
 A :class:`Viewer` starts a meshcat server bound to 127.0.0.1 only, which exits with the
 process that started it (:mod:`feedback_ik._meshcat_server`; meshcat picks free ports and
-:meth:`Viewer.url` reports the page), loads the robot's visual geometry through
-Pinocchio's ``MeshcatVisualizer`` (example-robot-data meshes, or the SCARA's primitives),
-and draws the desired path and the end-effector's actual trace as lines. It plays a
+:meth:`Viewer.url` reports the page). It loads the robot's visual geometry through
+Pinocchio's ``MeshcatVisualizer`` (example-robot-data meshes, or the SCARA's primitives; a
+mesh the browser's parsers would drop goes as triangles, :mod:`feedback_ik.meshes`), and
+draws the desired path and the end-effector's actual trace as lines. It plays a
 :class:`~feedback_ik.results.TrackingResult` in real time (:meth:`Viewer.play`), or records
-it as a meshcat animation and writes the scene as a static page that plays offline, with
-no server (:meth:`Viewer.save_html`; the viewer's JavaScript is inside the page).
+it as a meshcat animation and writes the scene as a static page that plays offline, with no
+server (:meth:`Viewer.save_html`; the viewer's JavaScript is inside the page).
 
 The server is a subprocess: :meth:`Viewer.close` (or a ``with`` block) stops it.
 """
@@ -35,6 +36,7 @@ from pinocchio.visualize import MeshcatVisualizer
 
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
 from .files import write_atomically
+from .meshes import browser_mesh
 from .results import TrackingResult
 from .robot import Robot
 
@@ -42,6 +44,9 @@ FloatArray = NDArray[np.float64]
 
 #: Seconds to wait for a new meshcat server to report its addresses.
 SERVER_START_TIMEOUT = 30.0
+
+#: meshcat's default camera: its vertical field of view [deg].
+CAMERA_FIELD_OF_VIEW = 75.0
 
 DESIRED_PATH_COLOR = 0x22AA44  # green
 ACTUAL_TRACE_COLOR = 0xDD2222  # red
@@ -72,6 +77,15 @@ def _start_server() -> tuple[subprocess.Popen[bytes], str]:
     return process, line.removeprefix("zmq_url=")
 
 
+class _MeshcatVisualizer(MeshcatVisualizer):
+    """Pinocchio's meshcat visualizer, sending the browser the meshes it can draw
+    (:func:`feedback_ik.meshes.browser_mesh`)."""
+
+    def loadMeshFromFile(self, geometry_object: pin.GeometryObject) -> Any:
+        mesh = browser_mesh(geometry_object.meshPath) if geometry_object.meshPath else None
+        return mesh if mesh is not None else super().loadMeshFromFile(geometry_object)
+
+
 class Viewer:
     """A meshcat scene of one robot.
 
@@ -84,6 +98,8 @@ class Viewer:
         self.robot = robot
         self._server: subprocess.Popen[bytes] | None = None
         self.visualizer = None
+        #: Where :meth:`set_camera` put the camera, in the world frame [m].
+        self.camera_position_in_world: FloatArray | None = None
         if zmq_url is None:
             self._server, zmq_url = _start_server()
         try:
@@ -101,7 +117,7 @@ class Viewer:
 
     def _load(self, robot: Robot) -> None:
         self.visual_model = robot.visual_model()
-        self._pinocchio_viewer = MeshcatVisualizer(robot.model, None, self.visual_model)
+        self._pinocchio_viewer = _MeshcatVisualizer(robot.model, None, self.visual_model)
         self._pinocchio_viewer.initViewer(viewer=self.visualizer)
         self._pinocchio_viewer.loadViewerModel(rootNodeName=robot.name)
         self.visual_data = self._pinocchio_viewer.visual_data
@@ -115,7 +131,7 @@ class Viewer:
         """Aim the default camera so that the robot at home, and ``points`` (a path, ``(N, 3)``
         [m]) if given, fill the view: its distance from the world origin, where meshcat's camera
         looks, is 1.8 times the farthest of them (at least 0.2 m): a sphere of that radius fills
-        meshcat's 75-degree field of view (1 / sin 37.5 deg = 1.64)."""
+        meshcat's 75-degree field of view, :data:`CAMERA_FIELD_OF_VIEW` (1 / sin 37.5 deg = 1.64)."""
         if points is not None and len(points):
             self._extent = max(self._extent, float(np.linalg.norm(np.asarray(points, dtype=float), axis=1).max()))
         self.set_camera(distance=1.8 * self._extent)
@@ -170,13 +186,16 @@ class Viewer:
 
     def set_camera(self, distance: float, azimuth: float = 0.6, elevation: float = 0.5) -> None:
         """Place the default camera ``distance`` [m] from the world origin (the robot's base),
-        at ``azimuth`` about world z from +x and ``elevation`` above the ground [rad]."""
+        at ``azimuth`` about world z from +x and ``elevation`` above the ground [rad]. It looks at
+        the origin, world z up, with a vertical field of view of :data:`CAMERA_FIELD_OF_VIEW`;
+        :attr:`camera_position_in_world` keeps where it is [m]."""
         if not np.isfinite(distance) or distance <= 0.0:
             raise InvalidParameterError(f"camera distance must be positive, got {distance}")
         direction = np.array(
             [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
         )
-        x, y, z = (distance * direction).tolist()
+        self.camera_position_in_world = distance * direction
+        x, y, z = self.camera_position_in_world.tolist()
         # meshcat's camera sits in a y-up frame, "rotated" under /Cameras/default.
         self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
 
