@@ -201,6 +201,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     inspect.add_argument("robot", metavar="PATH|NAME", help="a .urdf path or a stock robot name")
     inspect.add_argument("--json", action="store_true", help="print the listing as JSON")
+    _mimic_flag(inspect)
 
     bench = commands.add_parser(
         "bench",
@@ -300,6 +301,16 @@ def _robot_flags(command: argparse.ArgumentParser) -> None:
         help="the start configuration, nq numbers separated by commas; default: the descriptor's, or for a URDF "
         "a well-conditioned one within the limits",
     )
+    _mimic_flag(command)
+
+
+def _mimic_flag(command: argparse.ArgumentParser) -> None:
+    command.add_argument(
+        "--no-mimic",
+        action="store_true",
+        help="for a URDF path: build its mimic joints as independent joints (Pinocchio's mimic joints need each "
+        "primary joint to come before its mimic joints in its tree); default: mimic joints follow their primary",
+    )
 
 
 def _is_stock(name: str) -> bool:
@@ -309,7 +320,7 @@ def _is_stock(name: str) -> bool:
 def run_track(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik track`` and return its JSON summary."""
     check_track_flags(args)
-    robot = robot_from_argument(args.robot, args.frame, args.home)
+    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
     stock = _is_stock(args.robot)
     chosen = args.task is not None or args.trajectory is not None or args.frame is not None
     if stock and not chosen and robot_descriptor(robot.name).stack:
@@ -364,7 +375,7 @@ def _file_trajectory(loaded: tuple[str, Trajectory], task_kind: str, path: str) 
 
 def run_solve(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik solve`` and return its JSON summary."""
-    robot = robot_from_argument(args.robot, args.frame, args.home)
+    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
     rows = np.array([args.target], dtype=float) if args.target is not None else read_targets(args.target_file)
     solutions = []
     for index, row in enumerate(rows):
@@ -391,7 +402,7 @@ def run_solve(args: argparse.Namespace) -> dict[str, Any]:
 
 def run_inspect(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik inspect``: the robot's joints, limits, frames and suggested end effector."""
-    robot = robot_from_argument(args.robot)
+    robot = robot_from_argument(args.robot, mimic=not args.no_mimic)
     model = robot.model
     joints = []
     for index in range(1, model.njoints):

@@ -63,7 +63,7 @@ def parse_numbers(text: str, what: str, count: int | None = None) -> np.ndarray:
     return real_array(values, what)
 
 
-def robot_from_argument(value: str, frame: str | None = None, home: str | None = None) -> Robot:
+def robot_from_argument(value: str, frame: str | None = None, home: str | None = None, mimic: bool = True) -> Robot:
     """A stock robot by name, or any URDF by path, with its end effector and home as asked.
 
     Args:
@@ -73,6 +73,9 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
         home: The start configuration as text, ``"q1,q2,..."`` (``nq`` values); by default
             the descriptor's home, or for a URDF a well-conditioned one
             (:func:`~feedback_ik.robot.load_urdf`).
+        mimic: For a URDF, build its mimic joints as Pinocchio mimic joints; ``False`` (the
+            command line's ``--no-mimic``) makes them independent joints. A stock robot's
+            descriptor decides for it, so ``False`` is refused there.
 
     Raises:
         RobotNotFoundError: for a name that is neither a stock robot nor an existing file.
@@ -81,11 +84,16 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
     path = Path(value).expanduser()
     stock = {descriptor.name for descriptor in list_robots()}
     if value in stock or not (path.suffix.lower() == ".urdf" or path.is_file()):
+        if not mimic and value in stock:
+            raise InvalidParameterError(
+                f"--no-mimic applies to a URDF path; the stock robot {value!r} builds its mimic joints as its "
+                "descriptor says"
+            )
         robot = load_robot(value)
     else:
         if not path.is_file():
             raise FeedbackIKError(f"--robot {value}: no such URDF file")
-        robot = load_urdf(path, end_effector=frame)
+        robot = load_urdf(path, end_effector=frame, mimic=mimic)
         if frame is None:
             suggested = suggest_end_effector(robot)
             if suggested != robot.end_effector:
@@ -102,11 +110,18 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
     return robot
 
 
+#: The most joints a finger of a hand has (Romeo's and the Allegro's have three or four).
+HAND_BRANCH_JOINTS = 4
+
+
 def suggest_end_effector(robot: Robot) -> str:
-    """The tip of the arm: among the body frames that are not a gripper's finger (moved last
-    by a prismatic joint, or at most two joints past a fork of the tree), the one with the
-    most revolute joints between it and the root, then the most joints, then the farthest
-    from the last joint that moves it (a tool centre point beyond the flange)."""
+    """The tip of the arm: among the body frames that are not a gripper's finger, the one with
+    the most revolute joints between it and the root, then the most joints, then the farthest
+    from the last joint that moves it (a tool centre point beyond the flange).
+
+    A finger is moved last by a prismatic joint, or sits at most two joints past a fork of the
+    tree (a gripper's jaws), or anywhere past a hand: a joint with three or more branches,
+    none deeper than :data:`HAND_BRANCH_JOINTS` joints (an arm or a leg is deeper)."""
     model = robot.model
     kinds = [joint.shortname() for joint in model.joints]
     primaries = {name: primary for name, primary, _, _ in robot.mimic_joints}
@@ -117,16 +132,22 @@ def suggest_end_effector(robot: Robot) -> str:
     revolute = [("R" in kind[10:12]) or "Revolute" in kind or "Spherical" in kind for kind in kinds]
     any_revolute = any(revolute[1:])
     children = [0] * model.njoints
-    for joint in range(1, model.njoints):
+    depth = [1] * model.njoints  # joints from this one down to its deepest leaf, itself included
+    for joint in range(model.njoints - 1, 0, -1):  # Pinocchio numbers a parent before its children
         children[model.parents[joint]] += 1
+        depth[model.parents[joint]] = max(depth[model.parents[joint]], depth[joint] + 1)
+    # A hand: three or more branches, none of them more than HAND_BRANCH_JOINTS deep.
+    hand = [children[joint] >= 3 and depth[joint] - 1 <= HAND_BRANCH_JOINTS for joint in range(model.njoints)]
     best, best_key = robot.end_effector, (-1, -1, -1, -1.0)
     for frame in model.frames:
         if frame.type != pin.FrameType.BODY:
             continue
         chain = [int(joint) for joint in model.supports[frame.parentJoint]][1:]
-        # A finger: moved last by a prismatic joint, or at most two joints past a fork of the
-        # tree (a hand whose fingers branch off it).
-        past_fork = any(children[chain[i]] >= 2 and len(chain) - i - 1 <= 2 for i in range(len(chain) - 1))
+        # A finger: moved last by a prismatic joint, at most two joints past a fork of the tree
+        # (a gripper's jaws), or anywhere past a hand.
+        past_fork = any(
+            (children[chain[i]] >= 2 and len(chain) - i - 1 <= 2) or hand[chain[i]] for i in range(len(chain) - 1)
+        )
         finger = any_revolute and bool(chain) and ("JointModelP" in kinds[chain[-1]] or past_fork)
         reach = float(np.linalg.norm(frame.placement.translation))  # beyond the last joint that moves it
         key = (0 if finger else 1, sum(revolute[joint] for joint in chain), len(chain), reach)

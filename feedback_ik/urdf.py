@@ -194,7 +194,9 @@ def _check_mimic_support(root: ET.Element, mimics: tuple[MimicJoint, ...], origi
     """Refuse, with a clear message, the mimic joints that Pinocchio cannot build as mimic joints."""
     kinds = {joint.get("name"): joint.get("type") for joint in root.findall("joint")}
     mimicking = {name: primary for name, primary, _, _ in mimics}
-    hint = "; load it with mimic=False to treat the mimic joints as independent joints"
+    hint = (
+        "; load it with mimic=False (on the command line, --no-mimic) to treat the mimic joints as independent joints"
+    )
     for name, primary, _, _ in mimics:
         if kinds[name] not in _MIMIC_CAPABLE:
             raise URDFError(
@@ -246,7 +248,8 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
         if mimic and mimics:
             hint = (
                 "; its mimic joints were built as Pinocchio mimic joints, which need each primary joint to come "
-                "before its mimic joints in the tree; mimic=False treats them as independent joints"
+                "before its mimic joints in the tree (Pinocchio visits a link's child joints in the order of their "
+                "names); mimic=False (on the command line, --no-mimic) treats them as independent joints"
             )
         raise URDFError(f"Pinocchio could not build a model from {document.origin}: {error}{hint}") from error
 

@@ -53,12 +53,31 @@ def test_track_takes_a_urdf_path_a_frame_and_a_home(capsys) -> None:
         (["--robot", UR5_URDF, "--home", "9,0,0,0,0,0"], r"outside the joint limits"),
         (["--trajectory", "spiral"], r"neither one of paper, paper-reachable, circle nor a \.csv or \.npz"),
         (["--trajectory", "missing.csv"], r"no such file"),
+        (["--robot", "ur5", "--no-mimic"], r"--no-mimic applies to a URDF path"),
     ],
 )
 def test_track_refuses_what_it_cannot_honour(argv, message, capsys) -> None:
     code, _, err = run(["track", *argv], capsys)
     assert code == 2
     assert __import__("re").search(message, err), err
+
+
+ROMEO_URDF = str(robot_descriptor("ur5").urdf_path.parents[2] / "romeo_description/urdf/romeo.urdf")
+
+
+def test_mimic_joints_pinocchio_cannot_order_are_refused_with_the_flag_that_loads_them(capsys) -> None:
+    """Romeo's finger joints mimic LHand, which Pinocchio visits after some of them (a link's
+    child joints go in the order of their names): refused by name, then loaded with --no-mimic."""
+    code, _, err = run(["inspect", ROMEO_URDF], capsys)
+    assert code == 2 and "--no-mimic" in err and "before its mimic joints" in err
+    code, out, err = run(["inspect", ROMEO_URDF, "--no-mimic", "--json"], capsys)
+    listing = json.loads(out)
+    assert code == 0, err
+    # The hand's fingers branch off the wrist: the suggestion is a gripper frame, not a finger.
+    assert listing["end_effector"] in ("l_gripper", "r_gripper", "l_wrist", "r_wrist")
+    code, out, err = run(["track", "--robot", ROMEO_URDF, "--no-mimic", "--duration", "0.5", "--json"], capsys)
+    assert code == 0 and "Warning" not in err, err
+    assert max(json.loads(out)["position_iae"].values()) < 1e-4
 
 
 def waypoint_rows(robot: fik.Robot, count: int = 6) -> tuple[np.ndarray, list[pin.SE3]]:
