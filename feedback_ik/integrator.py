@@ -26,6 +26,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_instance
+from .collision import CollisionAvoidance, CollisionModel
 from .conditioning import warn_if_singular
 from .exceptions import (
     FeedbackIKError,
@@ -80,6 +81,9 @@ class FeedbackIK:
             have dimensions, and ``None`` turns it off.
         velocity_limits: Whether to honour the URDF's joint velocity limits: a step whose
             joint velocity exceeds one is scaled down as a whole, keeping its direction.
+        collisions: Keep the robot clear of itself and of a scene's obstacles, as a hard
+            constraint above every task (:class:`~feedback_ik.collision.CollisionAvoidance`);
+            ``None`` for none. A run's result then has ``min_distance`` at every sample.
 
     Setting any of these after construction rebuilds the stepper, so nothing stays bound to
     an old value.
@@ -97,6 +101,7 @@ class FeedbackIK:
     compiled: bool = True
     posture: Posture | str | None = "auto"
     velocity_limits: bool = False
+    collisions: CollisionAvoidance | None = None
 
     def __post_init__(self) -> None:
         self._bind()
@@ -171,6 +176,7 @@ class FeedbackIK:
             velocity_limits=self.velocity_limits,
             compiled=self.compiled,
             regularization=regularization,
+            collisions=self.collisions,
         )
 
     @property
@@ -459,6 +465,8 @@ class FeedbackIK:
             loop_steps=loop_steps,
             log_every=log_every,
         )
+        if stepper.collisions is not None:
+            self._record_distances(result, stepper.collisions.model)
         intervals = result.out_of_reach
         if intervals:
             spans = ", ".join(f"[{start:.4g}, {end:.4g}]" for start, end in intervals[:3])
@@ -473,6 +481,32 @@ class FeedbackIK:
             )
         return result
 
+    def _record_distances(self, result: TrackingResult, model: CollisionModel) -> None:
+        """Fill ``result.min_distance`` and ``result.safety_distance`` from the logged
+        configurations, and warn where the margin was broken (the joint limits, or an obstacle
+        faster than the arm, can make it impossible to keep)."""
+        assert self.collisions is not None
+        result.min_distance = np.array([model.min_distance(q, t) for q, t in zip(result.q, result.t, strict=True)])
+        safety = self.collisions.safety_distance
+        result.safety_distance = safety
+        broken = result.min_distance < safety - MARGIN_TOLERANCE
+        if broken.any():
+            worst = int(np.argmin(result.min_distance))
+            pair, _ = model.closest_pair(result.q[worst], float(result.t[worst])) or (None, 0.0)
+            between = "" if pair is None else f" ({pair.first} and {pair.second})"
+            warnings.warn(
+                FeedbackIKWarning(
+                    f"the collision margin of {safety:g} m was broken at {int(broken.sum())} samples, first at "
+                    f"t = {result.t[np.argmax(broken)]:.4g} s; the closest approach is "
+                    f"{result.min_distance[worst]:.4g} m at t = {result.t[worst]:.4g} s{between}"
+                ),
+                stacklevel=5,
+            )
+
+
+#: How far below the safety distance a logged sample may be before the run warns [m]: the
+#: rows (C2) are linear in the step, so the distance can dip by the step's second-order term.
+MARGIN_TOLERANCE = 1e-3
 
 _CONFIGURATION = frozenset(f.name for f in fields(FeedbackIK))
 

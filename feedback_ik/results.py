@@ -62,6 +62,9 @@ class TrackingResult:
         log_every: Every ``log_every``-th sample was kept (and the last); the figures are over
             the samples kept.
         reach_note: Where ``workspace`` comes from, or why there is none.
+        min_distance: With collision avoidance, the smallest distance between the pairs it
+            checks at each sample [m], ``(N,)`` (:mod:`feedback_ik.collision`); else ``None``.
+        safety_distance: With collision avoidance, its ``d_s`` [m]; else ``None``.
     """
 
     t: FloatArray
@@ -87,6 +90,8 @@ class TrackingResult:
     loop_steps: int = 0
     log_every: int = 1
     reach_note: str = ""
+    min_distance: FloatArray | None = field(default=None, repr=False)
+    safety_distance: float | None = None
 
     def __repr__(self) -> str:
         worst = float(np.abs(self.e).max()) if self.e.size else 0.0

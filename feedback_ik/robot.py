@@ -160,6 +160,8 @@ class Robot:
             ``q_mimic = multiplier * q_primary + offset``.
         mimic: Whether the model builds them as Pinocchio mimic joints (no configuration of
             their own, so the rule holds by construction) rather than as independent joints.
+        collision_srdf: An SRDF whose ``<disable_collisions>`` pairs the self-collision
+            check leaves out (:mod:`feedback_ik.collision`), or ``None``.
     """
 
     model: pin.Model
@@ -177,6 +179,7 @@ class Robot:
     floating_base: str | None = None
     mimic_joints: tuple[MimicJoint, ...] = ()
     mimic: bool = False
+    collision_srdf: Path | None = None
     _frame_names: tuple[str, ...] = field(init=False, repr=False)
     _thread_local: threading.local = field(init=False, repr=False, compare=False)
     _units: _UnitParts = field(init=False, repr=False)
@@ -417,15 +420,24 @@ class Robot:
         Raises:
             URDFError: if a mesh file cannot be found.
         """
+        return self._geometry_model(pin.GeometryType.VISUAL, package_dirs)
+
+    def collision_model(self, package_dirs: list[Path] | None = None) -> pin.GeometryModel:
+        """The robot's collision geometry (the URDF's ``<collision>`` elements), as
+        :meth:`visual_model` builds the visual one, with no collision pair yet
+        (:class:`~feedback_ik.collision.CollisionModel` chooses them)."""
+        return self._geometry_model(pin.GeometryType.COLLISION, package_dirs)
+
+    def _geometry_model(self, kind: pin.GeometryType, package_dirs: list[Path] | None) -> pin.GeometryModel:
         document = self.document
         folders = default_package_dirs(document) if package_dirs is None else [Path(p) for p in package_dirs]
         if not self.locked_joints:
-            return build_visual_model(self.model, document, folders)
+            return build_visual_model(self.model, document, folders, kind)
         full_model = build_model(document, self.floating_base, self.mimic)
         configuration = np.asarray(self.locked_configuration, dtype=float)
         if configuration.size == full_model.nq + _mimic_count(full_model):
             configuration = _from_independent(full_model, configuration, "locked_configuration")
-        geometry = build_visual_model(full_model, document, folders)
+        geometry = build_visual_model(full_model, document, folders, kind)
         locked = [full_model.getJointId(name) for name in self.locked_joints]
         _, reduced = pin.buildReducedModel(full_model, geometry, locked, configuration)
         return reduced
@@ -915,6 +927,7 @@ def load_urdf(
     locked_joints: Sequence[str] = (),
     locked_configuration: ArrayLike | None = None,
     mimic: bool = True,
+    collision_srdf: str | Path | None = None,
 ) -> Robot:
     """Load any URDF, from a file path or an XML string, as a :class:`Robot`.
 
@@ -941,6 +954,9 @@ def load_urdf(
             (``JointModelMimic``, with nq = nv = 0), so that ``q_mimic = multiplier * q_primary
             + offset`` holds by construction; ``False`` treats them as independent joints, as
             before, and warns (:class:`~feedback_ik.exceptions.FeedbackIKWarning`).
+        collision_srdf: An SRDF whose ``<disable_collisions>`` pairs the self-collision check
+            leaves out (:class:`~feedback_ik.collision.CollisionModel`); without one, the check
+            leaves out adjacent links and the pairs in contact at home, and says so.
 
     Returns:
         The robot.
@@ -964,6 +980,11 @@ def load_urdf(
         locked_configuration=locked_configuration,
         mimic=mimic,
     )
+    if collision_srdf is not None:
+        srdf = Path(collision_srdf).expanduser()
+        if not srdf.is_file():
+            raise InvalidParameterError(f"collision_srdf {str(srdf)!r}: no such file (expected an SRDF)")
+        robot = replace(robot, collision_srdf=srdf)
     warn_missing_meshes(document, default_package_dirs(document))
     if home is None and not robot.locked_joints:
         from .conditioning import well_conditioned_configuration

@@ -94,6 +94,8 @@ class RobotDescriptor:
         mimic: Whether the URDF's mimic joints are built as Pinocchio mimic joints.
         reference_posture: ``{"srdf": <path in example-robot-data>, "name": <group state>}``
             to take the home from, or ``None``.
+        collision_srdf: The SRDF (a path in example-robot-data) whose disabled pairs the
+            self-collision check leaves out, or ``None``.
         stack: The default task stack, raw: one table per task, each with ``kind`` (a
             non-empty string), ``priority`` (an integer, 0 the highest), optionally ``frame``
             and ``weight``, and the target path's parameters (see :data:`STACK_KEYS`).
@@ -114,6 +116,7 @@ class RobotDescriptor:
     mimic: bool = True
     reference_posture: dict[str, str] | None = field(default=None, hash=False, compare=False)
     stack: tuple[dict[str, Any], ...] = field(default=(), hash=False, compare=False)
+    collision_srdf: str | None = None
 
     @property
     def urdf_path(self) -> Path:
@@ -184,6 +187,7 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             mimic=raw.get("mimic", True),
             reference_posture=reference,
             stack=tuple(_stack_entry(entry, i, file) for i, entry in enumerate(stack)),
+            collision_srdf=None if raw.get("collision_srdf") is None else str(raw["collision_srdf"]),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise FeedbackIKError(f"robot descriptor {file} is missing or mistypes {error}") from error
@@ -280,6 +284,9 @@ def load_robot(name: str) -> Robot:
         workspace_model=_workspace(descriptor.workspace),
         default_task=descriptor.task,
         description=descriptor.description,
+        collision_srdf=(
+            None if descriptor.collision_srdf is None else example_robot_data_dir() / descriptor.collision_srdf
+        ),
     )
     for index, entry in enumerate(descriptor.stack):
         if "frame" in entry and entry["frame"] not in robot.frame_names:

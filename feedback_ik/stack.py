@@ -154,6 +154,7 @@ class StackSolver:
         errors: Sequence[FloatArray],
         rates: Sequence[FloatArray],
         free: FloatArray | None,
+        top: FloatArray | None = None,
     ) -> FloatArray:
         """``dq`` (S4) for the levels' scaled ``J_i``, ``e_i`` and ``c_i``.
 
@@ -162,16 +163,20 @@ class StackSolver:
             errors: ``e_i`` per level (scaled).
             rates: ``c_i`` per level (scaled).
             free: 1 for the joints that may move and 0 for those held, or ``None`` for all free.
+            top: ``P_0`` itself, an orthogonal projector (symmetric, idempotent) inside
+                ``diag(free)``, when more than joints is held: the null space of the active
+                collision rows (:mod:`feedback_ik.collision`). The loop stays exact, since
+                ``(J_0 - J_0 P_0) J_0h^T = J_0 (I - P_0) P_0 J_0^T = 0``.
         """
         count = len(self.levels)
         nv = jacobians[0].shape[1]
         eps = self.regularization
-        projector = None if free is None else np.diag(free)
+        projector = top if top is not None else None if free is None else np.diag(free)
         maps, loops, projected = [], [], []
         for i, (level, jacobian) in enumerate(zip(self.levels, jacobians, strict=True)):
             if projector is None:
                 jacobian_projected = jacobian
-            elif i == 0:
+            elif i == 0 and top is None:
                 jacobian_projected = jacobian * free
             else:
                 jacobian_projected = np.dot(jacobian, projector)

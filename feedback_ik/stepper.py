@@ -49,7 +49,8 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from . import _compiled, _compiled_stack
-from .checks import check_real
+from .checks import check_instance, check_real
+from .collision import CollisionAvoidance
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacobian_calls
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
@@ -67,6 +68,9 @@ _VECTOR_JOINTS = frozenset(
     f"JointModel{kind}" for kind in ("RX", "RY", "RZ", "RevoluteUnaligned", "PX", "PY", "PZ", "PrismaticUnaligned")
 )
 _DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
+
+#: A collision row broken by less than this [m] per step is met (round-off).
+CONSTRAINT_TOLERANCE = 1e-12
 
 
 class _RunState:
@@ -105,6 +109,8 @@ class Stepper:
             it and held, with the stack solved again without it (step 3 of the module
             docstring); ``False`` only clamps the configuration after the step, which makes a
             fixed-point iteration a projected Newton method (the pose solve's).
+        collisions: Keep the robot clear of itself and of a scene's obstacles, as a hard
+            constraint above every task (:mod:`feedback_ik.collision`); ``None`` for none.
 
     The configuration is frozen: a stepper's attributes cannot be set after it is built
     (build a new one; :class:`~feedback_ik.integrator.FeedbackIK` does so when one of its
@@ -128,6 +134,7 @@ class Stepper:
         regularization: float = 1e-9,
         midpoint: bool = True,
         hold_limits: bool = True,
+        collisions: CollisionAvoidance | None = None,
     ) -> None:
         dt = check_real(dt, "dt", positive=True, expected="a positive number of seconds")
         tasks = tuple(tasks)
@@ -149,6 +156,9 @@ class Stepper:
         set_(self, "dt", float(dt))
         set_(self, "midpoint", bool(midpoint))
         set_(self, "hold_limits", bool(hold_limits))
+        if collisions is not None:
+            check_instance(collisions, CollisionAvoidance, "collisions")
+        set_(self, "collisions", None if collisions is None else collisions.bind(robot))
         set_(self, "levels", build_levels(tasks, law or PDSMCLaw(), joint_map or JacobianTranspose(), float(dt)))
         set_(self, "stack", StackSolver(self.levels, regularization))
         set_(self, "dim", sum(task.dim for task in tasks))
@@ -181,7 +191,7 @@ class Stepper:
         set_(self, "_run", _RunState())
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
-        if compiled and _compiled.AVAILABLE:
+        if compiled and _compiled.AVAILABLE and self.collisions is None:  # the compiled stages have no rows (C2)
             stage = _CompiledStage.build(self) or _CompiledStack.build(self)
             if isinstance(stage, _CompiledStage):
                 self._previous[0] = stage.tables.previous_jacobian
@@ -373,7 +383,10 @@ class Stepper:
         # A joint whose step would cross a position limit is moved exactly onto it and held
         # there: it leaves every Jacobian, and every level's rate sees its fixed motion, so the
         # priorities hold through the limit (clamping after the fact would break them).
-        step, stopped = self._limited_velocity(q, jacobians, errors, level_rates)
+        constraint = None
+        if self.collisions is not None:
+            constraint = self.collisions.rows(q, self._run.step * dt)
+        step, stopped = self._limited_velocity(q, jacobians, errors, level_rates, constraint)
         if not np.isfinite(step).all():
             return step  # the loop stops on it and names the step
         run = self._run
@@ -396,48 +409,85 @@ class Stepper:
                 * level.scales[:, None]
                 for level, members in zip(self.levels, self._level_members, strict=True)
             ]
-            step, stopped = self._limited_velocity(q, jacobians, errors, level_rates)
+            step, stopped = self._limited_velocity(q, jacobians, errors, level_rates, constraint)
         self._held_joints[:] = False if stopped is None else stopped
         run.held_at = now
         if event:
             run.event_at = now
         if self.velocity_limit is not None:
             step = within_velocity_limits(step, self.velocity_limit * dt)
+        if self.collisions is not None:
+            if self.velocity_limit is None:
+                step = within_velocity_limits(step, self.collisions.joint_speeds * dt)
+            step = step * self.collisions.safe_fraction(q, step, run.step * dt, dt)
         return step
 
     def _limited_velocity(
-        self, q: FloatArray, jacobians: list[FloatArray], errors: list[FloatArray], level_rates: list[FloatArray]
+        self,
+        q: FloatArray,
+        jacobians: list[FloatArray],
+        errors: list[FloatArray],
+        level_rates: list[FloatArray],
+        constraint: tuple[FloatArray, FloatArray] | None = None,
     ) -> tuple[FloatArray, NDArray[np.bool_] | None]:
-        """The stack's step ``dq dt`` within the joint limits, and which joints it holds on a
-        limit (``None`` for none)."""
+        """The stack's step ``dq dt`` within the joint limits and the collision rows, and which
+        joints it holds on a limit (``None`` for none).
+
+        An active set, grown until the step breaks nothing: a joint whose step would cross a
+        limit is held on it, and a collision row ``a dq >= b dt`` (C2 of
+        :mod:`feedback_ik.collision`) that the step breaks is held as an equality. With the
+        held joints' motion ``f`` and the active rows ``A`` (their held joints' columns ``A_F``
+        zeroed), the step is ``dq = f + A_F^+ (b dt - A f) + P_0 (stack)``, where
+        ``P_0 = F - A_F^+ A_F`` is what the active rows leave free; every level's rate sees
+        the fixed part, so the tasks give way exactly (see :mod:`feedback_ik.stack`)."""
         dt = self.dt
-        if not self.hold_limits:
+        if not self.hold_limits and constraint is None:
             return self.stack.velocity(jacobians, errors, level_rates, None) * dt, None
+        nv = self.robot.nv
         limited = self.limited_joints
         free: FloatArray | None = None
-        fixed = np.zeros(self.robot.nv)
+        fixed = np.zeros(nv)
         velocity_index, configuration_index = limited.velocity_index, limited.configuration_index
+        rows, bounds = (None, None) if constraint is None else (constraint[0], constraint[1] * dt)
+        active: list[int] = []
         while True:
+            base, top = fixed, None
+            if active:
+                assert rows is not None and bounds is not None
+                held_rows = rows[active] if free is None else rows[active] * free
+                pseudo_inverse = np.linalg.pinv(held_rows, rcond=1e-10)
+                base = fixed + pseudo_inverse @ (bounds[active] - rows[active] @ fixed)
+                top = (np.eye(nv) if free is None else np.diag(free)) - pseudo_inverse @ held_rows
             rates_now = level_rates
+            if free is not None or active:
+                base_rate = base / dt
+                rates_now = [c - np.dot(j, base_rate) for c, j in zip(level_rates, jacobians, strict=True)]
+            step = self.stack.velocity(jacobians, errors, rates_now, free, top) * dt
             if free is not None:
-                fixed_rate = fixed / dt
-                rates_now = [c - np.dot(j, fixed_rate) for c, j in zip(level_rates, jacobians, strict=True)]
-            step = self.stack.velocity(jacobians, errors, rates_now, free) * dt
-            if free is not None:
-                step = step * free + fixed
-            reached = q[configuration_index] + step[velocity_index]
-            below, above = reached < limited.lower, reached > limited.upper
-            if free is not None:  # a joint already fixed on its limit stays as it is
-                still_free = free[velocity_index] > 0.0
-                below, above = below & still_free, above & still_free
-            if True not in below.tolist() and True not in above.tolist():
-                break
-            if free is None:
-                free = np.ones(self.robot.nv)
-            crossing = velocity_index[below | above]
-            bound = np.where(below, limited.lower, limited.upper)[below | above]
-            fixed[crossing] = bound - q[configuration_index[below | above]]
-            free[crossing] = 0.0
+                step = step * free
+            step = step + base
+            if self.hold_limits:
+                reached = q[configuration_index] + step[velocity_index]
+                below, above = reached < limited.lower, reached > limited.upper
+                if free is not None:  # a joint already fixed on its limit stays as it is
+                    still_free = free[velocity_index] > 0.0
+                    below, above = below & still_free, above & still_free
+                if True in below.tolist() or True in above.tolist():
+                    if free is None:
+                        free = np.ones(nv)
+                    crossing = velocity_index[below | above]
+                    bound = np.where(below, limited.lower, limited.upper)[below | above]
+                    fixed[crossing] = bound - q[configuration_index[below | above]]
+                    free[crossing] = 0.0
+                    continue
+            if rows is not None and bounds is not None and len(active) < rows.shape[0]:
+                slack = rows @ step - bounds
+                slack[active] = np.inf
+                worst = int(np.argmin(slack))
+                if slack[worst] < -CONSTRAINT_TOLERANCE:
+                    active.append(worst)
+                    continue
+            break
         return step, None if free is None else free == 0.0
 
 

@@ -353,8 +353,14 @@ def warn_missing_meshes(document: UrdfDocument, package_dirs: list[Path]) -> lis
     return missing
 
 
-def build_visual_model(model: pin.Model, document: UrdfDocument, package_dirs: list[Path]) -> pin.GeometryModel:
-    """The visual geometry of a URDF, for the model built from that same URDF.
+def build_visual_model(
+    model: pin.Model,
+    document: UrdfDocument,
+    package_dirs: list[Path],
+    kind: pin.GeometryType = pin.GeometryType.VISUAL,
+) -> pin.GeometryModel:
+    """The visual geometry of a URDF (or with ``kind`` COLLISION its collision geometry), for
+    the model built from that same URDF.
 
     Raises:
         URDFError: if a mesh file cannot be found; the message names the URI and the
@@ -367,8 +373,7 @@ def build_visual_model(model: pin.Model, document: UrdfDocument, package_dirs: l
                 f"{document.origin}: mesh {uri!r} not found; searched {', '.join(map(str, package_dirs)) or 'nothing'}"
             )
     try:
-        return pin.buildGeomFromUrdfString(
-            model, document.xml, pin.GeometryType.VISUAL, package_dirs=[str(d) for d in package_dirs]
-        )
+        return pin.buildGeomFromUrdfString(model, document.xml, kind, package_dirs=[str(d) for d in package_dirs])
     except (ValueError, RuntimeError) as error:
-        raise URDFError(f"Pinocchio could not build the visual model of {document.origin}: {error}") from error
+        what = "visual" if kind == pin.GeometryType.VISUAL else "collision"
+        raise URDFError(f"Pinocchio could not build the {what} model of {document.origin}: {error}") from error

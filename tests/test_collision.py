@@ -1,0 +1,216 @@
+"""Collision avoidance as a hard constraint: the rows against finite differences, the pairs
+chosen, the margin kept (measured afterwards by coal on the meshes themselves, not by the
+constraint's own hulls), free space left exactly as it was, and bad input refused."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import feedback_ik as fik
+from feedback_ik.collision import CollisionAvoidance, CollisionModel
+from feedback_ik.robots import robot_descriptor
+from feedback_ik.scene import Scene, load_scene
+
+SAFETY = 0.02  # d_s [m]
+
+
+def mesh_distance_to(robot: fik.Robot, q: np.ndarray, shape: coal.CollisionGeometry, placement: pin.SE3) -> float:
+    """The smallest distance [m] between the robot's own collision meshes (not their hulls)
+    and a shape, by coal: independent of the constraint's bookkeeping."""
+    geometry = robot.collision_model()
+    data, geometry_data = robot.model.createData(), None
+    geometry_data = pin.GeometryData(geometry)
+    pin.updateGeometryPlacements(robot.model, data, geometry, geometry_data, q)
+    where = coal.Transform3s(placement.rotation, placement.translation)
+    best = np.inf
+    for index, body in enumerate(geometry.geometryObjects):
+        placed = geometry_data.oMg[index]
+        result = coal.DistanceResult()
+        distance = coal.distance(
+            body.geometry,
+            coal.Transform3s(placed.rotation, placed.translation),
+            shape,
+            where,
+            coal.DistanceRequest(),
+            result,
+        )
+        best = min(best, distance)
+    return float(best)
+
+
+@pytest.fixture(scope="module")
+def panda() -> fik.Robot:
+    return fik.load_robot("panda")
+
+
+def test_each_row_is_the_distance_rate_by_central_differences(panda: fik.Robot) -> None:
+    """(C1): n^T (J_p2 - J_p1) v equals d/ds d(q + s v) at s = 0, for self and world pairs, at a
+    generic configuration (where two faces are parallel, as at home, the distance has no
+    derivative: several witness points tie)."""
+    scene = Scene()
+    scene.add_box("box", (0.1, 0.1, 0.1), (0.45, 0.1, 0.45), quaternion=(0.2, 0.3, 0.1, 0.9273618495495703))
+    constraint = CollisionAvoidance(scene, influence_distance=0.4).bind(panda)
+    q = pin.integrate(panda.model, panda.home, np.random.default_rng(7).normal(scale=0.15, size=panda.nv))
+    rows, _ = constraint.rows(q, 0.0)
+    close = np.flatnonzero(constraint.model.update(q) < 0.4)
+    kinds = {constraint.model.pairs[i].obstacle is None for i in close}
+    assert kinds == {True, False}  # both self and world pairs are checked here
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        v = rng.normal(size=panda.nv)
+        h = 1e-5
+        plus = constraint.model.update(pin.integrate(panda.model, q, h * v))[close]
+        minus = constraint.model.update(pin.integrate(panda.model, q, -h * v))[close]
+        np.testing.assert_allclose(rows @ v, (plus - minus) / (2 * h), atol=2e-6, rtol=1e-5)
+
+
+def test_a_moving_obstacle_adds_its_own_velocity_to_the_row(panda: fik.Robot) -> None:
+    """The bound of (C2) holds -n^T v_obstacle: d/dt d at fixed q, by central differences."""
+    scene = Scene()
+    scene.add_sphere("ball", 0.05, lambda t: (0.5 - 0.3 * t, 0.2 + 0.1 * t, 0.5))
+    settings = CollisionAvoidance(scene, influence_distance=1.0, self_collisions=False)
+    constraint = settings.bind(panda)
+    t, h = 0.4, 1e-5
+    _, bounds = constraint.rows(panda.home, t)
+    distances = constraint.model.update(panda.home, t)
+    close = np.flatnonzero(distances < 1.0)
+    rate = (constraint.model.update(panda.home, t + h) - constraint.model.update(panda.home, t - h)) / (2 * h)
+    damper = -settings.approach_speed * (distances[close] - settings.safety_distance) / (1.0 - settings.safety_distance)
+    np.testing.assert_allclose(bounds, damper - rate[close], atol=1e-6)
+
+
+def test_pairs_come_from_the_srdf_or_else_leave_out_adjacent_links(panda: fik.Robot) -> None:
+    with_srdf = CollisionModel(panda)
+    assert any("SRDF panda.srdf" in note for note in with_srdf.notes)
+    # The same URDF by path has no descriptor, so no SRDF: adjacent links are left out.
+    bare = fik.load_urdf(robot_descriptor("panda").urdf_path, locked_joints=panda.locked_joints)
+    without = CollisionModel(bare)
+    assert any("adjacent links" in note for note in without.notes)
+    model = bare.model
+    for pair in without.pairs:
+        geometry = without.geometry
+        joints = [geometry.geometryObjects[geometry.getGeometryId(n)].parentJoint for n in (pair.first, pair.second)]
+        assert joints[0] != joints[1]
+        assert model.parents[joints[0]] != joints[1] and model.parents[joints[1]] != joints[0]
+    # No pair checked is in contact at home.
+    assert min(without.update(bare.home)) > 0.0 and min(with_srdf.update(panda.home)) > 0.0
+
+
+def test_the_panda_keeps_its_margin_from_a_box_on_its_path(panda: fik.Robot) -> None:
+    """The SE3 test circle runs through a 10 cm box. Every logged configuration keeps d_s - 1 mm
+    from it, measured on the meshes by coal; once the arm at the target would clear the box,
+    the pose error is back below 1e-4 within 0.3 s."""
+    path = fik.se3_test_path(panda, duration=5.0)
+    centre = path.poses(np.array([2.5]))[0].translation
+    scene = Scene()
+    scene.add_box("box", (0.1, 0.1, 0.1), centre)
+    solver = fik.FeedbackIK(panda, fik.PoseTask(panda.end_effector), collisions=CollisionAvoidance(scene))
+    result = solver.track(path, progress=False)
+    box = coal.Box(0.1, 0.1, 0.1)
+    placement = pin.SE3(np.eye(3), centre)
+    measured = np.array([mesh_distance_to(panda, q, box, placement) for q in result.q[::20]])
+    assert measured.min() >= SAFETY - 1e-3, measured.min()
+    assert result.min_distance.min() >= SAFETY - 1e-3
+    error = np.linalg.norm(result.e, axis=1)
+    assert error.max() > 0.05  # the box really was in the way
+    # When the free run's arm clears the box by d_s, the constrained run catches up.
+    free = fik.FeedbackIK(panda, fik.PoseTask(panda.end_effector)).track(path, progress=False)
+    clear = np.array([mesh_distance_to(panda, q, box, placement) >= SAFETY for q in free.q[::20]])
+    cleared = np.flatnonzero(~clear[:-1] & clear[1:])
+    assert cleared.size, "the free run never leaves the box"
+    k = (cleared[0] + 1) * 20
+    catch_up = np.flatnonzero(error[k:] < 1e-4)
+    assert catch_up.size and result.t[k + catch_up[0]] - result.t[k] <= 0.3
+
+
+def test_free_space_steps_are_the_steps_without_the_constraint() -> None:
+    """UR5 on its circle with a box far away: the run is the unconstrained run, to round-off."""
+    robot = fik.load_robot("ur5")
+    scene = Scene()
+    scene.add_box("far", (0.1, 0.1, 0.1), (3.0, 3.0, 3.0))
+    path = fik.se3_test_path(robot, duration=0.5)
+    plain = fik.FeedbackIK(robot, fik.PoseTask("tool0"), compiled=False).track(path, progress=False)
+    guarded = fik.FeedbackIK(robot, fik.PoseTask("tool0"), collisions=CollisionAvoidance(scene)).track(
+        path, progress=False
+    )
+    np.testing.assert_allclose(guarded.q, plain.q, atol=1e-12)
+    assert guarded.min_distance.shape == (guarded.t.size,) and guarded.min_distance.min() > 0.0
+
+
+def test_a_scene_file_reads_every_shape(tmp_path: Path) -> None:
+    mesh = Path(robot_descriptor("ur5").urdf_path).parents[1] / "meshes/ur5/collision/forearm.stl"
+    file = tmp_path / "scene.toml"
+    file.write_text(
+        textwrap.dedent(
+            f"""\
+            [[obstacle]]
+            name = "table"
+            shape = "halfspace"
+            normal = [0, 0, 1]
+            offset = -0.1
+            [[obstacle]]
+            name = "box"
+            shape = "box"
+            size = [0.1, 0.2, 0.3]
+            position = [0.5, 0, 0.4]
+            quaternion = [0, 0, 0.7071067811865476, 0.7071067811865476]
+            [[obstacle]]
+            name = "ball"
+            shape = "sphere"
+            size = 0.05
+            position = [0.4, 0.3, 0.2]
+            [[obstacle]]
+            name = "post"
+            shape = "cylinder"
+            size = [0.03, 0.5]
+            position = [0.0, 0.6, 0.25]
+            [[obstacle]]
+            name = "bar"
+            shape = "capsule"
+            size = [0.02, 0.4]
+            position = [0.0, -0.6, 0.25]
+            [[obstacle]]
+            name = "part"
+            shape = "mesh"
+            file = "{mesh}"
+            position = [0.6, 0.6, 0.0]
+            """
+        )
+    )
+    scene = load_scene(file)
+    assert [o.shape for o in scene] == ["halfspace", "box", "sphere", "cylinder", "capsule", "mesh"]
+    model = CollisionModel(fik.load_robot("ur5"), scene)
+    assert len(model.obstacles) == 6 and np.isfinite(model.update(fik.load_robot("ur5").home)).all()
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: CollisionAvoidance(safety_distance=0.05, influence_distance=0.05), "greater than safety_distance"),
+        (lambda: CollisionAvoidance(safety_distance=-0.01), "safety_distance must be >= 0"),
+        (lambda: CollisionAvoidance(approach_speed=0.0), "approach_speed"),
+        (lambda: CollisionAvoidance(scene="table"), "scene"),
+        (lambda: Scene().add_box("b", (0.1, -0.1, 0.1), (0, 0, 0)), "three positive lengths"),
+        (lambda: Scene().add_sphere("s", float("nan"), (0, 0, 0)), "radius"),
+        (lambda: Scene().add_halfspace("h", (0, 0, 0)), "non-zero vector"),
+        (lambda: Scene().add_box("b", (0.1, 0.1, 0.1), (0, 0, 0), quaternion=(0, 0, 0, 2)), "unit quaternion"),
+        (lambda: Scene().add_mesh("m", "no/such.stl", (0, 0, 0)), "no such file"),
+        (lambda: Scene().add_sphere("s", 0.1, lambda t: (0, 0)), r"at t = 0 s: .* expected \(3,\)"),
+    ],
+)
+def test_bad_collision_input_is_refused_by_name(build, message) -> None:
+    with pytest.raises(fik.FeedbackIKError, match=message):
+        build()
+
+
+def test_two_obstacles_of_one_name_are_refused() -> None:
+    scene = Scene()
+    scene.add_sphere("ball", 0.1, (0, 0, 0))
+    with pytest.raises(fik.InvalidParameterError, match="already has an obstacle named 'ball'"):
+        scene.add_box("ball", (0.1, 0.1, 0.1), (1, 0, 0))
