@@ -4,6 +4,8 @@ repo_name: feedback-ik
 docs_dir: docs
 site_dir: site
 strict: true
+validation:
+  anchors: warn
 theme:
   name: material
   features:
@@ -12,7 +14,18 @@ theme:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
-  - User guide: guide.md
+  - User guide:
+      - Robots and URDFs: guide/robots.md
+      - Tasks and the stack: guide/tasks.md
+      - Feedback laws: guide/laws.md
+      - Joint maps: guide/maps.md
+      - Trajectories: guide/trajectories.md
+      - The online controller: guide/controller.md
+      - The pose solve: guide/solve.md
+      - Collisions: guide/collisions.md
+      - Seeing a run: guide/viewer.md
+      - The command line: guide/cli.md
+      - Errors and warnings: guide/errors.md
   - The method: method.md
   - Measured results: results.md
   - API reference: api.md
@@ -27,6 +40,8 @@ plugins:
             members_order: source
 markdown_extensions:
   - admonition
+  - pymdownx.highlight
+  - pymdownx.superfences
   - tables
   - toc:
       permalink: true
