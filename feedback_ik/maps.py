@@ -75,8 +75,9 @@ class DampedLeastSquares(JointMap):
 
     so far from singularities ``M`` is the pseudo-inverse ``J^+`` and ``A = I``. Each
     singular direction maps a unit command to ``sigma / (sigma^2 + lambda^2)``, which stays
-    below ``1 / min(threshold, max_damping)`` everywhere and is ``1 / (2 max_damping)`` at
-    most at an exact singularity: joint velocities stay bounded.
+    below ``1 / min(threshold, max_damping)`` everywhere; near a singularity it peaks at
+    ``1 / (2 lambda)`` where ``sigma = lambda``, and it is 0 at an exact one (``sigma = 0``):
+    joint velocities stay bounded.
 
     Attributes:
         max_damping: Damping at a singularity [task units].

@@ -5,13 +5,15 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     name = "ur5"
     description = "Universal Robots UR5, 6-DOF arm"
     end_effector = "tool0"          # frame the default task drives
-    task = "pose"                   # position | position_yaw | pose
+    task = "pose"                   # position | position_yaw | pose | orientation | axis
     home = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]   # nq values, or nv joint angles
     locked_joints = []              # joints fixed at their home value (grippers)
     floating_base = "free-flyer"    # optional: "free-flyer" or "planar"; absent: a fixed base
     mimic = true                    # optional: Pinocchio mimic joints (false: independent joints)
     reference_posture = { srdf = "robots/talos_data/srdf/talos.srdf", name = "half_sitting" }
                                     # optional, instead of home: an SRDF group state
+    collision_srdf = "robots/ur_description/srdf/ur5.srdf"
+                                    # optional: the self-collision pairs it disables
 
     [urdf]
     source = "example-robot-data"   # or "project", for the URDFs in urdf/

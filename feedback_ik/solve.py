@@ -8,8 +8,9 @@ Levenberg-Marquardt map (:class:`~feedback_ik.maps.LevenbergMarquardt`), iterate
     q <- q (+) J_x^T (J_x J_x^T + lambda^2 I)^-1 e,      e = log6(T(q)^-1 T_d),
 
 with ``J_x = Jlog6(T_d^-1 T) J_local`` (see :class:`~feedback_ik.tasks.PoseTask`). The
-damping follows Levenberg-Marquardt (Sugihara's choice): ``lambda^2 = damping * E + lambda_0^2``
-with ``E = |e|^2 / 2``. It is large far from the target, where the linear model is poor,
+damping follows Levenberg-Marquardt (Sugihara's choice, capped):
+``lambda^2 = min(damping * E, tr(J_x J_x^T) / m) + floor^2`` with ``E = |e|^2 / 2``
+(:class:`~feedback_ik.maps.LevenbergMarquardt`). It is large far from the target, where the linear model is poor,
 and vanishes at the solution, where the iteration converges quadratically. Each step is
 clamped to the joint limits (a projected Newton method; the tracking loop holds a joint on
 its limit instead, which a solve toward one constant target does not need). When a seed stalls (no progress, or too many
