@@ -39,7 +39,8 @@ class AxisTask(FrameTask, VectorTask):
     Args:
         frame: The tool frame.
         axis: The tool axis in the frame's own axes; ``z`` by default.
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     dim = 2

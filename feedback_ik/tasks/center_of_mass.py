@@ -18,7 +18,8 @@ class CenterOfMassTask(VectorTask):
     kinematics pass).
 
     Args:
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     dim = 3

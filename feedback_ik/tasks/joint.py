@@ -37,7 +37,8 @@ class JointTask(VectorTask):
         configuration: A constant target for :meth:`current_target` to hold; ``None`` holds
             where the robot starts.
         joints: Names of the joints to drive; by default every joint but a floating base.
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     kind = "joint"

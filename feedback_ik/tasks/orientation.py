@@ -26,7 +26,8 @@ class OrientationTask(FrameTask, PoseTargetTask):
 
     Args:
         frame: The driven frame.
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     dim = 3

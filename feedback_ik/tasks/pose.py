@@ -25,7 +25,8 @@ class PoseTask(FrameTask, PoseTargetTask):
 
     Args:
         frame: The driven frame.
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     dim = 6

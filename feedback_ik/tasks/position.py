@@ -19,7 +19,8 @@ class PositionTask(FrameTask, VectorTask):
 
     Args:
         frame: The driven frame.
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     dim = 3

@@ -28,7 +28,8 @@ class PositionYawTask(FrameTask, VectorTask):
 
     Args:
         frame: The driven frame.
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     dim = 4

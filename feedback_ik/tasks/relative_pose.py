@@ -31,7 +31,8 @@ class RelativePoseTask(FrameTask, PoseTargetTask):
     Args:
         frame: The frame held.
         reference_frame: The frame it is held relative to.
-        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name`` (see :class:`~feedback_ik.tasks.base.Task`).
+        **options: ``weight``, ``priority``, ``law``, ``joint_map``, ``name``
+            (see :class:`~feedback_ik.tasks.base.Task`).
     """
 
     dim = 6
