@@ -19,6 +19,7 @@ or solve for one pose in one call::
     q = fik.solve(fik.load_robot("ur5"), target_pose).q
 """
 
+from .collision import CollisionAvoidance, CollisionModel
 from .exceptions import (
     FeedbackIKError,
     FeedbackIKWarning,
@@ -41,6 +42,7 @@ from .posture import Posture
 from .results import TrackingResult
 from .robot import Robot, load_urdf
 from .robots import RobotDescriptor, list_robots, load_robot, se3_test_path
+from .scene import Obstacle, Scene, load_scene
 from .solve import SolveResult, solve
 from .stepper import Stepper
 from .tasks import (
@@ -75,6 +77,8 @@ __all__ = [
     "Ball",
     "CenterOfMassTask",
     "CirclePoseTrajectory",
+    "CollisionAvoidance",
+    "CollisionModel",
     "CylindricalShell",
     "DampedLeastSquares",
     "FeedbackController",
@@ -93,6 +97,7 @@ __all__ = [
     "LevenbergMarquardt",
     "MemoryBudgetError",
     "NonFiniteStateError",
+    "Obstacle",
     "OrientationTask",
     "PDLaw",
     "PDSMCLaw",
@@ -110,6 +115,7 @@ __all__ = [
     "RobotDescriptor",
     "RobotNotFoundError",
     "SampledPoseTrajectory",
+    "Scene",
     "ShapeMismatchError",
     "SolveResult",
     "SolverError",
@@ -123,6 +129,7 @@ __all__ = [
     "Workspace",
     "list_robots",
     "load_robot",
+    "load_scene",
     "load_urdf",
     "se3_test_path",
     "solve",

@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 from .checks import check_instance, check_real
 from .exceptions import InvalidParameterError, URDFError
 from .robot import Robot
-from .scene import Obstacle, Scene
+from .scene import Obstacle, Scene, convex_hull
 
 FloatArray = NDArray[np.float64]
 
@@ -116,8 +116,7 @@ class CollisionModel:
             raise URDFError(f"robot {robot.name!r} has no <collision> geometry: there is nothing to keep apart")
         for body in geometry.geometryObjects:
             if isinstance(body.geometry, coal.BVHModelBase):
-                body.geometry.buildConvexRepresentation(False)
-                body.geometry = body.geometry.convex
+                body.geometry = convex_hull(body.geometry)
         self.robot_bodies = geometry.ngeoms
         self.obstacles = list(self.scene)
         for obstacle in self.obstacles:
@@ -329,10 +328,38 @@ class CollisionConstraint:
         self.model = model
         self.active = 0
         self._distances = np.zeros(0)
+        # A self pair already inside the margin at home (a humanoid's thighs) may close to half
+        # its home distance instead: the start would otherwise break the constraint, and a
+        # pair held at its home distance would hold a row active from the first step.
+        home = model.update(model.robot.home)
+        inside = [
+            i for i, pair in enumerate(model.pairs) if pair.obstacle is None and home[i] < settings.safety_distance
+        ]
+        #: Each pair's margin [m]: ``d_s``, or half the home distance of a self pair inside it.
+        self.margins = np.full(len(model.pairs), settings.safety_distance)
+        self.margins[inside] = 0.5 * home[inside]
+        notes = list(model.notes)
+        if inside:
+            listed = ", ".join(
+                f"{model.pairs[i].first}-{model.pairs[i].second} ({1e3 * home[i]:.1f} mm)" for i in inside[:6]
+            )
+            more = f" and {len(inside) - 6} more" if len(inside) > 6 else ""
+            notes.append(
+                f"{len(inside)} self pairs are closer than {settings.safety_distance:g} m at home and keep half their "
+                f"home distance: {listed}{more}"
+            )
+        #: What the pair selection left out, and the margins lowered, and why.
+        self.notes = tuple(notes)
         urdf = np.array(model.robot.model.velocityLimit, dtype=float)
         usable = np.isfinite(urdf) & (urdf > 0.0)
         #: The joint speeds a step is scaled to [rad/s or m/s]: the URDF's, or ``joint_speed``.
         self.joint_speeds = np.where(usable, urdf, settings.joint_speed)
+
+    def clearance(self, q: FloatArray, t: float = 0.0) -> float:
+        """The smallest ``d - margin`` over the pairs at ``q`` and ``t`` [m]: negative where a
+        pair is inside its margin; ``inf`` with no pair."""
+        distances = self.model.update(q, t)
+        return float((distances - self.margins).min()) if distances.size else float("inf")
 
     def safe_fraction(self, q: FloatArray, step: FloatArray, t: float, dt: float) -> float:
         """The share ``s`` of a step ``dq`` to take, in ``(0, 1]``: 1 unless the whole step ends
@@ -347,7 +374,7 @@ class CollisionConstraint:
         if self.active == 0:
             return 1.0
         model = self.model
-        floor = np.minimum(self._distances, self.settings.safety_distance) - SAFE_TOLERANCE
+        floor = np.minimum(self._distances, self.margins) - SAFE_TOLERANCE
         share = 1.0
         for _ in range(BACKTRACKS + 1):
             after = model.update(pin.integrate(model.robot.model, q, share * step), t + dt)
@@ -368,7 +395,7 @@ class CollisionConstraint:
             return None
         robot_model = model.robot.model
         pin.computeJointJacobians(robot_model, model.data, q)
-        safety, span = settings.safety_distance, settings.influence_distance - settings.safety_distance
+        margins = self.margins
         rows = np.empty((close.size, model.robot.nv))
         bounds = np.empty(close.size)
         results, collision_pairs = model.geometry_data.distanceResults, model.geometry.collisionPairs
@@ -385,5 +412,6 @@ class CollisionConstraint:
                 rows[row] += model.normal_row(pair.second, second_point, normal)
             else:
                 obstacle_rate = float(normal @ obstacle.velocity_at(second_point, t))
-            bounds[row] = -settings.approach_speed * (distances[index] - safety) / span - obstacle_rate
+            span = settings.influence_distance - margins[index]
+            bounds[row] = -settings.approach_speed * (distances[index] - margins[index]) / span - obstacle_rate
         return rows, bounds

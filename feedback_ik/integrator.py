@@ -26,7 +26,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_instance
-from .collision import CollisionAvoidance, CollisionModel
+from .collision import CollisionAvoidance, CollisionConstraint
 from .conditioning import warn_if_singular
 from .exceptions import (
     FeedbackIKError,
@@ -466,7 +466,7 @@ class FeedbackIK:
             log_every=log_every,
         )
         if stepper.collisions is not None:
-            self._record_distances(result, stepper.collisions.model)
+            self._record_distances(result, stepper.collisions)
         intervals = result.out_of_reach
         if intervals:
             spans = ", ".join(f"[{start:.4g}, {end:.4g}]" for start, end in intervals[:3])
@@ -481,24 +481,24 @@ class FeedbackIK:
             )
         return result
 
-    def _record_distances(self, result: TrackingResult, model: CollisionModel) -> None:
+    def _record_distances(self, result: TrackingResult, constraint: CollisionConstraint) -> None:
         """Fill ``result.min_distance`` and ``result.safety_distance`` from the logged
-        configurations, and warn where the margin was broken (the joint limits, or an obstacle
-        faster than the arm, can make it impossible to keep)."""
-        assert self.collisions is not None
+        configurations, and warn where a pair's margin was broken (the joint limits, or an
+        obstacle faster than the arm, can make it impossible to keep)."""
+        model = constraint.model
         result.min_distance = np.array([model.min_distance(q, t) for q, t in zip(result.q, result.t, strict=True)])
-        safety = self.collisions.safety_distance
-        result.safety_distance = safety
-        broken = result.min_distance < safety - MARGIN_TOLERANCE
+        result.safety_distance = constraint.settings.safety_distance
+        clearance = np.array([constraint.clearance(q, t) for q, t in zip(result.q, result.t, strict=True)])
+        broken = clearance < -MARGIN_TOLERANCE
         if broken.any():
-            worst = int(np.argmin(result.min_distance))
-            pair, _ = model.closest_pair(result.q[worst], float(result.t[worst])) or (None, 0.0)
-            between = "" if pair is None else f" ({pair.first} and {pair.second})"
+            worst = int(np.argmin(clearance))
+            pair, distance = model.closest_pair(result.q[worst], float(result.t[worst])) or (None, 0.0)
+            between = "" if pair is None else f"; the closest pair then is {pair.first} and {pair.second}"
             warnings.warn(
                 FeedbackIKWarning(
-                    f"the collision margin of {safety:g} m was broken at {int(broken.sum())} samples, first at "
-                    f"t = {result.t[np.argmax(broken)]:.4g} s; the closest approach is "
-                    f"{result.min_distance[worst]:.4g} m at t = {result.t[worst]:.4g} s{between}"
+                    f"the collision margin ({result.safety_distance:g} m) was broken at {int(broken.sum())} samples, "
+                    f"first at t = {result.t[np.argmax(broken)]:.4g} s, by up to {-clearance[worst]:.3g} m at "
+                    f"t = {result.t[worst]:.4g} s{between} ({distance:.4g} m apart)"
                 ),
                 stacklevel=5,
             )

@@ -207,13 +207,12 @@ class Scene:
         scale = _length(scale, f"mesh {name!r} scale")
         try:
             mesh = coal.MeshLoader().load(str(file), np.full(3, scale))
-            mesh.buildConvexRepresentation(False)
         except (RuntimeError, ValueError) as error:
             raise InvalidParameterError(f"mesh obstacle {name!r}: assimp cannot read {str(file)!r}: {error}") from error
         if mesh.num_tris == 0:
             raise InvalidParameterError(f"mesh obstacle {name!r}: {str(file)!r} has no triangles")
-        obstacle = self._add(name, "mesh", mesh.convex, (scale,), position, color, quaternion, mesh_path=str(file))
-        return obstacle
+        hull = convex_hull(mesh)
+        return self._add(name, "mesh", hull, (scale,), position, color, quaternion, mesh_path=str(file))
 
     def add_halfspace(self, name: str, normal: ArrayLike, offset: float = 0.0, color: int = 0x909090) -> Obstacle:
         """The half-space ``{x : normal . x <= offset}`` of the world, for a floor or a table top:
@@ -254,6 +253,21 @@ class Scene:
         obstacle = Obstacle(name, shape, geometry, dimensions, placement, motion, mesh_path, color)
         self._obstacles[name] = obstacle
         return obstacle
+
+
+def convex_hull(mesh: coal.BVHModelBase) -> coal.ConvexBase:
+    """The convex hull of a mesh's vertices, by qhull, as a coal convex body.
+
+    coal's own ``BVHModel.buildConvexRepresentation`` was found to give hulls whose GJK
+    distances exceed the mesh's own distance by up to 6 cm on Talos's links (a hull contains
+    its mesh, so its distance can only be smaller), and to depend on the previous query; the
+    hull built from the points by ``ConvexBase.convexHull`` agrees with the mesh.
+    ``tests/test_collision.py`` checks that hull distances never exceed mesh distances.
+    """
+    points = [np.array(point, dtype=float) for point in np.asarray(mesh.vertices(), dtype=float).reshape(-1, 3)]
+    if len(points) < 4:
+        raise InvalidParameterError(f"a mesh of {len(points)} vertices has no convex hull with a volume")
+    return coal.ConvexBase.convexHull(points, False, "")
 
 
 def _length(value: Any, what: str) -> float:

@@ -214,3 +214,26 @@ def test_two_obstacles_of_one_name_are_refused() -> None:
     scene.add_sphere("ball", 0.1, (0, 0, 0))
     with pytest.raises(fik.InvalidParameterError, match="already has an obstacle named 'ball'"):
         scene.add_box("ball", (0.1, 0.1, 0.1), (1, 0, 0))
+
+
+@pytest.mark.parametrize("name", ["panda", "talos", "ur5"])
+def test_hull_distances_never_exceed_the_meshes_and_do_not_depend_on_the_last_query(name: str) -> None:
+    """A hull contains its mesh, so the margin kept between hulls is kept between meshes. The
+    distances are also the same whatever was queried before (GJK's warm start)."""
+    robot = fik.load_robot(name)
+    hulls = CollisionModel(robot)
+    meshes = robot.collision_model()
+    rng = np.random.default_rng(11)
+    chosen = rng.choice(len(hulls.pairs), size=min(60, len(hulls.pairs)), replace=False)
+    for pair in (hulls.pairs[i] for i in chosen):
+        meshes.addCollisionPair(pin.CollisionPair(meshes.getGeometryId(pair.first), meshes.getGeometryId(pair.second)))
+    mesh_data, data = pin.GeometryData(meshes), robot.model.createData()
+    configurations = [pin.integrate(robot.model, robot.home, rng.normal(scale=0.4, size=robot.nv)) for _ in range(4)]
+    first = [hulls.update(q).copy() for q in configurations]
+    for q, before in zip(configurations, first, strict=True):
+        again = hulls.update(q)
+        np.testing.assert_allclose(again, before, atol=1e-7)
+        pin.updateGeometryPlacements(robot.model, data, meshes, mesh_data, q)
+        pin.computeDistances(meshes, mesh_data)
+        mesh_distances = np.array([result.min_distance for result in mesh_data.distanceResults])
+        assert (again[chosen] <= mesh_distances + 1e-7).all()
