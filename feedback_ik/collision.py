@@ -145,6 +145,7 @@ class CollisionModel:
         for request in self.geometry_data.distanceRequests:
             request.gjk_tolerance = GJK_TOLERANCE
             request.epa_tolerance = GJK_TOLERANCE
+            request.enable_signed_distance = True  # an overlap has its (negative) depth, by EPA
         names = [body.name for body in geometry.geometryObjects]
         self.pairs = tuple(
             CollisionPair(
@@ -157,6 +158,11 @@ class CollisionModel:
         self._moving = [
             (self.robot_bodies + i, obstacle) for i, obstacle in enumerate(self.obstacles) if obstacle.moving
         ]
+        # The broad phase of update(within=...): each body's bounding sphere about its origin.
+        radius = np.array([_bounding_radius(body.geometry) for body in geometry.geometryObjects])
+        self._first = np.array([pair.first for pair in geometry.collisionPairs], dtype=int)
+        self._second = np.array([pair.second for pair in geometry.collisionPairs], dtype=int)
+        self._reach = radius[self._first] + radius[self._second]
 
     def __repr__(self) -> str:
         world = sum(pair.obstacle is not None for pair in self.pairs)
@@ -212,15 +218,32 @@ class CollisionModel:
             notes.append(f"{len(touching)} pairs in contact at home left out: {listed}{more}")
         return [pair for pair in kept if pair not in set(touching)]
 
-    def update(self, q: FloatArray, t: float = 0.0) -> FloatArray:
+    def update(self, q: FloatArray, t: float = 0.0, within: float | None = None) -> FloatArray:
         """Place every body at configuration ``q`` and time ``t`` [s] and compute the distance
-        of every pair [m] (negative when they overlap), in the order of :attr:`pairs`."""
+        of every pair [m] (negative when they overlap), in the order of :attr:`pairs`.
+
+        Args:
+            q: The configuration.
+            t: The time, for moving obstacles [s].
+            within: Compute exactly only the pairs that may be closer than this [m]: each body
+                has a bounding sphere about its origin, and a pair whose spheres are farther
+                apart than ``within`` gets that sphere distance, a lower bound, instead (most
+                pairs of a humanoid are far apart). ``None`` computes every pair exactly.
+        """
         model, geometry, geometry_data = self.robot.model, self.geometry, self.geometry_data
         pin.updateGeometryPlacements(model, self.data, geometry, geometry_data, q)
         for index, obstacle in self._moving:
             geometry_data.oMg[index] = obstacle.transform_obstacle_to_world(t)
-        pin.computeDistances(geometry, geometry_data)
-        return np.array([result.min_distance for result in geometry_data.distanceResults])
+        if within is None or not self.pairs:
+            pin.computeDistances(geometry, geometry_data)
+            return np.array([result.min_distance for result in geometry_data.distanceResults])
+        origins = np.array([placement.translation for placement in geometry_data.oMg])
+        apart = np.linalg.norm(origins[self._first] - origins[self._second], axis=1) - self._reach
+        distances = np.where(np.isfinite(apart), apart, -np.inf)
+        compute = pin.computeDistance
+        for index in np.flatnonzero(distances < within).tolist():
+            distances[index] = compute(geometry, geometry_data, index).min_distance
+        return distances
 
     def min_distance(self, q: FloatArray, t: float = 0.0) -> float:
         """The smallest distance over the pairs at ``q`` and ``t`` [m]; ``inf`` with no pair."""
@@ -249,6 +272,25 @@ class CollisionModel:
         nx, ny, nz = normal.tolist()
         moment = np.array([ny * lz - nz * ly, nz * lx - nx * lz, nx * ly - ny * lx])
         return normal @ jacobian[:3] - moment @ jacobian[3:]
+
+
+def _bounding_radius(shape: coal.CollisionGeometry) -> float:
+    """The radius [m] of a sphere about a shape's origin that holds it (``inf`` for a half-space)."""
+    if isinstance(shape, coal.Halfspace | coal.Plane):
+        return float("inf")
+    if isinstance(shape, coal.Sphere):
+        return float(shape.radius)
+    if isinstance(shape, coal.Box):
+        return float(np.linalg.norm(shape.halfSide))
+    if isinstance(shape, coal.Capsule):
+        return float(shape.halfLength + shape.radius)
+    if isinstance(shape, coal.Cylinder | coal.Cone):
+        return float(np.hypot(shape.halfLength, shape.radius))
+    if isinstance(shape, coal.ConvexBase):
+        points = np.asarray(shape.points(), dtype=float).reshape(-1, 3)
+        return float(np.linalg.norm(points, axis=1).max()) + float(shape.getSweptSphereRadius())
+    shape.computeLocalAABB()
+    return float(np.linalg.norm(shape.aabb_center) + shape.aabb_radius)
 
 
 def _transform(placement: pin.SE3) -> coal.Transform3s:
@@ -355,11 +397,19 @@ class CollisionConstraint:
         #: The joint speeds a step is scaled to [rad/s or m/s]: the URDF's, or ``joint_speed``.
         self.joint_speeds = np.where(usable, urdf, settings.joint_speed)
 
-    def clearance(self, q: FloatArray, t: float = 0.0) -> float:
-        """The smallest ``d - margin`` over the pairs at ``q`` and ``t`` [m]: negative where a
-        pair is inside its margin; ``inf`` with no pair."""
-        distances = self.model.update(q, t)
-        return float((distances - self.margins).min()) if distances.size else float("inf")
+    def clearance(self, q: FloatArray, t: float = 0.0) -> tuple[float, float]:
+        """The smallest distance over the pairs at ``q`` and ``t`` [m], and the smallest
+        ``d - margin``, negative where a pair is inside its margin; ``inf`` with no pair.
+
+        Only the pairs within ``d_i`` are computed exactly, unless none is: both figures are
+        then exact either way."""
+        model = self.model
+        if not model.pairs:
+            return float("inf"), float("inf")
+        distances = model.update(q, t, within=self.settings.influence_distance)
+        if distances.min() >= self.settings.influence_distance:
+            distances = model.update(q, t)
+        return float(distances.min()), float((distances - self.margins).min())
 
     def safe_fraction(self, q: FloatArray, step: FloatArray, t: float, dt: float) -> float:
         """The share ``s`` of a step ``dq`` to take, in ``(0, 1]``: 1 unless the whole step ends
@@ -377,7 +427,9 @@ class CollisionConstraint:
         floor = np.minimum(self._distances, self.margins) - SAFE_TOLERANCE
         share = 1.0
         for _ in range(BACKTRACKS + 1):
-            after = model.update(pin.integrate(model.robot.model, q, share * step), t + dt)
+            after = model.update(
+                pin.integrate(model.robot.model, q, share * step), t + dt, within=self.settings.influence_distance
+            )
             if (after >= floor).all():
                 return share
             share *= 0.5
@@ -387,7 +439,7 @@ class CollisionConstraint:
         """The rows ``A dq >= b`` (C2) of the pairs closer than ``d_i`` at ``q`` and time ``t``:
         ``A`` is ``(m, nv)`` and ``b`` [m/s] ``(m,)``; ``None`` when no pair is that close."""
         settings, model = self.settings, self.model
-        distances = model.update(q, t)
+        distances = model.update(q, t, within=settings.influence_distance)
         self._distances = distances
         close = np.flatnonzero(distances < settings.influence_distance)
         self.active = int(close.size)
@@ -413,5 +465,8 @@ class CollisionConstraint:
             else:
                 obstacle_rate = float(normal @ obstacle.velocity_at(second_point, t))
             span = settings.influence_distance - margins[index]
-            bounds[row] = -settings.approach_speed * (distances[index] - margins[index]) / span - obstacle_rate
+            # An overlap deeper than d_i (or one EPA could not measure, -DBL_MAX) asks for the
+            # separation speed of an overlap of d_i, not an unbounded one.
+            distance = max(distances[index], -settings.influence_distance)
+            bounds[row] = -settings.approach_speed * (distance - margins[index]) / span - obstacle_rate
         return rows, bounds

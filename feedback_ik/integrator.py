@@ -486,9 +486,10 @@ class FeedbackIK:
         configurations, and warn where a pair's margin was broken (the joint limits, or an
         obstacle faster than the arm, can make it impossible to keep)."""
         model = constraint.model
-        result.min_distance = np.array([model.min_distance(q, t) for q, t in zip(result.q, result.t, strict=True)])
+        figures = np.array([constraint.clearance(q, t) for q, t in zip(result.q, result.t, strict=True)])
+        result.min_distance = figures[:, 0]
         result.safety_distance = constraint.settings.safety_distance
-        clearance = np.array([constraint.clearance(q, t) for q, t in zip(result.q, result.t, strict=True)])
+        clearance = figures[:, 1]
         broken = clearance < -MARGIN_TOLERANCE
         if broken.any():
             worst = int(np.argmin(clearance))

@@ -57,6 +57,9 @@ FloatArray = NDArray[np.float64]
 #: once it stops shrinking below :data:`ROUND_OFF` (the sweeps have reached round-off).
 SWEEP_TOLERANCE = 1e-12
 ROUND_OFF = 1e-10
+#: Singular values of a projected Jacobian below this share of its largest are not
+#: projected out when collision rows are active (see :meth:`StackSolver.velocity`).
+TRUNCATION = 1e-6
 #: Sweeps at most; a stack that needs more raises :class:`~feedback_ik.exceptions.SolverError`.
 MAX_SWEEPS = 50
 
@@ -166,7 +169,12 @@ class StackSolver:
             top: ``P_0`` itself, an orthogonal projector (symmetric, idempotent) inside
                 ``diag(free)``, when more than joints is held: the null space of the active
                 collision rows (:mod:`feedback_ik.collision`). The loop stays exact, since
-                ``(J_0 - J_0 P_0) J_0h^T = J_0 (I - P_0) P_0 J_0^T = 0``.
+                ``(J_0 - J_0 P_0) J_0h^T = J_0 (I - P_0) P_0 J_0^T = 0``. The levels' (S3)
+                then remove each projected Jacobian's row space exactly, truncated below
+                :data:`TRUNCATION` of its largest singular value, rather than regularised:
+                active rows often leave a level nearly singular, where the regularised
+                projector's leak, ``eps / sigma^2``, is of order one and the sweeps crawl;
+                the truncated one leaks at most ``TRUNCATION`` of the level's gain.
         """
         count = len(self.levels)
         nv = jacobians[0].shape[1]
@@ -185,10 +193,13 @@ class StackSolver:
             loops.append(A)
             projected.append(jacobian_projected)
             if i + 1 < count:
-                gram = np.dot(jacobian_projected, jacobian_projected.T)
-                gram[np.diag_indices_from(gram)] += eps
-                weights = np.linalg.solve(gram, jacobian_projected)
-                reduction = np.dot(jacobian_projected.T, weights)
+                if top is None:
+                    gram = np.dot(jacobian_projected, jacobian_projected.T)
+                    gram[np.diag_indices_from(gram)] += eps
+                    weights = np.linalg.solve(gram, jacobian_projected)
+                    reduction = np.dot(jacobian_projected.T, weights)
+                else:
+                    reduction = _row_space(jacobian_projected)
                 projector = (np.eye(nv) if projector is None else projector) - reduction
         change = np.inf
         commands: list[FloatArray | None] = [None] * count
@@ -223,3 +234,13 @@ class StackSolver:
             f"the stack's loop did not settle in {MAX_SWEEPS} sweeps (last change "
             f"{np.abs(total - previous_total).max():.3g}); the levels' projected Jacobians are nearly singular"
         )
+
+
+def _row_space(jacobian: FloatArray) -> FloatArray:
+    """The orthogonal projector onto a matrix's row space, its singular values below
+    :data:`TRUNCATION` of the largest left out."""
+    _, sigma, vt = np.linalg.svd(jacobian, full_matrices=False)
+    if not sigma.size or sigma[0] == 0.0:
+        return np.zeros((jacobian.shape[1], jacobian.shape[1]))
+    kept = vt[sigma > TRUNCATION * sigma[0]]
+    return np.dot(kept.T, kept)

@@ -237,3 +237,82 @@ def test_hull_distances_never_exceed_the_meshes_and_do_not_depend_on_the_last_qu
         pin.computeDistances(meshes, mesh_data)
         mesh_distances = np.array([result.min_distance for result in mesh_data.distanceResults])
         assert (again[chosen] <= mesh_distances + 1e-7).all()
+
+
+def mesh_clearance(robot: fik.Robot, constraint, configurations: np.ndarray, keep) -> float:
+    """The smallest ``d - margin`` over the constraint's self pairs that ``keep`` selects, on
+    the robot's own meshes by coal, at the given configurations."""
+    model = constraint.model
+    meshes = robot.collision_model()
+    chosen = [i for i, pair in enumerate(model.pairs) if pair.obstacle is None and keep(pair.first, pair.second)]
+    assert chosen
+    for i in chosen:
+        pair = model.pairs[i]
+        meshes.addCollisionPair(pin.CollisionPair(meshes.getGeometryId(pair.first), meshes.getGeometryId(pair.second)))
+    mesh_data, data = pin.GeometryData(meshes), robot.model.createData()
+    for request in mesh_data.distanceRequests:
+        request.enable_signed_distance = True
+    margins = constraint.margins[chosen]
+    worst = np.inf
+    for q in configurations:
+        pin.updateGeometryPlacements(robot.model, data, meshes, mesh_data, q)
+        pin.computeDistances(meshes, mesh_data)
+        distances = np.array([result.min_distance for result in mesh_data.distanceResults])
+        worst = min(worst, float((distances - margins).min()))
+    return worst
+
+
+def ease(t: float, duration: float) -> float:
+    return 0.5 - 0.5 * np.cos(np.pi * min(t, duration) / duration)
+
+
+def test_baxters_hands_on_crossing_paths_keep_their_margin() -> None:
+    """Each hand is sent to where the other starts, 3 cm above or below its path: unguarded
+    they collide; guarded, no pair of the arms' bodies comes within d_s - 1 mm (on the meshes)."""
+    robot = fik.load_robot("baxter")
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.home)
+    left, right = (data.oMf[robot.model.getFrameId(f)].translation.copy() for f in ("left_gripper", "right_gripper"))
+    duration, lift = 2.0, np.array([0.0, 0.0, 0.03])
+    tasks = [fik.PositionTask("left_gripper"), fik.PositionTask("right_gripper")]
+    paths = [
+        fik.FunctionTrajectory(lambda t: left + ease(t, duration) * (right - left) + lift, duration),
+        fik.FunctionTrajectory(lambda t: right + ease(t, duration) * (left - right) - lift, duration),
+    ]
+    settings = CollisionAvoidance(safety_distance=SAFETY)
+    guarded = fik.FeedbackIK(robot, tasks, collisions=settings).track(paths, progress=False)
+    free = fik.FeedbackIK(robot, tasks).track(paths, progress=False)
+    constraint = settings.bind(robot)
+    between_arms = lambda a, b: {a[0], b[0]} == {"l", "r"}  # noqa: E731 (left and right bodies)
+    assert mesh_clearance(robot, constraint, free.q[::50], between_arms) < 0.0  # unguarded, they collide
+    assert mesh_clearance(robot, constraint, guarded.q[::10], between_arms) >= -1e-3
+    assert guarded.min_distance.min() >= SAFETY - 1e-3
+
+
+def test_talos_left_arm_sent_across_its_torso_keeps_its_margin() -> None:
+    """Talos on its feet (both soles and the centre of mass held) sends its left hand to the
+    mirror of its start across the torso: unguarded the arm goes through the body; guarded,
+    no arm body comes within its margin of the torso or the base (- 1 mm, on the meshes)."""
+    robot = fik.load_robot("talos")
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.home)
+    start = data.oMf[robot.model.getFrameId("gripper_left_base_link")].translation.copy()
+    goal = np.array([0.0, -start[1], start[2]])
+    duration = 1.0
+    hand = fik.PositionTask("gripper_left_base_link", priority=1)
+    tasks = [fik.PoseTask("left_sole_link"), fik.PoseTask("right_sole_link"), fik.CenterOfMassTask(), hand]
+    path = {hand: fik.FunctionTrajectory(lambda t: start + ease(t, duration) * (goal - start), duration)}
+    settings = CollisionAvoidance(safety_distance=SAFETY)
+    guarded = fik.FeedbackIK(robot, tasks, collisions=settings).track(path, progress=False)
+    free = fik.FeedbackIK(robot, tasks).track(path, progress=False)
+    constraint = settings.bind(robot)
+
+    def arm_and_body(a: str, b: str) -> bool:
+        arm = ("arm_", "gripper_", "wrist_")
+        body = ("torso_", "base_link")
+        return (a.startswith(arm) and b.startswith(body)) or (b.startswith(arm) and a.startswith(body))
+
+    assert mesh_clearance(robot, constraint, free.q[::50], arm_and_body) < 0.0
+    assert mesh_clearance(robot, constraint, guarded.q[::10], arm_and_body) >= -1e-3
+    feet = np.hstack([guarded.task_errors["pose:left_sole_link"], guarded.task_errors["pose:right_sole_link"]])
+    assert np.abs(feet).max() < 0.02  # the feet give way only as much as the margin needs
