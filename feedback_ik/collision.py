@@ -411,10 +411,11 @@ class CollisionConstraint:
             distances = model.update(q, t)
         return float(distances.min()), float((distances - self.margins).min())
 
-    def safe_fraction(self, q: FloatArray, step: FloatArray, t: float, dt: float) -> float:
-        """The share ``s`` of a step ``dq`` to take, in ``(0, 1]``: 1 unless the whole step ends
-        with a pair below ``min(d, d_s)``, its distance now or the margin; then the largest
-        of ``1/2, 1/4, ...`` (:data:`BACKTRACKS` halvings, else 0) that does not.
+    def safe_step(self, q: FloatArray, step: FloatArray, t: float, dt: float) -> FloatArray:
+        """The step to take: ``step`` itself unless it ends with a pair below ``min(d, margin)``,
+        its distance now or its margin; then the largest of ``step / 2, step / 4, ...``
+        (:data:`BACKTRACKS` halvings), or no step, that does not; if none does (an obstacle that
+        closes in faster than the arm can leave), the one of them that leaves the most clearance.
 
         The rows (C2) are the distances' first-order terms. A convex body's distance is a
         minimum over its features, and where the closest feature changes within a step its
@@ -422,18 +423,20 @@ class CollisionConstraint:
         millimetre at a metre per second and 1 kHz). This check, on the same bodies and
         distances, keeps the margin after every step."""
         if self.active == 0:
-            return 1.0
+            return step
         model = self.model
         floor = np.minimum(self._distances, self.margins) - SAFE_TOLERANCE
-        share = 1.0
-        for _ in range(BACKTRACKS + 1):
+        best, best_share = -np.inf, 1.0
+        for share in [0.5**k for k in range(BACKTRACKS + 1)] + [0.0]:
             after = model.update(
                 pin.integrate(model.robot.model, q, share * step), t + dt, within=self.settings.influence_distance
             )
-            if (after >= floor).all():
-                return share
-            share *= 0.5
-        return 0.0
+            worst = float((after - floor).min())
+            if worst >= 0.0:
+                return share * step
+            if worst > best:
+                best, best_share = worst, share
+        return best_share * step
 
     def rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray] | None:
         """The rows ``A dq >= b`` (C2) of the pairs closer than ``d_i`` at ``q`` and time ``t``:

@@ -188,6 +188,8 @@ class Stepper:
         position = {id(task): index for index, task in enumerate(tasks)}
         set_(self, "_level_members", [[position[id(task)] for task in level.tasks] for level in self.levels])
         set_(self, "_held_joints", np.zeros(model.nv, dtype=bool))  # held on a limit in the last step
+        set_(self, "_demanded", np.zeros(model.nv))  # what the active collision rows demand of the step
+        set_(self, "_escape", np.zeros(1, dtype=bool))  # whether one of them demands an escape (b > 0)
         set_(self, "_run", _RunState())
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
@@ -417,9 +419,17 @@ class Stepper:
         if self.velocity_limit is not None:
             step = within_velocity_limits(step, self.velocity_limit * dt)
         if self.collisions is not None:
-            if self.velocity_limit is None:
-                step = within_velocity_limits(step, self.collisions.joint_speeds * dt)
-            step = step * self.collisions.safe_fraction(q, step, run.step * dt, dt)
+            # The speed limit scales the step as a whole, which keeps the priorities and every
+            # row that allows an approach (b <= 0: a share of the step approaches less). A row
+            # that demands an escape (b > 0, from an obstacle closing in) would get only its
+            # share: the part of the step that the active rows demand is put back in full,
+            # which meets them exactly again (the tasks' part lies in their null space).
+            limit = (self.velocity_limit if self.velocity_limit is not None else self.collisions.joint_speeds) * dt
+            scaled = within_velocity_limits(step, limit)
+            if self._escape[0] and scaled is not step:
+                share = float(np.linalg.norm(scaled)) / float(np.linalg.norm(step))
+                scaled = scaled + (1.0 - share) * self._demanded
+            step = self.collisions.safe_step(q, scaled, run.step * dt, dt)
         return step
 
     def _limited_velocity(
@@ -441,6 +451,8 @@ class Stepper:
         ``P_0 = F - A_F^+ A_F`` is what the active rows leave free; every level's rate sees
         the fixed part, so the tasks give way exactly (see :mod:`feedback_ik.stack`)."""
         dt = self.dt
+        self._demanded[:] = 0.0
+        self._escape[0] = False
         if not self.hold_limits and constraint is None:
             return self.stack.velocity(jacobians, errors, level_rates, None) * dt, None
         nv = self.robot.nv
@@ -455,7 +467,7 @@ class Stepper:
             if active:
                 assert rows is not None and bounds is not None
                 held_rows = rows[active] if free is None else rows[active] * free
-                pseudo_inverse = np.linalg.pinv(held_rows, rcond=1e-10)
+                pseudo_inverse = np.linalg.pinv(held_rows, rcond=1e-6)
                 base = fixed + pseudo_inverse @ (bounds[active] - rows[active] @ fixed)
                 top = (np.eye(nv) if free is None else np.diag(free)) - pseudo_inverse @ held_rows
             rates_now = level_rates
@@ -466,6 +478,8 @@ class Stepper:
             if free is not None:
                 step = step * free
             step = step + base
+            self._demanded[:] = base - fixed
+            self._escape[0] = bool(active) and bool((bounds[active] > 0.0).any())
             if self.hold_limits:
                 reached = q[configuration_index] + step[velocity_index]
                 below, above = reached < limited.lower, reached > limited.upper

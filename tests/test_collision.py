@@ -316,3 +316,45 @@ def test_talos_left_arm_sent_across_its_torso_keeps_its_margin() -> None:
     assert mesh_clearance(robot, constraint, guarded.q[::10], arm_and_body) >= -1e-3
     feet = np.hstack([guarded.task_errors["pose:left_sole_link"], guarded.task_errors["pose:right_sole_link"]])
     assert np.abs(feet).max() < 0.02  # the feet give way only as much as the margin needs
+
+
+def ur5_forearm_and_pose() -> tuple[fik.Robot, np.ndarray, pin.SE3]:
+    robot = fik.load_robot("ur5")
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.home)
+    ends = [data.oMf[robot.model.getFrameId(f)].translation for f in ("forearm_link", "wrist_1_link")]
+    return robot, (ends[0] + ends[1]) / 2.0, pin.SE3(data.oMf[robot.model.getFrameId("tool0")])
+
+
+def test_a_ball_thrown_at_the_ur5s_forearm_is_avoided_with_the_margin() -> None:
+    """A 5 cm ball flies at 0.5 m/s through where the forearm is, then stops: the arm gets out
+    of its way and keeps d_s - 1 mm (unguarded, the ball goes through the forearm)."""
+    robot, forearm, tool = ur5_forearm_and_pose()
+    start = forearm + np.array([0.0, 0.4, 0.0])
+    scene = Scene()
+    scene.add_sphere("ball", 0.05, lambda t: start - np.array([0.0, 0.5 * min(t, 1.0), 0.0]))
+    hold = fik.PoseFunctionTrajectory(lambda t: tool, 2.0)
+    guarded = fik.FeedbackIK(robot, fik.PoseTask("tool0"), collisions=CollisionAvoidance(scene)).track(
+        hold, progress=False
+    )
+    assert guarded.min_distance.min() >= SAFETY - 1e-3
+    ball = coal.Sphere(0.05)
+    for q, t in zip(guarded.q[::20], guarded.t[::20], strict=True):
+        centre = start - np.array([0.0, 0.5 * min(t, 1.0), 0.0])
+        assert mesh_distance_to(robot, q, ball, pin.SE3(np.eye(3), centre)) >= SAFETY - 1e-3
+    free = fik.FeedbackIK(robot, fik.PoseTask("tool0")).track(hold, progress=False)
+    model = CollisionModel(robot, scene, self_collisions=False)
+    assert min(model.min_distance(q, t) for q, t in zip(free.q[::20], free.t[::20], strict=True)) < 0.0
+
+
+def test_a_margin_the_arm_cannot_keep_is_reported_with_when_and_how_much() -> None:
+    """A ball falls onto the forearm from above and keeps falling: the arm retreats down until
+    it can go no farther, and the run warns when the margin broke and by how much."""
+    robot, forearm, tool = ur5_forearm_and_pose()
+    start = forearm + np.array([0.0, 0.0, 0.6])
+    scene = Scene()
+    scene.add_sphere("ball", 0.05, lambda t: start - np.array([0.0, 0.0, 0.5 * t]))
+    solver = fik.FeedbackIK(robot, fik.PoseTask("tool0"), collisions=CollisionAvoidance(scene))
+    with pytest.warns(fik.FeedbackIKWarning, match=r"margin \(0\.02 m\) was broken at \d+ samples, first at t = "):
+        result = solver.track(fik.PoseFunctionTrajectory(lambda t: tool, 2.0), progress=False)
+    assert result.min_distance.min() < SAFETY - 1e-3  # the warning is about a real break
