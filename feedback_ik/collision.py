@@ -369,6 +369,7 @@ class CollisionConstraint:
         self.settings = settings
         self.model = model
         self.active = 0
+        self._closest = 0
         self._distances = np.zeros(0)
         # A self pair already inside the margin at home (a humanoid's thighs) may close to half
         # its home distance instead: the start would otherwise break the constraint, and a
@@ -409,7 +410,14 @@ class CollisionConstraint:
         distances = model.update(q, t, within=self.settings.influence_distance)
         if distances.min() >= self.settings.influence_distance:
             distances = model.update(q, t)
+        self._closest = int(np.argmin(distances))
         return float(distances.min()), float((distances - self.margins).min())
+
+    def closest_points(self) -> FloatArray:
+        """The witness points of the closest pair of the last :meth:`clearance`, ``(2, 3)``
+        [m, world]: on the robot's body, then on the other body."""
+        result = self.model.geometry_data.distanceResults[self._closest]
+        return np.array([result.getNearestPoint1(), result.getNearestPoint2()])
 
     def safe_step(self, q: FloatArray, step: FloatArray, t: float, dt: float) -> FloatArray:
         """The step to take: ``step`` itself unless it ends with a pair below ``min(d, margin)``,

@@ -486,10 +486,15 @@ class FeedbackIK:
         configurations, and warn where a pair's margin was broken (the joint limits, or an
         obstacle faster than the arm, can make it impossible to keep)."""
         model = constraint.model
-        figures = np.array([constraint.clearance(q, t) for q, t in zip(result.q, result.t, strict=True)])
-        result.min_distance = figures[:, 0]
+        figures, points = [], []
+        for q, t in zip(result.q, result.t, strict=True):
+            figures.append(constraint.clearance(q, t))
+            points.append(constraint.closest_points())
+        result.min_distance = np.array([figure[0] for figure in figures])
+        result.closest_points = np.array(points)
         result.safety_distance = constraint.settings.safety_distance
-        clearance = figures[:, 1]
+        result.scene = constraint.settings.scene
+        clearance = np.array([figure[1] for figure in figures])
         broken = clearance < -MARGIN_TOLERANCE
         if broken.any():
             worst = int(np.argmin(clearance))

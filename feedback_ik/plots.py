@@ -63,12 +63,13 @@ def draw_result(result: TrackingResult, title: str | None = None) -> Any:
     """The figure of :func:`plot_result`, drawn but not saved (a ``matplotlib.figure.Figure``;
     close it with ``matplotlib.pyplot.close``)."""
     pyplot = _pyplot()
-    figure = pyplot.figure(figsize=(15, 4.8), constrained_layout=True)
+    panels = 3 if result.min_distance is None else 4
+    figure = pyplot.figure(figsize=(5 * panels, 4.8), constrained_layout=True)
     figure.suptitle(
         title or f"{result.robot}: {result.trajectory}, law {result.law}, map {result.joint_map}, dt = {result.dt:g} s"
     )
 
-    path_axes = figure.add_subplot(1, 3, 1, projection="3d")
+    path_axes = figure.add_subplot(1, panels, 1, projection="3d")
     path_axes.plot(*result.position_d.T, color="tab:green", linewidth=2.0, label="desired")
     path_axes.plot(*result.position.T, color="tab:red", linewidth=1.0, linestyle="--", label="actual")
     path_axes.set_xlabel("x [m]")
@@ -91,7 +92,7 @@ def draw_result(result: TrackingResult, title: str | None = None) -> Any:
     # box: shrink the box inside its cell, so that the z label clears the next panel.
     path_axes.set_box_aspect((1.0, 1.0, 1.0), zoom=0.8)
 
-    angle_axes = figure.add_subplot(1, 3, 2)
+    angle_axes = figure.add_subplot(1, panels, 2)
     if result.task == "position_yaw":
         angle_axes.plot(result.t, result.x_d[:, 3], color="tab:green", linewidth=2.0, label="desired yaw")
         angle_axes.plot(result.t, result.x[:, 3], color="tab:red", linestyle="--", label="actual yaw")
@@ -108,7 +109,7 @@ def draw_result(result: TrackingResult, title: str | None = None) -> Any:
     angle_axes.set_xlabel("t [s]")
     angle_axes.legend(loc="best")
 
-    error_axes = figure.add_subplot(1, 3, 3)
+    error_axes = figure.add_subplot(1, panels, 3)
     errors = result.position_d - result.position
     for axis, label in enumerate("xyz"):
         error_axes.plot(result.t, errors[:, axis], label=f"e_{label}")
@@ -124,4 +125,14 @@ def draw_result(result: TrackingResult, title: str | None = None) -> Any:
     if spread > 0.0:
         error_axes.set_ylim(-1.1 * spread, 1.1 * spread)
     error_axes.legend(loc="best")
+    if result.min_distance is not None:
+        distance_axes = figure.add_subplot(1, panels, 4)
+        distance_axes.plot(result.t, 1e3 * result.min_distance, color="tab:blue", label="closest pair")
+        if result.safety_distance is not None:
+            distance_axes.axhline(1e3 * result.safety_distance, color="tab:red", linestyle="--", label="d_s")
+        distance_axes.set_xlabel("t [s]")
+        distance_axes.set_ylabel("minimum distance [mm]")
+        distance_axes.set_title("collision margin")
+        distance_axes.set_ylim(bottom=min(0.0, 1e3 * float(result.min_distance.min())))
+        distance_axes.legend(loc="best")
     return figure

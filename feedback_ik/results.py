@@ -19,6 +19,7 @@ from .workspace import Workspace, out_of_reach_intervals
 
 if TYPE_CHECKING:
     from .robot import Robot
+    from .scene import Scene
     from .viewer import Viewer
 
 FloatArray = NDArray[np.float64]
@@ -65,6 +66,9 @@ class TrackingResult:
         min_distance: With collision avoidance, the smallest distance between the pairs it
             checks at each sample [m], ``(N,)`` (:mod:`feedback_ik.collision`); else ``None``.
         safety_distance: With collision avoidance, its ``d_s`` [m]; else ``None``.
+        closest_points: With collision avoidance, the witness points of the closest pair at
+            each sample, ``(N, 2, 3)`` [m, world]; else ``None``.
+        scene: With collision avoidance, its obstacles (the viewer draws them); else ``None``.
     """
 
     t: FloatArray
@@ -92,6 +96,8 @@ class TrackingResult:
     reach_note: str = ""
     min_distance: FloatArray | None = field(default=None, repr=False)
     safety_distance: float | None = None
+    closest_points: FloatArray | None = field(default=None, repr=False)
+    scene: Scene | None = field(default=None, repr=False)
 
     def __repr__(self) -> str:
         worst = float(np.abs(self.e).max()) if self.e.size else 0.0

@@ -25,7 +25,7 @@ import threading
 import time
 import warnings
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +41,7 @@ from .checks import (
     check_translation,
     float_array,
 )
+from .collision import CollisionAvoidance, CollisionConstraint
 from .exceptions import FeedbackIKWarning, InvalidParameterError, ShapeMismatchError
 from .laws import ProportionalLaw
 from .limits import clamp_bounds
@@ -65,8 +66,11 @@ class SolveResult:
         error: ``|log6(T(q)^-1 T_d)|`` at ``q`` [m and rad, as one 6-vector norm].
         iterations: Loop iterations over all seeds.
         seeds: Seeds tried (1 means no restart).
-        success: Whether ``error <= tolerance``.
+        success: Whether ``error <= tolerance`` (and, with ``avoid_collisions``, whether coal
+            finds every pair at least its margin apart at ``q``).
         seconds: Wall time of the solve [s].
+        clearance: With ``avoid_collisions``, the smallest ``d - margin`` over the pairs at
+            ``q`` [m] (``>= 0`` when ``success``); else ``None``.
     """
 
     q: FloatArray
@@ -75,6 +79,7 @@ class SolveResult:
     seeds: int
     success: bool
     seconds: float
+    clearance: float | None = None
 
     def __repr__(self) -> str:
         q = np.array2string(np.asarray(self.q), precision=4, max_line_width=10_000, threshold=12)
@@ -120,6 +125,7 @@ def solve(
     rng: np.random.Generator | None = None,
     compiled: bool = True,
     task: Task | None = None,
+    avoid_collisions: CollisionAvoidance | None = None,
 ) -> SolveResult:
     """Solve for a configuration whose ``frame`` reaches ``target`` (or that meets ``task``'s
     target).
@@ -140,11 +146,18 @@ def solve(
             extra) when it is installed; the iterates are the same to round-off.
         task: Any task to solve instead of the frame's pose (then ``target`` is that task's
             target, ``frame`` must be ``None`` and ``tolerance`` bounds ``|e|`` of the task).
+        avoid_collisions: Return only a configuration that coal finds free of collision with
+            the margins of this :class:`~feedback_ik.collision.CollisionAvoidance` (self pairs
+            and its scene's obstacles). The iterations keep the margins as the tracking loop
+            does, with the damper's approach allowed to reach a margin in one iteration
+            (``approach_speed = d_i - d_s`` per iteration), the restarts are drawn free of
+            collision, and a converged configuration is checked by coal before it is returned.
 
     Returns:
         The best configuration and how it was found. ``success`` is false, with the best
-        residual in ``error``, when no seed converged: a failure is never reported as a
-        success.
+        residual in ``error``, when no seed converged (or, with ``avoid_collisions``, none
+        converged free of collision, which a :class:`~feedback_ik.exceptions.FeedbackIKWarning`
+        then says): a failure is never reported as a success.
     """
     check_instance(robot, Robot, "solve's robot")
     if frame is not None:
@@ -169,7 +182,18 @@ def solve(
         target = task.check_target(_target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
         task = copy.copy(task)  # the solve's own law and map: one Levenberg-Marquardt step per iteration
         task.law = task.joint_map = None
-    stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
+    constraint = None
+    if avoid_collisions is not None:
+        check_instance(avoid_collisions, CollisionAvoidance, "solve's avoid_collisions")
+        # One iteration is one "second" of the loop: the damper may close to the margin in one.
+        per_iteration = replace(
+            avoid_collisions,
+            approach_speed=avoid_collisions.influence_distance - avoid_collisions.safety_distance,
+        )
+        stepper = _collision_stepper(robot, task, damping, per_iteration)
+        constraint = stepper.collisions
+    else:
+        stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)
     deadline = None if timeout is None else time.perf_counter() + timeout
@@ -193,7 +217,13 @@ def solve(
             if error_squared < best_error_squared:
                 best_q, best_error_squared = q, error_squared
             if error_squared <= tolerance_squared:
-                return SolveResult(q, math.sqrt(error_squared), iterations, seed, True, time.perf_counter() - start)
+                if constraint is None:
+                    return SolveResult(q, math.sqrt(error_squared), iterations, seed, True, time.perf_counter() - start)
+                clearance = constraint.clearance(q)[1]
+                if clearance >= -CLEARANCE_ROUND_OFF:
+                    seconds = time.perf_counter() - start
+                    return SolveResult(q, math.sqrt(error_squared), iterations, seed, True, seconds, clearance)
+                break  # converged into a collision: restart
             # Stalled: the error did not halve over the last few iterations (squared: quarter).
             if error_squared > 0.25 * history[iteration % _STALL_WINDOW]:
                 break
@@ -203,11 +233,54 @@ def solve(
                 break
         if deadline is not None and time.perf_counter() > deadline:
             break
-        q = robot.random_configuration(rng)
+        q = robot.random_configuration(rng) if constraint is None else _free_configuration(robot, constraint, rng)
     seconds = time.perf_counter() - start
     if not custom:  # say why, when the reason is that no configuration reaches the target
         _warn_if_out_of_reach(robot, task.frame, target)
-    return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, seconds)
+    if constraint is None:
+        return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, seconds)
+    warnings.warn(
+        FeedbackIKWarning(
+            f"no configuration free of collision (margin {avoid_collisions.safety_distance:g} m) was found for the "
+            f"target in {seed} seeds and {iterations} iterations; the best attempt is returned with success=False"
+        ),
+        stacklevel=2,
+    )
+    return SolveResult(
+        best_q, math.sqrt(best_error_squared), iterations, seed, False, seconds, constraint.clearance(best_q)[1]
+    )
+
+
+#: A converged configuration counts as free when no pair is more than this inside its margin [m].
+CLEARANCE_ROUND_OFF = 1e-9
+#: Random configurations drawn at most for a restart free of collision.
+FREE_SEED_DRAWS = 50
+
+
+def _free_configuration(robot: Robot, constraint: CollisionConstraint, rng: np.random.Generator) -> FloatArray:
+    """A random configuration within the limits and free of collision, or the last one drawn
+    after :data:`FREE_SEED_DRAWS` tries (the iterations may still move it clear)."""
+    q = robot.random_configuration(rng)
+    for _ in range(FREE_SEED_DRAWS - 1):
+        if constraint.clearance(q)[1] >= 0.0:
+            return q
+        q = robot.random_configuration(rng)
+    return q
+
+
+def _collision_stepper(robot: Robot, task: Task, damping: float, settings: CollisionAvoidance) -> Stepper:
+    """The solve's stepper (see :func:`_solve_stepper`) with the collision rows on, its own."""
+    return Stepper(
+        robot,
+        [task],
+        ProportionalLaw(kp=1.0, feedforward=False, midpoint=False),
+        LevenbergMarquardt(damping=damping),
+        dt=1.0,
+        compiled=False,
+        midpoint=False,
+        hold_limits=False,
+        collisions=settings,
+    )
 
 
 def _warn_if_out_of_reach(robot: Robot, frame: str, target: pin.SE3) -> None:

@@ -36,9 +36,10 @@ from pinocchio.visualize import MeshcatVisualizer
 
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
 from .files import write_atomically
-from .meshes import browser_mesh
+from .meshes import browser_mesh, mesh_triangles
 from .results import TrackingResult
 from .robot import Robot
+from .scene import Obstacle, Scene
 
 FloatArray = NDArray[np.float64]
 
@@ -47,6 +48,13 @@ SERVER_START_TIMEOUT = 30.0
 
 #: meshcat's default camera: its vertical field of view [deg].
 CAMERA_FIELD_OF_VIEW = 75.0
+
+#: Obstacles are drawn see-through, and the closest pair's witness points as small spheres.
+OBSTACLE_OPACITY = 0.55
+CLOSEST_PAIR_COLOR = 0xD020D0  # magenta
+CLOSEST_POINT_RADIUS = 0.008  # [m]
+#: A half-space is drawn as a square of its boundary plane, this wide [m].
+HALFSPACE_SIDE = 3.0
 
 DESIRED_PATH_COLOR = 0x22AA44  # green
 ACTUAL_TRACE_COLOR = 0xDD2222  # red
@@ -226,13 +234,45 @@ class Viewer:
             geometry.Line(geometry.PointsGeometry(points.T.copy()), geometry.LineBasicMaterial(color=color))
         )
 
+    def draw_scene(self, scene: Scene, t: float = 0.0) -> None:
+        """Draw a scene's obstacles under ``scene/``, see-through, where they are at time ``t`` [s]."""
+        for obstacle in scene:
+            node = self.visualizer["scene"][obstacle.name]
+            material = geometry.MeshLambertMaterial(color=obstacle.color, opacity=OBSTACLE_OPACITY, transparent=True)
+            for part, (shape, offset) in enumerate(_obstacle_parts(obstacle)):
+                node[f"part{part}"].set_object(shape, material)
+                node[f"part{part}"].set_transform(offset)
+            node.set_transform(_obstacle_transform(obstacle, t))
+
     def show_result(self, result: TrackingResult) -> None:
-        """Draw a run's desired path and actual trace, and show its first configuration."""
+        """Draw a run's desired path and actual trace (and, for a run that avoided collisions,
+        its obstacles and the witness points of its closest pair), and show its first
+        configuration."""
         self._check_result(result)
         self.draw_path("desired", result.position_d, DESIRED_PATH_COLOR)
         self.draw_path("actual", result.position, ACTUAL_TRACE_COLOR)
+        if result.scene is not None:
+            self.draw_scene(result.scene)
+        if result.closest_points is not None:
+            marker = geometry.MeshLambertMaterial(color=CLOSEST_PAIR_COLOR)
+            for side in ("robot", "other"):
+                self.visualizer["closest"][side].set_object(geometry.Sphere(CLOSEST_POINT_RADIUS), marker)
+            self._show_closest(self.visualizer, result, 0)
         self.frame_camera(np.vstack([result.position_d, result.position]))
         self.display(result.q[0])
+
+    @staticmethod
+    def _show_closest(visualizer: Any, result: TrackingResult, index: int) -> None:
+        """Place the closest pair's markers, and move the obstacles, to sample ``index``."""
+        if result.closest_points is not None:
+            for side, point in zip(("robot", "other"), result.closest_points[index], strict=True):
+                visualizer["closest"][side].set_transform(pin.SE3(np.eye(3), point).homogeneous)
+        if result.scene is not None:
+            for obstacle in result.scene:
+                if obstacle.moving:
+                    visualizer["scene"][obstacle.name].set_transform(
+                        _obstacle_transform(obstacle, float(result.t[index]))
+                    )
 
     def play(self, result: TrackingResult, loop: bool = False, speed: float = 1.0, fps: float = 30.0) -> None:
         """Play a run in real time (scaled by ``speed``); ``loop`` replays it until interrupted."""
@@ -248,6 +288,7 @@ class Viewer:
                     time.sleep(delay)
                 for node, transform in self._placements(result.q[index]):
                     self.visualizer[node].set_transform(transform)
+                self._show_closest(self.visualizer, result, index)
             if not loop:
                 return
 
@@ -261,6 +302,7 @@ class Viewer:
             with animation.at_frame(self.visualizer, frame) as frame_visualizer:
                 for node, transform in self._placements(result.q[index]):
                     frame_visualizer[node].set_transform(transform)
+                self._show_closest(frame_visualizer, result, index)
         return animation
 
     def save_html(self, result: TrackingResult, path: str | Path, fps: float = 30.0) -> Path:
@@ -277,6 +319,39 @@ class Viewer:
                 f"the result has configurations of size {result.q.shape[1]}, the viewer's robot "
                 f"{self.robot.name!r} has nq = {self.robot.nq}"
             )
+
+
+def _obstacle_transform(obstacle: Obstacle, t: float) -> FloatArray:
+    """The 4 x 4 placement of an obstacle's node at time ``t`` (a half-space's node sits at
+    the identity: its parts carry its plane)."""
+    return np.array(obstacle.transform_obstacle_to_world(t).homogeneous)
+
+
+def _obstacle_parts(obstacle: Obstacle) -> list[tuple[Any, FloatArray]]:
+    """The meshcat shapes that draw an obstacle, each with its 4 x 4 placement in the
+    obstacle's frame. meshcat's cylinder runs along y, so cylinders turn onto z; a capsule is
+    a cylinder and two spheres; a half-space is a thin square of its boundary plane."""
+    along_z = pin.SE3(pin.utils.rotate("x", np.pi / 2), np.zeros(3)).homogeneous
+    shape, size = obstacle.shape, obstacle.dimensions
+    if shape == "sphere":
+        return [(geometry.Sphere(size[0]), np.eye(4))]
+    if shape == "box":
+        return [(geometry.Box(list(size)), np.eye(4))]
+    if shape == "cylinder":
+        return [(geometry.Cylinder(size[1], size[0]), along_z)]
+    if shape == "capsule":
+        radius, length = size
+        ends = [pin.SE3(np.eye(3), np.array([0.0, 0.0, z])).homogeneous for z in (-length / 2, length / 2)]
+        return [(geometry.Cylinder(length, radius), along_z)] + [(geometry.Sphere(radius), end) for end in ends]
+    if shape == "mesh":
+        assert obstacle.mesh_path is not None
+        vertices, faces = mesh_triangles(obstacle.mesh_path)
+        return [(geometry.TriangularMeshGeometry(vertices * size[0], faces), np.eye(4))]
+    normal, offset = np.array(size[:3]), size[3]
+    # A frame whose z is the normal, at the plane's point nearest the origin, the square's top on it.
+    rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), normal).toRotationMatrix()
+    centre = normal * offset - normal * 0.0005
+    return [(geometry.Box([HALFSPACE_SIDE, HALFSPACE_SIDE, 0.001]), pin.SE3(rotation, centre).homogeneous)]
 
 
 def _frame_indices(t: FloatArray, fps: float) -> list[int]:

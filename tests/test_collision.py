@@ -358,3 +358,51 @@ def test_a_margin_the_arm_cannot_keep_is_reported_with_when_and_how_much() -> No
     with pytest.warns(fik.FeedbackIKWarning, match=r"margin \(0\.02 m\) was broken at \d+ samples, first at t = "):
         result = solver.track(fik.PoseFunctionTrajectory(lambda t: tool, 2.0), progress=False)
     assert result.min_distance.min() < SAFETY - 1e-3  # the warning is about a real break
+
+
+def shelf_scene() -> tuple[Scene, tuple[float, float, float]]:
+    """A shelf in front of the Panda: back, two sides and four boards, 2 cm thick."""
+    scene = Scene()
+    front, depth, width, height, thick = 0.55, 0.3, 0.6, 0.9, 0.02
+    scene.add_box("back", (thick, width, height), (front + depth, 0.0, height / 2))
+    scene.add_box("left", (depth, thick, height), (front + depth / 2, width / 2, height / 2))
+    scene.add_box("right", (depth, thick, height), (front + depth / 2, -width / 2, height / 2))
+    for index, z in enumerate((0.0, 0.3, 0.6, 0.9)):
+        scene.add_box(f"board{index}", (depth, width, thick), (front + depth / 2, 0.0, z))
+    return scene, (front, depth, width)
+
+
+def test_the_collision_free_solve_reaches_into_a_shelf_and_coal_confirms_it(panda: fik.Robot) -> None:
+    """Targets are the tool poses of random configurations that reach into the shelf and are
+    free of collision with the margin; every one is solved (the issue asks >= 99 %), and each
+    solution is free on the meshes themselves, by coal."""
+    scene, (front, depth, width) = shelf_scene()
+    settings = CollisionAvoidance(scene)
+    constraint = settings.bind(panda)
+    rng = np.random.default_rng(1)
+    data, frame = panda.model.createData(), panda.model.getFrameId(panda.end_effector)
+    targets = []
+    while len(targets) < 12:
+        q = panda.random_configuration(rng)
+        pin.framesForwardKinematics(panda.model, data, q)
+        p = data.oMf[frame].translation
+        if front < p[0] < front + depth and abs(p[1]) < width / 2 and constraint.clearance(q)[1] >= 0.0:
+            targets.append(pin.SE3(data.oMf[frame]))
+    boxes = [(coal.Box(*o.dimensions), o.transform_obstacle_to_world()) for o in scene]
+    for target in targets:
+        result = fik.solve(panda, target, avoid_collisions=settings)
+        assert result.success and result.error <= 1e-5 and result.clearance >= -1e-9
+        nearest = min(mesh_distance_to(panda, result.q, box, placement) for box, placement in boxes)
+        assert nearest >= SAFETY - 1e-6
+    # The unguarded solve, from the same seed, puts the arm through the shelf for some targets.
+    plain = [fik.solve(panda, target) for target in targets]
+    assert any(constraint.clearance(result.q)[1] < 0.0 for result in plain)
+
+
+def test_a_target_inside_an_obstacle_is_reported_unsolved(panda: fik.Robot) -> None:
+    scene = Scene()
+    tool = panda.transform_frame_to_world(panda.home)
+    scene.add_box("block", (0.3, 0.3, 0.3), tool.translation)
+    with pytest.warns(fik.FeedbackIKWarning, match="no configuration free of collision"):
+        result = fik.solve(panda, tool, avoid_collisions=CollisionAvoidance(scene), max_seeds=4)
+    assert not result.success and result.clearance is not None

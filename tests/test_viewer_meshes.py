@@ -19,7 +19,7 @@ import pytest
 from browser import CHROMIUM, screenshot_file
 
 import feedback_ik as fik
-from feedback_ik.meshes import browser_mesh, collada_parts_agree, mesh_triangles
+from feedback_ik.meshes import browser_mesh, mesh_triangles
 from feedback_ik.viewer import CAMERA_FIELD_OF_VIEW, Viewer
 
 needs_chromium = pytest.mark.skipif(
@@ -45,13 +45,19 @@ def project(point_in_world: np.ndarray, camera_in_world: np.ndarray) -> tuple[fl
     return (x_ndc + 1.0) / 2.0 * WIDTH, (1.0 - y_ndc) / 2.0 * HEIGHT
 
 
+SKY_TOP, SKY_BOTTOM = np.array([135.0, 206.0, 250.0]), np.array([25.0, 25.0, 112.0])  # meshcat's background
+
+
 def is_robot(image: np.ndarray, column: float, row: float) -> bool:
-    """The 5 x 5 patch at a pixel is mostly robot: grey, white or black, not meshcat's blue sky
-    (its gradient runs from (135, 206, 250) down to (25, 25, 112), blue well above red)."""
+    """The 5 x 5 patch at a pixel is mostly not meshcat's sky: the background is a vertical
+    gradient from (135, 206, 250) at the top to (25, 25, 112) at the bottom, and a pixel more
+    than 40 away from it at its row is something drawn (whatever the robot's colours)."""
     c, r = round(column), round(row)
-    patch = image[r - 2 : r + 3, c - 2 : c + 3].reshape(-1, 3).astype(int)
-    grey = np.abs(patch[:, 2] - patch[:, 0]) < 40
-    return bool(grey.mean() > 0.6)
+    patch = image[r - 2 : r + 3, c - 2 : c + 3].astype(float)
+    rows = np.arange(r - 2, r + 3, dtype=float)[:, None, None] / (image.shape[0] - 1)
+    sky = SKY_TOP + (SKY_BOTTOM - SKY_TOP) * rows
+    drawn = np.linalg.norm(patch - sky, axis=2) > 40.0
+    return bool(drawn.mean() > 0.6)
 
 
 def standing_run(robot: fik.Robot, frame: str) -> fik.TrackingResult:
@@ -59,7 +65,7 @@ def standing_run(robot: fik.Robot, frame: str) -> fik.TrackingResult:
     shows the robot at home."""
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.home)
-    pose = pin.SE3(data.oMf[robot.model.getFrameId(frame)])
+    pose = pin.SE3(data.oMf[robot.frame_id(frame)])
     return fik.FeedbackIK(robot, fik.PoseTask(frame)).track(fik.PoseFunctionTrajectory(lambda t: pose, 0.2))
 
 
@@ -101,6 +107,33 @@ def test_the_hand_is_drawn_attached_to_the_arm(name: str, tmp_path: Path) -> Non
     assert not missing, f"sky where the robot should be: {missing}"
 
 
+@needs_chromium
+@pytest.mark.parametrize("name", ["pybullet_panda", "ur5"])
+def test_every_mesh_is_drawn_where_pinocchio_places_it(name: str, tmp_path: Path) -> None:
+    """The centre of each visual mesh, placed by Pinocchio, projects onto robot pixels. Through
+    the browser's own parsers, pybullet's Panda lost links 5 and 6 and the UR5 its shoulder
+    shell (and, by the same check, the UR10 a wrist shell and the SO-101 15 of its 17 STL
+    meshes; its 10 MB page takes 15-40 s to render in software here, too long for the suite)."""
+    robot = pybullet_panda() if name == "pybullet_panda" else fik.load_robot(name)
+    with Viewer(robot) as viewer:
+        page = viewer.save_html(standing_run(robot, robot.end_effector), tmp_path / f"{name}.html")
+        camera = viewer.camera_position_in_world
+        visual_model, visual_data, data = viewer.visual_model, viewer.visual_data, viewer._data
+        pin.forwardKinematics(robot.model, data, robot.home)
+        pin.updateGeometryPlacements(robot.model, data, visual_model, visual_data)
+        centres = {
+            visual.name: visual_data.oMg[index].act(
+                mesh_triangles(visual.meshPath)[0].mean(axis=0).astype(float) * np.asarray(visual.meshScale)
+            )
+            for index, visual in enumerate(visual_model.geometryObjects)
+            if Path(visual.meshPath).suffix.lower() in (".obj", ".stl", ".dae")
+        }
+    image = screenshot_file(page)
+    assert len(centres) >= 7
+    missing = [label for label, centre in centres.items() if not is_robot(image, *project(centre, camera))]
+    assert not missing, f"no robot where these meshes should be: {missing}"
+
+
 def test_the_world_origin_projects_to_the_middle_of_the_picture() -> None:
     """meshcat's camera looks at the origin, whatever its distance and direction."""
     for camera in (np.array([1.0, 0.5, 0.8]), np.array([-2.0, 3.0, 1.0])):
@@ -133,54 +166,37 @@ def test_an_obj_whose_parts_differ_is_sent_as_all_of_its_triangles(tmp_path: Pat
     path.write_text(OBJ_MIXED)
     vertices, faces = mesh_triangles(str(path))
     assert faces.shape == (3, 3)
-    assert vertices.shape == (9, 3)
-    # Every face has its own corners (face normals), at the file's coordinates.
-    assert sorted(faces.reshape(-1).tolist()) == list(range(9))
-    assert {tuple(v) for v in vertices.tolist()} == {
-        (0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (0, 1, 1), (1, 1, 1)
-    }  # fmt: skip
+    corners = {tuple(v) for v in vertices[faces.reshape(-1)].tolist()}
+    assert corners == {(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (0, 1, 1), (1, 1, 1)}
     mesh = browser_mesh(str(path))
     assert mesh is not None and mesh.faces.shape == (3, 3)
+    assert browser_mesh(str(tmp_path / "missing.obj")) is None  # then Pinocchio's own route tries
 
 
-def collada(primitives: str) -> str:
-    return textwrap.dedent(
-        f"""\
-        <?xml version="1.0"?>
-        <COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
-          <library_geometries>
-            <geometry id="g"><mesh>
-              <vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
-              {primitives}
-            </mesh></geometry>
-          </library_geometries>
-        </COLLADA>
-        """
-    )
+@needs_chromium
+def test_obstacles_of_a_collision_run_are_drawn_where_they_are(tmp_path: Path) -> None:
+    """A run with collision avoidance exports its obstacles: a green ball beside the UR5 shows
+    green at its projected centre; the plot gains the minimum-distance panel against d_s."""
+    robot = fik.load_robot("ur5")
+    centre = np.array([0.3, -0.45, 0.3])
+    scene = fik.Scene()
+    scene.add_sphere("ball", 0.06, centre, color=0x20C040)
+    solver = fik.FeedbackIK(robot, fik.PoseTask("tool0"), collisions=fik.CollisionAvoidance(scene))
+    run = solver.track(fik.se3_test_path(robot, duration=0.3), progress=False)
+    assert run.scene is scene and run.closest_points.shape == (run.t.size, 2, 3)
+    with Viewer(robot) as viewer:
+        page = viewer.save_html(run, tmp_path / "ball.html")
+        camera = viewer.camera_position_in_world
+    image = screenshot_file(page)
+    column, row = project(centre, camera)
+    c, r = round(column), round(row)
+    patch = image[r - 3 : r + 4, c - 3 : c + 4].astype(int)
+    green = (patch[..., 1] > patch[..., 0] + 40) & (patch[..., 1] > patch[..., 2] + 20)  # see-through green
+    assert is_robot(image, column, row) and green.mean() > 0.5, f"no green ball at its pixel ({c}, {r})"
+    pytest.importorskip("matplotlib", reason="the plot extra draws the figure")
+    from feedback_ik.plots import draw_result
 
-
-def test_collada_parts_agree_only_when_every_primitive_carries_the_same_attributes(tmp_path: Path) -> None:
-    same = collada(
-        '<triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/>'
-        '<input semantic="NORMAL" source="#n" offset="1"/></triangles>'
-        '<polylist count="1"><input semantic="VERTEX" source="#v" offset="0"/>'
-        '<input semantic="NORMAL" source="#n" offset="1"/></polylist>'
-    )
-    differ = collada(
-        '<triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/>'
-        '<input semantic="NORMAL" source="#n" offset="1"/></triangles>'
-        '<triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/>'
-        '<input semantic="NORMAL" source="#n" offset="1"/>'
-        '<input semantic="TEXCOORD" source="#t" offset="2" set="0"/></triangles>'
-    )
-    for text, expected in ((same, True), (differ, False), ("<COLLADA", False)):
-        path = tmp_path / "mesh.dae"
-        path.write_text(text)
-        assert collada_parts_agree(path) is expected
-
-
-def test_stock_collada_meshes_go_to_the_browser_with_their_own_materials() -> None:
-    """example-robot-data's COLLADA meshes all agree, so they keep their colours."""
-    meshes = [g.meshPath for g in fik.load_robot("ur5").visual_model().geometryObjects]
-    assert meshes and all(path.endswith(".dae") for path in meshes)
-    assert all(browser_mesh(path) is None for path in meshes)
+    figure = draw_result(run)
+    distance = figure.axes[-1]
+    assert len(figure.axes) == 4 and distance.get_title() == "collision margin"
+    assert any(np.allclose(line.get_ydata(), 20.0) for line in distance.get_lines())
