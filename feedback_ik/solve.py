@@ -190,7 +190,7 @@ def solve(
             avoid_collisions,
             approach_speed=avoid_collisions.influence_distance - avoid_collisions.safety_distance,
         )
-        stepper = _collision_stepper(robot, task, damping, per_iteration)
+        stepper = _solve_stepper(robot, task, damping, False, custom=True, collisions=per_iteration)
         constraint = stepper.collisions
     else:
         stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
@@ -268,21 +268,6 @@ def _free_configuration(robot: Robot, constraint: CollisionConstraint, rng: np.r
     return q
 
 
-def _collision_stepper(robot: Robot, task: Task, damping: float, settings: CollisionAvoidance) -> Stepper:
-    """The solve's stepper (see :func:`_solve_stepper`) with the collision rows on, its own."""
-    return Stepper(
-        robot,
-        [task],
-        ProportionalLaw(kp=1.0, feedforward=False, midpoint=False),
-        LevenbergMarquardt(damping=damping),
-        dt=1.0,
-        compiled=False,
-        midpoint=False,
-        hold_limits=False,
-        collisions=settings,
-    )
-
-
 def _warn_if_out_of_reach(robot: Robot, frame: str, target: pin.SE3) -> None:
     """After a failed solve, warn when the target's position is provably out of reach: outside
     the frame's proven reach model (:meth:`~feedback_ik.robot.Robot.reach_model`), so that no
@@ -307,10 +292,18 @@ _STEPPERS: dict[tuple[int, int, str, float, bool], tuple[weakref.ref[Robot], Ste
 _MAX_STEPPERS = 64
 
 
-def _solve_stepper(robot: Robot, task: Task, damping: float, compiled: bool, custom: bool) -> Stepper:
+def _solve_stepper(
+    robot: Robot,
+    task: Task,
+    damping: float,
+    compiled: bool,
+    custom: bool,
+    collisions: CollisionAvoidance | None = None,
+) -> Stepper:
     """The solve's stepper: the rate-free P law at ``kp dt = 1`` with the Levenberg-Marquardt map,
-    the midpoint rule off and the joint limits clamped. Cached for the frame tasks of
-    :func:`solve`; a caller's own task gets a stepper of its own."""
+    the midpoint rule off and the joint limits clamped (and the collision rows, if given).
+    Cached for the frame tasks of :func:`solve`; a caller's own task, or collision rows, get a
+    stepper of their own."""
     # One stepper per thread: a stepper holds one run's state.
     key = (
         id(robot),
@@ -331,6 +324,7 @@ def _solve_stepper(robot: Robot, task: Task, damping: float, compiled: bool, cus
         compiled=compiled,
         midpoint=False,
         hold_limits=False,
+        collisions=collisions,
     )
     if not custom:
         if len(_STEPPERS) >= _MAX_STEPPERS:
