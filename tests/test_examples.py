@@ -39,3 +39,14 @@ def test_solve_panda() -> None:
 def test_every_example_has_a_main_guard_and_a_docstring(name: str) -> None:
     text = (EXAMPLES / f"{name}.py").read_text(encoding="utf-8")
     assert text.startswith('"""') and 'if __name__ == "__main__":' in text
+
+
+def test_obstacle_panda(tmp_path: Path) -> None:
+    figures = example("obstacle_panda")(duration=3.0, html=str(tmp_path / "box.html"))
+    assert figures["min_distance_m"] >= 0.019 and figures["max_pose_error"] > 0.01
+    assert (tmp_path / "box.html").stat().st_size > 0
+
+
+def test_self_collision_baxter() -> None:
+    figures = example("self_collision_baxter")(duration=1.5)
+    assert figures["guarded_min_distance_m"] >= 0.019 and figures["unguarded_min_distance_m"] < 0.0

@@ -1,0 +1,50 @@
+"""The Panda's tool circles through a 10 cm box: collision avoidance keeps every body 2 cm
+from it (a hard constraint above the pose task), and the pose is back on the circle once the
+arm at the target clears the box. Writes the animated scene and the distance plot.
+
+    python examples/obstacle_panda.py [--duration 10] [--html panda_box.html] [--plot panda_box.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+import feedback_ik as fik
+
+
+def main(duration: float = 10.0, html: str | None = None, plot: str | None = None) -> dict[str, float]:
+    robot = fik.load_robot("panda")
+    circle = fik.se3_test_path(robot, duration=duration)  # a 5 cm circle, once every 5 s
+    box_centre = circle.poses(np.array([2.5]))[0].translation  # the circle's point opposite the start
+
+    scene = fik.Scene()
+    scene.add_box("box", size=(0.1, 0.1, 0.1), position=box_centre)
+    avoid = fik.CollisionAvoidance(scene, safety_distance=0.02)  # d_s [m]; self-collisions too
+    solver = fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), collisions=avoid)
+    result = solver.track(circle)
+
+    if html:
+        result.to_html(html)  # the box, the closest pair's points and the run, offline
+    if plot:
+        result.plot(plot)  # with the minimum distance against d_s
+    pose_error = np.linalg.norm(result.e, axis=1)
+    figures = {
+        "min_distance_m": float(result.min_distance.min()),
+        "max_pose_error": float(pose_error.max()),
+        "final_pose_error": float(pose_error[-1]),
+        "us_per_step": result.us_per_step,
+    }
+    for name, value in figures.items():
+        print(f"{name:>18}: {value:.4g}")
+    return figures
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=10.0, help="seconds of motion; default: 10")
+    parser.add_argument("--html", help="write the animated scene to this HTML file")
+    parser.add_argument("--plot", help="write the figure (with the distance panel) to this image")
+    arguments = parser.parse_args()
+    main(arguments.duration, arguments.html, arguments.plot)
