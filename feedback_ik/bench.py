@@ -523,3 +523,157 @@ def format_urdf_scale(figures: dict[str, Any]) -> str:
         f"{figures['refused_seconds'] * 1e3:.0f} ms" + ("" if figures["refusal"] is None else f": {figures['refusal']}")
     )
     return "\n".join(lines)
+
+
+def bench_collisions(repeats: int = 3, with_pink: bool = True) -> dict[str, Any]:
+    """What collision avoidance costs, timed around the public ``track`` call (median of
+    ``repeats``, in turn with the runs it is compared to).
+
+    * **Free space**: the UR5's and the Panda's 2 s SE3 test circles with a box far away and
+      self-collisions on, against the same run without the constraint, compiled and numpy.
+    * **Rows**: the Panda holding its home pose for 0.5 s with ``k`` 1 cm spheres 4 cm from
+      its bodies (self-collisions off), so that pairs are within ``d_i`` at every step (the
+      number within ``d_i`` at home is reported: a sphere near two bodies counts twice).
+    * **pink**: Baxter's hands on crossing paths (``examples/self_collision_baxter.py``, 2 s),
+      ours against pink's ``SelfCollisionBarrier`` (``d_min = d_s``, gain 1, daqp) on the same
+      hulls and pairs; the minimum distance of each run is measured by our collision model.
+    """
+    from .collision import CollisionAvoidance, CollisionModel
+    from .scene import Scene
+    from .tasks import PositionTask
+    from .trajectories import FunctionTrajectory, PoseFunctionTrajectory
+
+    def timed(solver: FeedbackIK, path: Any) -> tuple[float, TrackingResult]:
+        start = time.perf_counter()
+        result = solver.track(path, progress=False)
+        return time.perf_counter() - start, result
+
+    free_space = []
+    for name in ("ur5", "panda"):
+        robot = load_robot(name)
+        far = Scene()
+        far.add_box("far", (0.1, 0.1, 0.1), (3.0, 3.0, 3.0))
+        task = PoseTask(robot.end_effector)
+        path = se3_test_path(robot, duration=2.0)
+        solvers = {
+            "without, compiled": FeedbackIK(robot, task),
+            "without, numpy": FeedbackIK(robot, task, compiled=False),
+            "with collision avoidance": FeedbackIK(robot, task, collisions=CollisionAvoidance(far)),
+        }
+        seconds: dict[str, list[float]] = {method: [] for method in solvers}
+        for _ in range(repeats):
+            for method, solver in solvers.items():
+                seconds[method].append(timed(solver, path)[0])
+        steps = path.sample_times(1e-3).size - 1
+        us = {method: 1e6 * statistics.median(values) / steps for method, values in seconds.items()}
+        constraint = solvers["with collision avoidance"].stepper.collisions
+        free_space.append({"robot": name, "pairs": len(constraint.model.pairs), "us_per_step": us})
+
+    panda = load_robot("panda")
+    hold = PoseFunctionTrajectory(lambda t: panda.transform_frame_to_world(panda.home), 0.5)
+    bodies = CollisionModel(panda, self_collisions=False)
+    bodies.update(panda.home)
+    rows = []
+    for k in (1, 4, 16):
+        scene = Scene()
+        for index in range(k):
+            body = 1 + index % (bodies.robot_bodies - 1)  # the moving bodies, in turn
+            angle = 2.0 * np.pi * index / k
+            direction = np.array([np.cos(angle), np.sin(angle), 0.3])
+            origin = bodies.geometry_data.oMg[body].translation.copy()
+            scene.add_sphere(
+                f"s{index}", 0.01, _at_distance(panda, origin, direction / np.linalg.norm(direction), 0.04)
+            )
+        solver = FeedbackIK(
+            panda, PoseTask(panda.end_effector), collisions=CollisionAvoidance(scene, self_collisions=False)
+        )
+        constraint = solver.stepper.collisions
+        constraint.rows(panda.home, 0.0)
+        within = constraint.active
+        seconds_k = [timed(solver, hold)[0] for _ in range(repeats)]
+        rows.append({"spheres": k, "pairs_within_d_i": within, "us_per_step": 1e6 * statistics.median(seconds_k) / 500})
+
+    baxter = load_robot("baxter")
+    left = baxter.transform_frame_to_world(baxter.home, "left_gripper").translation
+    right = baxter.transform_frame_to_world(baxter.home, "right_gripper").translation
+    duration, lift = 2.0, np.array([0.0, 0.0, 0.03])
+
+    def ease(t: float) -> float:
+        return 0.5 - 0.5 * np.cos(np.pi * min(t, duration) / duration)
+
+    paths = [
+        FunctionTrajectory(lambda t: left + ease(t) * (right - left) + lift, duration),
+        FunctionTrajectory(lambda t: right + ease(t) * (left - right) - lift, duration),
+    ]
+    settings = CollisionAvoidance(safety_distance=0.02)
+    ours = FeedbackIK(baxter, [PositionTask("left_gripper"), PositionTask("right_gripper")], collisions=settings)
+    pairs = CollisionModel(baxter)
+    steps = paths[0].sample_times(1e-3).size - 1
+    ours_seconds, pink_seconds, ours_min, pink_min = [], [], np.inf, None
+    for _ in range(repeats):
+        elapsed, result = timed(ours, paths)
+        ours_seconds.append(elapsed)
+        ours_min = float(result.min_distance.min())
+        if with_pink:
+            from .baselines.pink_barrier import run_pink_self_collision
+
+            log, elapsed = run_pink_self_collision(baxter, ["left_gripper", "right_gripper"], paths, pairs, d_min=0.02)
+            pink_seconds.append(elapsed)
+            pink_min = float(min(pairs.min_distance(q) for q in log[::5]))
+    side_by_side = {
+        "pairs": len(pairs.pairs),
+        "feedback_ik_us_per_step": 1e6 * statistics.median(ours_seconds) / steps,
+        "feedback_ik_min_distance_m": ours_min,
+        "pink_us_per_step": 1e6 * statistics.median(pink_seconds) / steps if pink_seconds else None,
+        "pink_min_distance_m": pink_min,
+    }
+    return {"repeats": repeats, "free_space": free_space, "rows": rows, "pink": side_by_side}
+
+
+def _at_distance(robot: Robot, origin: np.ndarray, direction: np.ndarray, distance: float) -> np.ndarray:
+    """The centre of a 1 cm sphere on the ray ``origin + s direction`` whose distance to the
+    robot's bodies at home is ``distance`` [m] (bisection on ``s``)."""
+    from .collision import CollisionModel
+    from .scene import Scene
+
+    def gap(s: float) -> float:
+        probe = Scene()
+        probe.add_sphere("probe", 0.01, origin + s * direction)
+        return CollisionModel(robot, probe, self_collisions=False).min_distance(robot.home) - distance
+
+    low, high = 0.0, 1.0
+    for _ in range(30):
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if gap(middle) < 0.0 else (low, middle)
+    return origin + high * direction
+
+
+def format_collisions(figures: dict[str, Any]) -> str:
+    """The tables of a :func:`bench_collisions` result."""
+    lines = [f"collision avoidance, us per step (median of {figures['repeats']}, dt = 1 ms)", "", "free space:"]
+    for row in figures["free_space"]:
+        us = row["us_per_step"]
+        with_it = us["with collision avoidance"]
+        lines.append(
+            f"  {row['robot']:6} {row['pairs']:4} pairs: with {with_it:8.1f}, without {us['without, compiled']:6.1f} "
+            f"compiled ({with_it / us['without, compiled']:.1f}x), {us['without, numpy']:6.1f} numpy "
+            f"({with_it / us['without, numpy']:.2f}x)"
+        )
+    lines += ["", "Panda holding its pose, k spheres 4 cm from its bodies (self-collisions off):"]
+    for row in figures["rows"]:
+        lines.append(
+            f"  k = {row['spheres']:2}: {row['pairs_within_d_i']:2} pairs within d_i, {row['us_per_step']:8.1f}"
+        )
+    pink = figures["pink"]
+    lines += ["", f"Baxter's hands on crossing paths, {pink['pairs']} pairs:"]
+    lines.append(
+        f"  feedback-ik: {pink['feedback_ik_us_per_step']:8.1f} us/step, "
+        f"closest {1e3 * pink['feedback_ik_min_distance_m']:.2f} mm"
+    )
+    if pink["pink_us_per_step"] is not None:
+        ratio = pink["pink_us_per_step"] / pink["feedback_ik_us_per_step"]
+        lines.append(
+            f"  pink SelfCollisionBarrier (d_min 20 mm, gain 1, daqp): {pink['pink_us_per_step']:8.1f} us/step "
+            f"({ratio:.1f}x slower), closest {1e3 * pink['pink_min_distance_m']:.2f} mm"
+        )
+    return "\n".join(lines)

@@ -25,11 +25,13 @@ import numpy as np
 import pinocchio as pin
 
 from .bench import (
+    bench_collisions,
     bench_methods,
     bench_solve,
     bench_step,
     bench_urdf_scale,
     bench_whole_body,
+    format_collisions,
     format_methods,
     format_solve,
     format_step,
@@ -228,6 +230,11 @@ def _parser() -> argparse.ArgumentParser:
         "--whole-body",
         action="store_true",
         help="a robot's own stack (default: talos; --robot for others with a stack) against pink on the same tasks",
+    )
+    mode.add_argument(
+        "--collisions",
+        action="store_true",
+        help="what collision avoidance costs: free space, k pairs within reach, and pink's SelfCollisionBarrier",
     )
     bench.add_argument("--quick", action="store_true", help="methods table on 2 s runs with one repeat (< 20 s)")
     bench.add_argument("--markdown", action="store_true", help="print the methods table as Markdown")
@@ -637,6 +644,9 @@ def _main(args: argparse.Namespace) -> int:
             elif args.urdf_scale:
                 figures = bench_urdf_scale(repeats=args.repeats or 3)
                 print(strict_json(figures) if args.json else format_urdf_scale(figures))
+            elif args.collisions:
+                figures = bench_collisions(repeats=args.repeats or 3, with_pink=not args.no_pink)
+                print(strict_json(figures) if args.json else format_collisions(figures))
             elif args.whole_body:
                 names = args.robot or ["talos"]
                 tables = [

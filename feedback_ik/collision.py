@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import itertools
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -237,13 +238,44 @@ class CollisionModel:
         if within is None or not self.pairs:
             pin.computeDistances(geometry, geometry_data)
             return np.array([result.min_distance for result in geometry_data.distanceResults])
-        origins = np.array([placement.translation for placement in geometry_data.oMg])
-        apart = np.linalg.norm(origins[self._first] - origins[self._second], axis=1) - self._reach
-        distances = np.where(np.isfinite(apart), apart, -np.inf)
+        distances = self._lower_bounds()
         compute = pin.computeDistance
         for index in np.flatnonzero(distances < within).tolist():
             distances[index] = compute(geometry, geometry_data, index).min_distance
         return distances
+
+    def _lower_bounds(self) -> FloatArray:
+        """Each pair's bounding-sphere distance at the placements of the last update [m], a
+        lower bound of its distance (``-inf`` for a half-space)."""
+        origins = np.array([placement.translation for placement in self.geometry_data.oMg])
+        apart = np.linalg.norm(origins[self._first] - origins[self._second], axis=1) - self._reach
+        return np.where(np.isfinite(apart), apart, -np.inf)
+
+    def smallest(self, q: FloatArray, t: float, offsets: Sequence[FloatArray]) -> list[tuple[float, int]]:
+        """For each array of per-pair ``offsets``, the exact smallest ``d - offset`` over the
+        pairs at ``q`` and ``t`` [m] and its pair, computing exact distances only in the order
+        of their lower bounds until the next bound cannot beat the best (branch and bound:
+        one or two GJK calls, most often, where :meth:`update` makes one per pair)."""
+        model, geometry, geometry_data = self.robot.model, self.geometry, self.geometry_data
+        pin.updateGeometryPlacements(model, self.data, geometry, geometry_data, q)
+        for index, obstacle in self._moving:
+            geometry_data.oMg[index] = obstacle.transform_obstacle_to_world(t)
+        bounds = self._lower_bounds()
+        exact: dict[int, float] = {}
+        found = []
+        for offset in offsets:
+            shifted = bounds - offset
+            best, best_index = np.inf, -1
+            for index in np.argsort(shifted, kind="stable").tolist():
+                if shifted[index] >= best:
+                    break
+                if index not in exact:
+                    exact[index] = pin.computeDistance(geometry, geometry_data, index).min_distance
+                value = exact[index] - offset[index]
+                if value < best:
+                    best, best_index = value, index
+            found.append((float(best), best_index))
+        return found
 
     def min_distance(self, q: FloatArray, t: float = 0.0) -> float:
         """The smallest distance over the pairs at ``q`` and ``t`` [m]; ``inf`` with no pair."""
@@ -371,6 +403,7 @@ class CollisionConstraint:
         self.active = 0
         self._closest = 0
         self._distances = np.zeros(0)
+        self._cached: tuple[FloatArray, float, FloatArray] | None = None
         # A self pair already inside the margin at home (a humanoid's thighs) may close to half
         # its home distance instead: the start would otherwise break the constraint, and a
         # pair held at its home distance would hold a row active from the first step.
@@ -402,16 +435,12 @@ class CollisionConstraint:
         """The smallest distance over the pairs at ``q`` and ``t`` [m], and the smallest
         ``d - margin``, negative where a pair is inside its margin; ``inf`` with no pair.
 
-        Only the pairs within ``d_i`` are computed exactly, unless none is: both figures are
-        then exact either way."""
+        Both are exact, by :meth:`CollisionModel.smallest`."""
         model = self.model
         if not model.pairs:
             return float("inf"), float("inf")
-        distances = model.update(q, t, within=self.settings.influence_distance)
-        if distances.min() >= self.settings.influence_distance:
-            distances = model.update(q, t)
-        self._closest = int(np.argmin(distances))
-        return float(distances.min()), float((distances - self.margins).min())
+        (nearest, self._closest), (clearance, _) = model.smallest(q, t, [np.zeros(len(model.pairs)), self.margins])
+        return nearest, clearance
 
     def closest_points(self) -> FloatArray:
         """The witness points of the closest pair of the last :meth:`clearance`, ``(2, 3)``
@@ -446,11 +475,23 @@ class CollisionConstraint:
                 best, best_share = worst, share
         return best_share * step
 
+    def near(self, q: FloatArray, t: float) -> bool:
+        """Whether any pair is within ``d_i`` at ``q`` and ``t``: then the step needs the rows.
+        The distances are kept for :meth:`rows` at the same ``q`` and ``t``."""
+        distances = self.model.update(q, t, within=self.settings.influence_distance)
+        self._cached = (q.copy(), t, distances)
+        return bool(distances.size) and bool(distances.min() < self.settings.influence_distance)
+
     def rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray] | None:
         """The rows ``A dq >= b`` (C2) of the pairs closer than ``d_i`` at ``q`` and time ``t``:
         ``A`` is ``(m, nv)`` and ``b`` [m/s] ``(m,)``; ``None`` when no pair is that close."""
         settings, model = self.settings, self.model
-        distances = model.update(q, t, within=settings.influence_distance)
+        cached = self._cached
+        if cached is not None and cached[1] == t and np.array_equal(cached[0], q):
+            distances = cached[2]
+        else:
+            distances = model.update(q, t, within=settings.influence_distance)
+        self._cached = None
         self._distances = distances
         close = np.flatnonzero(distances < settings.influence_distance)
         self.active = int(close.size)

@@ -193,7 +193,7 @@ class Stepper:
         set_(self, "_run", _RunState())
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
-        if compiled and _compiled.AVAILABLE and self.collisions is None:  # the compiled stages have no rows (C2)
+        if compiled and _compiled.AVAILABLE:
             stage = _CompiledStage.build(self) or _CompiledStack.build(self)
             if isinstance(stage, _CompiledStage):
                 self._previous[0] = stage.tables.previous_jacobian
@@ -340,7 +340,20 @@ class Stepper:
         if self.compiled_stage is None:
             return numpy_step
         # The compiled stage's closure takes the numpy step itself when it declines.
-        return self.compiled_stage.bind(targets, rates, q_log, e_log, numpy_step)
+        compiled_step = self.compiled_stage.bind(targets, rates, q_log, e_log, numpy_step)
+        collisions = self.collisions
+        if collisions is None:
+            return compiled_step
+        dt = self.dt
+
+        def guarded_step(q: FloatArray, k: int) -> FloatArray:
+            # The compiled stages have no collision rows (C2): they take the steps where no
+            # pair is within d_i (free space), the numpy step the others.
+            if collisions.near(q, run.step * dt):
+                return numpy_step(q, k)
+            return compiled_step(q, k)
+
+        return guarded_step
 
     def increment(
         self,
