@@ -38,6 +38,7 @@ from .bench import (
     format_urdf_scale,
     format_whole_body,
 )
+from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError
 from .inputs import read_targets, read_waypoints, robot_from_argument
 from .integrator import FeedbackIK
@@ -46,6 +47,7 @@ from .maps import MAPS, JointMap
 from .results import TrackingResult
 from .robot import Robot
 from .robots import default_stack, list_robots, load_robot, robot_descriptor, se3_test_path
+from .scene import load_scene
 from .solve import solve
 from .tasks import FRAME_TASKS, make_task
 from .trajectories import (
@@ -168,6 +170,23 @@ def _parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="draw the paper's Fig. 5-7 for the run to FILE (.png, .svg, .pdf; needs matplotlib)",
     )
+    track.add_argument(
+        "--scene",
+        metavar="FILE",
+        help="keep the robot clear of the obstacles of this TOML scene file ([[obstacle]] tables, see "
+        "feedback_ik.scene) and of itself, as a hard constraint; the summary gains min_distance",
+    )
+    track.add_argument(
+        "--avoid-collisions",
+        action="store_true",
+        help="keep the robot clear of itself (its SRDF's pairs left out), as a hard constraint",
+    )
+    track.add_argument(
+        "--safety-distance",
+        type=float,
+        metavar="M",
+        help="with --scene or --avoid-collisions: the distance kept [m]; default: 0.02",
+    )
 
     solve_command = commands.add_parser(
         "solve",
@@ -277,6 +296,8 @@ def check_track_flags(args: argparse.Namespace) -> None:
         raise FeedbackIKError(f"--log-every must be a positive number of steps, got {args.log_every}")
     if args.loop and not args.view:
         raise FeedbackIKError("--loop replays a --view run; give --view too, or drop --loop")
+    if args.safety_distance is not None and not (args.scene or args.avoid_collisions):
+        raise FeedbackIKError("--safety-distance applies with --scene or --avoid-collisions; give one, or drop it")
     outputs = [
         (flag, value) for flag, value in (("--save", args.save), ("--html", args.html), ("--plot", args.plot)) if value
     ]
@@ -347,6 +368,7 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
     trajectory_name = args.trajectory or ("paper" if robot.name == "scara" and task_kind != "pose" else "circle")
     law: FeedbackLaw = LAWS[args.law]()
     joint_map: JointMap = MAPS[args.map]()
+    collisions = _collisions(args)
 
     def run(name: str) -> TrackingResult:
         trajectory = (
@@ -354,12 +376,14 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
             if from_file is not None and name == args.trajectory
             else build_trajectory(name, robot, task_kind, args.duration)
         )
-        solver = FeedbackIK(robot, make_task(task_kind, robot.end_effector), law, joint_map, dt=args.dt)
+        task = make_task(task_kind, robot.end_effector)
+        solver = FeedbackIK(robot, task, law, joint_map, dt=args.dt, collisions=collisions)
         return solver.track(trajectory, log_every=args.log_every)
 
     result = run(trajectory_name)
     summary = result.summary()
     summary["frame"] = robot.end_effector
+    _collision_summary(result, summary)
     _outputs(args, result, summary)
     if robot.name == "scara" and trajectory_name == "paper":
         summary["reachable_variant"] = run("paper-reachable").summary()
@@ -463,13 +487,31 @@ def format_solutions(summary: dict[str, Any]) -> str:
 def _run_stack(args: argparse.Namespace, robot: Robot) -> dict[str, Any]:
     """``feedback-ik track`` on a robot whose descriptor names a stack: run that stack."""
     tasks, paths = default_stack(robot, duration=args.duration or 10.0)
-    solver = FeedbackIK(robot, tasks, LAWS[args.law](), MAPS[args.map](), dt=args.dt)
+    solver = FeedbackIK(robot, tasks, LAWS[args.law](), MAPS[args.map](), dt=args.dt, collisions=_collisions(args))
     result = solver.track(paths, log_every=args.log_every)
     summary = result.summary()
+    _collision_summary(result, summary)
     summary["tasks"] = result.task_report()
     summary["priorities"] = {task.name: task.priority for task in tasks}
     _outputs(args, result, summary)
     return summary
+
+
+def _collisions(args: argparse.Namespace) -> CollisionAvoidance | None:
+    """The collision avoidance that ``--scene``, ``--avoid-collisions`` and ``--safety-distance`` ask for."""
+    if not (args.scene or args.avoid_collisions):
+        return None
+    scene = load_scene(args.scene) if args.scene else None
+    if args.safety_distance is None:
+        return CollisionAvoidance(scene)
+    return CollisionAvoidance(scene, safety_distance=args.safety_distance)
+
+
+def _collision_summary(result: TrackingResult, summary: dict[str, Any]) -> None:
+    """The run's closest approach and margin, when it avoided collisions."""
+    if result.min_distance is not None:
+        summary["min_distance"] = float(result.min_distance.min())
+        summary["safety_distance"] = result.safety_distance
 
 
 def _outputs(args: argparse.Namespace, result: TrackingResult, summary: dict[str, Any]) -> None:

@@ -82,6 +82,8 @@ _RUN: dict[str, Any] = {
         "html": {"type": "object", "properties": {"file": {"type": "string"}, "bytes": {"type": "integer"}}},
         "plot": {"type": "string"},
         "frame": {"type": "string"},
+        "min_distance": _NUMBER,
+        "safety_distance": _NUMBER,
     },
 }
 

@@ -406,3 +406,26 @@ def test_a_target_inside_an_obstacle_is_reported_unsolved(panda: fik.Robot) -> N
     with pytest.warns(fik.FeedbackIKWarning, match="no configuration free of collision"):
         result = fik.solve(panda, tool, avoid_collisions=CollisionAvoidance(scene), max_seeds=4)
     assert not result.success and result.clearance is not None
+
+
+def test_track_takes_a_scene_file_from_the_command_line(tmp_path: Path, capsys) -> None:
+    import json
+
+    from feedback_ik.cli import main
+
+    jsonschema = pytest.importorskip("jsonschema", reason="the test extra ships jsonschema")
+    from feedback_ik.schemas import TRACK
+
+    path = fik.se3_test_path(fik.load_robot("panda"), duration=5.0)
+    x, y, z = path.poses(np.array([2.5]))[0].translation
+    scene = tmp_path / "scene.toml"
+    scene.write_text(f'[[obstacle]]\nname = "box"\nshape = "box"\nsize = [0.1, 0.1, 0.1]\nposition = [{x}, {y}, {z}]\n')
+    assert main(["track", "--robot", "panda", "--duration", "3", "--scene", str(scene), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    jsonschema.validate(summary, TRACK)
+    assert summary["min_distance"] >= SAFETY - 1e-3 and summary["safety_distance"] == SAFETY
+    assert main(["track", "--robot", "panda", "--safety-distance", "0.01"]) == 2
+    assert "applies with --scene or --avoid-collisions" in capsys.readouterr().err
+    scene.write_text('[[obstacle]]\nname = "box"\nshape = "cube"\n')
+    assert main(["track", "--robot", "panda", "--scene", str(scene)]) == 2
+    assert "shape is 'cube'; expected one of sphere, box" in capsys.readouterr().err
