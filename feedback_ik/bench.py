@@ -525,7 +525,7 @@ def format_urdf_scale(figures: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def bench_collisions(repeats: int = 3, with_pink: bool = True) -> dict[str, Any]:
+def bench_collisions(repeats: int = 3, with_pink: bool = True, samples: int = 300) -> dict[str, Any]:
     """What collision avoidance costs, timed around the public ``track`` call (median of
     ``repeats``, in turn with the runs it is compared to).
 
@@ -537,6 +537,7 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True) -> dict[str, Any]
     * **pink**: Baxter's hands on crossing paths (``examples/self_collision_baxter.py``, 2 s),
       ours against pink's ``SelfCollisionBarrier`` (``d_min = d_s``, gain 1, daqp) on the same
       hulls and pairs; the minimum distance of each run is measured by our collision model.
+    * **Solve**: :func:`bench_collision_solve` with ``samples`` shelf targets.
     """
     from .collision import CollisionAvoidance, CollisionModel
     from .scene import Scene
@@ -627,7 +628,76 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True) -> dict[str, Any]
         "pink_us_per_step": 1e6 * statistics.median(pink_seconds) / steps if pink_seconds else None,
         "pink_min_distance_m": pink_min,
     }
-    return {"repeats": repeats, "free_space": free_space, "rows": rows, "pink": side_by_side}
+    return {
+        "repeats": repeats,
+        "free_space": free_space,
+        "rows": rows,
+        "pink": side_by_side,
+        "solve": bench_collision_solve(samples),
+    }
+
+
+def shelf_scene() -> tuple[Any, tuple[float, float, float]]:
+    """A shelf in front of the Panda: back, two sides and four boards, 2 cm thick; with its
+    front [m], depth [m] and width [m]."""
+    from .scene import Scene
+
+    scene = Scene()
+    front, depth, width, height, thick = 0.55, 0.3, 0.6, 0.9, 0.02
+    scene.add_box("back", (thick, width, height), (front + depth, 0.0, height / 2))
+    scene.add_box("left", (depth, thick, height), (front + depth / 2, width / 2, height / 2))
+    scene.add_box("right", (depth, thick, height), (front + depth / 2, -width / 2, height / 2))
+    for index, z in enumerate((0.0, 0.3, 0.6, 0.9)):
+        scene.add_box(f"board{index}", (depth, width, thick), (front + depth / 2, 0.0, z))
+    return scene, (front, depth, width)
+
+
+def shelf_targets(robot: Robot, constraint: Any, count: int, seed: int = 1) -> list[pin.SE3]:
+    """Tool poses of random configurations whose tool is inside the shelf and that are free of
+    collision with the margins of ``constraint`` (a bound :class:`~feedback_ik.collision.CollisionAvoidance`)."""
+    _, (front, depth, width) = shelf_scene()
+    rng = np.random.default_rng(seed)
+    data, frame = robot.model.createData(), robot.frame_id(robot.end_effector)
+    targets: list[pin.SE3] = []
+    while len(targets) < count:
+        q = robot.random_configuration(rng)
+        pin.framesForwardKinematics(robot.model, data, q)
+        p = data.oMf[frame].translation
+        if front < p[0] < front + depth and abs(p[1]) < width / 2 and constraint.clearance(q)[1] >= 0.0:
+            targets.append(pin.SE3(data.oMf[frame]))
+    return targets
+
+
+def bench_collision_solve(samples: int = 300) -> dict[str, Any]:
+    """The collision-free pose solve in the shelf (:func:`shelf_scene`): ``samples`` targets
+    from :func:`shelf_targets`, each solved from the mid-limit seed with
+    ``avoid_collisions``, timed around the call; every solution is checked again."""
+    import warnings
+
+    from .collision import CollisionAvoidance
+    from .exceptions import FeedbackIKWarning
+
+    panda = load_robot("panda")
+    scene, _ = shelf_scene()
+    settings = CollisionAvoidance(scene)
+    constraint = settings.bind(panda)
+    targets = shelf_targets(panda, constraint, samples)
+    seconds, solved, verified = [], 0, 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FeedbackIKWarning)  # a failure is counted, not printed
+        for target in targets:
+            start = time.perf_counter()
+            result = solve(panda, target, avoid_collisions=settings)
+            seconds.append(time.perf_counter() - start)
+            solved += bool(result.success)
+            verified += bool(result.success and constraint.clearance(result.q)[1] >= -1e-9)
+    return {
+        "targets": samples,
+        "solved": solved,
+        "verified_free": verified,
+        "mean_ms": 1e3 * float(np.mean(seconds)),
+        "median_ms": 1e3 * float(np.median(seconds)),
+    }
 
 
 def _at_distance(robot: Robot, origin: np.ndarray, direction: np.ndarray, distance: float) -> np.ndarray:
@@ -676,4 +746,11 @@ def format_collisions(figures: dict[str, Any]) -> str:
             f"  pink SelfCollisionBarrier (d_min 20 mm, gain 1, daqp): {pink['pink_us_per_step']:8.1f} us/step "
             f"({ratio:.1f}x slower), closest {1e3 * pink['pink_min_distance_m']:.2f} mm"
         )
+    solved = figures["solve"]
+    lines += [
+        "",
+        f"Panda, collision-free solve in a shelf: {solved['solved']} of {solved['targets']} solved, "
+        f"{solved['verified_free']} verified free by coal; mean {solved['mean_ms']:.1f} ms, median "
+        f"{solved['median_ms']:.1f} ms",
+    ]
     return "\n".join(lines)

@@ -264,7 +264,11 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         help="robot for --solve (default: ur5 and panda) or --whole-body (default: talos); repeatable",
     )
-    bench.add_argument("--samples", type=int, default=10_000, help="targets per robot for --solve; default: 10000")
+    bench.add_argument(
+        "--samples",
+        type=int,
+        help="targets per robot for --solve (default: 10000), or in the shelf for --collisions (300)",
+    )
     bench.add_argument(
         "--repeats", type=int, help="runs of each timed method; the median is kept (default: 7 for --step, 5 otherwise)"
     )
@@ -675,10 +679,11 @@ def _main(args: argparse.Namespace) -> int:
             summary = run_track(args)
             print(strict_json(summary) if args.json else format_track(summary))
         elif args.command == "bench":
-            if args.samples < 1 or (args.repeats is not None and args.repeats < 1):
+            if (args.samples is not None and args.samples < 1) or (args.repeats is not None and args.repeats < 1):
                 raise FeedbackIKError(f"--samples and --repeats must be >= 1, got {args.samples} and {args.repeats}")
             if args.solve:
-                rows = [bench_solve(name, samples=args.samples) for name in (args.robot or ["ur5", "panda"])]
+                samples = args.samples or 10_000
+                rows = [bench_solve(name, samples=samples) for name in (args.robot or ["ur5", "panda"])]
                 print(strict_json(rows) if args.json else "\n".join(format_solve(row) for row in rows))
             elif args.step:
                 figures = bench_step(repeats=args.repeats or 7, compiled=not args.numpy)
@@ -687,7 +692,9 @@ def _main(args: argparse.Namespace) -> int:
                 figures = bench_urdf_scale(repeats=args.repeats or 3)
                 print(strict_json(figures) if args.json else format_urdf_scale(figures))
             elif args.collisions:
-                figures = bench_collisions(repeats=args.repeats or 3, with_pink=not args.no_pink)
+                figures = bench_collisions(
+                    repeats=args.repeats or 3, with_pink=not args.no_pink, samples=args.samples or 300
+                )
                 print(strict_json(figures) if args.json else format_collisions(figures))
             elif args.whole_body:
                 names = args.robot or ["talos"]

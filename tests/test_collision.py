@@ -13,6 +13,7 @@ import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
+from feedback_ik.bench import shelf_scene, shelf_targets
 from feedback_ik.collision import CollisionAvoidance, CollisionModel
 from feedback_ik.robots import robot_descriptor
 from feedback_ik.scene import Scene, load_scene
@@ -360,34 +361,14 @@ def test_a_margin_the_arm_cannot_keep_is_reported_with_when_and_how_much() -> No
     assert result.min_distance.min() < SAFETY - 1e-3  # the warning is about a real break
 
 
-def shelf_scene() -> tuple[Scene, tuple[float, float, float]]:
-    """A shelf in front of the Panda: back, two sides and four boards, 2 cm thick."""
-    scene = Scene()
-    front, depth, width, height, thick = 0.55, 0.3, 0.6, 0.9, 0.02
-    scene.add_box("back", (thick, width, height), (front + depth, 0.0, height / 2))
-    scene.add_box("left", (depth, thick, height), (front + depth / 2, width / 2, height / 2))
-    scene.add_box("right", (depth, thick, height), (front + depth / 2, -width / 2, height / 2))
-    for index, z in enumerate((0.0, 0.3, 0.6, 0.9)):
-        scene.add_box(f"board{index}", (depth, width, thick), (front + depth / 2, 0.0, z))
-    return scene, (front, depth, width)
-
-
 def test_the_collision_free_solve_reaches_into_a_shelf_and_coal_confirms_it(panda: fik.Robot) -> None:
     """Targets are the tool poses of random configurations that reach into the shelf and are
     free of collision with the margin; every one is solved (the issue asks >= 99 %), and each
     solution is free on the meshes themselves, by coal."""
-    scene, (front, depth, width) = shelf_scene()
+    scene, _ = shelf_scene()
     settings = CollisionAvoidance(scene)
     constraint = settings.bind(panda)
-    rng = np.random.default_rng(1)
-    data, frame = panda.model.createData(), panda.model.getFrameId(panda.end_effector)
-    targets = []
-    while len(targets) < 12:
-        q = panda.random_configuration(rng)
-        pin.framesForwardKinematics(panda.model, data, q)
-        p = data.oMf[frame].translation
-        if front < p[0] < front + depth and abs(p[1]) < width / 2 and constraint.clearance(q)[1] >= 0.0:
-            targets.append(pin.SE3(data.oMf[frame]))
+    targets = shelf_targets(panda, constraint, 12)
     boxes = [(coal.Box(*o.dimensions), o.transform_obstacle_to_world()) for o in scene]
     for target in targets:
         result = fik.solve(panda, target, avoid_collisions=settings)
