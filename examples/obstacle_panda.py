@@ -1,6 +1,7 @@
 """The Panda's tool circles through a 10 cm box: collision avoidance keeps every body 2 cm
 from it (a hard constraint above the pose task), and the pose is back on the circle once the
-arm at the target clears the box. Writes the animated scene and the distance plot.
+arm at the target clears the box (``catch_up_s``: from the moment the unguarded run's arm is
+2 cm clear of the box to a pose error below 1e-4). Writes the animated scene and the plot.
 
     python examples/obstacle_panda.py [--duration 10] [--html panda_box.html] [--plot panda_box.png]
 """
@@ -30,10 +31,17 @@ def main(duration: float = 10.0, html: str | None = None, plot: str | None = Non
     if plot:
         result.plot(plot)  # with the minimum distance against d_s
     pose_error = np.linalg.norm(result.e, axis=1)
+    # When does the arm at the target clear the box? The unguarded run is at the target.
+    free = fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector)).track(circle, progress=False)
+    box_only = fik.CollisionModel(robot, scene, self_collisions=False)
+    clear = np.array([box_only.min_distance(q) >= avoid.safety_distance for q in free.q])
+    cleared = np.flatnonzero(~clear[:-1] & clear[1:]) + 1  # the free arm leaves the margin
+    caught_up = [np.flatnonzero(pose_error[k:] < 1e-4) for k in cleared]
     figures = {
         "min_distance_m": float(result.min_distance.min()),
         "max_pose_error": float(pose_error.max()),
         "final_pose_error": float(pose_error[-1]),
+        "catch_up_s": max((float(late[0]) * result.dt for late in caught_up if late.size), default=float("nan")),
         "us_per_step": result.us_per_step,
     }
     for name, value in figures.items():
