@@ -1,7 +1,8 @@
 """The Panda's tool circles through a 10 cm box: collision avoidance keeps every body 2 cm
 from it (a hard constraint above the pose task), and the pose is back on the circle once the
 arm at the target clears the box (``catch_up_s``: from the moment the unguarded run's arm is
-2 cm clear of the box to a pose error below 1e-4). Writes the animated scene and the plot.
+2 cm clear of the box to a pose error below 1e-4; NaN in a run too short for it to clear).
+Writes the animated scene and the plot.
 
     python examples/obstacle_panda.py [--duration 10] [--html panda_box.html] [--plot panda_box.png]
 """

@@ -42,7 +42,7 @@ def test_every_example_has_a_main_guard_and_a_docstring(name: str) -> None:
 
 
 def test_obstacle_panda(tmp_path: Path) -> None:
-    figures = example("obstacle_panda")(duration=3.0, html=str(tmp_path / "box.html"))
+    figures = example("obstacle_panda")(duration=5.0, html=str(tmp_path / "box.html"))
     assert figures["min_distance_m"] >= 0.019 and figures["max_pose_error"] > 0.01
     assert figures["catch_up_s"] <= 0.3
     assert (tmp_path / "box.html").stat().st_size > 0
