@@ -620,7 +620,7 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True, samples: int = 30
 
             log, elapsed = run_pink_self_collision(baxter, ["left_gripper", "right_gripper"], paths, pairs, d_min=0.02)
             pink_seconds.append(elapsed)
-            pink_min = float(min(pairs.min_distance(q) for q in log[::5]))
+            pink_min = float(min(pairs.min_distance(q) for q in log))
     side_by_side = {
         "pairs": len(pairs.pairs),
         "feedback_ik_us_per_step": 1e6 * statistics.median(ours_seconds) / steps,

@@ -185,7 +185,8 @@ def _parser() -> argparse.ArgumentParser:
         "--safety-distance",
         type=float,
         metavar="M",
-        help="with --scene or --avoid-collisions: the distance kept [m]; default: 0.02",
+        help="with --scene or --avoid-collisions: the distance kept [m]; default: 0.02 (pairs within it "
+        "+ 6 cm, and at least 8 cm, are constrained)",
     )
 
     solve_command = commands.add_parser(
@@ -501,6 +502,10 @@ def _run_stack(args: argparse.Namespace, robot: Robot) -> dict[str, Any]:
     return summary
 
 
+#: How far beyond --safety-distance the influence distance reaches, at least [m].
+INFLUENCE_BEYOND_MARGIN = 0.06
+
+
 def _collisions(args: argparse.Namespace) -> CollisionAvoidance | None:
     """The collision avoidance that ``--scene``, ``--avoid-collisions`` and ``--safety-distance`` ask for."""
     if not (args.scene or args.avoid_collisions):
@@ -508,13 +513,19 @@ def _collisions(args: argparse.Namespace) -> CollisionAvoidance | None:
     scene = load_scene(args.scene) if args.scene else None
     if args.safety_distance is None:
         return CollisionAvoidance(scene)
-    return CollisionAvoidance(scene, safety_distance=args.safety_distance)
+    if not args.safety_distance >= 0.0:
+        raise FeedbackIKError(f"--safety-distance must be a distance >= 0 [m], got {args.safety_distance}")
+    # The influence distance keeps its default 6 cm beyond the margin: 8 cm for the default 2 cm.
+    influence = max(CollisionAvoidance.influence_distance, args.safety_distance + INFLUENCE_BEYOND_MARGIN)
+    return CollisionAvoidance(scene, safety_distance=args.safety_distance, influence_distance=influence)
 
 
 def _collision_summary(result: TrackingResult, summary: dict[str, Any]) -> None:
-    """The run's closest approach and margin, when it avoided collisions."""
+    """The run's closest approach and margin, when it avoided collisions (``null`` for a
+    robot left with no pair to check)."""
     if result.min_distance is not None:
-        summary["min_distance"] = float(result.min_distance.min())
+        closest = float(result.min_distance.min())
+        summary["min_distance"] = closest if math.isfinite(closest) else None
         summary["safety_distance"] = result.safety_distance
 
 

@@ -30,7 +30,8 @@ one step ``dt`` it lets ``d - d_s`` shrink by at most the factor ``1 - xi dt / (
 it never crosses zero (to second order in the step). The stepper (:mod:`feedback_ik.stepper`)
 holds the rows that the tasks' step would break as equalities, with the tasks solved in
 what they leave free, so a task gives way and is never projected through an obstacle. In
-free space no row is active and the step is the step without the constraint.
+free space (no pair within ``d_i``) there is no row, and the step is the step without the
+constraint: the compiled stage takes it, and nothing scales it.
 """
 
 from __future__ import annotations
@@ -110,7 +111,7 @@ class CollisionModel:
         if scene is not None:
             check_instance(scene, Scene, "CollisionModel scene")
         self.robot = robot
-        self.scene = scene if scene is not None else Scene()
+        self.scene = scene.copy() if scene is not None else Scene()  # what is avoided, later additions aside
         model = robot.model
         geometry = robot.collision_model()
         if geometry.ngeoms == 0:
@@ -444,7 +445,9 @@ class CollisionConstraint:
 
     def closest_points(self) -> FloatArray:
         """The witness points of the closest pair of the last :meth:`clearance`, ``(2, 3)``
-        [m, world]: on the robot's body, then on the other body."""
+        [m, world]: on the robot's body, then on the other body (NaN with no pair at all)."""
+        if not self.model.pairs:
+            return np.full((2, 3), np.nan)  # no pair: no closest one
         result = self.model.geometry_data.distanceResults[self._closest]
         return np.array([result.getNearestPoint1(), result.getNearestPoint2()])
 

@@ -493,7 +493,7 @@ class FeedbackIK:
         result.min_distance = np.array([figure[0] for figure in figures])
         result.closest_points = np.array(points)
         result.safety_distance = constraint.settings.safety_distance
-        result.scene = constraint.settings.scene
+        result.scene = constraint.model.scene if constraint.model.obstacles else None
         clearance = np.array([figure[1] for figure in figures])
         broken = clearance < -MARGIN_TOLERANCE
         if broken.any():

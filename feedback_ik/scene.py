@@ -124,6 +124,13 @@ class Scene:
         listed = ", ".join(f"{o.name} ({o.shape}{', moving' if o.moving else ''})" for o in self)
         return f"Scene({listed or 'empty'})"
 
+    def copy(self) -> Scene:
+        """A scene of the same obstacles (they are immutable), which later additions to this
+        one do not change."""
+        copied = Scene()
+        copied._obstacles = dict(self._obstacles)
+        return copied
+
     @property
     def moving(self) -> bool:
         """Whether any obstacle moves."""
@@ -244,6 +251,10 @@ class Scene:
         if isinstance(color, bool) or not isinstance(color, int) or not 0 <= color <= 0xFFFFFF:
             raise InvalidParameterError(f"obstacle {name!r} color must be an integer 0xRRGGBB, got {color!r}")
         rotation = _rotation(quaternion, name)
+        if quaternion is not None and (isinstance(position, pin.SE3) or np.shape(position) == (4, 4)):
+            raise InvalidParameterError(
+                f"obstacle {name!r} is given a pose and a quaternion; give the rotation in one of them"
+            )
         placement, motion = None, None
         if callable(position) and not isinstance(position, pin.SE3):
             motion = _motion(position, rotation, name)
@@ -336,6 +347,9 @@ def load_scene(path: str | Path) -> Scene:
             raise InvalidParameterError(f"{where}: unknown keys {unknown}; expected some of {sorted(allowed)}")
         if shape not in SHAPES:
             raise InvalidParameterError(f"{where}: shape is {shape!r}; expected one of {', '.join(SHAPES)}")
+        unused = sorted(set(entry) - _SHAPE_KEYS[shape])
+        if unused:
+            raise InvalidParameterError(f"{where}: a {shape} takes no {', '.join(unused)}")
         color = entry.get("color", 0x909090 if shape == "halfspace" else 0xE0A030)
         try:
             if shape == "halfspace":
@@ -358,6 +372,18 @@ def load_scene(path: str | Path) -> Scene:
         except (InvalidParameterError, ShapeMismatchError) as error:
             raise type(error)(f"{where}: {error}") from error
     return scene
+
+
+_PLACED = {"name", "shape", "position", "quaternion", "color"}
+#: The keys each shape of a scene file takes.
+_SHAPE_KEYS = {
+    "sphere": {"name", "shape", "size", "position", "color"},
+    "box": _PLACED | {"size"},
+    "capsule": _PLACED | {"size"},
+    "cylinder": _PLACED | {"size"},
+    "mesh": _PLACED | {"file", "scale"},
+    "halfspace": {"name", "shape", "normal", "offset", "color"},
+}
 
 
 def _one(size: Any, where: str) -> Any:

@@ -82,7 +82,7 @@ _RUN: dict[str, Any] = {
         "html": {"type": "object", "properties": {"file": {"type": "string"}, "bytes": {"type": "integer"}}},
         "plot": {"type": "string"},
         "frame": {"type": "string"},
-        "min_distance": _NUMBER,
+        "min_distance": _MAYBE_NUMBER,
         "safety_distance": _NUMBER,
     },
 }

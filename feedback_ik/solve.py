@@ -185,6 +185,12 @@ def solve(
     constraint = None
     if avoid_collisions is not None:
         check_instance(avoid_collisions, CollisionAvoidance, "solve's avoid_collisions")
+        if avoid_collisions.scene is not None and avoid_collisions.scene.moving:
+            moving = ", ".join(o.name for o in avoid_collisions.scene if o.moving)
+            raise InvalidParameterError(
+                f"solve's avoid_collisions has moving obstacles ({moving}); a pose solve has no time: give it the "
+                "obstacles where they are (a Scene of static ones)"
+            )
         # One iteration is one "second" of the loop: the damper may close to the margin in one.
         per_iteration = replace(
             avoid_collisions,

@@ -57,7 +57,7 @@ FloatArray = NDArray[np.float64]
 #: once it stops shrinking below :data:`ROUND_OFF` (the sweeps have reached round-off).
 SWEEP_TOLERANCE = 1e-12
 ROUND_OFF = 1e-10
-#: Singular values of a projected Jacobian below this share of its largest are not
+#: Singular values of a projected Jacobian below this share of the unprojected one's largest are not
 #: projected out when collision rows are active (see :meth:`StackSolver.velocity`).
 TRUNCATION = 1e-6
 #: Sweeps at most; a stack that needs more raises :class:`~feedback_ik.exceptions.SolverError`.
@@ -199,7 +199,7 @@ class StackSolver:
                     weights = np.linalg.solve(gram, jacobian_projected)
                     reduction = np.dot(jacobian_projected.T, weights)
                 else:
-                    reduction = _row_space(jacobian_projected)
+                    reduction = _row_space(jacobian_projected, float(np.linalg.norm(jacobian, 2)))
                 projector = (np.eye(nv) if projector is None else projector) - reduction
         change = np.inf
         commands: list[FloatArray | None] = [None] * count
@@ -236,11 +236,11 @@ class StackSolver:
         )
 
 
-def _row_space(jacobian: FloatArray) -> FloatArray:
-    """The orthogonal projector onto a matrix's row space, its singular values below
-    :data:`TRUNCATION` of the largest left out."""
+def _row_space(jacobian: FloatArray, scale: float) -> FloatArray:
+    """The orthogonal projector onto a projected Jacobian's row space, its singular values
+    below :data:`TRUNCATION` of ``scale`` (the unprojected Jacobian's largest singular value)
+    left out: a level whose every direction the levels and rows above have taken is round-off
+    alone, and projects out nothing."""
     _, sigma, vt = np.linalg.svd(jacobian, full_matrices=False)
-    if not sigma.size or sigma[0] == 0.0:
-        return np.zeros((jacobian.shape[1], jacobian.shape[1]))
-    kept = vt[sigma > TRUNCATION * sigma[0]]
+    kept = vt[sigma > TRUNCATION * max(scale, float(sigma[0]) if sigma.size else 0.0)]
     return np.dot(kept.T, kept)

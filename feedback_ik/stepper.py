@@ -429,14 +429,17 @@ class Stepper:
         run.held_at = now
         if event:
             run.event_at = now
-        if self.velocity_limit is not None:
+        guarded = self.collisions is not None and self.collisions.active > 0
+        if self.velocity_limit is not None and not guarded:
             step = within_velocity_limits(step, self.velocity_limit * dt)
-        if self.collisions is not None:
-            # The speed limit scales the step as a whole, which keeps the priorities and every
-            # row that allows an approach (b <= 0: a share of the step approaches less). A row
-            # that demands an escape (b > 0, from an obstacle closing in) would get only its
-            # share: the part of the step that the active rows demand is put back in full,
-            # which meets them exactly again (the tasks' part lies in their null space).
+        if guarded:
+            assert self.collisions is not None
+            # With a pair within d_i, the speed limit scales the step as a whole, which keeps the
+            # priorities and every row that allows an approach (b <= 0: a share of the step
+            # approaches less). A row that demands an escape (b > 0, from an obstacle closing
+            # in) would get only its share: the part of the step that the active rows demand is
+            # put back in full, which meets them exactly again (the tasks' part lies in their
+            # null space).
             limit = (self.velocity_limit if self.velocity_limit is not None else self.collisions.joint_speeds) * dt
             scaled = within_velocity_limits(step, limit)
             if self._escape[0] and scaled is not step:

@@ -331,9 +331,12 @@ def _is_file(path: Path) -> bool:
         return False
 
 
-def mesh_uris(document: UrdfDocument) -> list[str]:
-    """Every ``<mesh filename>`` of the URDF, in document order."""
-    return [mesh.get("filename", "") for mesh in _parse(document).iter("mesh")]
+def mesh_uris(document: UrdfDocument, element: str | None = None) -> list[str]:
+    """Every ``<mesh filename>`` of the URDF, in document order; with ``element``
+    (``"visual"`` or ``"collision"``), those of that element only."""
+    root = _parse(document)
+    holders = [root] if element is None else list(root.iter(element))
+    return [mesh.get("filename", "") for holder in holders for mesh in holder.iter("mesh")]
 
 
 def warn_missing_meshes(document: UrdfDocument, package_dirs: list[Path]) -> list[str]:
@@ -367,7 +370,8 @@ def build_visual_model(
             folders searched.
     """
     base = document.path.parent if document.path is not None else None
-    for uri in mesh_uris(document):
+    element = "visual" if kind == pin.GeometryType.VISUAL else "collision"
+    for uri in mesh_uris(document, element):
         if resolve_mesh_uri(uri, package_dirs, base) is None:
             raise URDFError(
                 f"{document.origin}: mesh {uri!r} not found; searched {', '.join(map(str, package_dirs)) or 'nothing'}"

@@ -410,3 +410,47 @@ def test_track_takes_a_scene_file_from_the_command_line(tmp_path: Path, capsys) 
     scene.write_text('[[obstacle]]\nname = "box"\nshape = "cube"\n')
     assert main(["track", "--robot", "panda", "--scene", str(scene)]) == 2
     assert "shape is 'cube'; expected one of sphere, box" in capsys.readouterr().err
+
+
+TWO_LINKS = """<robot name="two">
+  <link name="base"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+  <link name="arm"><collision><origin xyz="0.2 0 0"/><geometry><box size="0.3 0.05 0.05"/></geometry></collision>
+  </link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="fixed"><parent link="arm"/><child link="tip"/><origin xyz="0.35 0 0"/></joint>
+</robot>"""
+
+
+def test_a_robot_left_with_no_pair_runs_and_says_so() -> None:
+    """Its only pair is adjacent: nothing to keep apart, no error, and no made-up distance."""
+    robot = fik.load_urdf(TWO_LINKS, end_effector="tip")
+    solver = fik.FeedbackIK(robot, fik.PositionTask("tip"), collisions=CollisionAvoidance())
+    assert not solver.stepper.collisions.model.pairs
+    assert any("adjacent" in note for note in solver.stepper.collisions.notes)
+    start = robot.transform_frame_to_world(robot.home).translation
+    run = solver.track(fik.FunctionTrajectory(lambda t: start + np.array([0.0, 0.05 * t, 0.0]), 0.2), progress=False)
+    assert np.isinf(run.min_distance).all() and np.isnan(run.closest_points).all()
+
+
+def test_the_solve_refuses_moving_obstacles_and_a_pose_with_a_quaternion() -> None:
+    scene = Scene()
+    scene.add_sphere("ball", 0.05, lambda t: (0.5, 0.0, 0.4 + t))
+    robot = fik.load_robot("ur5")
+    with pytest.raises(fik.InvalidParameterError, match="moving obstacles \\(ball\\)"):
+        fik.solve(robot, robot.transform_frame_to_world(robot.home), avoid_collisions=CollisionAvoidance(scene))
+    with pytest.raises(fik.InvalidParameterError, match="a pose and a quaternion"):
+        Scene().add_box("b", (0.1, 0.1, 0.1), pin.SE3.Identity(), quaternion=(0, 0, 0, 1))
+
+
+def test_a_blocked_level_projects_out_nothing() -> None:
+    """When the rows above take every direction, a level's projected Jacobian is round-off:
+    its truncated row space is empty, so the levels below stay inside the rows."""
+    from feedback_ik.stack import _row_space
+
+    rng = np.random.default_rng(0)
+    rows = rng.normal(size=(6, 6))
+    top = np.eye(6) - np.linalg.pinv(rows) @ rows  # ~0: six independent rows take all
+    jacobian = rng.normal(size=(3, 6))
+    assert np.abs(_row_space(jacobian @ top, float(np.linalg.norm(jacobian, 2)))).max() == 0.0

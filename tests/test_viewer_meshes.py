@@ -183,7 +183,7 @@ def test_obstacles_of_a_collision_run_are_drawn_where_they_are(tmp_path: Path) -
     scene.add_sphere("ball", 0.06, centre, color=0x20C040)
     solver = fik.FeedbackIK(robot, fik.PoseTask("tool0"), collisions=fik.CollisionAvoidance(scene))
     run = solver.track(fik.se3_test_path(robot, duration=0.3), progress=False)
-    assert run.scene is scene and run.closest_points.shape == (run.t.size, 2, 3)
+    assert [o.name for o in run.scene] == ["ball"] and run.closest_points.shape == (run.t.size, 2, 3)
     with Viewer(robot) as viewer:
         page = viewer.save_html(run, tmp_path / "ball.html")
         camera = viewer.camera_position_in_world
