@@ -454,3 +454,21 @@ def test_a_blocked_level_projects_out_nothing() -> None:
     top = np.eye(6) - np.linalg.pinv(rows) @ rows  # ~0: six independent rows take all
     jacobian = rng.normal(size=(3, 6))
     assert np.abs(_row_space(jacobian @ top, float(np.linalg.norm(jacobian, 2)))).max() == 0.0
+
+
+def test_the_online_controller_dodges_the_ball_tick_by_tick() -> None:
+    """The same ball, the set point streamed one tick at a time: the controller's ticks run
+    the same constrained step, obstacles at the tick's time, and keep the margin."""
+    robot, forearm, tool = ur5_forearm_and_pose()
+    start = forearm + np.array([0.0, 0.4, 0.0])
+    scene = Scene()
+    scene.add_sphere("ball", 0.05, lambda t: start - np.array([0.0, 0.5 * min(t, 1.0), 0.0]))
+    solver = fik.FeedbackIK(robot, fik.PoseTask("tool0"), collisions=CollisionAvoidance(scene))
+    controller = fik.FeedbackController(solver)
+    model = CollisionModel(robot, scene, self_collisions=False)
+    closest = np.inf
+    for tick in range(1500):
+        q = controller.step(tool)
+        if tick % 10 == 0:
+            closest = min(closest, model.min_distance(q, (tick + 1) * solver.dt))
+    assert closest >= SAFETY - 1e-3
