@@ -26,6 +26,7 @@ import time
 import warnings
 import weakref
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -196,7 +197,7 @@ def solve(
             avoid_collisions,
             approach_speed=avoid_collisions.influence_distance - avoid_collisions.safety_distance,
         )
-        stepper = _solve_stepper(robot, task, damping, False, custom=True, collisions=per_iteration)
+        stepper = _solve_stepper(robot, task, damping, False, custom=custom, collisions=per_iteration)
         constraint = stepper.collisions
     else:
         stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
@@ -294,8 +295,23 @@ def _warn_if_out_of_reach(robot: Robot, frame: str, target: pin.SE3) -> None:
 
 #: The pose solve's steppers by (robot, thread, frame, damping, compiled), reused from call to
 #: call: a stepper is built once and run many times (its construction costs more than a solve).
-_STEPPERS: dict[tuple[int, int, str, float, bool], tuple[weakref.ref[Robot], Stepper]] = {}
+_STEPPERS: dict[tuple[Any, ...], tuple[weakref.ref[Robot], Stepper]] = {}
 _MAX_STEPPERS = 64
+
+
+def _collision_key(settings: CollisionAvoidance) -> tuple[Any, ...]:
+    """What a cached solve stepper's collision rows depend on: the settings and the obstacles
+    themselves (immutable; the cached model holds them, so their ids stay theirs)."""
+    obstacles = () if settings.scene is None else tuple(id(obstacle) for obstacle in settings.scene)
+    return (
+        obstacles,
+        settings.safety_distance,
+        settings.influence_distance,
+        settings.approach_speed,
+        settings.self_collisions,
+        None if settings.srdf is None else str(settings.srdf),
+        settings.joint_speed,
+    )
 
 
 def _solve_stepper(
@@ -308,8 +324,9 @@ def _solve_stepper(
 ) -> Stepper:
     """The solve's stepper: the rate-free P law at ``kp dt = 1`` with the Levenberg-Marquardt map,
     the midpoint rule off and the joint limits clamped (and the collision rows, if given).
-    Cached for the frame tasks of :func:`solve`; a caller's own task, or collision rows, get a
-    stepper of their own."""
+    Cached for the frame tasks of :func:`solve` (with collision rows, by their settings and
+    the very obstacles: building the collision model costs more than a solve); a caller's own
+    task gets a stepper of its own."""
     # One stepper per thread: a stepper holds one run's state.
     key = (
         id(robot),
@@ -317,6 +334,7 @@ def _solve_stepper(
         task.frames[0] if task.frames else task.name,
         float(damping),
         bool(compiled),
+        None if collisions is None else _collision_key(collisions),
     )
     cached = None if custom else _STEPPERS.get(key)
     if cached is not None and cached[0]() is robot:
