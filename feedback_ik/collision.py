@@ -232,10 +232,8 @@ class CollisionModel:
                 apart than ``within`` gets that sphere distance, a lower bound, instead (most
                 pairs of a humanoid are far apart). ``None`` computes every pair exactly.
         """
-        model, geometry, geometry_data = self.robot.model, self.geometry, self.geometry_data
-        pin.updateGeometryPlacements(model, self.data, geometry, geometry_data, q)
-        for index, obstacle in self._moving:
-            geometry_data.oMg[index] = obstacle.transform_obstacle_to_world(t)
+        geometry, geometry_data = self.geometry, self.geometry_data
+        self._place(q, t)
         if within is None or not self.pairs:
             pin.computeDistances(geometry, geometry_data)
             return np.array([result.min_distance for result in geometry_data.distanceResults])
@@ -244,6 +242,12 @@ class CollisionModel:
         for index in np.flatnonzero(distances < within).tolist():
             distances[index] = compute(geometry, geometry_data, index).min_distance
         return distances
+
+    def _place(self, q: FloatArray, t: float) -> None:
+        """Place every body at configuration ``q`` and every obstacle at time ``t`` [s]."""
+        pin.updateGeometryPlacements(self.robot.model, self.data, self.geometry, self.geometry_data, q)
+        for index, obstacle in self._moving:
+            self.geometry_data.oMg[index] = obstacle.transform_obstacle_to_world(t)
 
     def _lower_bounds(self) -> FloatArray:
         """Each pair's bounding-sphere distance at the placements of the last update [m], a
@@ -257,10 +261,8 @@ class CollisionModel:
         pairs at ``q`` and ``t`` [m] and its pair, computing exact distances only in the order
         of their lower bounds until the next bound cannot beat the best (branch and bound:
         one or two GJK calls, most often, where :meth:`update` makes one per pair)."""
-        model, geometry, geometry_data = self.robot.model, self.geometry, self.geometry_data
-        pin.updateGeometryPlacements(model, self.data, geometry, geometry_data, q)
-        for index, obstacle in self._moving:
-            geometry_data.oMg[index] = obstacle.transform_obstacle_to_world(t)
+        geometry, geometry_data = self.geometry, self.geometry_data
+        self._place(q, t)
         bounds = self._lower_bounds()
         exact: dict[int, float] = {}
         found = []
@@ -280,16 +282,12 @@ class CollisionModel:
 
     def min_distance(self, q: FloatArray, t: float = 0.0) -> float:
         """The smallest distance over the pairs at ``q`` and ``t`` [m]; ``inf`` with no pair."""
-        distances = self.update(q, t)
-        return float(distances.min()) if distances.size else float("inf")
+        return self.smallest(q, t, [np.zeros(len(self.pairs))])[0][0]
 
     def closest_pair(self, q: FloatArray, t: float = 0.0) -> tuple[CollisionPair, float] | None:
         """The closest pair at ``q`` and ``t`` and its distance [m], or ``None`` with no pair."""
-        distances = self.update(q, t)
-        if not distances.size:
-            return None
-        index = int(np.argmin(distances))
-        return self.pairs[index], float(distances[index])
+        distance, index = self.smallest(q, t, [np.zeros(len(self.pairs))])[0]
+        return None if index < 0 else (self.pairs[index], distance)
 
     def normal_row(self, geometry_index: int, point_in_world: FloatArray, normal: FloatArray) -> FloatArray:
         """``n^T J_p`` of (C1), ``(nv,)``: the velocity along ``normal`` of the point
