@@ -700,16 +700,29 @@ def bench_collision_solve(samples: int = 300) -> dict[str, Any]:
     }
 
 
-def _at_distance(robot: Robot, origin: np.ndarray, direction: np.ndarray, distance: float) -> np.ndarray:
+def _at_distance(bodies: Any, origin: np.ndarray, direction: np.ndarray, distance: float) -> np.ndarray:
     """The centre of a 1 cm sphere on the ray ``origin + s direction`` whose distance to the
-    robot's bodies at home is ``distance`` [m] (bisection on ``s``)."""
-    from .collision import CollisionModel
-    from .scene import Scene
+    robot's bodies, placed by ``bodies`` (a :class:`~feedback_ik.collision.CollisionModel`
+    after an update), is ``distance`` [m] (bisection on ``s``)."""
+    import coal
+
+    sphere = coal.Sphere(0.01)
+    placed = [
+        (body.geometry, coal.Transform3s(placement.rotation, placement.translation))
+        for body, placement in zip(
+            bodies.geometry.geometryObjects[: bodies.robot_bodies], bodies.geometry_data.oMg, strict=False
+        )
+    ]
 
     def gap(s: float) -> float:
-        probe = Scene()
-        probe.add_sphere("probe", 0.01, origin + s * direction)
-        return CollisionModel(robot, probe, self_collisions=False).min_distance(robot.home) - distance
+        centre = coal.Transform3s(np.eye(3), origin + s * direction)
+        return (
+            min(
+                coal.distance(sphere, centre, shape, where, coal.DistanceRequest(), coal.DistanceResult())
+                for shape, where in placed
+            )
+            - distance
+        )
 
     low, high = 0.0, 1.0
     for _ in range(30):
