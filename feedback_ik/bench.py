@@ -583,7 +583,7 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True, samples: int = 30
             direction = np.array([np.cos(angle), np.sin(angle), 0.3])
             origin = bodies.geometry_data.oMg[body].translation.copy()
             scene.add_sphere(
-                f"s{index}", 0.01, _at_distance(panda, origin, direction / np.linalg.norm(direction), 0.04)
+                f"s{index}", 0.01, _at_distance(bodies, origin, direction / np.linalg.norm(direction), 0.04)
             )
         solver = FeedbackIK(
             panda, PoseTask(panda.end_effector), collisions=CollisionAvoidance(scene, self_collisions=False)

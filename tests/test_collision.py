@@ -472,3 +472,16 @@ def test_the_online_controller_dodges_the_ball_tick_by_tick() -> None:
         if tick % 10 == 0:
             closest = min(closest, model.min_distance(q, (tick + 1) * solver.dt))
     assert closest >= SAFETY - 1e-3
+
+
+def test_the_benchs_spheres_sit_where_it_says(panda: fik.Robot) -> None:
+    """bench --collisions places its spheres 4 cm from the Panda's bodies by bisection."""
+    from feedback_ik.bench import _at_distance
+
+    bodies = CollisionModel(panda, self_collisions=False)
+    bodies.update(panda.home)
+    direction = np.array([1.0, 0.0, 0.3]) / np.linalg.norm([1.0, 0.0, 0.3])
+    centre = _at_distance(bodies, bodies.geometry_data.oMg[3].translation.copy(), direction, 0.04)
+    scene = Scene()
+    scene.add_sphere("probe", 0.01, centre)
+    assert CollisionModel(panda, scene, self_collisions=False).min_distance(panda.home) == pytest.approx(0.04, abs=1e-6)
