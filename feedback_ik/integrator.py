@@ -327,12 +327,23 @@ class FeedbackIK:
                 if log_every == 1:
                     q_window, e_window = q_log[first : last + 1], e_log[first : last + 1]
                 step = stepper.bind(targets, rates, q_window, e_window)
+                advance = getattr(step, "advance", None)  # many compiled steps per call, where the stage can
                 start = time.perf_counter()
-                j = 0
+                taken = 0  # steps of this window taken
                 try:
-                    for j in range(last - first):
-                        k = first + j
-                        q = step(q, j)
+                    while taken < last - first:
+                        k = first + taken
+                        if advance is not None:
+                            reached = advance(q, taken, min(last - first, taken + _FINITE_CHECK_EVERY))
+                            if reached > taken:
+                                taken, k = reached, first + reached - 1
+                                if not np.isfinite(q).all():
+                                    break
+                                if bar is not None:
+                                    bar.update(k)
+                                continue
+                        q = step(q, taken)
+                        taken += 1
                         if k % check_every == 0:
                             if not np.isfinite(q).all():
                                 break
@@ -346,6 +357,7 @@ class FeedbackIK:
                         "probably no longer finite. Check the gains, dt and the reference."
                     ) from error
                 loop_seconds += time.perf_counter() - start
+                j = max(taken - 1, 0)  # the window's last step taken
                 stepper.finish(q_window[: j + 1], e_window[: j + 1])
                 _check_finite(q_window, e_window, q, t, j, first)
                 if log_every > 1:

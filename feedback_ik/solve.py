@@ -33,6 +33,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import (
+    LARGEST,
     check_flag,
     check_generator,
     check_instance,
@@ -106,10 +107,12 @@ def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
                 f"target's bottom row is {matrix[3].tolist()}; a homogeneous transform has [0, 0, 0, 1]"
             )
         pose = pin.SE3(matrix)
-    if not (np.all(np.isfinite(pose.translation)) and np.all(np.isfinite(pose.rotation))):
-        raise InvalidParameterError(f"target pose is not finite: {pose}")
-    check_translation(pose.translation, "target pose")
-    check_rotation(pose.rotation, "target pose")
+    homogeneous = pose.homogeneous
+    if not all(abs(value) <= LARGEST for row in homogeneous.tolist()[:3] for value in row):  # NaN fails <=
+        if not np.all(np.isfinite(homogeneous)):
+            raise InvalidParameterError(f"target pose is not finite: {pose}")
+        check_translation(pose.translation, "target pose")
+    check_rotation(homogeneous[:3, :3], "target pose")
     return pose
 
 
@@ -204,16 +207,32 @@ def solve(
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     rng = rng or np.random.default_rng(0)
     deadline = None if timeout is None else time.perf_counter() + timeout
+    tolerance_squared = tolerance * tolerance
+    start = time.perf_counter()
+    iterations = 0
+    seed = 0
+    # A seed's iterations in one compiled call, where the stage can (any other way: below).
+    run_seed = getattr(stepper.compiled_stage, "bind_seed", lambda target: None)(target) if constraint is None else None
+    if run_seed is not None:
+        q, best_q, best = np.array(q, dtype=float), np.array(q, dtype=float), np.array([math.inf])
+        for seed in range(1, max_seeds + 1):
+            taken, converged = run_seed(q, iterations_per_seed, tolerance_squared, _STALL_WINDOW, best_q, best)
+            iterations += taken
+            if converged:
+                return SolveResult(q, math.sqrt(best[0]), iterations, seed, True, time.perf_counter() - start)
+            if seed == max_seeds or (deadline is not None and time.perf_counter() > deadline):
+                break
+            q = robot.random_configuration(rng)
+        seconds = time.perf_counter() - start
+        if not custom:
+            _warn_if_out_of_reach(robot, task.frame, target)
+        return SolveResult(best_q, math.sqrt(best[0]), iterations, seed, False, seconds)
     targets, rates = [[target, target]], [np.zeros((1, task.dim))]
     q_log, e_log = np.empty((1, robot.nq)), np.empty((1, task.dim))
     stepper.reset(held=frozenset((0,)))
     step = stepper.bind(targets, rates, q_log, e_log)
     dot = np.dot
-    tolerance_squared = tolerance * tolerance
-    start = time.perf_counter()
     best_q, best_error_squared = q, math.inf
-    iterations = 0
-    seed = 0
     for seed in range(1, max_seeds + 1):
         history = [math.inf] * _STALL_WINDOW
         for iteration in range(iterations_per_seed):

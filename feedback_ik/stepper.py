@@ -48,7 +48,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from . import _compiled, _compiled_stack
+from . import _compiled, _compiled_kinematics, _compiled_run, _compiled_stack
 from .checks import check_instance, check_real
 from .collision import CollisionAvoidance
 from .exceptions import InvalidParameterError
@@ -316,7 +316,11 @@ class Stepper:
         Returns:
             ``q_{k+1}`` (``q`` itself when the compiled stage integrated in place).
         """
-        return self.bind(targets, rates, q_log, e_log)(q, k)
+        step = self.bind(targets, rates, q_log, e_log)
+        advance = getattr(step, "advance", None)  # the compiled run, as track takes it, for one step
+        if advance is not None and advance(q, k, k + 1) == k + 1:
+            return q
+        return step(q, k)
 
     def bind(
         self,
@@ -571,6 +575,14 @@ class _CompiledStage:
         self.law = level.law
         self.no_piece = np.zeros((5, task.dim))
         self.empty = np.zeros(0)
+        # The whole run in compiled code, kinematics included, where the chain allows it.
+        self.chain = _compiled_kinematics.KinematicChain.build(model, self.frame_id)
+        # How the compiled solve integrates q (vector and continuous joints), or None.
+        self.integration = _compiled_kinematics.integration_table(model)
+        self.advance_warmed = False
+        if self.chain is not None:
+            self.run_jacobian = np.zeros((6, model.nv))
+            self.run_work = _compiled_run.work_table()
         _compiled.warm_up("solve" if kind == "pose-lm" else kind, model.nv, task.dim)
 
     @classmethod
@@ -705,7 +717,93 @@ class _CompiledStage:
         pose = self.pose
         pose_targets = targets[0]
         vector_targets, vector_rates = (None, None) if pose else (targets[0], rates[0])
+        if self.chain is not None and self.owns_configuration and posture_reference is None:
+            step.advance = self._bind_advance(pose_targets, vector_targets, vector_rates, q_log, log)  # type: ignore[attr-defined]
         return step
+
+    def _bind_advance(
+        self,
+        pose_targets: Sequence[pin.SE3],
+        vector_targets: FloatArray | None,
+        vector_rates: FloatArray | None,
+        q_log: FloatArray,
+        e_log: FloatArray,
+    ) -> Callable[[FloatArray, int, int], int]:
+        """``advance(q, first, last)``: steps ``first .. last - 1`` in one compiled call
+        (:mod:`feedback_ik._compiled_run`), ``q`` updated in place, up to the first step the
+        compiled step declines; returns the first step not taken, for the caller's numpy step."""
+        chain, law, run, sliding = self.chain, self.law, self.stepper._run, self.sliding
+        tables, piece, dls = self.tables, self.no_piece, not self.sliding
+        parameters, state, scratch = tables.parameters, tables.state, tables.scratch
+        work, jacobian = self.run_work, self.run_jacobian
+        joints, values = chain.joints, chain.values
+        if self.pose:
+            homogeneous = np.array([target.homogeneous for target in pose_targets])
+            pose_run = _compiled_run.pose_run
+
+            def run_steps(q: FloatArray, first: int, last: int, current: FloatArray) -> int:
+                return pose_run(
+                    joints, values, homogeneous, first, last, dls, current, parameters, state, scratch, work, jacobian,
+                    q, q_log, e_log,
+                )  # fmt: skip
+        else:
+            vector_run = _compiled_run.vector_run
+
+            def run_steps(q: FloatArray, first: int, last: int, current: FloatArray) -> int:
+                return vector_run(
+                    joints, values, vector_targets, vector_rates, first, last, dls, current, parameters, state,
+                    scratch, work, jacobian, q, q_log, e_log,
+                )  # fmt: skip
+
+        if not self.advance_warmed:  # compile (or load from numba's cache) before a run is timed
+            run_steps(np.array(self.stepper.robot.home, dtype=float), 0, 0, law.piece if sliding else piece)
+            self.advance_warmed = True
+
+        def advance(q: FloatArray, first: int, last: int) -> int:
+            if run.event_at == run.step - 1:
+                return first  # just after a joint stopped on a limit: the numpy midpoint rule
+            reached = run_steps(q, first, last, law.piece if sliding else piece)
+            if sliding:
+                law.total_iterations += reached - first
+            run.step += reached - first
+            return reached
+
+        return advance
+
+    def bind_seed(self, target: pin.SE3) -> Callable[..., tuple[int, bool]] | None:
+        """For the solve (the ``pose-lm`` stage on a chain with a compiled twin and a plain
+        configuration vector): ``run_seed(q, iterations, tolerance_squared, stall_window,
+        best_q, best)``, one seed's iterations in one compiled call
+        (:func:`~feedback_ik._compiled_run.solve_seed`); returns ``(iterations, converged)``.
+        ``None`` where the stage cannot."""
+        if self.kind != "pose-lm" or self.chain is None or self.integration is None:
+            return None
+        if self.step_gain != 1.0 or self.stepper.hold_limits:
+            return None
+        stepper, chain = self.stepper, self.chain
+        joints, values, lower, upper = chain.joints, chain.values, stepper.lower, stepper.upper
+        step_limit = self.tables.state[_compiled.STEP_LIMIT]
+        half_damping, floor_squared = 0.5 * self.lm.damping, self.lm.floor * self.lm.floor
+        homogeneous = np.array(target.homogeneous)
+        work, jacobian, increment, seed = self.run_work, self.run_jacobian, self.increment, _compiled_run.solve_seed
+        integration = self.integration
+        converged_code = _compiled_run.CONVERGED
+
+        def run_seed(
+            q: FloatArray,
+            iterations: int,
+            tolerance_squared: float,
+            stall_window: int,
+            best_q: FloatArray,
+            best: FloatArray,
+        ) -> tuple[int, bool]:
+            taken, outcome = seed(
+                joints, values, integration, homogeneous, q, lower, upper, step_limit, half_damping, floor_squared,
+                iterations, tolerance_squared, stall_window, best_q, best, work, jacobian, increment,
+            )  # fmt: skip
+            return taken, outcome == converged_code
+
+        return run_seed
 
     def _bind_levenberg_marquardt(
         self,

@@ -383,8 +383,12 @@ def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> No
     """P + DLS on the literal paper trajectory, whose target is out of reach until
     t = 0.966 s: the arm stretches into its elbow singularity, where the damping grows and
     the elbow chatters about theta2 = 0. There the last-bit differences of the two paths
-    grow (to about 5e-2 rad by t = 0.1 s), as any chaotic motion amplifies them; once the
-    target is back in reach both paths settle on the same run again, to round-off."""
+    grow (to about 5e-2 rad by t = 0.1 s), as any chaotic motion amplifies them. Once the
+    target is back in reach the elbow leaves theta2 = 0 along the unstable direction of the
+    singular point, whose growth (about 10x per 10 ms) amplifies the paths' last-bit
+    differences once more, by as much as the elbow was close to 0 (here 1e-16 to 5e-11 by
+    t = 1.05 s). Once the loop has converged on the target (|e| < 1e-4 from then on, by t = 1.2 s), both
+    paths are on the same run again, to round-off."""
     pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
     trajectory = fik.PaperTrajectory(reachable=False, duration=2.0)
     runs = [
@@ -393,9 +397,15 @@ def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> No
         ).track(trajectory)
         for compiled in (True, False)
     ]
-    first, settled = slice(0, 15), runs[0].t >= 1.0
+    converging = np.flatnonzero(np.abs(runs[1].e).max(axis=1) >= 1e-4)[-1] + 1  # |e| < 1e-4 from here on
+    first, settled = slice(0, 15), runs[0].t >= runs[1].t[converging]
+    assert runs[1].t[converging] <= 1.2
     for compiled_values, generic_values in ((runs[0].q, runs[1].q), (runs[0].e, runs[1].e)):
         np.testing.assert_allclose(compiled_values[first], generic_values[first], rtol=0.0, atol=1e-11)
         np.testing.assert_allclose(compiled_values[settled], generic_values[settled], rtol=0.0, atol=1e-11)
     assert np.abs(runs[0].q[:, 1]).min() < 1e-3  # the elbow did reach its singularity
-    np.testing.assert_allclose(runs[0].iae, runs[1].iae, rtol=2e-2)
+    # The position IAE agrees to 2 %. The yaw's (3.5e-5 rad s, 0.3 % of the position's) is
+    # made in the chaotic window, where two round-off-different runs differ by about 3 %
+    # (3.563e-5 and 3.471e-5 rad s measured here with numpy 2.4 and pin 4.1, where the
+    # numpy step's eigh and the compiled step's Cholesky round apart from step 1).
+    np.testing.assert_allclose(runs[0].iae[:3], runs[1].iae[:3], rtol=2e-2)

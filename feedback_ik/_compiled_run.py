@@ -1,0 +1,254 @@
+"""Compiled runs: many tracking steps in one call, kinematics included.
+
+:mod:`feedback_ik._compiled` computes one step from the Pinocchio values the caller hands it
+(the frame Jacobian, the placement, ``log6`` and ``Jlog6``). Where the frame's chain has a
+compiled twin (:class:`~feedback_ik._compiled_kinematics.KinematicChain`) and the
+configuration is a plain vector, these functions compute those values too, and step from
+``first`` to ``last`` without returning to Python. They stop at the first step the compiled
+step declines (the PD+SMC law leaves its piece, or a joint sits on a limit) and return its
+index; the caller takes that step with the numpy code and calls again.
+
+Each step is the same as :func:`~feedback_ik._compiled.pose_task_step` and the others fed by
+Pinocchio: the same maths in the same order, to round-off (the tests compare the runs).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._compiled import (
+    TAKEN,
+    _jit,
+    damped_pose_step,
+    pose_linear_dls_step,
+    pose_task_step,
+    vector_linear_dls_step,
+    vector_task_step,
+)
+from ._compiled_kinematics import frame_kinematics, integrate_into, jlog6, log6
+
+#: Rows of the ``(WORK_ROWS, 6)`` work table of a run.
+ROTATION, TRANSLATION, ERROR_ROTATION, ERROR_TRANSLATION, NORMED, AXIS = 0, 3, 4, 7, 8, 11
+LOG_NOW, LOG_NEXT, JLOG, HOMOGENEOUS = 12, 13, 14, 20
+WORK_ROWS = 24
+
+
+def work_table() -> np.ndarray:
+    """A run's work table (:data:`WORK_ROWS` x 6), with the homogeneous matrix's last row set."""
+    work = np.zeros((WORK_ROWS, 6))
+    work[HOMOGENEOUS + 3, 3] = 1.0
+    return work
+
+
+@_jit
+def pose_run(
+    joints: np.ndarray,
+    values: np.ndarray,
+    targets: np.ndarray,
+    first: int,
+    last: int,
+    dls: bool,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    work: np.ndarray,
+    jacobian: np.ndarray,
+    q: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """Steps ``first .. last - 1`` of a pose task (PD+SMC with J^T, or a linear law with DLS).
+
+    Args:
+        joints, values: The frame's :class:`~feedback_ik._compiled_kinematics.KinematicChain` tables.
+        targets: ``(N, 4, 4)`` target poses ``T_d`` in the world.
+        first, last: The steps to take.
+        dls: Whether the step is :func:`~feedback_ik._compiled.pose_linear_dls_step`
+            (else :func:`~feedback_ik._compiled.pose_task_step`).
+        piece, parameters, state, scratch, q, q_log, e_log: As for the step.
+        work: :func:`work_table`.
+        jacobian: ``(6, nv)``, zero outside the chain's columns.
+
+    Returns:
+        The first step not taken (``last`` when all were).
+    """
+    rotation, translation = work[ROTATION : ROTATION + 3, :3], work[TRANSLATION, :3]
+    error_rotation, error_translation = work[ERROR_ROTATION : ERROR_ROTATION + 3, :3], work[ERROR_TRANSLATION, :3]
+    normed, axis = work[NORMED : NORMED + 3, :3], work[AXIS, :3]
+    log_now, log_next, jlog = work[LOG_NOW], work[LOG_NEXT], work[JLOG : JLOG + 6]
+    pull = np.zeros(0)
+    for k in range(first, last):
+        frame_kinematics(joints, values, q, rotation, translation, jacobian)
+        _relative(targets[k], rotation, translation, error_rotation, error_translation)  # T_d^-1 T
+        jlog6(error_rotation, error_translation, jlog, normed, axis)
+        log6(error_rotation, error_translation, log_now, normed)
+        _relative_to_frame(rotation, translation, targets[k + 1], error_rotation, error_translation)  # T^-1 T_d'
+        log6(error_rotation, error_translation, log_next, normed)
+        if dls:
+            taken = pose_linear_dls_step(
+                jacobian, rotation, jlog, log_now, log_next, k, piece, parameters, pull, state, scratch, q, q_log, e_log
+            )
+        else:
+            taken = pose_task_step(
+                jacobian, rotation, jlog, log_now, log_next, k, piece, parameters, pull, state, scratch, q, q_log, e_log
+            )
+        if taken != TAKEN:
+            return k
+    return last
+
+
+@_jit
+def vector_run(
+    joints: np.ndarray,
+    values: np.ndarray,
+    targets: np.ndarray,
+    rates: np.ndarray,
+    first: int,
+    last: int,
+    dls: bool,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    work: np.ndarray,
+    jacobian: np.ndarray,
+    q: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """Steps ``first .. last - 1`` of a position or position + yaw task; arguments as for
+    :func:`pose_run`, with ``targets (N, m)`` and their secant ``rates (N - 1, m)``."""
+    homogeneous = work[HOMOGENEOUS : HOMOGENEOUS + 4, :4]
+    rotation, translation = homogeneous[:3, :3], homogeneous[:3, 3]
+    pull = np.zeros(0)
+    for k in range(first, last):
+        frame_kinematics(joints, values, q, rotation, translation, jacobian)
+        if dls:
+            taken = vector_linear_dls_step(
+                jacobian, homogeneous, targets, rates, k, piece, parameters, pull, state, scratch, q, q_log, e_log
+            )
+        else:
+            taken = vector_task_step(
+                jacobian, homogeneous, targets, rates, k, piece, parameters, pull, state, scratch, q, q_log, e_log
+            )
+        if taken != TAKEN:
+            return k
+    return last
+
+
+@_jit
+def _relative(
+    target: np.ndarray,
+    rotation: np.ndarray,
+    translation: np.ndarray,
+    out_rotation: np.ndarray,
+    out_translation: np.ndarray,
+) -> None:
+    """``T_d^-1 T = (R_d^T R, R_d^T (p - p_d))`` for a homogeneous ``T_d``."""
+    for i in range(3):
+        out_translation[i] = (
+            target[0, i] * (translation[0] - target[0, 3])
+            + target[1, i] * (translation[1] - target[1, 3])
+            + target[2, i] * (translation[2] - target[2, 3])
+        )
+        for j in range(3):
+            out_rotation[i, j] = (
+                target[0, i] * rotation[0, j] + target[1, i] * rotation[1, j] + target[2, i] * rotation[2, j]
+            )
+
+
+@_jit
+def _relative_to_frame(
+    rotation: np.ndarray,
+    translation: np.ndarray,
+    target: np.ndarray,
+    out_rotation: np.ndarray,
+    out_translation: np.ndarray,
+) -> None:
+    """``T^-1 T_d = (R^T R_d, R^T (p_d - p))`` for a homogeneous ``T_d``."""
+    for i in range(3):
+        out_translation[i] = (
+            rotation[0, i] * (target[0, 3] - translation[0])
+            + rotation[1, i] * (target[1, 3] - translation[1])
+            + rotation[2, i] * (target[2, 3] - translation[2])
+        )
+        for j in range(3):
+            out_rotation[i, j] = (
+                rotation[0, i] * target[0, j] + rotation[1, i] * target[1, j] + rotation[2, i] * target[2, j]
+            )
+
+
+#: :func:`solve_seed`'s outcomes.
+CONVERGED, STALLED = 1, 0
+
+
+@_jit
+def solve_seed(
+    joints: np.ndarray,
+    values: np.ndarray,
+    integration: np.ndarray,
+    target: np.ndarray,
+    q: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    step_limit: np.ndarray,
+    half_damping: float,
+    floor_squared: float,
+    iterations: int,
+    tolerance_squared: float,
+    stall_window: int,
+    best_q: np.ndarray,
+    best: np.ndarray,
+    work: np.ndarray,
+    jacobian: np.ndarray,
+    increment: np.ndarray,
+) -> tuple[int, int]:
+    """One seed of :func:`feedback_ik.solve.solve`, every iteration in compiled code.
+
+    The damped Newton iteration of the solve (its module docstring) from ``q``: at each
+    iteration the error ``e = log6(T(q)^-1 T_d)``; the solve stops when ``|e|^2`` is within
+    ``tolerance_squared`` (``q`` is the solution), or when it has not fallen to a quarter of
+    its value ``stall_window`` iterations before (the seed stalled), or after ``iterations``;
+    otherwise ``q <- clamp(integrate(q, dq))`` (:func:`~feedback_ik._compiled_kinematics.integrate_into`,
+    by the ``integration`` table) with :func:`~feedback_ik._compiled.damped_pose_step`'s
+    ``dq`` scaled to ``step_limit``. ``best_q`` and ``best[0]`` keep the best iterate over
+    the calls, and its squared error.
+
+    Returns:
+        ``(iterations taken, CONVERGED or STALLED)``; on ``CONVERGED``, ``q`` is the solution.
+    """
+    rotation, translation = work[ROTATION : ROTATION + 3, :3], work[TRANSLATION, :3]
+    error_rotation, error_translation = work[ERROR_ROTATION : ERROR_ROTATION + 3, :3], work[ERROR_TRANSLATION, :3]
+    normed, axis = work[NORMED : NORMED + 3, :3], work[AXIS, :3]
+    log_error, jlog = work[LOG_NOW], work[JLOG : JLOG + 6]
+    e = work[LOG_NEXT]
+    history = np.full(stall_window, np.inf)
+    nv = increment.shape[0]
+    for iteration in range(iterations):
+        frame_kinematics(joints, values, q, rotation, translation, jacobian)
+        _relative(target, rotation, translation, error_rotation, error_translation)  # T_d^-1 T
+        log6(error_rotation, error_translation, log_error, normed)
+        error_squared = 0.0
+        for i in range(6):
+            e[i] = -log_error[i]  # log6(T^-1 T_d) = -log6(T_d^-1 T)
+            error_squared += e[i] * e[i]
+        if error_squared < best[0]:
+            best[0] = error_squared
+            best_q[:] = q
+        if error_squared <= tolerance_squared:
+            return iteration + 1, CONVERGED
+        slot = iteration % stall_window
+        if error_squared > 0.25 * history[slot]:
+            return iteration + 1, STALLED
+        history[slot] = error_squared
+        jlog6(error_rotation, error_translation, jlog, normed, axis)
+        damped_pose_step(jlog, rotation, jacobian, e, half_damping, floor_squared, increment)
+        ratio = 0.0
+        for n in range(nv):
+            ratio = max(ratio, abs(increment[n]) / step_limit[n])
+        if ratio > 1.0:  # as within_velocity_limits
+            for n in range(nv):
+                increment[n] = increment[n] / ratio
+        integrate_into(integration, q, increment, lower, upper)
+    return iterations, STALLED
