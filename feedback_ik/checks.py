@@ -69,6 +69,12 @@ def check_real(
     Raises:
         InvalidParameterError: naming ``name``, the value and what was expected.
     """
+    if (
+        type(value) is float
+        and abs(value) <= largest
+        and (value > 0.0 if positive else value >= 0.0 or not nonnegative)
+    ):
+        return value  # the common case, checked without the general conversions below (NaN fails <=)
     condition = " and > 0" if positive else " and >= 0" if nonnegative else ""
     wanted = expected or f"finite{condition}"
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
@@ -151,6 +157,10 @@ def check_generator(value: Any, name: str = "rng") -> np.random.Generator | None
     )
 
 
+#: Vectors up to this size are checked in Python by :func:`real_array` (configurations, poses).
+_SMALL = 64
+
+
 def real_array(
     value: Any,
     name: str,
@@ -176,6 +186,12 @@ def real_array(
             too large.
         ShapeMismatchError: for a ragged nesting or the wrong shape.
     """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1 and value.size <= _SMALL:
+        # A short float vector, checked entry by entry in Python: the same checks, fewer numpy calls.
+        entries = value.tolist()
+        fits = (shape is None or value.shape == shape) and (ndim is None or ndim == 1)
+        if fits and all(abs(entry) <= largest for entry in entries):  # finite and small enough (NaN fails <=)
+            return value.copy()
     if isinstance(value, str | bytes | dict | set) or value is None:
         raise InvalidParameterError(f"{name} must be an array of numbers, got {_shown(value)}")
     try:
@@ -239,6 +255,18 @@ RIGID_TOLERANCE = 1e-9
 def rigid_motion_error(rotations: NDArray[np.float64]) -> tuple[float, float]:
     """``(max |R^T R - I|, max |det R - 1|)`` over one ``(3, 3)`` rotation or an ``(N, 3, 3)``
     stack of them."""
+    if isinstance(rotations, np.ndarray) and rotations.shape == (3, 3) and rotations.dtype == np.float64:
+        (a, b, c), (d, e, f), (g, h, i) = rotations.tolist()  # one rotation: in Python floats
+        gram = max(
+            abs(a * a + d * d + g * g - 1.0),
+            abs(b * b + e * e + h * h - 1.0),
+            abs(c * c + f * f + i * i - 1.0),
+            abs(a * b + d * e + g * h),
+            abs(a * c + d * f + g * i),
+            abs(b * c + e * f + h * i),
+        )
+        determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+        return gram, abs(determinant - 1.0)
     stack = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
     gram = np.einsum("nji,njk->nik", stack, stack)
     return float(np.abs(gram - np.eye(3)).max()), float(np.abs(np.linalg.det(stack) - 1.0).max())

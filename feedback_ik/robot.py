@@ -11,9 +11,10 @@ import math
 import threading
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -118,12 +119,15 @@ def _check_configuration(
         raise ShapeMismatchError(
             f"{what} has shape {q_array.shape}, expected ({model.nq},) for robot {robot!r} (joints: {joints})"
         )
-    if not np.all(np.isfinite(q_array)):
-        raise InvalidParameterError(f"{what} has non-finite entries: {q_array}")
-    units.check(q_array, what, robot)
+    units.check(q_array, what, robot)  # real_array has refused non-finite entries
     if not limits:
         return q_array
-    low, high = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
+    low, high = model.lowerPositionLimit, model.upperPositionLimit
+    if q_array.size <= 64 and all(  # a short vector: compared in Python floats, the same test
+        lo - 1e-12 <= value <= hi + 1e-12
+        for value, lo, hi in zip(q_array.tolist(), low.tolist(), high.tolist(), strict=True)
+    ):
+        return q_array
     outside = np.flatnonzero((q_array < low - 1e-12) | (q_array > high + 1e-12))
     if outside.size:
         details = "; ".join(f"q[{i}] = {q_array[i]:.6g} not in [{low[i]:.6g}, {high[i]:.6g}]" for i in outside)
@@ -191,6 +195,17 @@ class Robot:
         self._units = _UnitParts.of(self.model)
         self.frame_id(self.end_effector)
         self.home = self.check_configuration(self.home, what="home configuration")
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields, for pickling (to worker processes): the data buffer, the thread-local
+        buffers and the cached values are rebuilt on the other side."""
+        kept = {item.name for item in fields(self)} - {"data", "_thread_local"}
+        return {name: value for name, value in self.__dict__.items() if name in kept}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.data = self.model.createData()
+        self._thread_local = threading.local()
 
     def __repr__(self) -> str:
         source = str(self.urdf_path) if self.urdf_path is not None else "<URDF string>"
@@ -311,6 +326,13 @@ class Robot:
         """
         rng = check_generator(rng) or np.random.default_rng()
         model = self.model
+        lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+        plan = self.__dict__.get("_uniform_plan")
+        if plan is None or plan[0] != lower.tobytes() or plan[1] != upper.tobytes():
+            plan = self.__dict__["_uniform_plan"] = (lower.tobytes(), upper.tobytes(), self._uniform_bounds())
+        if plan[2] is not None:  # every joint a vector: the draw below, in one call
+            low, span = plan[2]
+            return low + span * rng.random(low.size)  # rng.uniform(low, high), the same numbers
         velocity = np.zeros(model.nv)
         bounded = np.zeros(model.nq, dtype=bool)
         bases = []
@@ -330,6 +352,17 @@ class Robot:
         high = np.where(np.isfinite(high) & (np.abs(high) < _NO_LIMIT), high, np.pi)
         q[bounded] = rng.uniform(low[bounded], high[bounded])
         return q
+
+    def _uniform_bounds(self) -> tuple[FloatArray, FloatArray] | None:
+        """``(low, high - low)`` of :meth:`random_configuration` when every joint's
+        configuration is a vector (it then draws all of ``q`` uniformly), else ``None``."""
+        model = self.model
+        if any(joint.nq != joint.nv for joint in model.joints[1:]):
+            return None
+        low, high = self.lower_limits, self.upper_limits
+        low = np.where(np.isfinite(low) & (np.abs(low) < _NO_LIMIT), low, -np.pi)
+        high = np.where(np.isfinite(high) & (np.abs(high) < _NO_LIMIT), high, np.pi)
+        return low, np.subtract(high, low)
 
     def _random_base(self, kind: str, start: int, rng: np.random.Generator) -> FloatArray:
         """A free flyer's (x, y, z, qx, qy, qz, qw) or a planar base's (x, y, cos, sin)."""
