@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import statistics
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -90,8 +91,13 @@ def bench_solve(name: str, samples: int = 10_000, seed: int = 0, timeout: float 
     warm_up = time.perf_counter()
     solve(robot, robot.transform_frame_to_world(robot.home), q0=nominal)  # loads the compiled step
     warm_up = time.perf_counter() - warm_up
-    results = [solve(robot, target, q0=nominal, timeout=timeout, rng=rng) for target in targets]
-    seconds = np.array([r.seconds for r in results])
+    results, walls = [], []
+    clock = time.perf_counter
+    for target in targets:  # the wall clock around the public call, its input checks and set-up included
+        start = clock()
+        results.append(solve(robot, target, q0=nominal, timeout=timeout, rng=rng))
+        walls.append(clock() - start)
+    seconds = np.array(walls)
     successes = sum(r.success for r in results)
     figures = {
         "robot": name,
@@ -102,6 +108,8 @@ def bench_solve(name: str, samples: int = 10_000, seed: int = 0, timeout: float 
         "mean_ms": 1e3 * float(seconds.mean()),
         "median_ms": 1e3 * float(np.median(seconds)),
         "p99_ms": 1e3 * float(np.percentile(seconds, 99)),
+        "inside_mean_ms": 1e3 * float(np.mean([r.seconds for r in results])),
+        "verified_by_fk": _verified(robot, targets, results),
         "mean_iterations": float(np.mean([r.iterations for r in results])),
         "mean_seeds": float(np.mean([r.seeds for r in results])),
         "warm_up_ms": 1e3 * warm_up,
@@ -110,6 +118,105 @@ def bench_solve(name: str, samples: int = 10_000, seed: int = 0, timeout: float 
         rate, mean_ms = TRAC_IK_PUBLISHED[name]
         figures["trac_ik_published"] = {"success_rate": rate, "mean_ms": mean_ms}
     return figures
+
+
+def _verified(robot: Robot, targets: list[pin.SE3], results: list[Any], tolerance: float = 1e-5) -> float:
+    """The share [%] of the reported successes whose pose error, by our own forward kinematics, is
+    within ``tolerance``."""
+    successes = [(target, result) for target, result in zip(targets, results, strict=True) if result.success]
+    good = sum(
+        float(np.linalg.norm(pin.log6(robot.transform_frame_to_world(result.q).actInv(target)).vector)) <= tolerance
+        for target, result in successes
+    )
+    return 100.0 * good / max(len(successes), 1)
+
+
+def bench_many(name: str, samples: int = 4_000, seed: int = 0) -> dict[str, Any]:
+    """:func:`~feedback_ik.batch.solve_many` on one and on two worker processes (the
+    machine's cores), the same targets as :func:`bench_solve`, wall clock around each call
+    (the workers' start included); checks the two give the same rows."""
+    from .batch import solve_many
+
+    robot = load_robot(name)
+    rng = np.random.default_rng(seed)
+    targets = [robot.transform_frame_to_world(robot.random_configuration(rng)) for _ in range(samples)]
+    nominal = nominal_configuration(robot)
+    solve(robot, targets[0], q0=nominal)  # loads the compiled step
+    runs = {}
+    for workers in (1, 2):
+        start = time.perf_counter()
+        runs[workers] = solve_many(robot, targets, workers=workers, q0=nominal)
+        runs[workers] = (runs[workers], time.perf_counter() - start)
+    one, two = runs[1][0], runs[2][0]
+    identical = all(np.array_equal(getattr(one, f), getattr(two, f)) for f in ("q", "success", "iterations", "seeds"))
+    rates = {workers: samples / seconds for workers, (_, seconds) in runs.items()}
+    return {
+        "robot": name,
+        "samples": samples,
+        "success_rate": 100.0 * one.success_rate,
+        "solves_per_second_1": rates[1],
+        "solves_per_second_2": rates[2],
+        "speed_up": rates[2] / rates[1],
+        "identical": identical,
+    }
+
+
+def format_many(figures: dict[str, Any]) -> str:
+    """One line for a :func:`bench_many` result."""
+    return (
+        f"{figures['robot']:10} solve_many: {figures['solves_per_second_1']:.0f} solves/s on 1 worker, "
+        f"{figures['solves_per_second_2']:.0f} on 2 ({figures['speed_up']:.2f}x), "
+        f"{figures['success_rate']:.2f} % solved, rows identical: {figures['identical']} ({figures['samples']} targets)"
+    )
+
+
+#: Where ``feedback-ik bench --placo`` makes placo's environment by default.
+PLACO_ENVIRONMENT = Path("~/.cache/feedback-ik/placo-env")
+
+
+def bench_placo(environment: Path | None = None, duration: float = 10.0, repeats: int = 5) -> dict[str, Any]:
+    """The UR5 and Panda 5 cm SE3 circles at 1 kHz in feedback-ik (PD+SMC + J^T and P + DLS,
+    compiled) and in placo, timed in turn in one process
+    (:func:`feedback_ik.baselines.placo_peer.compare_tracking`).
+
+    placo 0.10.2 pins ``pin==3.8.0``: where it cannot be imported here, the run happens in an
+    environment of its own with placo and this checkout (made once, by
+    :func:`~feedback_ik.baselines.placo_peer.make_environment`), and its figures come back as JSON.
+    """
+    import json
+    import subprocess
+
+    from .baselines import placo_peer
+
+    try:
+        import placo  # noqa: F401
+    except ImportError:
+        folder = (environment or PLACO_ENVIRONMENT).expanduser()
+        python = placo_peer.make_environment(folder)
+        command = [str(python), "-m", "feedback_ik.baselines.placo_peer", "--tracking"]
+        command += ["--duration", str(duration), "--repeats", str(repeats)]
+        completed = subprocess.run(command, check=True, capture_output=True, text=True)
+        figures = json.loads(completed.stdout)
+        figures["environment"] = str(folder)
+        return figures
+    figures = placo_peer.compare_tracking(duration=duration, repeats=repeats)
+    figures["environment"] = "this one"
+    return figures
+
+
+def format_placo(figures: dict[str, Any]) -> str:
+    """The :func:`bench_placo` table."""
+    lines = [
+        f"SE3 circle at 1 kHz, {figures['duration']:g} s, median of {figures['repeats']}; pin {figures['pinocchio']} "
+        f"(environment: {figures['environment']})",
+        f"{'robot':7}{'method':38}{'us/step':>9}{'x placo':>9}{'wall us/step':>14}{'x placo':>9}{'max |dp| [m]':>14}",
+    ]
+    for row in figures["rows"]:
+        lines.append(
+            f"{row['robot']:7}{row['method']:38}{row['us_per_step']:9.2f}{row['speed_vs_placo']:9.2f}"
+            f"{row['wall_us_per_step']:14.2f}{row['wall_speed_vs_placo']:9.2f}{row['max_position_error']:14.2e}"
+        )
+    return "\n".join(lines)
 
 
 def format_solve(figures: dict[str, Any]) -> str:

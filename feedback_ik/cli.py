@@ -26,13 +26,17 @@ import pinocchio as pin
 
 from .bench import (
     bench_collisions,
+    bench_many,
     bench_methods,
+    bench_placo,
     bench_solve,
     bench_step,
     bench_urdf_scale,
     bench_whole_body,
     format_collisions,
+    format_many,
     format_methods,
+    format_placo,
     format_solve,
     format_step,
     format_urdf_scale,
@@ -252,6 +256,16 @@ def _parser() -> argparse.ArgumentParser:
         help="a robot's own stack (default: talos; --robot for others with a stack) against pink on the same tasks",
     )
     mode.add_argument(
+        "--placo",
+        action="store_true",
+        help="the UR5 and Panda SE3 circles against placo, per step and by wall clock (placo in its own environment)",
+    )
+    mode.add_argument(
+        "--many",
+        action="store_true",
+        help="solve_many's throughput on one and two worker processes (--robot, --samples)",
+    )
+    mode.add_argument(
         "--collisions",
         action="store_true",
         help="what collision avoidance costs: free space, k pairs within reach, and pink's SelfCollisionBarrier",
@@ -274,6 +288,11 @@ def _parser() -> argparse.ArgumentParser:
         "--repeats", type=int, help="runs of each timed method; the median is kept (default: 7 for --step, 5 otherwise)"
     )
     bench.add_argument("--numpy", action="store_true", help="time the plain numpy step, not the compiled one")
+    bench.add_argument(
+        "--placo-env",
+        type=Path,
+        help="for --placo: the environment with placo, made there if absent (default: ~/.cache/feedback-ik/placo-env)",
+    )
     bench.add_argument("--json", action="store_true", help="print the figures as JSON")
 
     robots = commands.add_parser("robots", help="list the stock robots")
@@ -696,6 +715,12 @@ def _main(args: argparse.Namespace) -> int:
                 samples = args.samples or 10_000
                 rows = [bench_solve(name, samples=samples) for name in (args.robot or ["ur5", "panda"])]
                 print(strict_json(rows) if args.json else "\n".join(format_solve(row) for row in rows))
+            elif args.placo:
+                figures = bench_placo(args.placo_env, duration=2.0 if args.quick else 10.0, repeats=args.repeats or 5)
+                print(strict_json(figures) if args.json else format_placo(figures))
+            elif args.many:
+                rows = [bench_many(name, samples=args.samples or 4_000) for name in (args.robot or ["ur5", "panda"])]
+                print(strict_json(rows) if args.json else "\n".join(format_many(row) for row in rows))
             elif args.step:
                 figures = bench_step(repeats=args.repeats or 7, compiled=not args.numpy)
                 print(strict_json(figures) if args.json else format_step(figures))

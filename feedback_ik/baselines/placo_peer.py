@@ -157,17 +157,130 @@ def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
     return {"pinocchio": pin.__version__, "duration": duration, "repeats": repeats, "rows": rows}
 
 
+def run_placo_tracking(robot: Any, targets: list[Any], dt: float) -> tuple[np.ndarray, float, float]:
+    """placo tracking the end effector's sampled poses: a frame task (soft, weight 1) and the
+    joint limits, the base fixed, one ``solve(True)`` and ``update_kinematics()`` per step.
+
+    Returns:
+        feedback-ik's configurations ``(N, nq)``, the wall time of the whole run, set-up
+        included [s], and the wall time of the steps alone [s] (each step: the target, the
+        solve, the kinematics and placo's state copied to a preallocated log).
+    """
+    import placo
+
+    start = time.perf_counter()
+    xml = re.sub(r"<(collision|visual)>.*?</\1>", "", robot.urdf_xml, flags=re.S)
+    folder = Path(tempfile.mkdtemp())
+    (folder / "robot.urdf").write_text(xml)
+    wrapper = placo.RobotWrapper(str(folder / "robot.urdf"), 0)
+    names = list(robot.model.names)[1:]
+    for name in names:
+        wrapper.set_joint(name, float(robot.home[robot.model.joints[robot.model.getJointId(name)].idx_q]))
+    wrapper.update_kinematics()
+    solver = placo.KinematicsSolver(wrapper)
+    solver.mask_fbase(True)
+    solver.enable_joint_limits(True)
+    solver.dt = dt
+    task = solver.add_frame_task(robot.end_effector, targets[0].homogeneous)
+    task.configure("frame", "soft", 1.0, 1.0)
+    matrices = [target.homogeneous for target in targets]
+    states = np.empty((len(targets), len(wrapper.state.q)))
+    loop = time.perf_counter()
+    for k in range(len(targets) - 1):
+        states[k] = wrapper.state.q
+        task.T_world_frame = matrices[k + 1]
+        solver.solve(True)
+        wrapper.update_kinematics()
+    states[-1] = wrapper.state.q
+    end = time.perf_counter()
+    q = np.empty((len(targets), robot.nq))
+    for name in names:
+        q[:, robot.model.joints[robot.model.getJointId(name)].idx_q] = states[:, wrapper.get_joint_offset(name)]
+    return q, time.perf_counter() - start, end - loop
+
+
+def compare_tracking(
+    names: tuple[str, ...] = ("ur5", "panda"), duration: float = 10.0, repeats: int = 5
+) -> dict[str, Any]:
+    """The 5 cm SE3 circle at 1 kHz on each arm: feedback-ik's PD+SMC + J^T and P + DLS
+    (compiled) and placo, timed in turn in this process, median of ``repeats``. Each run's
+    pose error is measured by feedback-ik's forward kinematics on its configurations."""
+    import pinocchio as pin
+
+    import feedback_ik as fik
+
+    dt = 1e-3
+    rows = []
+    for name in names:
+        robot = fik.load_robot(name)
+        path = fik.se3_test_path(robot, duration=duration)
+        targets = path.poses(path.sample_times(dt))
+        solvers = {
+            "feedback-ik pd-smc + jt (compiled)": fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), dt=dt),
+            "feedback-ik p + dls (compiled)": fik.FeedbackIK(
+                robot, fik.PoseTask(robot.end_effector), fik.ProportionalLaw(), fik.DampedLeastSquares(), dt=dt
+            ),
+        }
+        for solver in solvers.values():
+            solver.track(path, progress=False)  # compiles (or loads) the compiled run
+        walls: dict[str, list[float]] = {method: [] for method in [*solvers, f"placo {PLACO_VERSION}"]}
+        steps: dict[str, list[float]] = {method: [] for method in walls}
+        runs: dict[str, np.ndarray] = {}
+        for _ in range(repeats):
+            for method, solver in solvers.items():
+                start = time.perf_counter()
+                result = solver.track(path, progress=False)
+                walls[method].append(time.perf_counter() - start)
+                steps[method].append(result.loop_seconds)
+                runs[method] = result.q
+            q, wall, loop = run_placo_tracking(robot, targets, dt)
+            walls[f"placo {PLACO_VERSION}"].append(wall)
+            steps[f"placo {PLACO_VERSION}"].append(loop)
+            runs[f"placo {PLACO_VERSION}"] = q
+        count = len(targets) - 1
+        for method in walls:
+            errors = np.array(
+                [
+                    pin.log6(robot.transform_frame_to_world(configuration).actInv(target)).vector
+                    for configuration, target in zip(runs[method], targets, strict=True)
+                ]
+            )
+            rows.append(
+                {
+                    "robot": name,
+                    "method": method,
+                    "us_per_step": 1e6 * statistics.median(steps[method]) / count,
+                    "wall_us_per_step": 1e6 * statistics.median(walls[method]) / count,
+                    "max_position_error": float(np.linalg.norm(errors[:, :3], axis=1).max()),
+                    "max_orientation_error": float(np.linalg.norm(errors[:, 3:], axis=1).max()),
+                }
+            )
+        placo_row = rows[-1]
+        for row in rows[-len(walls) :]:
+            row["speed_vs_placo"] = placo_row["us_per_step"] / row["us_per_step"]
+            row["wall_speed_vs_placo"] = placo_row["wall_us_per_step"] / row["wall_us_per_step"]
+    return {"pinocchio": pin.__version__, "duration": duration, "repeats": repeats, "rows": rows}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--env", type=Path, help="make this environment with placo and run there")
     parser.add_argument("--duration", type=float, default=2.0, help="seconds of motion; default: 2")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each, taken in turn; default: 3")
+    parser.add_argument(
+        "--tracking", action="store_true", help="the UR5 and Panda 5 cm SE3 circle at 1 kHz instead of Talos's stack"
+    )
     args = parser.parse_args(argv)
     if args.env is not None:
         python = make_environment(args.env.expanduser())
         command = [str(python), "-m", "feedback_ik.baselines.placo_peer", "--duration", str(args.duration)]
-        return subprocess.run([*command, "--repeats", str(args.repeats)], check=False).returncode
-    figures = compare(args.duration, args.repeats)
+        command += ["--repeats", str(args.repeats), *(["--tracking"] if args.tracking else [])]
+        return subprocess.run(command, check=False).returncode
+    figures = (
+        compare_tracking(duration=args.duration, repeats=args.repeats)
+        if args.tracking
+        else compare(args.duration, args.repeats)
+    )
     print(json.dumps(figures, indent=2))
     return 0
 
