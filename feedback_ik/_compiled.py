@@ -46,13 +46,17 @@ AVAILABLE = numba is not None
 
 
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
-    return numba.njit(cache=True, nogil=True)(function) if numba is not None else function
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(function) if numba is not None else function
 
 
 def _jit_inline(function: Callable[..., Any]) -> Callable[..., Any]:
     """As :func:`_jit`, inlined into its callers (a call between compiled functions costs
     about 0.1 us at these sizes)."""
-    return numba.njit(cache=True, nogil=True, inline="always")(function) if numba is not None else function
+    return (
+        numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(function)
+        if numba is not None
+        else function
+    )
 
 
 @_jit_inline
@@ -69,7 +73,7 @@ def cholesky_factor_into(matrix: np.ndarray) -> None:
             matrix[i, j] = math.sqrt(total) if i == j else total / matrix[j, j]
 
 
-@_jit
+@_jit_inline
 def cholesky_solve(system: np.ndarray, rhs: np.ndarray) -> None:
     """Solve ``system x = rhs`` in place for a small symmetric positive-definite matrix.
 
@@ -90,7 +94,7 @@ def cholesky_solve(system: np.ndarray, rhs: np.ndarray) -> None:
         rhs[i] = total / system[i, i]
 
 
-@_jit
+@_jit_inline
 def gram_into(jacobian: np.ndarray, product: np.ndarray) -> None:
     """``product <- J J^T``, both triangles."""
     m, nv = jacobian.shape
@@ -111,7 +115,7 @@ def gram(jacobian: np.ndarray) -> np.ndarray:
     return product
 
 
-@_jit
+@_jit_inline
 def damped_pose_step(
     jlog: np.ndarray,
     rotation_frame_to_world: np.ndarray,
@@ -156,7 +160,7 @@ def damped_pose_step(
         step[n] = total
 
 
-@_jit
+@_jit_inline
 def pushes_a_joint_past_its_limit(q: np.ndarray, limits: np.ndarray, increment: np.ndarray) -> bool:
     """Whether ``increment`` pushes a joint past a position limit (from on it or short of it).
 
@@ -171,7 +175,7 @@ def pushes_a_joint_past_its_limit(q: np.ndarray, limits: np.ndarray, increment: 
     return False
 
 
-@_jit
+@_jit_inline
 def solve_piece(
     jacobian: np.ndarray,
     e: np.ndarray,
@@ -247,7 +251,7 @@ def pose_jacobian(jacobian_frame: np.ndarray, rotation: np.ndarray, jlog: np.nda
     return jacobian
 
 
-@_jit
+@_jit_inline
 def pose_jacobian_into(
     jacobian_frame: np.ndarray, rotation: np.ndarray, jlog: np.ndarray, local: np.ndarray, jacobian: np.ndarray
 ) -> None:
@@ -314,7 +318,7 @@ PARAMETERS = 10
 DECLINED, TAKEN, TAKEN_INCREMENT = 0, 1, 2
 
 
-@_jit
+@_jit_inline
 def _vector_prologue(
     jacobian_frame: np.ndarray,
     homogeneous: np.ndarray,
@@ -347,7 +351,7 @@ def _vector_prologue(
         c[i] = rates[k, i]
 
 
-@_jit
+@_jit_inline
 def _pose_prologue(
     jacobian_frame: np.ndarray,
     rotation: np.ndarray,
@@ -368,7 +372,7 @@ def _pose_prologue(
         c[i] = (log_error_next[i] - e[i]) / dt
 
 
-@_jit
+@_jit_inline
 def _shared_prologue(
     m: int, parameters: np.ndarray, posture_pull: np.ndarray, q: np.ndarray, state: np.ndarray, scratch: np.ndarray
 ) -> None:
@@ -395,7 +399,7 @@ def _shared_prologue(
         _posture_velocity(mid, gram_matrix, pull, parameters[REGULARIZATION], scratch[RATE, :m], extra, scratch)
 
 
-@_jit
+@_jit_inline
 def _posture_velocity(
     jacobian: np.ndarray,
     gram_matrix: np.ndarray,
@@ -429,7 +433,7 @@ def _posture_velocity(
         c[i] -= regularization * weights[i]
 
 
-@_jit
+@_jit_inline
 def _sliding_body(m: int, piece: np.ndarray, parameters: np.ndarray, state: np.ndarray, scratch: np.ndarray) -> bool:
     """The PD+SMC law with the J^T map on the law's current piece (:func:`solve_piece`)."""
     return solve_piece(
@@ -445,7 +449,7 @@ def _sliding_body(m: int, piece: np.ndarray, parameters: np.ndarray, state: np.n
     )
 
 
-@_jit
+@_jit_inline
 def _linear_dls_body(m: int, parameters: np.ndarray, state: np.ndarray, scratch: np.ndarray) -> None:
     """A linear law (P or PD, uniform gains) with the damped least-squares map.
 
@@ -500,7 +504,7 @@ def _linear_dls_body(m: int, parameters: np.ndarray, state: np.ndarray, scratch:
         increment[n] = total * dt
 
 
-@_jit
+@_jit_inline
 def _epilogue(
     m: int,
     k: int,
@@ -538,7 +542,7 @@ def _epilogue(
     return TAKEN
 
 
-@_jit
+@_jit_inline
 def vector_task_step(
     jacobian_frame: np.ndarray,
     homogeneous: np.ndarray,
@@ -585,7 +589,7 @@ def vector_task_step(
     return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
 
 
-@_jit
+@_jit_inline
 def vector_linear_dls_step(
     jacobian_frame: np.ndarray,
     homogeneous: np.ndarray,
@@ -613,7 +617,7 @@ def vector_linear_dls_step(
     return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
 
 
-@_jit
+@_jit_inline
 def pose_task_step(
     jacobian_frame: np.ndarray,
     rotation: np.ndarray,
@@ -654,7 +658,7 @@ def pose_task_step(
     return _epilogue(6, k, parameters, q, state, scratch, q_log, e_log)
 
 
-@_jit
+@_jit_inline
 def pose_linear_dls_step(
     jacobian_frame: np.ndarray,
     rotation: np.ndarray,

@@ -32,7 +32,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ._compiled import _jit, _jit_inline
+from ._compiled import _jit_inline
 
 REVOLUTE, PRISMATIC, REVOLUTE_UNBOUNDED, FREE_FLYER = 0, 1, 2, 3
 _KINDS = {
@@ -46,8 +46,9 @@ _KINDS = {
 }
 #: Columns of a chain's float table: the joint placement's rotation (row-major), its translation, the axis.
 ROTATION, TRANSLATION, AXIS, FLOAT_COLUMNS = 0, 9, 12, 15
-#: Columns of a chain's integer table.
-KIND, INDEX_Q, INDEX_V = 0, 1, 2
+#: Columns of a chain's integer table (the axis code: 0, 1, 2 for a revolute joint about +x, +y,
+#: +z, else -1).
+KIND, INDEX_Q, INDEX_V, AXIS_CODE = 0, 1, 2, 3
 
 _EPS = np.finfo(float).eps
 _PRECISION_2 = _EPS ** (1.0 / 3.0)  # Pinocchio's TaylorSeriesExpansion precision<2>
@@ -62,7 +63,8 @@ class KinematicChain:
         frame_id: The frame.
 
     Attributes:
-        joints: ``(n, 3)`` integers per joint of the chain, root first: kind, ``idx_q``, ``idx_v``.
+        joints: ``(n, 4)`` integers per joint of the chain, root first: kind, ``idx_q``,
+            ``idx_v`` and the axis code (:data:`AXIS_CODE`).
         values: ``(n + 1, 15)`` floats per joint: the placement in its parent joint's frame
             (rotation row-major, translation) and the axis; the last row is the frame's own
             placement in its parent joint's frame (axis unused).
@@ -78,18 +80,21 @@ class KinematicChain:
         in the module docstring."""
         frame = model.frames[frame_id]
         support = list(model.supports[frame.parentJoint])[1:]
-        joints = np.zeros((len(support), 3), dtype=np.int64)
+        joints = np.full((len(support), 4), -1, dtype=np.int64)
         values = np.zeros((len(support) + 1, FLOAT_COLUMNS))
         for row, index in enumerate(support):
             joint = model.joints[index]
             kind = _KINDS.get(joint.shortname())
             if kind is None:
                 return None
-            joints[row] = kind, joint.idx_q, joint.idx_v
+            joints[row, :AXIS_CODE] = kind, joint.idx_q, joint.idx_v
             values[row, :TRANSLATION] = model.jointPlacements[index].rotation.reshape(9)
             values[row, TRANSLATION:AXIS] = model.jointPlacements[index].translation
             if kind != FREE_FLYER:
                 values[row, AXIS:] = _axis(joint, kind)
+            for code in range(3):
+                if kind == REVOLUTE and np.array_equal(values[row, AXIS:], np.eye(3)[code]):
+                    joints[row, AXIS_CODE] = code
         values[-1, :TRANSLATION] = frame.placement.rotation.reshape(9)
         values[-1, TRANSLATION:AXIS] = frame.placement.translation
         return cls(joints, values, model.nv)
@@ -142,6 +147,29 @@ def _act(r: tuple, v: tuple, p: tuple) -> tuple:
 
 
 @_jit_inline
+def _rotate_about(r: tuple, axis: int, c: float, s: float) -> tuple:
+    """``r R_axis(theta)`` for the x (0), y (1) or z (2) axis, ``(c, s) = (cos, sin) theta``:
+    the entries :func:`_product` gives with Rodrigues' matrix (its zero terms are exact), in fewer products."""
+    if axis == 2:
+        return (
+            r[0] * c + r[1] * s, r[0] * -s + r[1] * c, r[2],
+            r[3] * c + r[4] * s, r[3] * -s + r[4] * c, r[5],
+            r[6] * c + r[7] * s, r[6] * -s + r[7] * c, r[8],
+        )  # fmt: skip
+    if axis == 1:
+        return (
+            r[0] * c + r[2] * -s, r[1], r[0] * s + r[2] * c,
+            r[3] * c + r[5] * -s, r[4], r[3] * s + r[5] * c,
+            r[6] * c + r[8] * -s, r[7], r[6] * s + r[8] * c,
+        )  # fmt: skip
+    return (
+        r[0], r[1] * c + r[2] * s, r[1] * -s + r[2] * c,
+        r[3], r[4] * c + r[5] * s, r[4] * -s + r[5] * c,
+        r[6], r[7] * c + r[8] * s, r[7] * -s + r[8] * c,
+    )  # fmt: skip
+
+
+@_jit_inline
 def _axis_rotation(ax: float, ay: float, az: float, c: float, s: float) -> tuple:
     """``c I + s [a]_x + (1 - c) a a^T`` (Rodrigues, with the cosine and sine given), row-major;
     about a coordinate axis its entry on the axis is exactly 1, as in Pinocchio's matrix."""
@@ -176,7 +204,7 @@ def _quaternion_rotation(x: float, y: float, z: float, w: float) -> tuple:
     )
 
 
-@_jit
+@_jit_inline
 def frame_kinematics(
     joints: np.ndarray,
     values: np.ndarray,
@@ -205,6 +233,14 @@ def frame_kinematics(
         p_placement = (c[9], c[10], c[11])
         ax, ay, az = c[AXIS], c[AXIS + 1], c[AXIS + 2]
         p_joint = zero
+        if kind == REVOLUTE and joints[row, AXIS_CODE] >= 0:  # about a coordinate axis: fewer products
+            r_local = _rotate_about(r_placement, joints[row, AXIS_CODE], math.cos(q[iq]), math.sin(q[iq]))
+            p_world = _act(r_world, p_placement, p_world)  # oMi = oMparent liMi, liMi = (R_placement R_j, p_placement)
+            r_world = _product(r_world, r_local)
+            wx, wy, wz = _act(r_world, (ax, ay, az), zero)
+            jacobian[0, iv], jacobian[1, iv], jacobian[2, iv] = p_world
+            jacobian[3, iv], jacobian[4, iv], jacobian[5, iv] = wx, wy, wz
+            continue
         if kind == REVOLUTE:
             r_joint = _axis_rotation(ax, ay, az, math.cos(q[iq]), math.sin(q[iq]))
         elif kind == REVOLUTE_UNBOUNDED:
@@ -274,7 +310,7 @@ def _log3_singular_axis(value: float, rotation: np.ndarray, i0: int, axis: np.nd
     return 2.0 * math.atan2(norm, w)
 
 
-@_jit
+@_jit_inline
 def log3(rotation: np.ndarray, out: np.ndarray, normed: np.ndarray) -> float:
     """``out <- log3(R)`` (the rotation vector ``theta a``); returns ``theta`` in ``[0, pi]``.
 
@@ -321,7 +357,7 @@ def log3(rotation: np.ndarray, out: np.ndarray, normed: np.ndarray) -> float:
     return theta
 
 
-@_jit
+@_jit_inline
 def log6(rotation: np.ndarray, translation: np.ndarray, out: np.ndarray, normed: np.ndarray) -> float:
     """``out <- log6(R, p)`` as ``(linear, angular)``; returns ``theta``.
 
@@ -363,7 +399,7 @@ def _add_half_skew(matrix: np.ndarray, x: float, y: float, z: float) -> None:
     matrix[2, 1] += 0.5 * x
 
 
-@_jit
+@_jit_inline
 def jlog6(rotation: np.ndarray, translation: np.ndarray, out: np.ndarray, normed: np.ndarray, w: np.ndarray) -> None:
     """``out <- Jlog6(R, p)``, the ``6 x 6`` Jacobian of ``log6`` (Pinocchio's
     convention): ``[[A, B], [0, A]]`` with ``A = Jlog3(theta, w)`` and ``B = C A``.
@@ -433,7 +469,7 @@ def integration_table(model: pin.Model) -> np.ndarray | None:
     return np.array(rows, dtype=np.int64).reshape(-1, 4)
 
 
-@_jit
+@_jit_inline
 def integrate_into(
     table: np.ndarray, q: np.ndarray, increment: np.ndarray, lower: np.ndarray, upper: np.ndarray
 ) -> None:

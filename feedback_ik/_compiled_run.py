@@ -19,6 +19,7 @@ import numpy as np
 from ._compiled import (
     TAKEN,
     _jit,
+    _jit_inline,
     damped_pose_step,
     pose_linear_dls_step,
     pose_task_step,
@@ -137,7 +138,7 @@ def vector_run(
     return last
 
 
-@_jit
+@_jit_inline
 def _relative(
     target: np.ndarray,
     rotation: np.ndarray,
@@ -158,7 +159,7 @@ def _relative(
             )
 
 
-@_jit
+@_jit_inline
 def _relative_to_frame(
     rotation: np.ndarray,
     translation: np.ndarray,
