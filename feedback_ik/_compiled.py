@@ -116,7 +116,7 @@ def gram(jacobian: np.ndarray) -> np.ndarray:
 
 
 @_jit_inline
-def damped_pose_step(
+def damped_pose_step_into(
     jlog: np.ndarray,
     rotation_frame_to_world: np.ndarray,
     jacobian_world: np.ndarray,
@@ -124,6 +124,10 @@ def damped_pose_step(
     half_damping: float,
     floor_squared: float,
     step: np.ndarray,
+    local: np.ndarray,
+    jacobian: np.ndarray,
+    system: np.ndarray,
+    y: np.ndarray,
 ) -> None:
     """The damped Newton step of :func:`feedback_ik.solve.solve`, in one compiled call.
 
@@ -139,11 +143,13 @@ def damped_pose_step(
         half_damping: ``damping / 2``.
         floor_squared: ``floor^2``.
         step: ``(nv,)`` output, the joint increment.
+        local, jacobian: ``6 x nv`` work arrays; ``jacobian`` receives ``J_x``.
+        system, y: ``6 x 6`` and ``(6,)`` work arrays (nothing is allocated).
     """
-    jacobian = pose_jacobian(jacobian_world, rotation_frame_to_world, jlog)
+    pose_jacobian_into(jacobian_world, rotation_frame_to_world, jlog, local, jacobian)
     nv = jacobian.shape[1]
-    system = gram(jacobian)
-    y = e.copy()
+    gram_into(jacobian, system)
+    y[:] = e
     scale = 0.0
     norm_squared = 0.0
     for i in range(6):
@@ -848,4 +854,5 @@ def warm_up(kind: str, nv: int, m: int) -> None:
                     e_log,
                 )
     elif kind == "solve":
-        damped_pose_step(np.eye(6), rotation, jacobian_frame, np.zeros(6), 0.05, 1e-12, np.empty(nv))
+        work = (np.empty((6, nv)), np.empty((6, nv)), np.empty((6, 6)), np.empty(6))
+        damped_pose_step_into(np.eye(6), rotation, jacobian_frame, np.zeros(6), 0.05, 1e-12, np.empty(nv), *work)

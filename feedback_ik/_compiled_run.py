@@ -20,7 +20,7 @@ from ._compiled import (
     TAKEN,
     _jit,
     _jit_inline,
-    damped_pose_step,
+    damped_pose_step_into,
     pose_linear_dls_step,
     pose_task_step,
     vector_linear_dls_step,
@@ -212,7 +212,7 @@ def solve_seed(
     ``tolerance_squared`` (``q`` is the solution), or when it has not fallen to a quarter of
     its value ``stall_window`` iterations before (the seed stalled), or after ``iterations``;
     otherwise ``q <- clamp(integrate(q, dq))`` (:func:`~feedback_ik._compiled_kinematics.integrate_into`,
-    by the ``integration`` table) with :func:`~feedback_ik._compiled.damped_pose_step`'s
+    by the ``integration`` table) with :func:`~feedback_ik._compiled.damped_pose_step_into`'s
     ``dq`` scaled to ``step_limit``. ``best_q`` and ``best[0]`` keep the best iterate over
     the calls, and its squared error.
 
@@ -226,6 +226,7 @@ def solve_seed(
     e = work[LOG_NEXT]
     history = np.full(stall_window, np.inf)
     nv = increment.shape[0]
+    local, task_jacobian, system, y = np.empty((6, nv)), np.empty((6, nv)), np.empty((6, 6)), np.empty(6)
     for iteration in range(iterations):
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         _relative(target, rotation, translation, error_rotation, error_translation)  # T_d^-1 T
@@ -244,7 +245,9 @@ def solve_seed(
             return iteration + 1, STALLED
         history[slot] = error_squared
         jlog6(error_rotation, error_translation, jlog, normed, axis)
-        damped_pose_step(jlog, rotation, jacobian, e, half_damping, floor_squared, increment)
+        damped_pose_step_into(
+            jlog, rotation, jacobian, e, half_damping, floor_squared, increment, local, task_jacobian, system, y
+        )
         ratio = 0.0
         for n in range(nv):
             ratio = max(ratio, abs(increment[n]) / step_limit[n])

@@ -176,7 +176,7 @@ def solve(
     compiled = check_flag(compiled, "solve compiled")
     custom = task is not None
     if task is None:
-        task = PoseTask(robot.end_effector if frame is None else frame)
+        task = robot.end_effector if frame is None else frame  # the frame's pose task, made with its stepper
         target = _target_pose(target)
     elif frame is not None:
         raise InvalidParameterError(f"solve takes a frame or a task, not both (frame={frame!r}, task={task!r})")
@@ -204,8 +204,8 @@ def solve(
         constraint = stepper.collisions
     else:
         stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
+    task = stepper.tasks[0]
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
-    rng = rng or np.random.default_rng(0)
     deadline = None if timeout is None else time.perf_counter() + timeout
     tolerance_squared = tolerance * tolerance
     start = time.perf_counter()
@@ -222,6 +222,7 @@ def solve(
                 return SolveResult(q, math.sqrt(best[0]), iterations, seed, True, time.perf_counter() - start)
             if seed == max_seeds or (deadline is not None and time.perf_counter() > deadline):
                 break
+            rng = np.random.default_rng(0) if rng is None else rng  # made only for a restart
             q = robot.random_configuration(rng)
         seconds = time.perf_counter() - start
         if not custom:
@@ -259,6 +260,7 @@ def solve(
                 break
         if deadline is not None and time.perf_counter() > deadline:
             break
+        rng = np.random.default_rng(0) if rng is None else rng  # made only for a restart
         q = robot.random_configuration(rng) if constraint is None else _free_configuration(robot, constraint, rng)
     seconds = time.perf_counter() - start
     if not custom:  # say why, when the reason is that no configuration reaches the target
@@ -335,7 +337,7 @@ def _collision_key(settings: CollisionAvoidance) -> tuple[Any, ...]:
 
 def _solve_stepper(
     robot: Robot,
-    task: Task,
+    task: Task | str,
     damping: float,
     compiled: bool,
     custom: bool,
@@ -350,7 +352,7 @@ def _solve_stepper(
     key = (
         id(robot),
         threading.get_ident(),
-        task.frames[0] if task.frames else task.name,
+        task if isinstance(task, str) else task.frames[0] if task.frames else task.name,
         float(damping),
         bool(compiled),
         None if collisions is None else _collision_key(collisions),
@@ -358,6 +360,8 @@ def _solve_stepper(
     cached = None if custom else _STEPPERS.get(key)
     if cached is not None and cached[0]() is robot:
         return cached[1]
+    if isinstance(task, str):
+        task = PoseTask(task)
     stepper = Stepper(
         robot,
         [task],
@@ -379,8 +383,13 @@ def _solve_stepper(
 def nominal_configuration(robot: Robot) -> FloatArray:
     """The middle of the joint limits (TRAC-IK's nominal seed); continuous joints at 0."""
     model = robot.model
+    limits = model.lowerPositionLimit.tobytes() + model.upperPositionLimit.tobytes()
+    cached = robot.__dict__.get("_nominal_configuration")
+    if cached is not None and cached[0] == limits:  # computed once for these limits
+        return cached[1].copy()
     lower, upper = clamp_bounds(model)
     bounded = np.isfinite(lower) & np.isfinite(upper)
     nominal = np.array(pin.neutral(model))
     nominal[bounded] = 0.5 * (lower[bounded] + upper[bounded])
+    robot.__dict__["_nominal_configuration"] = (limits, nominal.copy())
     return nominal

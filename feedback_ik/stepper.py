@@ -813,17 +813,19 @@ class _CompiledStage:
         fallback: Callable[[FloatArray, int], FloatArray],
     ) -> Callable[[FloatArray, int], FloatArray]:
         """The damped Newton step toward a constant pose target (rate-free P law, LM map), as
-        :func:`~feedback_ik._compiled.damped_pose_step` computes it, for one run."""
+        :func:`~feedback_ik._compiled.damped_pose_step_into` computes it, for one run."""
         stepper = self.stepper
         model, data, frame_id = stepper.robot.model, stepper.context.data, self.frame_id
         frame_jacobian, frame_placement = frame_jacobian_calls(model)[0], pin.updateFramePlacement
         reference = FRAME_JACOBIAN_REFERENCE
         log6, jlog6, integrate, minimum, maximum = pin.log6, pin.Jlog6, pin.integrate, np.minimum, np.maximum
-        damped_step, pushes = _compiled.damped_pose_step, _compiled.pushes_a_joint_past_its_limit
+        damped_step, pushes = _compiled.damped_pose_step_into, _compiled.pushes_a_joint_past_its_limit
         increment, gain, lower, upper = self.increment, self.step_gain, stepper.lower, stepper.upper
         half_damping, floor_squared = 0.5 * self.lm.damping, self.lm.floor * self.lm.floor
         hold, table, run = stepper.hold_limits, stepper.limits_table, stepper._run
         step_limit = None if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt
+        nv = model.nv
+        work = (np.empty((6, nv)), np.empty((6, nv)), np.empty((6, 6)), np.empty(6))
 
         def step(q: FloatArray, k: int) -> FloatArray | None:
             jacobian_world = frame_jacobian(model, data, q, frame_id, reference)
@@ -831,8 +833,9 @@ class _CompiledStage:
             target_to_frame = target_poses[k].actInv(placement)  # T_d^-1 T
             e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
             damped_step(
-                jlog6(target_to_frame), placement.rotation, jacobian_world, e, half_damping, floor_squared, increment
-            )
+                jlog6(target_to_frame), placement.rotation, jacobian_world, e, half_damping, floor_squared, increment,
+                *work,
+            )  # fmt: skip
             dq = increment if gain == 1.0 else gain * increment
             if hold and pushes(q, table, dq):
                 return fallback(q, k)  # the numpy step holds that joint
