@@ -82,21 +82,47 @@ def bench_step(repeats: int = 7, compiled: bool = True) -> dict[str, Any]:
     }
 
 
-def bench_solve(name: str, samples: int = 10_000, seed: int = 0, timeout: float = 5e-3) -> dict[str, Any]:
-    """TRAC-IK's protocol on one stock robot (see the module docstring)."""
-    robot = load_robot(name)
+#: The peers of ``feedback-ik bench --solve --peers all`` (:mod:`feedback_ik.baselines.solve_peers`).
+SOLVE_PEERS = ("trac-ik", "rtb-lm", "eaik", "ikpy")
+#: ikpy takes about 15 ms a target: it gets this many of them.
+IKPY_SAMPLES = 200
+
+
+def bench_solve(
+    name: str, samples: int = 10_000, seed: int = 0, timeout: float = 5e-3, peers: tuple[str, ...] = ()
+) -> dict[str, Any]:
+    """TRAC-IK's protocol on one robot (see the module docstring), and ``peers`` on the same
+    targets from the same seed, each timed by the wall clock around its public call and each
+    answer checked by our forward kinematics (:func:`feedback_ik.baselines.solve_peers.run_peer`).
+    ``name`` is a stock robot, or ``"iiwa"`` for pybullet's KUKA iiwa."""
+    from .baselines.solve_peers import load_benchmark_robot, summarize, time_peer
+
+    robot = load_benchmark_robot(name)
     rng = np.random.default_rng(seed)
     targets = [robot.transform_frame_to_world(robot.random_configuration(rng)) for _ in range(samples)]
     nominal = nominal_configuration(robot)
     warm_up = time.perf_counter()
     solve(robot, robot.transform_frame_to_world(robot.home), q0=nominal)  # loads the compiled step
     warm_up = time.perf_counter() - warm_up
+    made = [_make_solve_peer(peer, robot) for peer in peers]
+    timed = [peer for peer in made if not isinstance(peer, dict)]
+    peer_times: list[list[np.ndarray]] = [[] for _ in timed]
+    peer_answers: list[list[Any]] = [[] for _ in timed]
     results, walls = [], []
     clock = time.perf_counter
-    for target in targets:  # the wall clock around the public call, its input checks and set-up included
-        start = clock()
-        results.append(solve(robot, target, q0=nominal, timeout=timeout, rng=rng))
-        walls.append(clock() - start)
+    # Chunks of targets in turn between us and each peer, so that the machine's load falls on all alike.
+    for first in range(0, samples, _CHUNK):
+        for target in targets[first : first + _CHUNK]:  # the wall clock around the public call, set-up included
+            start = clock()
+            results.append(solve(robot, target, q0=nominal, timeout=timeout, rng=rng))
+            walls.append(clock() - start)
+        for index, peer in enumerate(timed):
+            part = targets[first : first + _CHUNK]
+            if peer.name == "ikpy":  # about 15 ms a target: a subsample
+                part = part[: max(0, IKPY_SAMPLES - sum(len(t) for t in peer_times[index]))]
+            chunk_seconds, chunk_answers = time_peer(peer, part, nominal)
+            peer_times[index].append(chunk_seconds)
+            peer_answers[index] += chunk_answers
     seconds = np.array(walls)
     successes = sum(r.success for r in results)
     figures = {
@@ -117,7 +143,29 @@ def bench_solve(name: str, samples: int = 10_000, seed: int = 0, timeout: float 
     if name in TRAC_IK_PUBLISHED:
         rate, mean_ms = TRAC_IK_PUBLISHED[name]
         figures["trac_ik_published"] = {"success_rate": rate, "mean_ms": mean_ms}
+    rows = iter(
+        summarize(peer, robot, targets[: len(answers)], np.concatenate(times), answers)
+        for peer, times, answers in zip(timed, peer_times, peer_answers, strict=True)
+    )
+    figures["peers"] = [peer if isinstance(peer, dict) else next(rows) for peer in made]
+    for row in figures["peers"]:
+        if row.get("mean_ms"):
+            row["our_mean_over_theirs"] = figures["mean_ms"] / row["mean_ms"]
     return figures
+
+
+#: Targets per turn when :func:`bench_solve` interleaves us and the peers.
+_CHUNK = 250
+
+
+def _make_solve_peer(name: str, robot: Robot) -> Any:
+    """The peer, or the row saying why there is none (its library is missing, or it cannot take this robot)."""
+    from .baselines.solve_peers import make_peer
+
+    try:
+        return make_peer(name, robot)
+    except (ImportError, ValueError) as error:
+        return {"peer": name, "skipped": str(error)}
 
 
 def _verified(robot: Robot, targets: list[pin.SE3], results: list[Any], tolerance: float = 1e-5) -> float:
@@ -230,6 +278,20 @@ def format_solve(figures: dict[str, Any]) -> str:
     if "trac_ik_published" in figures:
         published = figures["trac_ik_published"]
         line += f"; TRAC-IK published: {published['success_rate']:.2f} % / {published['mean_ms']:.2f} ms"
+    for row in figures.get("peers", []):
+        if "skipped" in row:
+            line += f"\n    {row['peer']:8} skipped: {row['skipped']}"
+            continue
+        ratio = row.get("our_mean_over_theirs")
+        line += (
+            f"\n    {row['peer']:8} {row['success_rate']:7.2f} % by our FK (it claimed "
+            f"{'-' if row['claimed_rate'] is None else format(row['claimed_rate'], '.2f')} %), "
+            f"mean {row['mean_ms']:.3f} ms, median {row['median_ms']:.3f} ms, p99 {row['p99_ms']:.3f} ms "
+            f"({row['samples']} targets); ours / theirs {'-' if ratio is None else format(ratio, '.2f')}; "
+            f"{row['settings']}"
+        )
+        if "all_branches_us" in row:
+            line += f"; every branch {row['all_branches_us']:.1f} us"
     return line
 
 

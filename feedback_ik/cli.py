@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .bench import (
+    SOLVE_PEERS,
     bench_collisions,
     bench_many,
     bench_methods,
@@ -288,6 +289,12 @@ def _parser() -> argparse.ArgumentParser:
         "--repeats", type=int, help="runs of each timed method; the median is kept (default: 7 for --step, 5 otherwise)"
     )
     bench.add_argument("--numpy", action="store_true", help="time the plain numpy step, not the compiled one")
+    bench.add_argument(
+        "--peers",
+        action="append",
+        choices=["all", "trac-ik", "rtb-lm", "eaik", "ikpy"],
+        help="for --solve: peers run on the same targets (the 'peers' extra); repeatable, 'all' for every one",
+    )
     bench.add_argument(
         "--placo-env",
         type=Path,
@@ -713,7 +720,9 @@ def _main(args: argparse.Namespace) -> int:
                 raise FeedbackIKError(f"--samples and --repeats must be >= 1, got {args.samples} and {args.repeats}")
             if args.solve:
                 samples = args.samples or 10_000
-                rows = [bench_solve(name, samples=samples) for name in (args.robot or ["ur5", "panda"])]
+                peers = SOLVE_PEERS if "all" in (args.peers or []) else tuple(args.peers or ())
+                names = args.robot or ["ur5", "panda"]
+                rows = [bench_solve(name, samples=samples, peers=peers) for name in names]
                 print(strict_json(rows) if args.json else "\n".join(format_solve(row) for row in rows))
             elif args.placo:
                 figures = bench_placo(args.placo_env, duration=2.0 if args.quick else 10.0, repeats=args.repeats or 5)

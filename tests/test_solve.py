@@ -242,3 +242,29 @@ def test_kinova_solves_random_targets(kinova: fik.Robot) -> None:
             assert within_limits(kinova, result.q)
             solved += 1
     assert solved >= 18
+
+
+def test_cli_bench_solve_runs_the_peers_on_the_same_targets(capsys: pytest.CaptureFixture[str]) -> None:
+    """TRAC-IK, RTB's C++ LM and EAIK (the 'peers' extra) on the same 20 UR5 targets: each
+    row's success is by our forward kinematics, with its claim, its settings and our mean
+    time over its own."""
+    for module in ("pytracik", "roboticstoolbox", "eaik"):
+        pytest.importorskip(module, reason="the solve peers are the 'peers' extra")
+    argv = ["bench", "--solve", "--robot", "ur5", "--samples", "20", "--json"]
+    assert feedback_ik.cli.main([*argv, "--peers", "trac-ik", "--peers", "rtb-lm", "--peers", "eaik"]) == 0
+    (row,) = json.loads(capsys.readouterr().out)
+    peers = {peer["peer"]: peer for peer in row["peers"]}
+    assert set(peers) == {"trac-ik", "rtb-lm", "eaik"}
+    for peer in peers.values():
+        assert peer["samples"] == 20 and peer["settings"]
+        assert peer["success_rate"] >= 90.0  # each answer re-checked by our FK at 1e-5
+        assert peer["our_mean_over_theirs"] > 0.0 and math.isfinite(peer["our_mean_over_theirs"])
+    assert peers["eaik"]["all_branches_us"] > 0.0
+
+
+def test_cli_bench_many_reports_both_worker_counts(capsys: pytest.CaptureFixture[str]) -> None:
+    assert feedback_ik.cli.main(["bench", "--many", "--robot", "ur5", "--samples", "40", "--json"]) == 0
+    (row,) = json.loads(capsys.readouterr().out)
+    assert row["identical"] is True
+    assert row["solves_per_second_1"] > 0.0 and row["solves_per_second_2"] > 0.0
+    assert row["success_rate"] >= 95.0

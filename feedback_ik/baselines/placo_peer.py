@@ -36,11 +36,17 @@ PLACO_VERSION = "0.10.2"
 
 
 def make_environment(env: Path) -> Path:
-    """Create (once) a virtual environment with placo and this project; return its python."""
+    """Create (once) a virtual environment with placo and this checkout of the project (installed
+    again there if the environment holds another checkout); return its python."""
     python = env / "bin" / "python"
-    if not python.exists():
-        subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
     root = Path(__file__).resolve().parents[2]
+    if python.exists():  # made before: reuse it if it runs placo and this very checkout
+        probe = "import placo, feedback_ik; print(feedback_ik.__file__)"
+        found = subprocess.run([str(python), "-c", probe], capture_output=True, text=True, check=False)
+        if found.returncode == 0 and Path(found.stdout.strip()).resolve().parents[1] == root:
+            return python
+    else:
+        subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
     subprocess.run(
         [str(python), "-m", "pip", "install", "-q", f"placo=={PLACO_VERSION}", "-e", f"{root}[fast]"], check=True
     )

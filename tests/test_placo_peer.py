@@ -1,0 +1,32 @@
+"""feedback-ik bench --placo: the SE3 circles against placo, in placo's own environment."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from feedback_ik.bench import PLACO_ENVIRONMENT
+
+
+def test_bench_placo_measures_both_solvers_on_the_same_path() -> None:
+    """The bench makes (once) or reuses placo's environment, runs both solvers there and
+    reports, for the UR5 and the Panda, every method's time per step and by wall clock and its
+    largest position error measured by our forward kinematics. ``.ci/run`` makes the
+    environment before the tests, so that this test does not time pip."""
+    command = [sys.executable, "-m", "feedback_ik.cli", "bench", "--placo", "--quick", "--repeats", "1", "--json"]
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=900, check=False)
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    figures = json.loads(completed.stdout)
+    assert figures["environment"] in ("this one", str(PLACO_ENVIRONMENT.expanduser()))
+    rows = {(row["robot"], row["method"]): row for row in figures["rows"]}
+    for robot in ("ur5", "panda"):
+        placo = rows[(robot, "placo 0.10.2")]
+        dls = rows[(robot, "feedback-ik p + dls (compiled)")]
+        smc = rows[(robot, "feedback-ik pd-smc + jt (compiled)")]
+        for row in (placo, dls, smc):
+            assert row["us_per_step"] > 0.0 and row["wall_us_per_step"] >= row["us_per_step"]
+        # The same path and accuracy: the 5 cm circle tracked to well under a millimetre.
+        assert placo["max_position_error"] < 1e-4 and dls["max_position_error"] < 1e-4
+        assert smc["max_position_error"] < 1e-4
+        assert placo["speed_vs_placo"] == 1.0
