@@ -19,6 +19,7 @@ or solve for one pose in one call::
     q = fik.solve(fik.load_robot("ur5"), target_pose).q
 """
 
+from .batch import BatchSolveResult, solve_many
 from .collision import CollisionAvoidance, CollisionModel
 from .exceptions import (
     FeedbackIKError,
@@ -75,6 +76,7 @@ __version__ = "0.1.0"
 __all__ = [
     "AxisTask",
     "Ball",
+    "BatchSolveResult",
     "CenterOfMassTask",
     "CirclePoseTrajectory",
     "CollisionAvoidance",
@@ -133,5 +135,6 @@ __all__ = [
     "load_urdf",
     "se3_test_path",
     "solve",
+    "solve_many",
     "track",
 ]

@@ -330,9 +330,15 @@ class Robot:
         plan = self.__dict__.get("_uniform_plan")
         if plan is None or plan[0] != lower.tobytes() or plan[1] != upper.tobytes():
             plan = self.__dict__["_uniform_plan"] = (lower.tobytes(), upper.tobytes(), self._uniform_bounds())
-        if plan[2] is not None:  # every joint a vector: the draw below, in one call
-            low, span = plan[2]
-            return low + span * rng.random(low.size)  # rng.uniform(low, high), the same numbers
+        if plan[2] is not None:  # no floating base: the draws below in two calls, the same numbers
+            low, span, bounded, angles, neutral = plan[2]
+            if angles.size == 0:
+                return low + span * rng.random(low.size)  # rng.uniform(low, high)
+            velocity = np.zeros(model.nv)
+            velocity[angles] = -np.pi + (np.pi - -np.pi) * rng.random(angles.size)  # rng.uniform(-pi, pi) each
+            q = np.array(pin.integrate(model, neutral, velocity))
+            q[bounded] = low + span * rng.random(low.size)
+            return q
         velocity = np.zeros(model.nv)
         bounded = np.zeros(model.nq, dtype=bool)
         bases = []
@@ -353,16 +359,24 @@ class Robot:
         q[bounded] = rng.uniform(low[bounded], high[bounded])
         return q
 
-    def _uniform_bounds(self) -> tuple[FloatArray, FloatArray] | None:
-        """``(low, high - low)`` of :meth:`random_configuration` when every joint's
-        configuration is a vector (it then draws all of ``q`` uniformly), else ``None``."""
+    def _uniform_bounds(self) -> tuple[FloatArray, ...] | None:
+        """What :meth:`random_configuration` draws for a model without a floating base:
+        ``(low, high - low)`` of the vector joints' entries, their mask in ``q``, the velocity
+        indices of the other joints' angles (drawn first, in joint order) and the neutral
+        configuration; ``None`` with a floating base."""
         model = self.model
-        if any(joint.nq != joint.nv for joint in model.joints[1:]):
-            return None
+        bounded, angles = np.zeros(model.nq, dtype=bool), []
+        for joint in model.joints[1:]:
+            if joint.nq == joint.nv:
+                bounded[joint.idx_q : joint.idx_q + joint.nq] = True
+            elif joint.shortname() in ("JointModelFreeFlyer", "JointModelPlanar"):
+                return None
+            else:
+                angles += range(joint.idx_v, joint.idx_v + joint.nv)
         low, high = self.lower_limits, self.upper_limits
-        low = np.where(np.isfinite(low) & (np.abs(low) < _NO_LIMIT), low, -np.pi)
-        high = np.where(np.isfinite(high) & (np.abs(high) < _NO_LIMIT), high, np.pi)
-        return low, np.subtract(high, low)
+        low = np.where(np.isfinite(low) & (np.abs(low) < _NO_LIMIT), low, -np.pi)[bounded]
+        high = np.where(np.isfinite(high) & (np.abs(high) < _NO_LIMIT), high, np.pi)[bounded]
+        return low, np.subtract(high, low), bounded, np.array(angles, dtype=int), np.array(pin.neutral(model))
 
     def _random_base(self, kind: str, start: int, rng: np.random.Generator) -> FloatArray:
         """A free flyer's (x, y, z, qx, qy, qz, qw) or a planar base's (x, y, cos, sin)."""

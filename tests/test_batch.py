@@ -86,3 +86,23 @@ def test_bad_inputs_are_refused_with_the_reason() -> None:
         solve_many(robot, [1, 2])
     empty = solve_many(robot, np.zeros((0, 4, 4)))
     assert empty.q.shape == (0, robot.nq) and empty.success_rate == 1.0
+
+
+@pytest.mark.parametrize("name", ["ur5", "kinova", "so101"])
+def test_random_configurations_are_the_documented_draws(name: str) -> None:
+    """random_configuration draws each continuous joint's angle in [-pi, pi] in joint order,
+    then every vector joint uniformly within its limits, from ``rng`` alone: the fast path gives
+    the numbers of those draws taken one by one."""
+    robot = fik.load_robot(name)
+    model = robot.model
+    ours, reference = np.random.default_rng(9), np.random.default_rng(9)
+    for _ in range(20):
+        velocity, bounded = np.zeros(model.nv), np.zeros(model.nq, dtype=bool)
+        for joint in model.joints[1:]:
+            if joint.nq == joint.nv:
+                bounded[joint.idx_q : joint.idx_q + joint.nq] = True
+            else:
+                velocity[joint.idx_v : joint.idx_v + joint.nv] = reference.uniform(-np.pi, np.pi, joint.nv)
+        expected = np.array(pin.integrate(model, pin.neutral(model), velocity))
+        expected[bounded] = reference.uniform(robot.lower_limits[bounded], robot.upper_limits[bounded])
+        np.testing.assert_array_equal(robot.random_configuration(ours), expected)
