@@ -815,14 +815,14 @@ STEPS = {
 _WARMED: set[tuple[str, int, int]] = set()
 
 
-def warm_up(kind: str, nv: int, m: int) -> None:
+def warm_up(kind: str, nv: int, m: int, owns: bool | None = None, posture: bool | None = None) -> None:
     """Compile (or load from numba's cache) the step of ``kind`` for ``nv`` joints and a task
     of dimension ``m``, with arrays of the layouts Pinocchio hands the loop (rotations are
     column-major), so that no compilation happens while a run is timed. Once per process for
     each ``(kind, nv, m)``."""
-    if not AVAILABLE or (kind, nv, m) in _WARMED:
+    if not AVAILABLE or (kind, nv, m, owns, posture) in _WARMED:
         return
-    _WARMED.add((kind, nv, m))
+    _WARMED.add((kind, nv, m, owns, posture))
     rotation = np.asfortranarray(np.eye(3))
     jacobian_frame = np.eye(6, nv)
     limits = np.zeros((3, nv))
@@ -832,14 +832,18 @@ def warm_up(kind: str, nv: int, m: int) -> None:
             task = (np.eye(4), np.zeros((2, m)), np.zeros((1, m)))
         else:
             task = (rotation, np.eye(6), np.zeros(6), np.zeros(6))
-        for owns in (True, False):
+        for owning in (True, False) if owns is None else (owns,):
             tables = StepTables(
-                m, limits, np.full(nv, np.inf), None, owns, {DT: 1e-3, THRESHOLD: 0.05, REGULARIZATION: 1e-3}
+                m, limits, np.full(nv, np.inf), None, owning, {DT: 1e-3, THRESHOLD: 0.05, REGULARIZATION: 1e-3}
             )
             # The errors log is the run's own (C order), or the task's columns of a log that
             # also holds the posture's rows (any layout).
             logs = (np.zeros((1, m)), np.zeros((1, m + nv))[:, :m])
-            for pull, e_log in itertools.product((np.zeros(0), np.zeros(nv)), logs):
+            pulls = (np.zeros(0), np.zeros(nv))
+            if posture is not None:  # the stage's own: its log's layout, and a pull only when it integrates
+                logs = logs[1:] if posture else logs[:1]
+                pulls = pulls[1:] if posture and not owning else pulls[:1]
+            for pull, e_log in itertools.product(pulls, logs):
                 STEPS[kind](
                     jacobian_frame,
                     *task,

@@ -32,7 +32,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ._compiled import _jit_inline
+from ._compiled import _jit, _jit_inline
 
 REVOLUTE, PRISMATIC, REVOLUTE_UNBOUNDED, FREE_FLYER = 0, 1, 2, 3
 _KINDS = {
@@ -204,7 +204,7 @@ def _quaternion_rotation(x: float, y: float, z: float, w: float) -> tuple:
     )
 
 
-@_jit_inline
+@_jit
 def frame_kinematics(
     joints: np.ndarray,
     values: np.ndarray,
@@ -310,7 +310,7 @@ def _log3_singular_axis(value: float, rotation: np.ndarray, i0: int, axis: np.nd
     return 2.0 * math.atan2(norm, w)
 
 
-@_jit_inline
+@_jit
 def log3(rotation: np.ndarray, out: np.ndarray, normed: np.ndarray) -> float:
     """``out <- log3(R)`` (the rotation vector ``theta a``); returns ``theta`` in ``[0, pi]``.
 
@@ -357,7 +357,7 @@ def log3(rotation: np.ndarray, out: np.ndarray, normed: np.ndarray) -> float:
     return theta
 
 
-@_jit_inline
+@_jit
 def log6(rotation: np.ndarray, translation: np.ndarray, out: np.ndarray, normed: np.ndarray) -> float:
     """``out <- log6(R, p)`` as ``(linear, angular)``; returns ``theta``.
 
@@ -399,7 +399,7 @@ def _add_half_skew(matrix: np.ndarray, x: float, y: float, z: float) -> None:
     matrix[2, 1] += 0.5 * x
 
 
-@_jit_inline
+@_jit
 def jlog6(rotation: np.ndarray, translation: np.ndarray, out: np.ndarray, normed: np.ndarray, w: np.ndarray) -> None:
     """``out <- Jlog6(R, p)``, the ``6 x 6`` Jacobian of ``log6`` (Pinocchio's
     convention): ``[[A, B], [0, A]]`` with ``A = Jlog3(theta, w)`` and ``B = C A``.
@@ -469,7 +469,7 @@ def integration_table(model: pin.Model) -> np.ndarray | None:
     return np.array(rows, dtype=np.int64).reshape(-1, 4)
 
 
-@_jit_inline
+@_jit
 def integrate_into(
     table: np.ndarray, q: np.ndarray, increment: np.ndarray, lower: np.ndarray, upper: np.ndarray
 ) -> None:

@@ -583,7 +583,9 @@ class _CompiledStage:
         if self.chain is not None:
             self.run_jacobian = np.zeros((6, model.nv))
             self.run_work = _compiled_run.work_table()
-        _compiled.warm_up("solve" if kind == "pose-lm" else kind, model.nv, task.dim)
+        _compiled.warm_up(
+            "solve" if kind == "pose-lm" else kind, model.nv, task.dim, self.owns_configuration, posture is not None
+        )
 
     @classmethod
     def build(cls, stepper: Stepper) -> _CompiledStage | None:
