@@ -59,9 +59,9 @@ def run_placo(robot: Any, tasks: list[Any], targets: list[Any], dt: float) -> tu
 
     start = time.perf_counter()
     xml = re.sub(r"<(collision|visual)>.*?</\1>", "", robot.urdf_xml, flags=re.S)
-    folder = Path(tempfile.mkdtemp())
-    (folder / "robot.urdf").write_text(xml)
-    wrapper = placo.RobotWrapper(str(folder / "robot.urdf"), 0)
+    with tempfile.TemporaryDirectory(prefix="feedback-ik-placo-") as folder:  # placo reads it once
+        (Path(folder) / "robot.urdf").write_text(xml)
+        wrapper = placo.RobotWrapper(str(Path(folder) / "robot.urdf"), 0)
     names = list(robot.model.names)[2:]  # after the universe and the free flyer
     for name in names:
         wrapper.set_joint(name, float(robot.home[robot.model.joints[robot.model.getJointId(name)].idx_q]))
@@ -176,9 +176,9 @@ def run_placo_tracking(robot: Any, targets: list[Any], dt: float) -> tuple[np.nd
 
     start = time.perf_counter()
     xml = re.sub(r"<(collision|visual)>.*?</\1>", "", robot.urdf_xml, flags=re.S)
-    folder = Path(tempfile.mkdtemp())
-    (folder / "robot.urdf").write_text(xml)
-    wrapper = placo.RobotWrapper(str(folder / "robot.urdf"), 0)
+    with tempfile.TemporaryDirectory(prefix="feedback-ik-placo-") as folder:  # placo reads it once
+        (Path(folder) / "robot.urdf").write_text(xml)
+        wrapper = placo.RobotWrapper(str(Path(folder) / "robot.urdf"), 0)
     names = list(robot.model.names)[1:]
     for name in names:
         wrapper.set_joint(name, float(robot.home[robot.model.joints[robot.model.getJointId(name)].idx_q]))
