@@ -143,7 +143,8 @@ def solve(
         tolerance: Success threshold on ``|log6(T^-1 T_d)|``.
         iterations_per_seed: Iterations before a seed counts as stalled.
         max_seeds: Seeds to try at most (the first is ``q0``, the rest random).
-        timeout: Wall-time budget [s], checked between iterations; ``None`` for none.
+        timeout: Wall-time budget [s], checked between iterations (between seeds where a
+            seed's iterations run in one compiled call, 30 at most); ``None`` for none.
         damping: The Levenberg-Marquardt factor on ``E = |e|^2 / 2`` [-].
         rng: Random generator for the restarts; a fixed-seed one by default.
         compiled: Whether to take the Newton step in compiled code (numba, the ``fast``
