@@ -44,6 +44,8 @@ _KINDS = {
     ),
     "JointModelFreeFlyer": FREE_FLYER,
 }
+#: Pinocchio's names of the joints whose configuration is a plain vector (revolute, prismatic).
+VECTOR_JOINT_NAMES = frozenset(name for name, kind in _KINDS.items() if kind in (REVOLUTE, PRISMATIC))
 #: Columns of a chain's float table: the joint placement's rotation (row-major), its translation, the axis.
 ROTATION, TRANSLATION, AXIS, FLOAT_COLUMNS = 0, 9, 12, 15
 #: Columns of a chain's integer table (the axis code: 0, 1, 2 for a revolute joint about +x, +y,

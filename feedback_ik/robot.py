@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
@@ -326,12 +326,9 @@ class Robot:
         """
         rng = check_generator(rng) or np.random.default_rng()
         model = self.model
-        lower, upper = model.lowerPositionLimit, model.upperPositionLimit
-        plan = self.__dict__.get("_uniform_plan")
-        if plan is None or plan[0] != lower.tobytes() or plan[1] != upper.tobytes():
-            plan = self.__dict__["_uniform_plan"] = (lower.tobytes(), upper.tobytes(), self._uniform_bounds())
-        if plan[2] is not None:  # no floating base: the draws below in two calls, the same numbers
-            low, span, bounded, angles, neutral = plan[2]
+        plan = self._cached_for_limits("uniform bounds", self._uniform_bounds)
+        if plan is not None:  # no floating base: the draws below in two calls, the same numbers
+            low, span, bounded, angles, neutral = plan
             if angles.size == 0:
                 return low + span * rng.random(low.size)  # rng.uniform(low, high)
             velocity = np.zeros(model.nv)
@@ -358,6 +355,16 @@ class Robot:
         high = np.where(np.isfinite(high) & (np.abs(high) < _NO_LIMIT), high, np.pi)
         q[bounded] = rng.uniform(low[bounded], high[bounded])
         return q
+
+    def _cached_for_limits(self, name: str, compute: Callable[[], Any]) -> Any:
+        """``compute()``, computed once for the model's current joint limits and kept under
+        ``name`` (computed again if the limits are changed)."""
+        limits = self.model.lowerPositionLimit.tobytes() + self.model.upperPositionLimit.tobytes()
+        cache = self.__dict__.setdefault("_limits_cache", {})
+        entry = cache.get(name)
+        if entry is None or entry[0] != limits:
+            entry = cache[name] = (limits, compute())
+        return entry[1]
 
     def _uniform_bounds(self) -> tuple[FloatArray, ...] | None:
         """What :meth:`random_configuration` draws for a model without a floating base:

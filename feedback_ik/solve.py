@@ -383,14 +383,12 @@ def _solve_stepper(
 
 def nominal_configuration(robot: Robot) -> FloatArray:
     """The middle of the joint limits (TRAC-IK's nominal seed); continuous joints at 0."""
-    model = robot.model
-    limits = model.lowerPositionLimit.tobytes() + model.upperPositionLimit.tobytes()
-    cached = robot.__dict__.get("_nominal_configuration")
-    if cached is not None and cached[0] == limits:  # computed once for these limits
-        return cached[1].copy()
+    return robot._cached_for_limits("nominal configuration", lambda: _nominal(robot.model)).copy()
+
+
+def _nominal(model: pin.Model) -> FloatArray:
     lower, upper = clamp_bounds(model)
     bounded = np.isfinite(lower) & np.isfinite(upper)
     nominal = np.array(pin.neutral(model))
     nominal[bounded] = 0.5 * (lower[bounded] + upper[bounded])
-    robot.__dict__["_nominal_configuration"] = (limits, nominal.copy())
     return nominal

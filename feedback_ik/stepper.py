@@ -64,9 +64,7 @@ from .tasks.joint import JointTask
 FloatArray = NDArray[np.float64]
 
 # Joints whose configuration is a plain vector that Pinocchio integrates as q + v.
-_VECTOR_JOINTS = frozenset(
-    f"JointModel{kind}" for kind in ("RX", "RY", "RZ", "RevoluteUnaligned", "PX", "PY", "PZ", "PrismaticUnaligned")
-)
+_VECTOR_JOINTS = _compiled_kinematics.VECTOR_JOINT_NAMES
 _DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
 
 #: A collision row broken by less than this [m] per step is met (round-off).
