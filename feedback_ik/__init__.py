@@ -19,6 +19,7 @@ or solve for one pose in one call::
     q = fik.solve(fik.load_robot("ur5"), target_pose).q
 """
 
+from .analytic import AnalyticIK
 from .batch import BatchSolveResult, solve_many
 from .collision import CollisionAvoidance, CollisionModel
 from .exceptions import (
@@ -74,6 +75,7 @@ from .workspace import Ball, CylindricalShell, Workspace
 __version__ = "0.1.0"
 
 __all__ = [
+    "AnalyticIK",
     "AxisTask",
     "Ball",
     "BatchSolveResult",

@@ -58,6 +58,9 @@ def pose_run(
     q: np.ndarray,
     q_log: np.ndarray,
     e_log: np.ndarray,
+    travel_weights: np.ndarray,
+    slack: np.ndarray,
+    moved: np.ndarray,
 ) -> int:
     """Steps ``first .. last - 1`` of a pose task (PD+SMC with J^T, or a linear law with DLS).
 
@@ -70,6 +73,12 @@ def pose_run(
         piece, parameters, state, scratch, q, q_log, e_log: As for the step.
         work: :func:`work_table`.
         jacobian: ``(6, nv)``, zero outside the chain's columns.
+        travel_weights, slack, moved: Each step adds ``|q_{k+1,i} - q_k,i|`` to ``moved[i]``,
+            and no step starts once ``travel_weights[p] @ moved >= slack[p]`` for some row
+            ``p >= 1`` (the free space that
+            :meth:`~feedback_ik.collision.CollisionConstraint.free_travel` proves); row 0
+            bounds every other row, so that they are read only when it is reached. Without
+            collision avoidance: one row of zeros and an infinite slack.
 
     Returns:
         The first step not taken (``last`` when all were).
@@ -80,6 +89,8 @@ def pose_run(
     log_now, log_next, jlog = work[LOG_NOW], work[LOG_NEXT], work[JLOG : JLOG + 6]
     pull = np.zeros(0)
     for k in range(first, last):
+        if _travel_spent(travel_weights, slack, moved):
+            return k
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         _relative(targets[k], rotation, translation, error_rotation, error_translation)  # T_d^-1 T
         jlog6(error_rotation, error_translation, jlog, normed, axis)
@@ -96,6 +107,7 @@ def pose_run(
             )
         if taken != TAKEN:
             return k
+        _add_travel(q, q_log[k], moved)
     return last
 
 
@@ -117,6 +129,9 @@ def vector_run(
     q: np.ndarray,
     q_log: np.ndarray,
     e_log: np.ndarray,
+    travel_weights: np.ndarray,
+    slack: np.ndarray,
+    moved: np.ndarray,
 ) -> int:
     """Steps ``first .. last - 1`` of a position or position + yaw task; arguments as for
     :func:`pose_run`, with ``targets (N, m)`` and their secant ``rates (N - 1, m)``."""
@@ -124,6 +139,8 @@ def vector_run(
     rotation, translation = homogeneous[:3, :3], homogeneous[:3, 3]
     pull = np.zeros(0)
     for k in range(first, last):
+        if _travel_spent(travel_weights, slack, moved):
+            return k
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         if dls:
             taken = vector_linear_dls_step(
@@ -135,7 +152,35 @@ def vector_run(
             )
         if taken != TAKEN:
             return k
+        _add_travel(q, q_log[k], moved)
     return last
+
+
+@_jit_inline
+def _add_travel(q: np.ndarray, before: np.ndarray, moved: np.ndarray) -> None:
+    """``moved += |q - before|``."""
+    for i in range(q.shape[0]):
+        moved[i] += abs(q[i] - before[i])
+
+
+@_jit_inline
+def _travel_spent(weights: np.ndarray, slack: np.ndarray, moved: np.ndarray) -> bool:
+    """Whether ``weights[p] @ moved >= slack[p]`` for a row ``p >= 1``, read only once row 0
+    (which bounds them all) is reached."""
+    if _row_travel(weights, 0, moved) < slack[0]:
+        return False
+    for row in range(1, weights.shape[0]):  # noqa: SIM110 (a loop numba compiles, not a generator)
+        if _row_travel(weights, row, moved) >= slack[row]:
+            return True
+    return False
+
+
+@_jit_inline
+def _row_travel(weights: np.ndarray, row: int, moved: np.ndarray) -> float:
+    total = 0.0
+    for i in range(moved.shape[0]):
+        total += weights[row, i] * moved[i]
+    return total
 
 
 @_jit_inline
@@ -256,3 +301,97 @@ def solve_seed(
                 increment[n] = increment[n] / ratio
         integrate_into(integration, q, increment, lower, upper)
     return iterations, STALLED
+
+
+@_jit
+def analytic_branches(
+    branches: np.ndarray,
+    least_squares: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    idx_q: np.ndarray,
+    continuous: np.ndarray,
+    q0: np.ndarray,
+    joints: np.ndarray,
+    values: np.ndarray,
+    target: np.ndarray,
+    tolerance_squared: float,
+    work: np.ndarray,
+    jacobian: np.ndarray,
+    out: np.ndarray,
+    errors: np.ndarray,
+) -> int:
+    """:class:`~feedback_ik.analytic.AnalyticIK`'s branches wrapped into the limits, checked
+    and made distinct, in one call (its ``_solutions_numpy`` is the reference).
+
+    Args:
+        branches: ``(k, 6)`` the branches' angles [rad], in the chain's order.
+        least_squares: ``(k,)`` whether each is a least-squares branch (left out).
+        lower, upper: The six joints' limits (infinite for a continuous joint).
+        idx_q: Each joint's index in ``q``; continuous: whether it is a (cos, sin) joint.
+        q0: The seed: each angle is moved by whole turns to the value nearest the seed's, and
+            every row keeps its other joints.
+        joints, values: The frame's :class:`~feedback_ik._compiled_kinematics.KinematicChain` tables.
+        target: ``(4, 4)`` the frame's pose in the world.
+        tolerance_squared: The largest ``|log6(T(q)^-1 T_d)|^2`` kept.
+        work, jacobian: :func:`work_table` and ``(6, nv)`` scratch.
+        out: ``(k, nq)``, receives the rows kept, first.
+        errors: ``(k,)``, receives their ``|log6(T(q)^-1 T_d)|``.
+
+    Returns:
+        The number of rows kept.
+    """
+    rotation, translation = work[ROTATION : ROTATION + 3, :3], work[TRANSLATION, :3]
+    error_rotation, error_translation = work[ERROR_ROTATION : ERROR_ROTATION + 3, :3], work[ERROR_TRANSLATION, :3]
+    normed, log_error = work[NORMED : NORMED + 3, :3], work[LOG_NOW]
+    turn = 2.0 * np.pi
+    reference = np.empty(6)
+    for j in range(6):
+        index = idx_q[j]
+        reference[j] = np.arctan2(q0[index + 1], q0[index]) if continuous[j] else q0[index]
+    kept = 0
+    for row in range(branches.shape[0]):
+        if least_squares[row]:
+            continue
+        q = out[kept]
+        q[:] = q0
+        fits = True
+        for j in range(6):
+            value = reference[j] + ((branches[row, j] - reference[j] + np.pi) % turn) - np.pi
+            if value > upper[j]:
+                value -= turn
+            elif value < lower[j]:
+                value += turn
+            if not lower[j] <= value <= upper[j]:
+                fits = False
+                break
+            if continuous[j]:
+                q[idx_q[j]], q[idx_q[j] + 1] = np.cos(value), np.sin(value)
+            else:
+                q[idx_q[j]] = value
+        if not fits:
+            continue
+        frame_kinematics(joints, values, q, rotation, translation, jacobian)
+        _relative(target, rotation, translation, error_rotation, error_translation)  # T_d^-1 T
+        log6(error_rotation, error_translation, log_error, normed)
+        error_squared = 0.0
+        for i in range(6):
+            error_squared += log_error[i] * log_error[i]
+        if error_squared > tolerance_squared:
+            continue
+        repeated = False  # EAIK may list a branch twice at a singular configuration
+        for other in range(kept):
+            largest = 0.0
+            for i in range(q.shape[0]):
+                largest = max(largest, abs(q[i] - out[other, i]))
+            if largest <= DISTINCT:
+                repeated = True
+                break
+        if not repeated:
+            errors[kept] = np.sqrt(error_squared)
+            kept += 1
+    return kept
+
+
+#: Two analytic solutions closer than this in every coordinate are one [rad or m].
+DISTINCT = 1e-9

@@ -106,6 +106,9 @@ def bench_solve(
     warm_up = time.perf_counter() - warm_up
     made = [_make_solve_peer(peer, robot) for peer in peers]
     timed = [peer for peer in made if not isinstance(peer, dict)]
+    analytic, no_analytic = _analytic_stage(robot) if "eaik" in peers else (None, "")
+    analytic_results: list[Any] = []
+    analytic_walls: list[float] = []
     peer_times: list[list[np.ndarray]] = [[] for _ in timed]
     peer_answers: list[list[Any]] = [[] for _ in timed]
     results, walls = [], []
@@ -116,6 +119,11 @@ def bench_solve(
             start = clock()
             results.append(solve(robot, target, q0=nominal, timeout=timeout, rng=rng))
             walls.append(clock() - start)
+        if analytic is not None:  # every branch, by solve's analytic stage
+            for target in targets[first : first + _CHUNK]:
+                start = clock()
+                analytic_results.append(solve(robot, target, q0=nominal, analytic=True, all_solutions=True))
+                analytic_walls.append(clock() - start)
         for index, peer in enumerate(timed):
             part = targets[first : first + _CHUNK]
             if peer.name == "ikpy":  # about 15 ms a target: a subsample
@@ -148,6 +156,10 @@ def bench_solve(
         for peer, times, answers in zip(timed, peer_times, peer_answers, strict=True)
     )
     figures["peers"] = [peer if isinstance(peer, dict) else next(rows) for peer in made]
+    if analytic_results:
+        figures["analytic"] = _analytic_figures(robot, targets, analytic_results, np.array(analytic_walls))
+    elif "eaik" in peers:
+        figures["analytic"] = {"skipped": no_analytic}
     for row in figures["peers"]:
         if row.get("mean_ms"):
             row["our_mean_over_theirs"] = figures["mean_ms"] / row["mean_ms"]
@@ -156,6 +168,40 @@ def bench_solve(
 
 #: Targets per turn when :func:`bench_solve` interleaves us and the peers.
 _CHUNK = 250
+
+
+def _analytic_stage(robot: Robot) -> tuple[Any, str]:
+    """The robot's analytic stage (:class:`~feedback_ik.analytic.AnalyticIK`) and ``""``, or
+    ``None`` and why there is none."""
+    from .analytic import AnalyticIK
+    from .exceptions import SolverError
+
+    try:
+        return AnalyticIK(robot), ""
+    except SolverError as error:
+        return None, str(error)
+
+
+def _analytic_figures(robot: Robot, targets: list[pin.SE3], results: list[Any], seconds: np.ndarray) -> dict[str, Any]:
+    """``solve(..., analytic=True, all_solutions=True)``: success, wall time, branches, and
+    the share of every returned branch that our FK finds within 1e-5 of its target."""
+    branches = [len(result.solutions) for result in results]
+    checked = good = 0
+    for target, result in zip(targets, results, strict=True):
+        for row in result.solutions:
+            checked += 1
+            error = float(np.linalg.norm(pin.log6(robot.transform_frame_to_world(row).actInv(target)).vector))
+            good += error <= 1e-5
+    return {
+        "settings": "solve(robot, target, q0=nominal, analytic=True, all_solutions=True): EAIK's branches, wrapped "
+        "into the limits, checked by our FK to 1e-5",
+        "success_rate": 100.0 * sum(result.success for result in results) / len(results),
+        "mean_us": 1e6 * float(seconds.mean()),
+        "median_us": 1e6 * float(np.median(seconds)),
+        "p99_us": 1e6 * float(np.percentile(seconds, 99)),
+        "branches_mean": float(np.mean(branches)),
+        "verified_by_fk": 100.0 * good / max(checked, 1),
+    }
 
 
 def _make_solve_peer(name: str, robot: Robot) -> Any:
@@ -292,6 +338,16 @@ def format_solve(figures: dict[str, Any]) -> str:
         )
         if "all_branches_us" in row:
             line += f"; every branch {row['all_branches_us']:.1f} us"
+    analytic = figures.get("analytic")
+    if analytic is not None and "skipped" in analytic:
+        line += f"\n    analytic stage skipped: {analytic['skipped']}"
+    elif analytic is not None:
+        line += (
+            f"\n    feedback-ik analytic, every branch: {analytic['success_rate']:.2f} % solved, mean "
+            f"{analytic['mean_us']:.1f} us, median {analytic['median_us']:.1f} us, p99 {analytic['p99_us']:.1f} us, "
+            f"{analytic['branches_mean']:.2f} branches, {analytic['verified_by_fk']:.2f} % of them verified by our FK; "
+            f"{analytic['settings']}"
+        )
     return line
 
 
@@ -699,7 +755,9 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True, samples: int = 30
     ``repeats``, in turn with the runs it is compared to).
 
     * **Free space**: the UR5's and the Panda's 2 s SE3 test circles with a box far away and
-      self-collisions on, against the same run without the constraint, compiled and numpy.
+      self-collisions on, against the same run without the constraint, compiled and numpy;
+      and the first read of the result's ``min_distance`` (measured by coal when read),
+      timed on its own.
     * **Rows**: the Panda holding its home pose for 0.5 s with ``k`` 1 cm spheres 4 cm from
       its bodies (self-collisions off), so that pairs are within ``d_i`` at every step (the
       number within ``d_i`` at home is reported: a sphere near two bodies counts twice).
@@ -731,13 +789,26 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True, samples: int = 30
             "with collision avoidance": FeedbackIK(robot, task, collisions=CollisionAvoidance(far)),
         }
         seconds: dict[str, list[float]] = {method: [] for method in solvers}
+        reading: list[float] = []  # the distance record, measured when first read
         for _ in range(repeats):
             for method, solver in solvers.items():
-                seconds[method].append(timed(solver, path)[0])
+                elapsed, result = timed(solver, path)
+                seconds[method].append(elapsed)
+                if result.distance_record is not None:
+                    start = time.perf_counter()
+                    result.min_distance  # noqa: B018 (the read is what is timed)
+                    reading.append(time.perf_counter() - start)
         steps = path.sample_times(1e-3).size - 1
         us = {method: 1e6 * statistics.median(values) / steps for method, values in seconds.items()}
         constraint = solvers["with collision avoidance"].stepper.collisions
-        free_space.append({"robot": name, "pairs": len(constraint.model.pairs), "us_per_step": us})
+        free_space.append(
+            {
+                "robot": name,
+                "pairs": len(constraint.model.pairs),
+                "us_per_step": us,
+                "record_us_per_sample": 1e6 * statistics.median(reading) / (steps + 1),
+            }
+        )
 
     panda = load_robot("panda")
     hold = PoseFunctionTrajectory(lambda t: panda.transform_frame_to_world(panda.home), 0.5)
@@ -908,8 +979,9 @@ def format_collisions(figures: dict[str, Any]) -> str:
         with_it = us["with collision avoidance"]
         lines.append(
             f"  {row['robot']:6} {row['pairs']:4} pairs: with {with_it:8.1f}, without {us['without, compiled']:6.1f} "
-            f"compiled ({with_it / us['without, compiled']:.1f}x), {us['without, numpy']:6.1f} numpy "
-            f"({with_it / us['without, numpy']:.2f}x)"
+            f"compiled ({with_it / us['without, compiled']:.2f}x), {us['without, numpy']:6.1f} numpy "
+            f"({with_it / us['without, numpy']:.2f}x); reading min_distance afterwards "
+            f"{row['record_us_per_sample']:.1f} us per sample"
         )
     lines += ["", "Panda holding its pose, k spheres 4 cm from its bodies (self-collisions off):"]
     for row in figures["rows"]:

@@ -16,6 +16,7 @@ import os
 import signal
 import sys
 import threading
+import time
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -304,6 +305,17 @@ def _parser() -> argparse.ArgumentParser:
 
     robots = commands.add_parser("robots", help="list the stock robots")
     robots.add_argument("--json", action="store_true", help="print the list as JSON")
+
+    precompile = commands.add_parser(
+        "precompile",
+        help="compile the numba stages into numba's cache now, so that no first run pays it",
+        description=(
+            "Run short workloads that reach every compiled stage (feedback_ik.precompile), in --jobs processes. "
+            "Once done, every later process loads the stages from numba's cache."
+        ),
+    )
+    precompile.add_argument("--jobs", type=int, default=2, help="processes to compile in (default 2)")
+    precompile.add_argument("--json", action="store_true", help="print the seconds per workload as JSON")
     return parser
 
 
@@ -764,6 +776,17 @@ def _main(args: argparse.Namespace) -> int:
         elif args.command == "inspect":
             listing = run_inspect(args)
             print(strict_json(listing) if args.json else format_inspect(listing))
+        elif args.command == "precompile":
+            from .precompile import precompile
+
+            start = time.perf_counter()
+            seconds = precompile(args.jobs)
+            if args.json:
+                print(strict_json(seconds))
+            else:
+                for name, value in seconds.items():
+                    print(f"{name:14} {value:7.1f} s")
+                print(f"compiled in {time.perf_counter() - start:.1f} s" if seconds else "numba is not installed")
         elif args.command == "robots":
             rows = run_robots(args)
             if args.json:

@@ -32,11 +32,28 @@ holds the rows that the tasks' step would break as equalities, with the tasks so
 what they leave free, so a task gives way and is never projected through an obstacle. In
 free space (no pair within ``d_i``) there is no row, and the step is the step without the
 constraint: the compiled stage takes it, and nothing scales it.
+
+**Free space over many steps.** A pair's distance falls no faster than its bodies move, and
+a body moves no faster than its joints turn it about their axes: for any two configurations
+within the limits,
+
+    |d_k(q') - d_k(q)| <= sum_i W_ki |q'_i - q_i|,                                     (C3)
+
+with ``W_ki`` bounded from the chain's lengths (:meth:`CollisionModel.travel_weights` has the
+proof). Where every pair is outside ``d_i`` by a slack ``d_k - d_i``, the compiled run takes
+steps while ``sum_i W_ki sum_steps |dq_i|`` stays below every slack (one check of a few
+flops a step), then the distances are measured again: free space costs one measurement per
+many steps, not one per step. (C3) also proves that some pairs never come within their
+margin at all (two links of one wrist): :meth:`CollisionModel.proven_lower_bound` searches
+their joints' whole ranges by branch and bound, and such a pair holds no row.
 """
 
 from __future__ import annotations
 
+import copy
+import heapq
 import itertools
+import threading
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -65,6 +82,10 @@ GJK_TOLERANCE = 1e-9
 
 #: Pairs closer than this at the home configuration are in contact there [m].
 CONTACT_AT_HOME = 1e-4
+
+#: :meth:`CollisionModel.proven_lower_bound` searches pairs moved by at most this many joints,
+#: with at most this many distances.
+CERTIFY_JOINTS, CERTIFY_EVALUATIONS = 3, 20_000
 
 
 @dataclass(frozen=True)
@@ -162,9 +183,28 @@ class CollisionModel:
         ]
         # The broad phase of update(within=...): each body's bounding sphere about its origin.
         radius = np.array([_bounding_radius(body.geometry) for body in geometry.geometryObjects])
+        self._radius = radius
         self._first = np.array([pair.first for pair in geometry.collisionPairs], dtype=int)
         self._second = np.array([pair.second for pair in geometry.collisionPairs], dtype=int)
         self._reach = radius[self._first] + radius[self._second]
+        # Pairs of a robot body and a half-space: the sphere's distance to the plane bounds theirs.
+        self._planes = [
+            (index, self._first[index], geometry.geometryObjects[second].geometry)
+            for index, second in enumerate(self._second.tolist())
+            if isinstance(geometry.geometryObjects[second].geometry, coal.Halfspace)
+        ]
+
+    def fork(self) -> CollisionModel:
+        """The same bodies and pairs with Pinocchio and coal data of their own, for measuring
+        in parallel with the model's own use (the geometry is shared and only read)."""
+        twin = copy.copy(self)
+        twin.data = self.robot.model.createData()
+        twin.geometry_data = pin.GeometryData(self.geometry)
+        for request in twin.geometry_data.distanceRequests:
+            request.gjk_tolerance = GJK_TOLERANCE
+            request.epa_tolerance = GJK_TOLERANCE
+            request.enable_signed_distance = True
+        return twin
 
     def __repr__(self) -> str:
         world = sum(pair.obstacle is not None for pair in self.pairs)
@@ -233,7 +273,7 @@ class CollisionModel:
                 pairs of a humanoid are far apart). ``None`` computes every pair exactly.
         """
         geometry, geometry_data = self.geometry, self.geometry_data
-        self._place(q, t)
+        self.place(q, t)
         if within is None or not self.pairs:
             pin.computeDistances(geometry, geometry_data)
             return np.array([result.min_distance for result in geometry_data.distanceResults])
@@ -243,18 +283,173 @@ class CollisionModel:
             distances[index] = compute(geometry, geometry_data, index).min_distance
         return distances
 
-    def _place(self, q: FloatArray, t: float) -> None:
+    def place(self, q: FloatArray, t: float) -> None:
         """Place every body at configuration ``q`` and every obstacle at time ``t`` [s]."""
         pin.updateGeometryPlacements(self.robot.model, self.data, self.geometry, self.geometry_data, q)
         for index, obstacle in self._moving:
             self.geometry_data.oMg[index] = obstacle.transform_obstacle_to_world(t)
 
+    def exact_distance(self, index: int) -> float:
+        """Pair ``index``'s distance at the last :meth:`place` [m], by coal (its witness points
+        in ``geometry_data.distanceResults``)."""
+        return float(pin.computeDistance(self.geometry, self.geometry_data, index).min_distance)
+
     def _lower_bounds(self) -> FloatArray:
         """Each pair's bounding-sphere distance at the placements of the last update [m], a
-        lower bound of its distance (``-inf`` for a half-space)."""
-        origins = np.array([placement.translation for placement in self.geometry_data.oMg])
+        lower bound of its distance: between the two spheres, or from a body's sphere to a
+        half-space's plane."""
+        placements = self.geometry_data.oMg
+        origins = np.array([placement.translation for placement in placements])
         apart = np.linalg.norm(origins[self._first] - origins[self._second], axis=1) - self._reach
-        return np.where(np.isfinite(apart), apart, -np.inf)
+        apart = np.where(np.isfinite(apart), apart, -np.inf)
+        for index, body, plane in self._planes:
+            # The half-space {x : n.x <= d} in its own frame, placed by (R, t): n_w = R n, d_w = d + n_w.t.
+            placement = placements[int(self._second[index])]
+            normal = placement.rotation @ np.asarray(plane.n, dtype=float)
+            offset = float(plane.d) + float(normal @ placement.translation)
+            apart[index] = float(normal @ origins[body]) - offset - self._radius[body]
+        return apart
+
+    def travel_weights(self) -> FloatArray | None:
+        """How fast each pair's distance can fall with each joint's motion: ``W`` of shape
+        ``(pairs, nv)`` [m/rad or m/m], with
+
+            |d(q') - d(q)| <= sum_i W[k, i] |q'_i - q_i|                                   (C3)
+
+        for pair ``k`` and any ``q, q'`` within the limits. ``None`` when a joint is neither
+        revolute nor prismatic, a prismatic joint's travel is unbounded, or an obstacle moves.
+
+        Proof: move the joints one at a time from ``q`` to ``q'``. A joint that carries both
+        bodies moves them rigidly together and leaves their distance unchanged. A revolute
+        joint ``i`` that carries one body turns it about an axis through the joint's origin
+        ``o_i``, which moves each of its points ``p`` by at most ``|p - o_i| |dq_i|``; a
+        prismatic joint moves every point by ``|dq_i|``. A distance changes by at most the
+        displacement of either body. ``|p - o_i|`` is at most the sum, along the chain from
+        joint ``i`` to the body, of the joint placements' lengths and prismatic travels, plus the
+        body's placement on its joint and its bounding radius: that sum is ``W[k, i]``."""
+        if self._moving:
+            return None
+        model = self.robot.model
+        kinds: list[str] = []
+        for joint in model.joints[1:]:
+            name = joint.shortname()
+            if joint.nq != joint.nv or not (name.startswith("JointModelR") or name.startswith("JointModelP")):
+                return None
+            if name.startswith("JointModelPlanar"):
+                return None
+            kinds.append("prismatic" if name.startswith("JointModelP") else "revolute")
+        lower, upper = self.robot.lower_limits, self.robot.upper_limits
+        length = np.zeros(model.njoints)  # from its parent's origin to each joint's: placement, then travel
+        for j in range(1, model.njoints):
+            length[j] = float(np.linalg.norm(model.jointPlacements[j].translation))
+        for j in range(1, model.njoints):
+            if kinds[j - 1] == "prismatic":
+                index = model.joints[j].idx_q
+                travel = max(abs(float(lower[index])), abs(float(upper[index])))
+                if not np.isfinite(travel):
+                    return None
+                length[j] += travel  # the joint's origin moves along its axis by its travel
+
+        def chain(joint: int) -> list[int]:
+            path = []
+            while joint != 0:
+                path.append(joint)
+                joint = model.parents[joint]
+            return path
+
+        bodies = self.geometry.geometryObjects
+        weights = np.zeros((len(self.pairs), model.nv))
+        for k, (first, second) in enumerate(zip(self._first.tolist(), self._second.tolist(), strict=True)):
+            sides = [first] if second >= self.robot_bodies else [first, second]
+            paths = {body: chain(bodies[body].parentJoint) for body in sides}
+            for body in sides:
+                others = set().union(*(paths[other] for other in sides if other != body))
+                reach = float(np.linalg.norm(bodies[body].placement.translation)) + self._radius[body]
+                for joint in paths[body]:  # from the body's own joint up to the root
+                    if joint not in others:
+                        index = model.joints[joint].idx_v
+                        weights[k, index] = reach if kinds[joint - 1] == "revolute" else 1.0
+                    reach += length[joint]
+        return weights
+
+    def proven_lower_bound(
+        self, index: int, weights: FloatArray, floor: float, evaluations: int = CERTIFY_EVALUATIONS
+    ) -> float | None:
+        """A proven lower bound [m] of pair ``index``'s distance over every configuration
+        within the limits, if one of at least ``floor`` is found; else ``None``.
+
+        Branch and bound over the joints that move the pair (the nonzero ``weights``, its row
+        of :meth:`travel_weights`; at most :data:`CERTIFY_JOINTS` of them): over a box of
+        those joints' ranges with half-widths ``h`` about a centre ``c``, (C3) gives
+        ``d >= d(c) - sum_i W_i h_i``. The box of least bound is split in two along its
+        widest ``W_i h_i``, until every bound is at least ``floor`` (proven), a centre is
+        closer than ``floor`` (no such bound), or ``evaluations`` distances are spent. A
+        revolute joint whose range spans a turn is searched over one turn, its distance being
+        periodic."""
+        moving = np.flatnonzero(weights > 0.0)
+        if moving.size > CERTIFY_JOINTS or moving.size == 0:
+            return None
+        model, robot = self.robot.model, self.robot
+        column_to_q = {model.joints[j].idx_v: model.joints[j].idx_q for j in range(1, model.njoints)}
+        indices = [column_to_q[int(column)] for column in moving]
+        low = np.array([float(robot.lower_limits[i]) for i in indices])
+        high = np.array([float(robot.upper_limits[i]) for i in indices])
+        turn = 2.0 * np.pi
+        revolute = weights[moving] != 1.0  # a prismatic joint's weight is 1 (C3)
+        low = np.where(revolute & ~np.isfinite(low), -np.pi, low)
+        high = np.where(revolute & (~np.isfinite(high) | (high - low >= turn)), low + turn, high)
+        if not (np.isfinite(low).all() and np.isfinite(high).all()):
+            return None
+        rate = weights[moving]
+        q = np.array(robot.home, dtype=float)
+
+        def distance_at(centre: FloatArray) -> float:
+            q[indices] = centre
+            return self.pair_distance(index, q)
+
+        centre, half = 0.5 * (low + high), 0.5 * (high - low)
+        found = distance_at(centre)
+        boxes = [(found - float(rate @ half), found, 0, centre, half)]
+        spent, order = 1, 1
+        while True:
+            bound, at_centre, _, centre, half = heapq.heappop(boxes)
+            if bound >= floor:
+                return bound
+            if at_centre < floor or spent + 2 > evaluations:
+                return None
+            axis = int(np.argmax(rate * half))
+            half = half.copy()
+            half[axis] *= 0.5
+            for sign in (-1.0, 1.0):
+                child = centre.copy()
+                child[axis] += sign * half[axis]
+                value = distance_at(child)
+                spent += 1
+                order += 1
+                heapq.heappush(boxes, (value - float(rate @ half), value, order, child, half))
+
+    def pair_distance(self, index: int, q: FloatArray) -> float:
+        """The distance of pair ``index`` at configuration ``q`` [m] (a static obstacle at its
+        placement at time 0), placing only its two bodies."""
+        model, data, bodies = self.robot.model, self.data, self.geometry.geometryObjects
+        pin.forwardKinematics(model, data, q)
+        placements = []
+        for body in (int(self._first[index]), int(self._second[index])):
+            joint = bodies[body].parentJoint
+            placement = bodies[body].placement
+            placements.append(data.oMi[joint] * placement if joint != 0 else placement)
+        request, result = coal.DistanceRequest(), coal.DistanceResult()
+        request.gjk_tolerance = GJK_TOLERANCE
+        return float(
+            coal.distance(
+                bodies[int(self._first[index])].geometry,
+                _transform(placements[0]),
+                bodies[int(self._second[index])].geometry,
+                _transform(placements[1]),
+                request,
+                result,
+            )
+        )
 
     def smallest(self, q: FloatArray, t: float, offsets: Sequence[FloatArray]) -> list[tuple[float, int]]:
         """For each array of per-pair ``offsets``, the exact smallest ``d - offset`` over the
@@ -262,7 +457,7 @@ class CollisionModel:
         of their lower bounds until the next bound cannot beat the best (branch and bound:
         one or two GJK calls, most often, where :meth:`update` makes one per pair)."""
         geometry, geometry_data = self.geometry, self.geometry_data
-        self._place(q, t)
+        self.place(q, t)
         bounds = self._lower_bounds()
         exact: dict[int, float] = {}
         found = []
@@ -403,6 +598,10 @@ class CollisionConstraint:
         self._closest = 0
         self._distances = np.zeros(0)
         self._cached: tuple[FloatArray, float, FloatArray] | None = None
+        #: The runs' steps ``[first, last)`` at whose configurations every watched pair was
+        #: shown outside ``d_i`` (so inside no margin), by (C3) or by its distance, since
+        #: :meth:`start_run`.
+        self.free_steps: list[tuple[int, int]] = []
         # A self pair already inside the margin at home (a humanoid's thighs) may close to half
         # its home distance instead: the start would otherwise break the constraint, and a
         # pair held at its home distance would hold a row active from the first step.
@@ -423,12 +622,74 @@ class CollisionConstraint:
                 f"{len(inside)} self pairs are closer than {settings.safety_distance:g} m at home and keep half their "
                 f"home distance: {listed}{more}"
             )
+        # A self pair within d_i at home would hold rows in free space: where a proof (C3) shows
+        # it never comes within its margin (two links of one wrist), no row of it is needed.
+        weights = model.travel_weights()
+        #: Whether each pair can come within its margin, as far as a proof shows: only these
+        #: have rows, and their distances alone decide free space.
+        self.watched = np.ones(len(model.pairs), dtype=bool)
+        proven = []
+        for i, pair in enumerate(model.pairs):
+            if weights is not None and pair.obstacle is None and home[i] < settings.influence_distance:
+                bound = model.proven_lower_bound(i, weights[i], float(self.margins[i]))
+                if bound is not None:
+                    self.watched[i] = False
+                    proven.append(f"{pair.first}-{pair.second} ({1e3 * bound:.1f} mm)")
+        if proven:
+            notes.append(
+                f"{len(proven)} self pairs proven never to come within their margin over their joints' whole ranges "
+                f"need no row: {', '.join(proven[:6])}{' and more' if len(proven) > 6 else ''}"
+            )
+        # Free space over several steps (C3): the watched pairs that the joints move, one row
+        # each, below a first row W_i = max_k W_ki that bounds them all.
+        #: ``(1 + m, nv)`` rows of (C3) for :meth:`free_travel`, or ``None`` with no proof.
+        self.travel_weights: FloatArray | None = None
+        self._travelled = np.zeros(0, dtype=int)
+        self._shares = np.zeros(0)
+        # Each watched pair's last exact distance or bound [m], and where it was taken: (C3)
+        # carries them to later configurations without placing the bodies again.
+        self._pair_weights = weights
+        self._anchor_q: FloatArray | None = None
+        self._anchor_d = np.zeros(0)
+        self._exact_below = np.zeros(0)
+        self._watched_index = np.zeros(0, dtype=int)
+        self._sharing, self._inverse_shares = np.zeros(0, dtype=int), np.zeros(0)
+        if weights is not None:
+            travelled = np.flatnonzero(self.watched & (weights.max(axis=1, initial=0.0) > 0.0))
+            rows = weights[travelled]
+            largest = rows.max(axis=0, initial=0.0)
+            shares = np.divide(rows, largest, out=np.zeros_like(rows), where=largest > 0.0).max(axis=1, initial=0.0)
+            self.travel_weights = np.vstack([largest, rows])
+            self._travelled, self._shares = travelled, shares
         #: What the pair selection left out, and the margins lowered, and why.
         self.notes = tuple(notes)
         urdf = np.array(model.robot.model.velocityLimit, dtype=float)
         usable = np.isfinite(urdf) & (urdf > 0.0)
         #: The joint speeds a step is scaled to [rad/s or m/s]: the URDF's, or ``joint_speed``.
         self.joint_speeds = np.where(usable, urdf, settings.joint_speed)
+
+    def start_run(self) -> None:
+        """Forget the steps shown free (:attr:`free_steps`): a run starts."""
+        self.free_steps = []
+        self._cached = None
+
+    def mark_free(self, first: int, last: int) -> None:
+        """Record that steps ``first .. last - 1`` of the run started in free space."""
+        if last <= first:
+            return
+        steps = self.free_steps
+        if steps and steps[-1][1] == first:
+            steps[-1] = (steps[-1][0], last)
+        else:
+            steps.append((first, last))
+
+    def fork(self) -> CollisionConstraint:
+        """The same constraint measuring with data of its own (:meth:`CollisionModel.fork`)."""
+        twin = copy.copy(self)
+        twin.model = self.model.fork()
+        twin._cached = None
+        twin.free_steps = list(self.free_steps)
+        return twin
 
     def clearance(self, q: FloatArray, t: float = 0.0) -> tuple[float, float]:
         """The smallest distance over the pairs at ``q`` and ``t`` [m], and the smallest
@@ -469,7 +730,7 @@ class CollisionConstraint:
             after = model.update(
                 pin.integrate(model.robot.model, q, share * step), t + dt, within=self.settings.influence_distance
             )
-            worst = float((after - floor).min())
+            worst = float((after - floor)[self.watched].min())
             if worst >= 0.0:
                 return share * step
             if worst > best:
@@ -477,11 +738,54 @@ class CollisionConstraint:
         return best_share * step
 
     def near(self, q: FloatArray, t: float) -> bool:
-        """Whether any pair is within ``d_i`` at ``q`` and ``t``: then the step needs the rows.
-        The distances are kept for :meth:`rows` at the same ``q`` and ``t``."""
-        distances = self.model.update(q, t, within=self.settings.influence_distance)
+        """Whether any watched pair is within ``d_i`` at ``q`` and ``t``: then the step needs
+        the rows. The distances are kept for :meth:`rows` and :meth:`free_travel` at the same
+        ``q`` and ``t``."""
+        cached = self._cached
+        if cached is not None and cached[1] == t and np.array_equal(cached[0], q):
+            distances = cached[2]
+        else:
+            distances = self.model.update(q, t, within=self.settings.influence_distance)
+            self._cached = (q.copy(), t, distances)
+        return bool((distances[self.watched] < self.settings.influence_distance).any())
+
+    def free_travel(self, q: FloatArray, t: float) -> FloatArray | None:
+        """Free space at ``q`` and ``t``, and how far it extends: ``None`` when a watched pair
+        is within ``d_i`` (the step needs the rows), else the slack ``d_k - d_i`` [m] of each
+        row of :attr:`travel_weights`, so that joint motions ``moved`` (``|dq|`` summed over
+        steps) with ``travel_weights[p] @ moved < slack[p]`` for every row keep every watched
+        pair outside ``d_i`` (C3). The first row's slack, ``min_k (d_k - d_i) / c_k`` with
+        ``c_k = max_i W_ki / W_i``, bounds the others'. Distances within ``2 d_i`` are
+        computed exactly (a bounding sphere's bound would leave little slack), and are kept for
+        :meth:`rows` at the same ``q`` and ``t``; the others are bounded by (C3) from where each
+        was last computed, without placing the bodies."""
+        if self.travel_weights is None:
+            raise RuntimeError("free_travel needs a proof: travel_weights is None for this robot or scene")
+        influence, model = self.settings.influence_distance, self.model
+        if self._anchor_q is None:
+            distances = model.update(q, t, within=2.0 * influence)
+            self._anchor_q, self._anchor_d = np.tile(q, (len(model.pairs), 1)), distances.copy()
+            self._exact_below = np.where(self.watched, 2.0 * influence, -np.inf)
+            self._watched_index = np.flatnonzero(self.watched)
+            shares = self._shares
+            self._sharing, self._inverse_shares = np.flatnonzero(shares > 0.0), 1.0 / shares[shares > 0.0]
+        else:
+            # (C3) from each pair's anchor; the watched pairs it leaves within 2 d_i are computed exactly.
+            assert self._pair_weights is not None
+            distances = self._anchor_d - (self._pair_weights * np.abs(q - self._anchor_q)).sum(axis=1)
+            close = np.flatnonzero(distances < self._exact_below).tolist()
+            if close:
+                model.place(q, t)
+                for index in close:
+                    distances[index] = self._anchor_d[index] = model.exact_distance(index)
+                    self._anchor_q[index] = q
         self._cached = (q.copy(), t, distances)
-        return bool(distances.size) and bool(distances.min() < self.settings.influence_distance)
+        if distances[self._watched_index].min(initial=np.inf) < influence:
+            return None
+        slack = np.empty(1 + self._travelled.size)
+        slack[1:] = distances[self._travelled] - influence
+        slack[0] = (slack[1:][self._sharing] * self._inverse_shares).min(initial=np.inf)
+        return slack
 
     def rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray] | None:
         """The rows ``A dq >= b`` (C2) of the pairs closer than ``d_i`` at ``q`` and time ``t``:
@@ -494,7 +798,7 @@ class CollisionConstraint:
             distances = model.update(q, t, within=settings.influence_distance)
         self._cached = None
         self._distances = distances
-        close = np.flatnonzero(distances < settings.influence_distance)
+        close = np.flatnonzero((distances < settings.influence_distance) & self.watched)
         self.active = int(close.size)
         if not close.size:
             return None
@@ -523,3 +827,50 @@ class CollisionConstraint:
             distance = max(distances[index], -settings.influence_distance)
             bounds[row] = -settings.approach_speed * (distance - margins[index]) / span - obstacle_rate
         return rows, bounds
+
+
+class DistanceRecord:
+    """The smallest distance over the pairs, and the closest pair's witness points, at each
+    sample of a run, measured exactly by coal when first read (one or two GJK calls a
+    sample, by :meth:`CollisionModel.smallest`), with data of its own.
+
+    Args:
+        constraint: The run's constraint (forked: the record does not touch its data).
+        q: The samples' configurations, ``(N, nq)``.
+        t: Their times [s], ``(N,)``.
+    """
+
+    def __init__(self, constraint: CollisionConstraint, q: FloatArray, t: FloatArray) -> None:
+        self._constraint = constraint.fork()
+        self._q, self._t = q, t
+        self._measured: tuple[FloatArray, FloatArray] | None = None
+        self._lock = threading.Lock()
+
+    def _measure(self) -> tuple[FloatArray, FloatArray]:
+        with self._lock:
+            if self._measured is None:
+                constraint = self._constraint
+                distances, points = np.empty(self._t.size), np.empty((self._t.size, 2, 3))
+                for index, (q, t) in enumerate(zip(self._q, self._t, strict=True)):
+                    distances[index] = constraint.clearance(q, float(t))[0]
+                    points[index] = constraint.closest_points()
+                self._measured = (distances, points)
+            return self._measured
+
+    @property
+    def min_distance(self) -> FloatArray:
+        """The smallest distance over the pairs at each sample [m], ``(N,)``."""
+        return self._measure()[0]
+
+    @property
+    def closest_points(self) -> FloatArray:
+        """The closest pair's witness points at each sample, ``(N, 2, 3)`` [m, world]."""
+        return self._measure()[1]
+
+    def __getstate__(self) -> dict[str, object]:
+        distances, points = self._measure()  # coal's objects do not pickle: the figures do
+        return {"distances": distances, "points": points}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self._measured = (np.asarray(state["distances"]), np.asarray(state["points"]))
+        self._lock = threading.Lock()

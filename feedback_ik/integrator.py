@@ -26,7 +26,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_instance
-from .collision import CollisionAvoidance, CollisionConstraint
+from .collision import CollisionAvoidance, CollisionConstraint, DistanceRecord
 from .conditioning import warn_if_singular
 from .exceptions import (
     FeedbackIKError,
@@ -373,8 +373,9 @@ class FeedbackIK:
         if log_every > 1:
             targets, _ = stepper.sample(chosen, t[kept], held=held)
         return self._result(
-            trajectory, chosen, t[kept], q_log, e_log, targets, loop_seconds, law, iterations_before, steps, log_every
-        )
+            trajectory, chosen, t[kept], q_log, e_log, targets, loop_seconds, law, iterations_before, steps, log_every,
+            kept,
+        )  # fmt: skip
 
     def _check_memory(self, duration: float, log_every: int = 1) -> None:
         """Refuse a run whose logs would not fit in :data:`~feedback_ik.memory.MAX_MEMORY_SHARE`
@@ -411,8 +412,10 @@ class FeedbackIK:
         iterations_before: int,
         loop_steps: int,
         log_every: int,
+        kept: FloatArray,
     ) -> TrackingResult:
-        """The run's result, with the primary task's coordinates (kept out of the loop)."""
+        """The run's result, with the primary task's coordinates (kept out of the loop);
+        ``kept`` are the steps of the samples kept."""
         robot, stepper = self.robot, self.stepper
         task = self.primary_task
         rows = stepper.rows[0]
@@ -478,7 +481,7 @@ class FeedbackIK:
             log_every=log_every,
         )
         if stepper.collisions is not None:
-            self._record_distances(result, stepper.collisions)
+            self._record_distances(result, stepper.collisions, kept)
         intervals = result.out_of_reach
         if intervals:
             spans = ", ".join(f"[{start:.4g}, {end:.4g}]" for start, end in intervals[:3])
@@ -493,22 +496,28 @@ class FeedbackIK:
             )
         return result
 
-    def _record_distances(self, result: TrackingResult, constraint: CollisionConstraint) -> None:
-        """Fill ``result.min_distance`` and ``result.safety_distance`` from the logged
-        configurations, and warn where a pair's margin was broken (the joint limits, or an
-        obstacle faster than the arm, can make it impossible to keep)."""
-        model = constraint.model
-        figures, points = [], []
-        for q, t in zip(result.q, result.t, strict=True):
-            figures.append(constraint.clearance(q, t))
-            points.append(constraint.closest_points())
-        result.min_distance = np.array([figure[0] for figure in figures])
-        result.closest_points = np.array(points)
+    def _record_distances(self, result: TrackingResult, constraint: CollisionConstraint, kept: FloatArray) -> None:
+        """Give ``result`` its distance record (measured when first read), and warn where a
+        pair's margin was broken (the joint limits, or an obstacle faster than the arm, can
+        make it impossible to keep).
+
+        Every sample whose step the loop started in free space (every watched pair outside
+        ``d_i``, shown by (C3) or by its distance) is inside no margin; every other sample is
+        checked exactly, by coal, here."""
+        result.distance_record = DistanceRecord(constraint, result.q, result.t)
         result.safety_distance = constraint.settings.safety_distance
         result.scene = constraint.model.scene if constraint.model.obstacles else None
-        clearance = np.array([figure[1] for figure in figures])
+        free = np.zeros(result.t.size, dtype=bool)
+        for first, last in constraint.free_steps:
+            free[(kept >= first) & (kept < last)] = True
+        checked = np.flatnonzero(~free)
+        measure = constraint  # the run is over: its data are free
+        clearance = np.full(result.t.size, np.inf)
+        for index in checked.tolist():
+            clearance[index] = measure.clearance(result.q[index], float(result.t[index]))[1]
         broken = clearance < -MARGIN_TOLERANCE
         if broken.any():
+            model = measure.model
             worst = int(np.argmin(clearance))
             pair, distance = model.closest_pair(result.q[worst], float(result.t[worst])) or (None, 0.0)
             between = "" if pair is None else f"; the closest pair then is {pair.first} and {pair.second}"

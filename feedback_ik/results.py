@@ -18,6 +18,7 @@ from .files import write_atomically
 from .workspace import Workspace, out_of_reach_intervals
 
 if TYPE_CHECKING:
+    from .collision import DistanceRecord
     from .robot import Robot
     from .scene import Scene
     from .viewer import Viewer
@@ -63,12 +64,11 @@ class TrackingResult:
         log_every: Every ``log_every``-th sample was kept (and the last); the figures are over
             the samples kept.
         reach_note: Where ``workspace`` comes from, or why there is none.
-        min_distance: With collision avoidance, the smallest distance between the pairs it
-            checks at each sample [m], ``(N,)`` (:mod:`feedback_ik.collision`); else ``None``.
         safety_distance: With collision avoidance, its ``d_s`` [m]; else ``None``.
-        closest_points: With collision avoidance, the witness points of the closest pair at
-            each sample, ``(N, 2, 3)`` [m, world]; else ``None``.
         scene: With collision avoidance, its obstacles (the viewer draws them); else ``None``.
+        distance_record: With collision avoidance, the
+            :class:`~feedback_ik.collision.DistanceRecord` behind :attr:`min_distance` and
+            :attr:`closest_points`; else ``None``.
     """
 
     t: FloatArray
@@ -94,10 +94,9 @@ class TrackingResult:
     loop_steps: int = 0
     log_every: int = 1
     reach_note: str = ""
-    min_distance: FloatArray | None = field(default=None, repr=False)
     safety_distance: float | None = None
-    closest_points: FloatArray | None = field(default=None, repr=False)
     scene: Scene | None = field(default=None, repr=False)
+    distance_record: DistanceRecord | None = field(default=None, repr=False)
 
     def __repr__(self) -> str:
         worst = float(np.abs(self.e).max()) if self.e.size else 0.0
@@ -106,6 +105,19 @@ class TrackingResult:
             f"trajectory={self.trajectory!r}, samples={self.steps}, dt={self.dt:g}, max_error={worst:.3g}, "
             f"us_per_step={self.us_per_step:.3g})"
         )
+
+    @property
+    def min_distance(self) -> FloatArray | None:
+        """With collision avoidance, the smallest distance between the pairs it checks at each
+        sample [m], ``(N,)`` (:mod:`feedback_ik.collision`), measured by coal when first read;
+        else ``None``."""
+        return None if self.distance_record is None else self.distance_record.min_distance
+
+    @property
+    def closest_points(self) -> FloatArray | None:
+        """With collision avoidance, the witness points of the closest pair at each sample,
+        ``(N, 2, 3)`` [m, world], measured when first read; else ``None``."""
+        return None if self.distance_record is None else self.distance_record.closest_points
 
     @property
     def steps(self) -> int:

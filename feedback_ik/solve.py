@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ._compiled_kinematics import VECTOR_JOINT_NAMES
 from .checks import (
     LARGEST,
     check_flag,
@@ -73,6 +74,8 @@ class SolveResult:
         seconds: Wall time of the solve [s].
         clearance: With ``avoid_collisions``, the smallest ``d - margin`` over the pairs at
             ``q`` [m] (``>= 0`` when ``success``); else ``None``.
+        solutions: With ``all_solutions``, every distinct solution found, best first by the
+            objective; else empty.
     """
 
     q: FloatArray
@@ -82,6 +85,7 @@ class SolveResult:
     success: bool
     seconds: float
     clearance: float | None = None
+    solutions: tuple[FloatArray, ...] = ()
 
     def __repr__(self) -> str:
         q = np.array2string(np.asarray(self.q), precision=4, max_line_width=10_000, threshold=12)
@@ -130,6 +134,9 @@ def solve(
     compiled: bool = True,
     task: Task | None = None,
     avoid_collisions: CollisionAvoidance | None = None,
+    objective: str = "speed",
+    all_solutions: bool = False,
+    analytic: bool = False,
 ) -> SolveResult:
     """Solve for a configuration whose ``frame`` reaches ``target`` (or that meets ``task``'s
     target).
@@ -157,6 +164,17 @@ def solve(
             does, with the damper's approach allowed to reach a margin in one iteration
             (``approach_speed = d_i - d_s`` per iteration), the restarts are drawn free of
             collision, and a converged configuration is checked by coal before it is returned.
+        objective: Which solution to return (TRAC-IK's solve types): ``"speed"``, the first
+            found; ``"distance"``, of those found over every seed (``max_seeds`` or
+            ``timeout``), the nearest to ``q0`` in joint space (``|q (-) q0|``);
+            ``"manipulability"``, the one of largest ``sqrt(det(J J^T))`` (Yoshikawa), with
+            ``J`` the frame's Jacobian.
+        all_solutions: Search every seed and return every distinct solution found in
+            ``solutions`` (two are distinct when some joint differs by more than
+            :data:`DISTINCT_SOLUTIONS`).
+        analytic: Solve 6R arms in closed form first, every branch at once
+            (:class:`~feedback_ik.analytic.AnalyticIK`, the ``analytic`` extra); the
+            numerical solve runs only when no branch fits the limits.
 
     Returns:
         The best configuration and how it was found. ``success`` is false, with the best
@@ -165,6 +183,11 @@ def solve(
         then says): a failure is never reported as a success.
     """
     check_instance(robot, Robot, "solve's robot")
+    if objective != "speed" or all_solutions or analytic:
+        return _solve_for_objective(
+            robot, target, q0, frame, tolerance, iterations_per_seed, max_seeds, timeout, damping, rng, compiled,
+            task, avoid_collisions, objective, all_solutions, analytic,
+        )  # fmt: skip
     if frame is not None:
         robot.frame_id(frame)  # a string naming a frame of the robot
     tolerance = check_real(tolerance, "solve tolerance", positive=True)
@@ -282,6 +305,154 @@ def solve(
 
 #: A converged configuration counts as free when no pair is more than this inside its margin [m].
 CLEARANCE_ROUND_OFF = 1e-9
+#: :func:`solve`'s objectives.
+OBJECTIVES = ("speed", "distance", "manipulability")
+#: Two solutions are one when every joint differs by at most this [rad or m] (solves converge
+#: to the tolerance, not to the bit).
+DISTINCT_SOLUTIONS = 1e-4
+
+
+def _solve_for_objective(
+    robot: Robot,
+    target: pin.SE3 | ArrayLike,
+    q0: ArrayLike | None,
+    frame: str | None,
+    tolerance: float,
+    iterations_per_seed: int,
+    max_seeds: int,
+    timeout: float | None,
+    damping: float,
+    rng: np.random.Generator | None,
+    compiled: bool,
+    task: Task | None,
+    avoid_collisions: CollisionAvoidance | None,
+    objective: str,
+    all_solutions: bool,
+    analytic: bool,
+) -> SolveResult:
+    """:func:`solve` with an objective, every solution, or the analytic stage: the analytic
+    branches (when asked), else one seed at a time by :func:`solve` itself, the solutions
+    gathered and ranked."""
+    if objective not in OBJECTIVES:
+        raise InvalidParameterError(f"solve objective must be one of {', '.join(OBJECTIVES)}; got {objective!r}")
+    all_solutions, analytic = check_flag(all_solutions, "solve all_solutions"), check_flag(analytic, "solve analytic")
+    if task is not None and (analytic or objective == "manipulability"):
+        raise InvalidParameterError(
+            "solve's analytic stage and the manipulability objective place a frame: give a frame, not a task"
+        )
+    max_seeds = check_integer(max_seeds, "solve max_seeds", minimum=1)
+    tolerance = check_real(tolerance, "solve tolerance", positive=True)
+    if timeout is not None:
+        timeout = check_real(timeout, "solve timeout", positive=True)
+    rng = check_generator(rng, "solve rng")
+    frame_name = robot.end_effector if frame is None else frame
+    robot.frame_id(frame_name)
+    start = time.perf_counter()
+    seed_q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
+    found: list[FloatArray] = []
+    iterations = seeds = 0
+    if analytic:
+        pose = _target_pose(target)
+        rows, errors = _analytic_solver(robot, frame_name).checked_solutions(pose, seed_q, tolerance, compiled)
+        constraint = None
+        if avoid_collisions is not None:
+            constraint = CollisionAvoidance.bind(avoid_collisions, robot)
+            free = np.array([constraint.clearance(row)[1] >= -CLEARANCE_ROUND_OFF for row in rows], dtype=bool)
+            rows, errors = rows[free], errors[free]
+        if len(rows):
+            order = _order(robot, frame_name, rows, seed_q, objective)
+            best = rows[order[0]].copy()
+            clearance = None if constraint is None else constraint.clearance(best)[1]
+            solutions = tuple(rows[order]) if all_solutions else ()
+            seconds = time.perf_counter() - start
+            return SolveResult(best, float(errors[order[0]]), 0, 1, True, seconds, clearance, solutions)
+    last: SolveResult | None = None
+    if not found:
+        deadline = None if timeout is None else start + timeout
+        generator = np.random.default_rng(0) if rng is None else rng
+        current = seed_q
+        for tried in range(1, max_seeds + 1):
+            left = None if deadline is None else deadline - time.perf_counter()
+            if left is not None and left <= 0.0:
+                break
+            seeds = tried
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", FeedbackIKWarning)  # one seed's failure says nothing yet
+                last = solve(
+                    robot, target, current, frame, tolerance, iterations_per_seed, 1, left, damping,
+                    compiled=compiled, task=task, avoid_collisions=avoid_collisions,
+                )  # fmt: skip
+            iterations += last.iterations
+            if last.success and all(np.abs(last.q - other).max() > DISTINCT_SOLUTIONS for other in found):
+                found.append(np.array(last.q))
+                if objective == "speed" and not all_solutions:
+                    break
+            current = robot.random_configuration(generator)
+    seconds = time.perf_counter() - start
+    if not found:
+        if last is None:
+            return SolveResult(seed_q, math.inf, iterations, seeds, False, seconds)
+        if task is None:
+            _warn_if_out_of_reach(robot, frame_name, _target_pose(target))
+        return SolveResult(last.q, last.error, iterations, seeds, False, seconds, last.clearance)
+    rows = np.array(found)
+    order = _order(robot, frame_name, rows, seed_q, objective)
+    best = rows[order[0]]
+    error = _pose_error(robot, frame_name, best, target) if task is None else 0.0
+    clearance = None
+    if avoid_collisions is not None:
+        clearance = CollisionAvoidance.bind(avoid_collisions, robot).clearance(best)[1]
+    solutions = tuple(rows[order]) if all_solutions else ()
+    return SolveResult(best, error, iterations, seeds, True, seconds, clearance, solutions)
+
+
+def _order(robot: Robot, frame: str, rows: FloatArray, seed_q: FloatArray, objective: str) -> NDArray[np.intp]:
+    """The order of the solutions ``rows``, best first by the objective (for ``"speed"``
+    and ``"distance"``, nearest the seed first: ``|q (-) q0|``)."""
+    model = robot.model
+    if objective == "manipulability":
+        frame_id = robot.frame_id(frame)
+        data = model.createData()
+        scores = []
+        for q in rows:
+            jacobian = pin.computeFrameJacobian(model, data, q, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            scores.append(-math.sqrt(max(float(np.linalg.det(jacobian @ jacobian.T)), 0.0)))
+        return np.argsort(np.array(scores), kind="stable")
+    if robot._cached_for_limits("plain vector", lambda: _plain_vector(model)):
+        return np.argsort(np.einsum("ij,ij->i", rows - seed_q, rows - seed_q), kind="stable")
+    distances = [float(np.linalg.norm(pin.difference(model, seed_q, q))) for q in rows]
+    return np.argsort(np.array(distances), kind="stable")
+
+
+def _plain_vector(model: pin.Model) -> bool:
+    """Whether ``q`` is a plain vector (every joint revolute or prismatic): ``q (-) q0 = q - q0``."""
+    return model.nq == model.nv and all(joint.shortname() in VECTOR_JOINT_NAMES for joint in model.joints[1:])
+
+
+def _pose_error(robot: Robot, frame: str, q: FloatArray, target: pin.SE3 | ArrayLike) -> float:
+    """``|log6(T(q)^-1 T_d)|`` of the frame at ``q``."""
+    pose = _target_pose(target)
+    return float(np.linalg.norm(pin.log6(robot.transform_frame_to_world(q, frame).actInv(pose)).vector))
+
+
+#: The analytic solvers by robot and frame (EAIK's set-up costs milliseconds; a solve, microseconds).
+_ANALYTIC: dict[tuple[int, str], tuple[weakref.ref[Robot], Any]] = {}
+
+
+def _analytic_solver(robot: Robot, frame: str) -> Any:
+    """The robot's :class:`~feedback_ik.analytic.AnalyticIK` for ``frame``, made once."""
+    from .analytic import AnalyticIK
+
+    cached = _ANALYTIC.get((id(robot), frame))
+    if cached is not None and cached[0]() is robot:
+        return cached[1]
+    solver = AnalyticIK(robot, frame)
+    if len(_ANALYTIC) >= _MAX_STEPPERS:
+        _ANALYTIC.pop(next(iter(_ANALYTIC)))
+    _ANALYTIC[(id(robot), frame)] = (weakref.ref(robot), solver)
+    return solver
+
+
 #: Random configurations drawn at most for a restart free of collision.
 FREE_SEED_DRAWS = 50
 

@@ -219,6 +219,8 @@ class Stepper:
         self._held_joints[:] = False
         self._run.held_at = self._run.event_at = -2
         self._run.step = 0
+        if self.collisions is not None:
+            self.collisions.start_run()
         self.reset_held(held)
 
     def reset_held(self, held: frozenset[int]) -> None:
@@ -353,8 +355,49 @@ class Stepper:
             # pair is within d_i (free space), the numpy step the others.
             if collisions.near(q, run.step * dt):
                 return numpy_step(q, k)
+            collisions.mark_free(run.step, run.step + 1)
             return compiled_step(q, k)
 
+        advance = getattr(compiled_step, "advance", None)  # a compiled run, bounded in travel
+        slack = getattr(self.compiled_stage, "travel_slack", None)
+        if advance is not None and slack is not None and collisions.travel_weights is not None:
+            moved = self.compiled_stage.travel_moved  # type: ignore[union-attr]
+            weights = collisions.travel_weights
+            proven = [-1]  # the run's step up to which the last proof's travel was counted
+            near = [False]  # whether the last attempt found a pair within d_i
+
+            def guarded_advance(q: FloatArray, first: int, last: int) -> int:
+                # Free space at q_first, and as many steps as (C3) proves stay in it, proved
+                # again where the proof runs out; the proof of the last call holds on while no
+                # other step has been taken since. Near an obstacle, the step's own distances
+                # (near(), kept for its rows) say when free space is back.
+                reached = first
+                while reached < last:
+                    if proven[0] != run.step:
+                        t = run.step * dt
+                        if near[0] and collisions.near(q, t):
+                            return reached  # still within d_i: the numpy step with the rows
+                        free = collisions.free_travel(q, t)
+                        near[0] = free is None
+                        if free is None:
+                            return reached
+                        slack[:] = free
+                        moved[:] = 0.0
+                    start = run.step
+                    taken = advance(q, reached, last)
+                    collisions.mark_free(start, run.step)
+                    proven[0] = run.step
+                    if taken == reached:
+                        return reached  # the compiled step declined: the numpy step takes it
+                    reached = taken
+                    if reached < last:
+                        travelled = weights @ moved
+                        if not (travelled[0] >= slack[0] and (travelled[1:] >= slack[1:]).any()):
+                            return reached  # declined, not out of proof
+                        proven[0] = -1
+                return reached
+
+            guarded_step.advance = guarded_advance  # type: ignore[attr-defined]
         return guarded_step
 
     def increment(
@@ -581,6 +624,13 @@ class _CompiledStage:
         if self.chain is not None:
             self.run_jacobian = np.zeros((6, model.nv))
             self.run_work = _compiled_run.work_table()
+            # How far a run may move the joints: the free space that collision avoidance proves
+            # (CollisionConstraint.free_travel), else no bound.
+            constraint = stepper.collisions
+            weights = None if constraint is None else constraint.travel_weights
+            self.travel_weights = np.zeros((1, model.nv)) if weights is None else weights
+            self.travel_slack = np.full(self.travel_weights.shape[0], np.inf)
+            self.travel_moved = np.zeros(model.nv)
         _compiled.warm_up(
             "solve" if kind == "pose-lm" else kind, model.nv, task.dim, self.owns_configuration, posture is not None
         )
@@ -736,6 +786,7 @@ class _CompiledStage:
         tables, piece, dls = self.tables, self.no_piece, not self.sliding
         parameters, state, scratch = tables.parameters, tables.state, tables.scratch
         work, jacobian = self.run_work, self.run_jacobian
+        travel_weights, slack, moved = self.travel_weights, self.travel_slack, self.travel_moved
         joints, values = chain.joints, chain.values
         if self.pose:
             homogeneous = np.array([target.homogeneous for target in pose_targets])
@@ -744,7 +795,7 @@ class _CompiledStage:
             def run_steps(q: FloatArray, first: int, last: int, current: FloatArray) -> int:
                 return pose_run(
                     joints, values, homogeneous, first, last, dls, current, parameters, state, scratch, work, jacobian,
-                    q, q_log, e_log,
+                    q, q_log, e_log, travel_weights, slack, moved,
                 )  # fmt: skip
         else:
             vector_run = _compiled_run.vector_run
@@ -752,7 +803,7 @@ class _CompiledStage:
             def run_steps(q: FloatArray, first: int, last: int, current: FloatArray) -> int:
                 return vector_run(
                     joints, values, vector_targets, vector_rates, first, last, dls, current, parameters, state,
-                    scratch, work, jacobian, q, q_log, e_log,
+                    scratch, work, jacobian, q, q_log, e_log, travel_weights, slack, moved,
                 )  # fmt: skip
 
         if not self.advance_warmed:  # compile (or load from numba's cache) before a run is timed

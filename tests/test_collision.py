@@ -144,6 +144,100 @@ def test_free_space_steps_are_the_steps_without_the_constraint() -> None:
     assert guarded.min_distance.shape == (guarded.t.size,) and guarded.min_distance.min() > 0.0
 
 
+@pytest.mark.parametrize("name", ["ur5", "panda", "baxter"])
+def test_a_pairs_distance_falls_no_faster_than_its_travel_weights(name: str) -> None:
+    """(C3): between two configurations within the limits, each pair's distance changes by at
+    most W |q' - q|, by coal's exact distances (overlaps left out: EPA's depths are not
+    distances); with a box and a floor, so that world pairs count too."""
+    robot = fik.load_robot(name)
+    scene = Scene()
+    scene.add_box("box", (0.1, 0.1, 0.1), (0.5, 0.2, 0.3))
+    scene.add_halfspace("floor", (0.0, 0.0, 1.0), -0.5)
+    model = CollisionModel(robot, scene)
+    weights = model.travel_weights()
+    assert weights is not None and weights.shape == (len(model.pairs), robot.nv)
+    rng = np.random.default_rng(3)
+    lower, upper = robot.lower_limits, robot.upper_limits
+    tightest = 0.0
+    for scale in (0.02, 0.3, 3.0):
+        for _ in range(40):
+            q = robot.random_configuration(rng)
+            moved = np.clip(q + scale * rng.normal(size=robot.nv), lower, upper)
+            before, after = model.update(q), model.update(moved)
+            apart = (before > 0.0) & (after > 0.0)
+            bound = weights @ np.abs(moved - q)
+            assert (np.abs(after - before)[apart] <= bound[apart] + 1e-9).all()
+            tightest = max(tightest, float((np.abs(after - before)[apart] / np.maximum(bound[apart], 1e-12)).max()))
+    assert tightest > 0.3  # the bound is not vacuous
+
+
+def test_sphere_and_plane_bounds_never_exceed_the_distance(panda: fik.Robot) -> None:
+    """The broad phase's lower bounds, half-spaces included, at random configurations."""
+    scene = Scene()
+    scene.add_halfspace("table", (0.0, 0.3, 1.0), 0.1)
+    scene.add_sphere("ball", 0.05, (0.4, 0.0, 0.5))
+    model = CollisionModel(panda, scene)
+    rng = np.random.default_rng(4)
+    planes = [index for index, pair in enumerate(model.pairs) if pair.second == "table"]
+    assert planes
+    for _ in range(60):
+        exact = model.update(panda.random_configuration(rng))
+        bounds = model._lower_bounds()
+        apart = exact > 0.0
+        assert (bounds[apart] <= exact[apart] + 1e-9).all()
+        assert np.isfinite(bounds[planes]).all()
+
+
+def test_pairs_proven_never_to_close_are_truly_never_within_their_margin() -> None:
+    """The UR5's wrist pairs inside d_i at home are proven (C3 and branch and bound) never to
+    come within their margin, so they hold no row; sampling their joints' whole ranges finds
+    no configuration closer than the proven bound."""
+    robot = fik.load_robot("ur5")
+    constraint = CollisionAvoidance().bind(robot)
+    model = constraint.model
+    unwatched = np.flatnonzero(~constraint.watched)
+    names = {(model.pairs[i].first, model.pairs[i].second) for i in unwatched}
+    assert ("wrist_2_link_0", "ee_link_0") in names
+    assert any("proven never to come within" in note for note in constraint.notes)
+    rng = np.random.default_rng(5)
+    samples = np.array([model.update(robot.random_configuration(rng))[unwatched] for _ in range(400)])
+    assert (samples.min(axis=0) >= constraint.margins[unwatched] - 1e-9).all()
+    # and the search gives up, with no claim, on a pair that can close (forearm and flange)
+    weights = model.travel_weights()
+    closing = [i for i, pair in enumerate(model.pairs) if (pair.first, pair.second) == ("forearm_link_0", "ee_link_0")]
+    assert closing and model.proven_lower_bound(closing[0], weights[closing[0]], SAFETY) is None
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_free_space_runs_in_a_few_proofs_and_is_the_unconstrained_compiled_run(name: str) -> None:
+    """With a box far away, the run is the compiled run without the constraint, bit for bit,
+    in far fewer proofs of free space than steps; every step is recorded free."""
+    robot = fik.load_robot(name)
+    scene = Scene()
+    scene.add_box("far", (0.1, 0.1, 0.1), (3.0, 3.0, 3.0))
+    path = fik.se3_test_path(robot, duration=1.0)
+    plain = fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector)).track(path, progress=False)
+    solver = fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), collisions=CollisionAvoidance(scene))
+    constraint = solver.stepper.collisions
+    proofs = []
+    original = constraint.free_travel
+
+    def counted(q: np.ndarray, t: float) -> np.ndarray | None:
+        proofs.append(t)
+        return original(q, t)
+
+    constraint.free_travel = counted
+    guarded = solver.track(path, progress=False)
+    np.testing.assert_array_equal(guarded.q, plain.q)
+    steps = guarded.t.size - 1
+    assert constraint.free_steps == [(0, steps)]
+    assert len(proofs) < steps / 10
+    # the record, measured when read, is every pair's exact smallest distance
+    some = np.arange(0, guarded.t.size, 97)
+    exact = [constraint.model.update(guarded.q[i], float(guarded.t[i])).min() for i in some]
+    np.testing.assert_allclose(guarded.min_distance[some], exact, atol=1e-9)
+
+
 def test_a_scene_file_reads_every_shape(tmp_path: Path) -> None:
     mesh = Path(robot_descriptor("ur5").urdf_path).parents[1] / "meshes/ur5/collision/forearm.stl"
     file = tmp_path / "scene.toml"

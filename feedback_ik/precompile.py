@@ -1,0 +1,178 @@
+"""Compile the numba stages ahead of the first run (``feedback-ik precompile``).
+
+The compiled stages (:mod:`feedback_ik._compiled`, :mod:`feedback_ik._compiled_run`,
+:mod:`feedback_ik._compiled_stack`, :mod:`feedback_ik._compiled_kinematics`) are compiled by
+numba the first time each is called with a new type signature, and written to numba's cache
+beside the sources; every later process loads them from there. The first run in a fresh
+install therefore pays the compilation, about 1 to 25 s per stage.
+
+:func:`precompile` pays it once, up front, by running short real workloads that reach every
+compiled stage with the argument types a run hands it: the pose and vector steps under each
+compiled law and map, with and without the posture and the velocity limits, the online tick,
+the task stack, the pose solve (continuous joints included) and the collision-guarded run.
+The workloads are split over ``jobs`` processes, each compiling different stages, since numba
+compiles on one core.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from .robot import Robot
+from .trajectories import FunctionTrajectory
+
+#: The workloads, by name: each reaches a group of compiled stages.
+WORKLOADS: tuple[str, ...] = (
+    "pose-pd-smc",
+    "pose-p-dls",
+    "pose-posture",
+    "vector-tasks",
+    "solve",
+    "stack",
+    "collisions",
+)
+
+
+def _pose_pd_smc() -> None:
+    from . import FeedbackController, FeedbackIK, PoseTask, load_robot, se3_test_path
+
+    robot = load_robot("ur5")
+    solver = FeedbackIK(robot, PoseTask(robot.end_effector), posture=None)
+    path = se3_test_path(robot, duration=0.02)
+    solver.track(path, progress=False)
+    FeedbackIK(robot, PoseTask(robot.end_effector), posture=None, velocity_limits=True).track(path, progress=False)
+    controller = FeedbackController(solver, robot.home)
+    for target in path.poses(np.array([0.0, 1e-3, 2e-3])):
+        controller.step(target)
+
+
+def _pose_p_dls() -> None:
+    from . import DampedLeastSquares, FeedbackIK, PDLaw, PoseTask, ProportionalLaw, load_robot, se3_test_path
+
+    robot = load_robot("panda")
+    path = se3_test_path(robot, duration=0.02)
+    for law in (ProportionalLaw(), PDLaw()):
+        FeedbackIK(robot, PoseTask(robot.end_effector), law, DampedLeastSquares(), posture=None).track(
+            path, progress=False
+        )
+
+
+def _pose_posture() -> None:
+    from . import DampedLeastSquares, FeedbackIK, PoseTask, ProportionalLaw, load_robot, se3_test_path
+
+    for name in ("ur5", "kinova"):
+        robot = load_robot(name)
+        path = se3_test_path(robot, duration=0.02)
+        FeedbackIK(robot, PoseTask(robot.end_effector)).track(path, progress=False)
+        FeedbackIK(robot, PoseTask(robot.end_effector), ProportionalLaw(), DampedLeastSquares()).track(
+            path, progress=False
+        )
+
+
+def _small_circle(robot: Robot, frame: str, yaw: bool) -> FunctionTrajectory:
+    """A 1 cm circle about the frame's home position (and its home yaw, for a yaw task)."""
+    home = robot.transform_frame_to_world(robot.home, frame)
+    centre = np.asarray(home.translation, dtype=float)
+    heading = float(np.arctan2(home.rotation[1, 0], home.rotation[0, 0]))
+
+    def position(t: float) -> np.ndarray:
+        point = centre + 0.01 * np.array([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t), 0.0])
+        return np.append(point, heading) if yaw else point
+
+    return FunctionTrajectory(position, 0.02)
+
+
+def _vector_tasks() -> None:
+    from . import DampedLeastSquares, FeedbackIK, PositionTask, PositionYawTask, ProportionalLaw, load_robot
+
+    for name, task_type in (("scara", PositionYawTask), ("ur5", PositionTask), ("kinova", PositionTask)):
+        robot = load_robot(name)
+        path = _small_circle(robot, robot.end_effector, task_type is PositionYawTask)
+        for posture in (None, "auto"):
+            FeedbackIK(robot, task_type(robot.end_effector), posture=posture).track(path, progress=False)
+            FeedbackIK(
+                robot, task_type(robot.end_effector), ProportionalLaw(), DampedLeastSquares(), posture=posture
+            ).track(path, progress=False)
+
+
+def _solve() -> None:
+    from . import load_robot, solve
+
+    for name in ("ur5", "kinova"):
+        robot = load_robot(name)
+        rng = np.random.default_rng(0)
+        solve(robot, robot.transform_frame_to_world(robot.random_configuration(rng)), rng=rng)
+
+
+def _stack() -> None:
+    from . import FeedbackIK, PositionTask, load_robot
+
+    robot = load_robot("baxter")
+    tasks = [PositionTask("left_gripper"), PositionTask("right_gripper")]
+    paths = [_small_circle(robot, task.frame, False) for task in tasks]
+    FeedbackIK(robot, tasks).track(paths, progress=False)
+
+
+def _collisions() -> None:
+    from . import CollisionAvoidance, FeedbackIK, PoseTask, Scene, load_robot, se3_test_path
+
+    robot = load_robot("ur5")
+    scene = Scene()
+    scene.add_box("far", (0.1, 0.1, 0.1), (3.0, 3.0, 3.0))
+    solver = FeedbackIK(robot, PoseTask(robot.end_effector), collisions=CollisionAvoidance(scene))
+    solver.track(se3_test_path(robot, duration=0.02), progress=False)
+
+
+_RUNS: dict[str, Callable[[], None]] = {
+    "pose-pd-smc": _pose_pd_smc,
+    "pose-p-dls": _pose_p_dls,
+    "pose-posture": _pose_posture,
+    "vector-tasks": _vector_tasks,
+    "solve": _solve,
+    "stack": _stack,
+    "collisions": _collisions,
+}
+
+
+def _run(names: list[str]) -> dict[str, float]:
+    import warnings
+
+    seconds = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the short workloads' own warnings (a reference out of reach) say nothing here
+        for name in names:
+            start = time.perf_counter()
+            _RUNS[name]()
+            seconds[name] = time.perf_counter() - start
+    return seconds
+
+
+def precompile(jobs: int = 2) -> dict[str, float]:
+    """Compile every compiled stage into numba's cache, in ``jobs`` processes.
+
+    Args:
+        jobs: Processes to compile in (each takes every ``jobs``-th workload).
+
+    Returns:
+        The seconds each workload took, by name (near zero once the cache holds it).
+
+    Raises:
+        InvalidParameterError: if ``jobs`` is not a positive integer.
+    """
+    from . import _compiled
+    from .checks import check_integer
+
+    jobs = check_integer(jobs, "jobs", minimum=1)
+    if not _compiled.AVAILABLE:
+        return {}
+    shares = [list(WORKLOADS[i::jobs]) for i in range(min(jobs, len(WORKLOADS)))]
+    if len(shares) == 1:
+        return _run(shares[0])
+    context = multiprocessing.get_context("spawn")  # a fresh interpreter: nothing compiled is inherited
+    with context.Pool(len(shares)) as pool:
+        results = pool.map(_run, shares)
+    return {name: seconds for result in results for name, seconds in result.items()}
