@@ -23,6 +23,7 @@ nav:
       - The online controller: guide/controller.md
       - The pose solve: guide/solve.md
       - Collisions: guide/collisions.md
+      - Reach maps and base placement: guide/reach.md
       - Seeing a run: guide/viewer.md
       - The command line: guide/cli.md
       - Errors and warnings: guide/errors.md

@@ -99,6 +99,8 @@ class AnalyticIK:
         self._tool_inverse[:3, :3] = np.array(tool.rotation).T
         self._idx_q = np.array([model.joints[index].idx_q for index in chain], dtype=np.int64)
         self._continuous = np.array([kind in _CONTINUOUS_JOINTS for kind in kinds])
+        #: Whether ``q`` is a plain vector (no joint of the model has a (cos, sin) pair or more).
+        self.plain = model.nq == model.nv and all(joint.nq == 1 for joint in model.joints[1:])
         lower, upper = robot.lower_limits, robot.upper_limits
         self._lower = np.where(self._continuous, -np.inf, lower[self._idx_q])
         self._upper = np.where(self._continuous, np.inf, upper[self._idx_q])

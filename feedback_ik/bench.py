@@ -264,6 +264,71 @@ def format_many(figures: dict[str, Any]) -> str:
     )
 
 
+def bench_reach(
+    name: str = "panda", side: float = 0.4, resolution: float = 0.05, orientations: int = 32
+) -> dict[str, Any]:
+    """:func:`~feedback_ik.reach.reachability_map` over a cube of edge ``side`` [m] of the
+    robot's map, centred half-way out along x from the reach ball's centre (reachable and
+    unreachable voxels both), on one local worker, on two, and on a Dask cluster of two local
+    worker processes (the ``scale`` extra, if installed), the wall clock around each call;
+    checks that all give the same map."""
+    from .reach import ReachSettings, reachability_map, voxel_centres
+
+    robot = load_robot(name)
+    ball, _ = robot.proven_reach_ball(robot.end_effector)
+    assert ball is not None
+    middle = np.asarray(ball.center) + np.array([0.5 * ball.radius, 0.0, 0.0])
+    region = (tuple(middle - 0.5 * side), tuple(middle + 0.5 * side))
+    settings = ReachSettings(resolution=resolution, orientations=orientations, frame=robot.end_effector, region=region)
+    full = len(voxel_centres(robot, robot.end_effector, resolution))
+    solve(robot, robot.transform_frame_to_world(robot.home))  # loads the compiled step
+    runs: dict[str, tuple[Any, float]] = {}
+    for label, workers in (("1 worker", 1), ("2 workers", 2)):
+        start = time.perf_counter()
+        runs[label] = (reachability_map(robot, settings, workers=workers), time.perf_counter() - start)
+    try:
+        import distributed
+    except ImportError:
+        distributed = None
+    if distributed is not None:
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        with cluster, distributed.Client(cluster) as client:
+            client.wait_for_workers(2)
+            start = time.perf_counter()
+            runs["dask, 2 workers"] = (reachability_map(robot, settings, client=client), time.perf_counter() - start)
+    one = runs["1 worker"][0]
+    return {
+        "robot": name,
+        "voxels": len(one.centres),
+        "orientations": orientations,
+        "resolution": resolution,
+        "full_map_voxels": full,
+        "solves": one.solves,
+        "solved_share": float(one.solved.mean()),
+        "solves_per_second": {label: one.solves / seconds for label, (_, seconds) in runs.items()},
+        "speed_up": {label: runs["1 worker"][1] / seconds for label, (_, seconds) in runs.items()},
+        "identical": {
+            label: bool(np.array_equal(result.solved, one.solved) and np.array_equal(result.q, one.q, equal_nan=True))
+            for label, (result, _) in runs.items()
+        },
+    }
+
+
+def format_reach(figures: dict[str, Any]) -> str:
+    """The lines of a :func:`bench_reach` result."""
+    lines = [
+        f"{figures['robot']} reachability map, {figures['voxels']} of its {figures['full_map_voxels']} voxels "
+        f"({figures['resolution']:g} m) x {figures['orientations']} orientations = {figures['solves']} solves, "
+        f"{100 * figures['solved_share']:.1f} % solved:"
+    ]
+    for label, rate in figures["solves_per_second"].items():
+        lines.append(
+            f"  {label:16} {rate:8.0f} solves/s ({figures['speed_up'][label]:.2f}x one worker), "
+            f"same map: {figures['identical'][label]}"
+        )
+    return "\n".join(lines)
+
+
 #: Where ``feedback-ik bench --placo`` makes placo's environment by default.
 PLACO_ENVIRONMENT = Path("~/.cache/feedback-ik/placo-env")
 

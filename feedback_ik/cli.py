@@ -31,6 +31,7 @@ from .bench import (
     bench_many,
     bench_methods,
     bench_placo,
+    bench_reach,
     bench_solve,
     bench_step,
     bench_urdf_scale,
@@ -44,12 +45,14 @@ from .bench import (
     format_urdf_scale,
     format_whole_body,
 )
+from .bench import format_reach as format_reach_bench
 from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError
 from .inputs import read_targets, read_waypoints, robot_from_argument
 from .integrator import FeedbackIK
 from .laws import LAWS, FeedbackLaw
 from .maps import MAPS, JointMap
+from .progress import ProgressBar
 from .results import TrackingResult
 from .robot import Robot
 from .robots import default_stack, list_robots, load_robot, robot_descriptor, se3_test_path
@@ -195,17 +198,17 @@ def _parser() -> argparse.ArgumentParser:
         "+ 6 cm, and at least 8 cm, are constrained)",
     )
 
-    solve_command = commands.add_parser(
+    solve_command = _robot_command(
+        commands,
         "solve",
-        help="one-call pose solve: a configuration whose end effector reaches a target pose",
-        description=(
+        "one-call pose solve: a configuration whose end effector reaches a target pose",
+        (
             "Solve for a configuration whose --frame reaches a pose: Levenberg-Marquardt iterations with random "
             "restarts within the joint limits (feedback_ik.solve). Prints q, the residual and whether it met the "
             "tolerance; exit code 1 when it did not."
         ),
+        default="ur5",
     )
-    solve_command.add_argument("--robot", default="ur5", help="a stock robot name or a .urdf path; default: ur5")
-    _robot_flags(solve_command)
     goal = solve_command.add_mutually_exclusive_group(required=True)
     goal.add_argument(
         "--target",
@@ -267,6 +270,11 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="solve_many's throughput on one and two worker processes (--robot, --samples)",
     )
+    bench.add_argument(
+        "--reach",
+        action="store_true",
+        help="a reachability map's throughput on one and two local workers and a Dask cluster of two (--robot)",
+    )
     mode.add_argument(
         "--collisions",
         action="store_true",
@@ -305,6 +313,46 @@ def _parser() -> argparse.ArgumentParser:
 
     robots = commands.add_parser("robots", help="list the stock robots")
     robots.add_argument("--json", action="store_true", help="print the list as JSON")
+
+    reach = _robot_command(
+        commands,
+        "reach",
+        "a reachability map: every voxel of the reach ball tried in many orientations",
+        (
+            "Solve the frame's pose at every voxel centre of a grid over its proven reach ball, in --orientations "
+            "orientations spread evenly on SO(3) (feedback_ik.reach); on --workers local processes or a Dask cluster "
+            "(--dask ADDRESS). With --out, each chunk is stored as it completes, and --resume goes on from there."
+        ),
+        default="panda",
+    )
+    reach.add_argument("--resolution", type=float, default=0.05, help="voxel edge [m]; default: 0.05")
+    reach.add_argument("--orientations", type=int, default=32, help="orientations per voxel; default: 32")
+    reach.add_argument("--max-seeds", type=int, default=8, help="seeds per pose; default: 8")
+    reach.add_argument(
+        "--workers", type=int, default=os.cpu_count() or 1, help="local worker processes; default: every core"
+    )
+    reach.add_argument("--dask", metavar="ADDRESS", help="a Dask scheduler to run the chunks on (the scale extra)")
+    reach.add_argument("--out", type=Path, help="a directory to store the map in, chunk by chunk")
+    reach.add_argument("--resume", action="store_true", help="with --out: go on from the chunks already stored")
+    reach.add_argument("--plot", type=Path, help="draw slices of the reachability index to this image")
+    reach.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+    place = _robot_command(
+        commands,
+        "place",
+        "base placement: a floor pose of the base from which the most task poses are reached",
+        (
+            "Compute (or --map: read) the robot's reachability map, then rank base poses on the floor by the share "
+            "of --tasks they reach, and check the best by solving every task pose from it (feedback_ik.reach)."
+        ),
+        default="panda",
+    )
+    place.add_argument("--tasks", required=True, help="task poses: a .csv with the header x,y,z,qx,qy,qz,qw, or .npz")
+    place.add_argument("--map", type=Path, help="a map directory made by feedback-ik reach --out (same robot)")
+    place.add_argument("--resolution", type=float, default=0.1, help="without --map: voxel edge [m]; default: 0.1")
+    place.add_argument("--orientations", type=int, default=32, help="without --map: orientations; default: 32")
+    place.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes")
+    place.add_argument("--json", action="store_true", help="print the summary as JSON")
 
     precompile = commands.add_parser(
         "precompile",
@@ -360,6 +408,14 @@ def check_track_flags(args: argparse.Namespace) -> None:
             raise FeedbackIKError(f"--save {value}: expected a .npz or .csv file name")
         if flag == "--plot" and path.suffix.lower() not in _IMAGE_SUFFIXES:
             raise FeedbackIKError(f"--plot {value}: expected an image file name ({', '.join(_IMAGE_SUFFIXES)})")
+
+
+def _robot_command(commands: Any, name: str, help_text: str, description: str, default: str) -> argparse.ArgumentParser:
+    """A subcommand that takes a robot: ``--robot`` (``default``) and :func:`_robot_flags`."""
+    command = commands.add_parser(name, help=help_text, description=description)
+    command.add_argument("--robot", default=default, help=f"a stock robot name or a .urdf path; default: {default}")
+    _robot_flags(command)
+    return command
 
 
 def _robot_flags(command: argparse.ArgumentParser) -> None:
@@ -656,6 +712,124 @@ def format_track(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _reach_progress(total_solves_per_chunk: int) -> Any:
+    """A progress callback drawing chunks done, solves per second and the time left."""
+    bar: ProgressBar | None = None
+    start = time.perf_counter()
+
+    def update(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = ProgressBar(total, label="chunks")
+        elapsed = time.perf_counter() - start
+        rate = done * total_solves_per_chunk / elapsed if elapsed > 0 else 0.0
+        left = (total - done) * elapsed / done if done else float("nan")
+        bar.label = f"chunks  {rate:,.0f} solves/s  {left:.0f} s left"
+        bar.update(done)
+        if done == total:
+            bar.close()
+
+    return update
+
+
+def run_reach(args: argparse.Namespace) -> dict[str, Any]:
+    """Run ``feedback-ik reach`` and return its JSON summary."""
+    from .reach import ReachSettings, reachability_map
+
+    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
+    if args.resume and args.out is None:
+        raise FeedbackIKError("--resume goes on from a map stored with --out: give --out DIR")
+    if args.plot is not None and args.plot.suffix.lower() not in _IMAGE_SUFFIXES:
+        raise FeedbackIKError(f"--plot {args.plot}: expected an image file ({', '.join(_IMAGE_SUFFIXES)})")
+    settings = ReachSettings(
+        resolution=args.resolution, orientations=args.orientations, frame=robot.end_effector, max_seeds=args.max_seeds
+    )
+    result = reachability_map(
+        robot,
+        settings,
+        workers=args.workers,
+        client=args.dask,
+        out=args.out,
+        resume=args.resume,
+        progress=_reach_progress(settings.chunk_voxels * settings.orientations),
+    )
+    if args.plot is not None:
+        from .plots import plot_reach_slices
+
+        plot_reach_slices(result, args.plot)
+    index = result.reachability_index
+    return {
+        "robot": robot.name,
+        "frame": robot.end_effector,
+        "resolution": settings.resolution,
+        "orientations": settings.orientations,
+        "voxels": int(index.size),
+        "solves": result.solves,
+        "solved": int(result.solved.sum()),
+        "reachable_voxels": int((index > 0).sum()),
+        "seconds": result.seconds,
+        "solves_per_second": result.solves_per_second,
+        "computed_chunks": result.computed_chunks,
+        "backend": f"dask {args.dask}" if args.dask else f"{args.workers} local workers",
+        "out": None if args.out is None else str(args.out),
+    }
+
+
+def format_reach(summary: dict[str, Any]) -> str:
+    """The text summary of ``feedback-ik reach``."""
+    return (
+        f"{summary['robot']} {summary['frame']}: {summary['voxels']} voxels of {summary['resolution']:g} m x "
+        f"{summary['orientations']} orientations = {summary['solves']} solves, {summary['solved']} solved; "
+        f"{summary['reachable_voxels']} voxels reachable in some orientation\n"
+        f"{summary['seconds']:.1f} s on {summary['backend']} ({summary['computed_chunks']} chunks computed), "
+        f"{summary['solves_per_second']:,.0f} solves per second"
+    )
+
+
+def run_place(args: argparse.Namespace) -> dict[str, Any]:
+    """Run ``feedback-ik place`` and return its JSON summary."""
+    from .reach import ReachSettings, place_base, reachability_map
+
+    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
+    rows = read_targets(args.tasks)
+    poses = []
+    for index, row in enumerate(rows):
+        norm = float(np.linalg.norm(row[3:]))
+        if abs(norm - 1.0) > 1e-6:
+            raise FeedbackIKError(f"task pose {index}: the quaternion has norm {norm:.6g}; expected a unit quaternion")
+        poses.append(pin.XYZQUATToSE3(np.concatenate([row[:3], row[3:] / norm])))
+    if args.map is not None:
+        header = args.map / "map.json"
+        if not header.exists():
+            raise FeedbackIKError(f"--map {args.map}: no map.json there; make one with feedback-ik reach --out")
+        stored = json.loads(header.read_text())["settings"]
+        settings = ReachSettings(**stored)
+        reach_map = reachability_map(robot, settings, workers=args.workers, out=args.map, resume=True)
+    else:
+        settings = ReachSettings(resolution=args.resolution, orientations=args.orientations, frame=robot.end_effector)
+        reach_map = reachability_map(robot, settings, workers=args.workers)
+    placement = place_base(robot, poses, reach_map)
+    xyz = placement.base.translation
+    yaw = float(np.arctan2(placement.base.rotation[1, 0], placement.base.rotation[0, 0]))
+    return {
+        "robot": robot.name,
+        "tasks": len(poses),
+        "base": {"x": float(xyz[0]), "y": float(xyz[1]), "z": float(xyz[2]), "yaw": yaw},
+        "predicted_share": placement.predicted,
+        "verified_share": placement.verified,
+    }
+
+
+def format_place(summary: dict[str, Any]) -> str:
+    """The text summary of ``feedback-ik place``."""
+    base = summary["base"]
+    return (
+        f"{summary['robot']}: base at x = {base['x']:.3f} m, y = {base['y']:.3f} m, yaw = {base['yaw']:.3f} rad; "
+        f"the map predicts {100 * summary['predicted_share']:.1f} % of the {summary['tasks']} task poses, and "
+        f"{100 * summary['verified_share']:.1f} % solve from it"
+    )
+
+
 def run_robots(args: argparse.Namespace) -> list[dict[str, Any]]:
     """List the stock robots with their DOF, end-effector frame and default task."""
     rows = []
@@ -739,6 +913,9 @@ def _main(args: argparse.Namespace) -> int:
             elif args.placo:
                 figures = bench_placo(args.placo_env, duration=2.0 if args.quick else 10.0, repeats=args.repeats or 5)
                 print(strict_json(figures) if args.json else format_placo(figures))
+            elif args.reach:
+                figures = bench_reach(args.robot[0] if args.robot else "panda")
+                print(strict_json(figures) if args.json else format_reach_bench(figures))
             elif args.many:
                 rows = [bench_many(name, samples=args.samples or 4_000) for name in (args.robot or ["ur5", "panda"])]
                 print(strict_json(rows) if args.json else "\n".join(format_many(row) for row in rows))
@@ -776,6 +953,12 @@ def _main(args: argparse.Namespace) -> int:
         elif args.command == "inspect":
             listing = run_inspect(args)
             print(strict_json(listing) if args.json else format_inspect(listing))
+        elif args.command == "reach":
+            summary = run_reach(args)
+            print(strict_json(summary) if args.json else format_reach(summary))
+        elif args.command == "place":
+            summary = run_place(args)
+            print(strict_json(summary) if args.json else format_place(summary))
         elif args.command == "precompile":
             from .precompile import precompile
 

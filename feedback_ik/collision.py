@@ -324,9 +324,12 @@ class CollisionModel:
         joint ``i`` that carries one body turns it about an axis through the joint's origin
         ``o_i``, which moves each of its points ``p`` by at most ``|p - o_i| |dq_i|``; a
         prismatic joint moves every point by ``|dq_i|``. A distance changes by at most the
-        displacement of either body. ``|p - o_i|`` is at most the sum, along the chain from
-        joint ``i`` to the body, of the joint placements' lengths and prismatic travels, plus the
-        body's placement on its joint and its bounding radius: that sum is ``W[k, i]``."""
+        displacement of either body. The turn moves ``p`` by at most ``r_i(p) |dq_i|``, with
+        ``r_i(p)`` its distance to the axis: in joint ``i``'s frame the body's points lie within
+        ``s`` of the child joint's origin ``c`` (or of the body's origin, on its own joint),
+        which the frame holds fixed, so ``r_i <= |c - (c.a) a| + s`` for the unit axis ``a``;
+        ``s`` is the body's bounding radius, grown up the chain by each joint placement's
+        length and prismatic travel (the triangle inequality). That bound is ``W[k, i]``."""
         if self._moving:
             return None
         model = self.robot.model
@@ -339,16 +342,16 @@ class CollisionModel:
                 return None
             kinds.append("prismatic" if name.startswith("JointModelP") else "revolute")
         lower, upper = self.robot.lower_limits, self.robot.upper_limits
-        length = np.zeros(model.njoints)  # from its parent's origin to each joint's: placement, then travel
+        travel = np.zeros(model.njoints)  # how far a prismatic joint's origin moves along its axis
+        axes = np.zeros((model.njoints, 3))  # a revolute joint's axis in its own frame
         for j in range(1, model.njoints):
-            length[j] = float(np.linalg.norm(model.jointPlacements[j].translation))
-        for j in range(1, model.njoints):
+            joint = model.joints[j]
             if kinds[j - 1] == "prismatic":
-                index = model.joints[j].idx_q
-                travel = max(abs(float(lower[index])), abs(float(upper[index])))
-                if not np.isfinite(travel):
+                travel[j] = max(abs(float(lower[joint.idx_q])), abs(float(upper[joint.idx_q])))
+                if not np.isfinite(travel[j]):
                     return None
-                length[j] += travel  # the joint's origin moves along its axis by its travel
+            else:
+                axes[j] = _revolute_axis(joint)
 
         def chain(joint: int) -> list[int]:
             path = []
@@ -364,12 +367,19 @@ class CollisionModel:
             paths = {body: chain(bodies[body].parentJoint) for body in sides}
             for body in sides:
                 others = set().union(*(paths[other] for other in sides if other != body))
-                reach = float(np.linalg.norm(bodies[body].placement.translation)) + self._radius[body]
+                # The body's points lie within `spread` of `point`, in the frame of the joint at hand.
+                point = np.array(bodies[body].placement.translation, dtype=float)
+                spread = float(self._radius[body])
                 for joint in paths[body]:  # from the body's own joint up to the root
                     if joint not in others:
                         index = model.joints[joint].idx_v
-                        weights[k, index] = reach if kinds[joint - 1] == "revolute" else 1.0
-                    reach += length[joint]
+                        if kinds[joint - 1] == "revolute":
+                            axis = axes[joint]
+                            weights[k, index] = float(np.linalg.norm(point - (point @ axis) * axis)) + spread
+                        else:
+                            weights[k, index] = 1.0
+                    spread += float(np.linalg.norm(point)) + travel[joint]
+                    point = np.array(model.jointPlacements[joint].translation, dtype=float)
         return weights
 
     def proven_lower_bound(
@@ -498,6 +508,16 @@ class CollisionModel:
         nx, ny, nz = normal.tolist()
         moment = np.array([ny * lz - nz * ly, nz * lx - nx * lz, nx * ly - ny * lx])
         return normal @ jacobian[:3] - moment @ jacobian[3:]
+
+
+def _revolute_axis(joint: pin.JointModel) -> FloatArray:
+    """A revolute joint's unit axis in its own frame."""
+    name = joint.shortname()
+    for suffix, axis in (("X", (1.0, 0.0, 0.0)), ("Y", (0.0, 1.0, 0.0)), ("Z", (0.0, 0.0, 1.0))):
+        if name.endswith(suffix) and not name.endswith("Unaligned"):
+            return np.array(axis)
+    axis = np.asarray(joint.extract().axis, dtype=float)
+    return axis / np.linalg.norm(axis)
 
 
 def _bounding_radius(shape: coal.CollisionGeometry) -> float:

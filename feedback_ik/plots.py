@@ -136,3 +136,39 @@ def draw_result(result: TrackingResult, title: str | None = None) -> Any:
         distance_axes.set_ylim(bottom=min(0.0, 1e3 * float(result.min_distance.min())))
         distance_axes.legend(loc="best")
     return figure
+
+
+def plot_reach_slices(reach_map: Any, path: str | Path, slices: int = 3) -> Path:
+    """Draw horizontal slices of a reachability map (:class:`~feedback_ik.reach.ReachabilityMap`):
+    each voxel of ``slices`` layers through the reach ball, coloured by its reachability index.
+
+    Args:
+        reach_map: The map.
+        path: The image file to write; its suffix picks the format.
+        slices: Layers drawn, spread over the map's height.
+
+    Returns:
+        The path written.
+    """
+    pyplot = _pyplot()
+    centres, index = reach_map.centres, reach_map.reachability_index
+    layers = np.unique(np.round(centres[:, 2], 9))
+    chosen = layers[np.linspace(0, layers.size - 1, min(slices, layers.size) + 2).round().astype(int)[1:-1]]
+    figure, axes = pyplot.subplots(1, len(chosen), figsize=(4.2 * len(chosen), 4.0), squeeze=False)
+    for axis, height in zip(axes[0], chosen, strict=True):
+        layer = np.isclose(centres[:, 2], height)
+        drawn = axis.scatter(
+            centres[layer, 0], centres[layer, 1], c=index[layer], cmap="viridis", vmin=0.0, vmax=1.0, marker="s", s=14
+        )
+        axis.set_title(f"z = {height:.2f} m")
+        axis.set_xlabel("x [m]")
+        axis.set_ylabel("y [m]")
+        axis.set_aspect("equal")
+    figure.colorbar(drawn, ax=axes[0].tolist(), label="reachability index (share of orientations solved)")
+    figure.suptitle(
+        f"{reach_map.robot}: {reach_map.settings.resolution:g} m voxels, {reach_map.settings.orientations} orientations"
+    )
+    try:
+        return write_atomically(path, lambda partial: figure.savefig(partial, dpi=110), "plot")
+    finally:
+        pyplot.close(figure)

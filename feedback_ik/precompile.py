@@ -10,8 +10,8 @@ install therefore pays the compilation, about 1 to 25 s per stage.
 compiled stage with the argument types a run hands it: the pose and vector steps under each
 compiled law and map, with and without the posture and the velocity limits, the online tick,
 the task stack, the pose solve (continuous joints included) and the collision-guarded run.
-The workloads are split over ``jobs`` processes, each compiling different stages, since numba
-compiles on one core.
+The workloads are shared by ``jobs`` processes, each taking the next one, since numba compiles
+on one core.
 """
 
 from __future__ import annotations
@@ -25,14 +25,15 @@ import numpy as np
 from .robot import Robot
 from .trajectories import FunctionTrajectory
 
-#: The workloads, by name: each reaches a group of compiled stages.
+#: The workloads, by name, longest first: each reaches a group of compiled stages.
 WORKLOADS: tuple[str, ...] = (
-    "pose-pd-smc",
-    "pose-p-dls",
-    "pose-posture",
     "vector-tasks",
-    "solve",
+    "pose-p-dls",
+    "pose-pd-smc",
     "stack",
+    "whole-body",
+    "solve",
+    "pose-posture",
     "collisions",
 )
 
@@ -117,6 +118,16 @@ def _stack() -> None:
     FeedbackIK(robot, tasks).track(paths, progress=False)
 
 
+def _whole_body() -> None:
+    import contextlib
+    import io
+
+    from .cli import main
+
+    with contextlib.redirect_stdout(io.StringIO()):  # Talos's stock stack, as `feedback-ik track --robot talos`
+        main(["track", "--robot", "talos", "--duration", "0.01", "--json"])
+
+
 def _collisions() -> None:
     from . import CollisionAvoidance, FeedbackIK, PoseTask, Scene, load_robot, se3_test_path
 
@@ -134,28 +145,27 @@ _RUNS: dict[str, Callable[[], None]] = {
     "vector-tasks": _vector_tasks,
     "solve": _solve,
     "stack": _stack,
+    "whole-body": _whole_body,
     "collisions": _collisions,
 }
 
 
-def _run(names: list[str]) -> dict[str, float]:
+def _run(name: str) -> tuple[str, float]:
+    """Run one workload; its name and seconds."""
     import warnings
 
-    seconds = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the short workloads' own warnings (a reference out of reach) say nothing here
-        for name in names:
-            start = time.perf_counter()
-            _RUNS[name]()
-            seconds[name] = time.perf_counter() - start
-    return seconds
+        start = time.perf_counter()
+        _RUNS[name]()
+        return name, time.perf_counter() - start
 
 
 def precompile(jobs: int = 2) -> dict[str, float]:
     """Compile every compiled stage into numba's cache, in ``jobs`` processes.
 
     Args:
-        jobs: Processes to compile in (each takes every ``jobs``-th workload).
+        jobs: Processes to compile in; each takes the next workload, longest first.
 
     Returns:
         The seconds each workload took, by name (near zero once the cache holds it).
@@ -169,10 +179,8 @@ def precompile(jobs: int = 2) -> dict[str, float]:
     jobs = check_integer(jobs, "jobs", minimum=1)
     if not _compiled.AVAILABLE:
         return {}
-    shares = [list(WORKLOADS[i::jobs]) for i in range(min(jobs, len(WORKLOADS)))]
-    if len(shares) == 1:
-        return _run(shares[0])
+    if jobs == 1:
+        return dict(_run(name) for name in WORKLOADS)
     context = multiprocessing.get_context("spawn")  # a fresh interpreter: nothing compiled is inherited
-    with context.Pool(len(shares)) as pool:
-        results = pool.map(_run, shares)
-    return {name: seconds for result in results for name, seconds in result.items()}
+    with context.Pool(min(jobs, len(WORKLOADS))) as pool:
+        return dict(pool.imap_unordered(_run, WORKLOADS, chunksize=1))

@@ -353,14 +353,15 @@ def _solve_for_objective(
     iterations = seeds = 0
     if analytic:
         pose = _target_pose(target)
-        rows, errors = _analytic_solver(robot, frame_name).checked_solutions(pose, seed_q, tolerance, compiled)
+        solver = _analytic_solver(robot, frame_name)
+        rows, errors = solver.checked_solutions(pose, seed_q, tolerance, compiled)
         constraint = None
         if avoid_collisions is not None:
             constraint = CollisionAvoidance.bind(avoid_collisions, robot)
             free = np.array([constraint.clearance(row)[1] >= -CLEARANCE_ROUND_OFF for row in rows], dtype=bool)
             rows, errors = rows[free], errors[free]
         if len(rows):
-            order = _order(robot, frame_name, rows, seed_q, objective)
+            order = _order(robot, frame_name, rows, seed_q, objective, solver.plain)
             best = rows[order[0]].copy()
             clearance = None if constraint is None else constraint.clearance(best)[1]
             solutions = tuple(rows[order]) if all_solutions else ()
@@ -406,9 +407,12 @@ def _solve_for_objective(
     return SolveResult(best, error, iterations, seeds, True, seconds, clearance, solutions)
 
 
-def _order(robot: Robot, frame: str, rows: FloatArray, seed_q: FloatArray, objective: str) -> NDArray[np.intp]:
+def _order(
+    robot: Robot, frame: str, rows: FloatArray, seed_q: FloatArray, objective: str, plain: bool | None = None
+) -> NDArray[np.intp]:
     """The order of the solutions ``rows``, best first by the objective (for ``"speed"``
-    and ``"distance"``, nearest the seed first: ``|q (-) q0|``)."""
+    and ``"distance"``, nearest the seed first: ``|q (-) q0|``, which is ``|q - q0|`` where
+    ``plain``, every joint revolute or prismatic; found from the model when ``None``)."""
     model = robot.model
     if objective == "manipulability":
         frame_id = robot.frame_id(frame)
@@ -418,8 +422,11 @@ def _order(robot: Robot, frame: str, rows: FloatArray, seed_q: FloatArray, objec
             jacobian = pin.computeFrameJacobian(model, data, q, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             scores.append(-math.sqrt(max(float(np.linalg.det(jacobian @ jacobian.T)), 0.0)))
         return np.argsort(np.array(scores), kind="stable")
-    if robot._cached_for_limits("plain vector", lambda: _plain_vector(model)):
-        return np.argsort(np.einsum("ij,ij->i", rows - seed_q, rows - seed_q), kind="stable")
+    if plain is None:
+        plain = robot._cached_for_limits("plain vector", lambda: _plain_vector(model))
+    if plain:
+        away = rows - seed_q
+        return np.argsort((away * away).sum(axis=1), kind="stable")
     distances = [float(np.linalg.norm(pin.difference(model, seed_q, q))) for q in rows]
     return np.argsort(np.array(distances), kind="stable")
 

@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
 import feedback_ik
 from feedback_ik import Robot
+
+#: Every process this test session starts carries this variable (subprocesses inherit it), so
+#: that a test can tell its own helper processes, orphaned or not, from those of the session's
+#: other workers (pytest-xdist runs several sessions side by side).
+SESSION_MARKER = "FEEDBACK_IK_TEST_SESSION"
+os.environ[SESSION_MARKER] = str(os.getpid())
 
 ROBOT_NAMES = ("scara", "ur5", "panda")
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from urllib.parse import urlparse
 
 import pytest
+from conftest import SESSION_MARKER
 
 import feedback_ik as fik
 from feedback_ik.viewer import Viewer
@@ -44,7 +45,10 @@ def reachable(host: str, port: int) -> bool:
 
 
 def children_running(module: str) -> list[int]:
-    """Process ids of live processes whose command line runs ``module``, child of this one or not."""
+    """Process ids of live processes whose command line runs ``module`` and that this test
+    session started, directly or through its subprocesses, orphaned or not (they carry its
+    environment marker, :data:`conftest.SESSION_MARKER`)."""
+    marker = f"{SESSION_MARKER}={os.environ[SESSION_MARKER]}".encode()
     pids = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -52,9 +56,10 @@ def children_running(module: str) -> list[int]:
         try:
             command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
             state = (entry / "stat").read_text().split(") ", 1)[1].split()[0]
+            environment = (entry / "environ").read_bytes().split(b"\0")
         except OSError:
             continue
-        if module in command and state != "Z":
+        if module in command and state != "Z" and marker in environment:
             pids.append(int(entry.name))
     return pids
 

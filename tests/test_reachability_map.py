@@ -1,0 +1,254 @@
+"""Reachability maps (feedback_ik.reach): the same map bit for bit here, on a local pool, on a
+Dask LocalCluster and on a scheduler with two worker processes on loopback; a killed worker
+and a killed run lose nothing; every stored solution reaches its pose by our FK; the map
+misses nothing that a dense forward-kinematics sample shows reachable; base placement."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import feedback_ik as fik
+from feedback_ik.exceptions import InvalidParameterError
+from feedback_ik.reach import (
+    ReachSettings,
+    orientations_on_so3,
+    place_base,
+    reachability_map,
+    voxel_centres,
+)
+
+SMALL = ReachSettings(resolution=0.3, orientations=4, max_seeds=2, chunk_voxels=40)
+
+
+@pytest.fixture(scope="module")
+def ur5() -> fik.Robot:
+    return fik.load_robot("ur5")
+
+
+@pytest.fixture(scope="module")
+def reference(ur5: fik.Robot):
+    """The small map computed in this process: what every backend must give."""
+    return reachability_map(ur5, SMALL)
+
+
+def assert_same_map(one, other) -> None:
+    np.testing.assert_array_equal(one.solved, other.solved)
+    np.testing.assert_array_equal(one.q, other.q)
+    np.testing.assert_array_equal(one.manipulability, other.manipulability)
+    np.testing.assert_array_equal(one.centres, other.centres)
+
+
+def test_orientations_are_rotations_spread_over_so3() -> None:
+    rotations = orientations_on_so3(64)
+    assert rotations.shape == (64, 3, 3)
+    np.testing.assert_allclose(
+        np.einsum("nji,njk->nik", rotations, rotations), np.broadcast_to(np.eye(3), (64, 3, 3)), atol=1e-12
+    )
+    np.testing.assert_allclose(np.linalg.det(rotations), 1.0, atol=1e-12)
+    # Evenly: every random rotation is within 1 rad of one of them (64 balls of 1 rad cover SO(3)).
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        random = pin.Quaternion(*rng.normal(size=4)).normalized().toRotationMatrix()
+        traces = np.einsum("nij,ij->n", rotations, random)
+        assert np.arccos(np.clip((traces.max() - 1.0) / 2.0, -1.0, 1.0)) < 1.0
+
+
+def test_the_grid_covers_the_reach_ball(ur5: fik.Robot) -> None:
+    centres = voxel_centres(ur5, ur5.end_effector, 0.1)
+    ball, _ = ur5.proven_reach_ball(ur5.end_effector)
+    rng = np.random.default_rng(1)
+    for _ in range(300):  # every reachable position lies in some voxel of the grid
+        point = ur5.transform_frame_to_world(ur5.random_configuration(rng)).translation
+        assert np.abs(centres - point).max(axis=1).min() <= 0.05 + 1e-12
+    assert np.linalg.norm(centres - np.asarray(ball.center), axis=1).max() <= ball.radius + 0.1
+
+
+def test_every_stored_solution_reaches_its_pose_by_our_fk(ur5: fik.Robot, reference) -> None:
+    assert reference.solved.any() and not reference.solved.all()
+    for voxel, orientation in zip(*np.nonzero(reference.solved), strict=True):
+        target = pin.SE3(reference.orientations[orientation], reference.centres[voxel])
+        reached = ur5.transform_frame_to_world(reference.q[voxel, orientation])
+        assert np.linalg.norm(pin.log6(reached.actInv(target)).vector) <= SMALL.tolerance
+    assert np.isnan(reference.q[~reference.solved]).all()
+    index = reference.reachability_index
+    assert ((index >= 0.0) & (index <= 1.0)).all()
+
+
+def test_two_local_workers_give_the_same_map(ur5: fik.Robot, reference) -> None:
+    assert_same_map(reachability_map(ur5, SMALL, workers=2), reference)
+
+
+def test_a_killed_run_resumes_without_recomputing_its_chunks(ur5: fik.Robot, reference, tmp_path: Path) -> None:
+    out = tmp_path / "map"
+
+    class KilledError(Exception):
+        pass
+
+    def kill_after_two(done: int, total: int) -> None:
+        if done == 2:
+            raise KilledError
+
+    with pytest.raises(KilledError):
+        reachability_map(ur5, SMALL, out=out, progress=kill_after_two)
+    assert len(list(out.glob("chunk-*.npz"))) == 2
+    with pytest.raises(InvalidParameterError, match="already holds a map"):
+        reachability_map(ur5, SMALL, out=out)
+    other = ReachSettings(resolution=0.3, orientations=5, max_seeds=2, chunk_voxels=40)
+    with pytest.raises(InvalidParameterError, match="other settings"):
+        reachability_map(ur5, other, out=out, resume=True)
+    resumed = reachability_map(ur5, SMALL, out=out, resume=True)
+    chunks = -(-len(reference.centres) // SMALL.chunk_voxels)
+    assert resumed.computed_chunks == chunks - 2
+    assert_same_map(resumed, reference)
+
+
+distributed = pytest.importorskip("distributed", reason="the Dask backends need the scale extra")
+
+
+def test_a_dask_local_cluster_gives_the_same_map(ur5: fik.Robot, reference) -> None:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        assert_same_map(reachability_map(ur5, SMALL, client=client), reference)
+
+
+@pytest.fixture()
+def loopback_cluster(tmp_path: Path):
+    """A scheduler and two workers, each a process of its own, on 127.0.0.1."""
+    scheduler_file = tmp_path / "scheduler.json"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0",
+         "--scheduler-file", str(scheduler_file), "--dashboard-address", ":0"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+    )  # fmt: skip
+    for _ in range(200):
+        if scheduler_file.exists() and scheduler_file.stat().st_size:
+            break
+        time.sleep(0.05)
+    workers = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_worker",
+                "--scheduler-file",
+                str(scheduler_file),
+                "--nworkers",
+                "1",
+                "--nthreads",
+                "1",
+                "--no-nanny",
+                "--dashboard-address",
+                ":0",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env=env,
+        )
+        for _ in range(2)
+    ]
+    client = distributed.Client(scheduler_file=str(scheduler_file))
+    client.wait_for_workers(2, timeout=60)
+    try:
+        yield client, workers
+    finally:
+        client.close()
+        for process in [*workers, scheduler]:
+            if process.poll() is None:
+                process.kill()
+            process.wait(timeout=30)
+
+
+def test_a_scheduler_with_two_worker_processes_gives_the_same_map(ur5: fik.Robot, reference, loopback_cluster) -> None:
+    client, _ = loopback_cluster
+    assert_same_map(reachability_map(ur5, SMALL, client=client), reference)
+
+
+def test_a_worker_killed_mid_run_loses_nothing(ur5: fik.Robot, reference, loopback_cluster, tmp_path: Path) -> None:
+    """One worker process is killed (SIGKILL, by its pid) once the first chunk is stored: the
+    scheduler gives its chunks to the other, and the map is complete and the same."""
+    client, workers = loopback_cluster
+    settings = ReachSettings(resolution=0.3, orientations=4, max_seeds=2, chunk_voxels=10)
+    expected = reachability_map(ur5, settings)
+    killed = threading.Event()
+
+    def kill_one(done: int, total: int) -> None:
+        if done == 1 and not killed.is_set():
+            os.kill(workers[0].pid, signal.SIGKILL)
+            killed.set()
+
+    out = tmp_path / "map"
+    result = reachability_map(ur5, settings, client=client, out=out, progress=kill_one)
+    assert killed.is_set() and workers[0].wait(timeout=30) == -signal.SIGKILL
+    assert_same_map(result, expected)
+    assert len(list(out.glob("chunk-*.npz"))) == -(-len(expected.centres) // settings.chunk_voxels)
+
+
+def test_the_map_misses_nothing_a_dense_fk_sample_reaches(ur5: fik.Robot) -> None:
+    """Random configurations' tool poses, each in some voxel and nearest orientation of the
+    map (its bin): where a solve started from the sampled configuration itself reaches the
+    bin's own pose (so forward kinematics shows that pose reachable, without the map's seeds),
+    the map must have solved that bin, in >= 99 % of cases."""
+    settings = ReachSettings(resolution=0.2, orientations=8, max_seeds=8, chunk_voxels=60)
+    reach_map = reachability_map(ur5, settings, workers=2)
+    rng = np.random.default_rng(2)
+    hits = misses = 0
+    for _ in range(600):
+        q = ur5.random_configuration(rng)
+        pose = ur5.transform_frame_to_world(q)
+        voxel = int(np.argmin(np.abs(reach_map.centres - pose.translation).max(axis=1)))
+        orientation = int(np.argmax(np.einsum("nij,ij->n", reach_map.orientations, pose.rotation)))
+        target = pin.SE3(reach_map.orientations[orientation], reach_map.centres[voxel])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", fik.FeedbackIKWarning)  # a voxel centre beyond the reach ball
+            local = fik.solve(ur5, target, q0=q, max_seeds=1, iterations_per_seed=100)
+        if not local.success:
+            continue  # the bin's own pose is not shown reachable from here
+        if reach_map.solved[voxel, orientation]:
+            hits += 1
+        else:
+            misses += 1
+    assert hits + misses >= 100
+    assert hits / (hits + misses) >= 0.99, f"the map missed {misses} of {hits + misses} bins shown reachable"
+
+
+def test_base_placement_on_a_table_reaches_the_task_poses() -> None:
+    """50 task poses on a table top, pointing down; the best base the map finds is checked by
+    solving every one from it: >= 98 % solve."""
+    panda = fik.load_robot("panda")
+    settings = ReachSettings(resolution=0.1, orientations=16, max_seeds=4, chunk_voxels=200)
+    reach_map = reachability_map(panda, settings, workers=2)
+    rng = np.random.default_rng(3)
+    down = pin.utils.rpyToMatrix(np.pi, 0.0, 0.0)
+    tasks = [
+        pin.SE3(down @ pin.utils.rpyToMatrix(0.0, 0.0, rng.uniform(-np.pi, np.pi)), np.array([x, y, 0.4]))
+        for x, y in zip(rng.uniform(1.2, 1.5, 50), rng.uniform(-0.2, 0.2, 50), strict=True)
+    ]
+    placement = place_base(panda, tasks, reach_map)
+    assert placement.verified >= 0.98
+    for task, q in zip(tasks, placement.solutions, strict=True):
+        if np.isfinite(q).all():
+            reached = placement.base * panda.transform_frame_to_world(q)
+            assert np.linalg.norm(pin.log6(reached.actInv(task)).vector) <= 1e-5
+
+
+def test_bad_settings_are_refused_by_name(ur5: fik.Robot) -> None:
+    with pytest.raises(InvalidParameterError, match="resolution"):
+        ReachSettings(resolution=0.0)
+    with pytest.raises(InvalidParameterError, match="orientations"):
+        ReachSettings(orientations=0)
+    with pytest.raises(InvalidParameterError, match="workers"):
+        reachability_map(ur5, SMALL, workers=0)
