@@ -335,6 +335,7 @@ def _parser() -> argparse.ArgumentParser:
     reach.add_argument("--out", type=Path, help="a directory to store the map in, chunk by chunk")
     reach.add_argument("--resume", action="store_true", help="with --out: go on from the chunks already stored")
     reach.add_argument("--plot", type=Path, help="draw slices of the reachability index to this image")
+    reach.add_argument("--html", type=Path, help="write the map as coloured voxels around the robot, one HTML page")
     reach.add_argument("--json", action="store_true", help="print the summary as JSON")
 
     place = _robot_command(
@@ -741,6 +742,8 @@ def run_reach(args: argparse.Namespace) -> dict[str, Any]:
         raise FeedbackIKError("--resume goes on from a map stored with --out: give --out DIR")
     if args.plot is not None and args.plot.suffix.lower() not in _IMAGE_SUFFIXES:
         raise FeedbackIKError(f"--plot {args.plot}: expected an image file ({', '.join(_IMAGE_SUFFIXES)})")
+    if args.html is not None and args.html.suffix.lower() not in (".html", ".htm"):
+        raise FeedbackIKError(f"--html {args.html}: expected a .html file")
     settings = ReachSettings(
         resolution=args.resolution, orientations=args.orientations, frame=robot.end_effector, max_seeds=args.max_seeds
     )
@@ -757,6 +760,11 @@ def run_reach(args: argparse.Namespace) -> dict[str, Any]:
         from .plots import plot_reach_slices
 
         plot_reach_slices(result, args.plot)
+    if args.html is not None:
+        from .viewer import Viewer
+
+        with Viewer(robot) as viewer:
+            viewer.save_reach_html(result, args.html)
     index = result.reachability_index
     return {
         "robot": robot.name,
@@ -770,7 +778,9 @@ def run_reach(args: argparse.Namespace) -> dict[str, Any]:
         "seconds": result.seconds,
         "solves_per_second": result.solves_per_second,
         "computed_chunks": result.computed_chunks,
-        "backend": f"dask {args.dask}" if args.dask else f"{args.workers} local workers",
+        "backend": f"dask {args.dask}"
+        if args.dask
+        else f"{args.workers} local worker{'s' if args.workers != 1 else ''}",
         "out": None if args.out is None else str(args.out),
     }
 
@@ -803,6 +813,10 @@ def run_place(args: argparse.Namespace) -> dict[str, Any]:
         if not header.exists():
             raise FeedbackIKError(f"--map {args.map}: no map.json there; make one with feedback-ik reach --out")
         stored = json.loads(header.read_text())["settings"]
+        if stored.pop("avoid_collisions", None) is not None:
+            raise FeedbackIKError(f"--map {args.map} counts only collision-free solutions; place reads plain maps")
+        if stored.get("region") is not None:
+            stored["region"] = tuple(tuple(corner) for corner in stored["region"])
         settings = ReachSettings(**stored)
         reach_map = reachability_map(robot, settings, workers=args.workers, out=args.map, resume=True)
     else:

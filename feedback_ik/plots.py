@@ -154,11 +154,23 @@ def plot_reach_slices(reach_map: Any, path: str | Path, slices: int = 3) -> Path
     centres, index = reach_map.centres, reach_map.reachability_index
     layers = np.unique(np.round(centres[:, 2], 9))
     chosen = layers[np.linspace(0, layers.size - 1, min(slices, layers.size) + 2).round().astype(int)[1:-1]]
-    figure, axes = pyplot.subplots(1, len(chosen), figsize=(4.2 * len(chosen), 4.0), squeeze=False)
+    figure, axes = pyplot.subplots(
+        1, len(chosen), figsize=(4.6 * len(chosen), 4.2), squeeze=False, layout="constrained"
+    )
     for axis, height in zip(axes[0], chosen, strict=True):
         layer = np.isclose(centres[:, 2], height)
+        cells = (np.ptp(centres[:, 0]) + reach_map.settings.resolution) / reach_map.settings.resolution
+        side = 0.7 * 4.6 * 72.0 / cells  # a voxel's edge in points, so that the squares meet
         drawn = axis.scatter(
-            centres[layer, 0], centres[layer, 1], c=index[layer], cmap="viridis", vmin=0.0, vmax=1.0, marker="s", s=14
+            centres[layer, 0],
+            centres[layer, 1],
+            c=index[layer],
+            cmap="viridis",
+            vmin=0.0,
+            vmax=1.0,
+            marker="s",
+            s=side * side,
+            linewidths=0.0,
         )
         axis.set_title(f"z = {height:.2f} m")
         axis.set_xlabel("x [m]")

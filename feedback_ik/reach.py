@@ -10,10 +10,13 @@ evenly over SO(3) by a super-Fibonacci spiral (Alexa, CVPR 2022: the quaternions
 
 with ``phi = sqrt(2)`` and ``psi`` the root of ``psi^4 = psi + 4``), the same in every voxel.
 Each pose ``(R_o, c_v)`` of the frame is given to the pose solve
-(:func:`~feedback_ik.solve.solve`, from the middle of the limits, with restarts drawn from
-``np.random.default_rng([seed, v, o])``). A voxel stores which orientations were solved (the
-solutions themselves, and each one's manipulability ``sqrt(det(J J^T))``), the share solved
-(the reachability index) and the mean manipulability of its solutions.
+(:func:`~feedback_ik.solve.solve`, restarts drawn from ``np.random.default_rng([seed, v,
+o])``), seeded by the previous voxel's solution in the same orientation where there is one
+(else the middle of the limits), and a pose left unsolved is tried once more from the next
+voxel's solution: a neighbour's configuration is a seed close to the answer. A voxel stores
+which orientations were solved (the solutions themselves, and each one's manipulability
+``sqrt(det(J J^T))``), the share solved (the reachability index) and the mean manipulability
+of its solutions.
 
 **Chunks.** The voxels are cut into chunks of ``chunk_voxels``; :func:`map_chunk` computes one
 from the robot, the chunk's voxel range and the settings alone (no clock, no shared state), so
@@ -43,6 +46,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .checks import check_instance, check_integer, check_real
+from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError
 from .files import write_atomically
 from .robot import Robot
@@ -89,6 +93,10 @@ class ReachSettings:
         region: ``((x, y, z), (x, y, z))``, the lower and upper corners of a box [m, world]:
             only the voxels whose centres lie in it (a work cell's part of the map); the
             whole reach ball when ``None``.
+        avoid_collisions: Count only solutions free of collision with these margins, the
+            robot's own bodies and a scene's static obstacles
+            (:class:`~feedback_ik.collision.CollisionAvoidance`; each solve then keeps the
+            margins, as ``solve(..., avoid_collisions=...)`` does, and costs milliseconds).
     """
 
     resolution: float = 0.05
@@ -100,6 +108,7 @@ class ReachSettings:
     seed: int = 0
     chunk_voxels: int = 32
     region: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    avoid_collisions: CollisionAvoidance | None = None
 
     def __post_init__(self) -> None:
         check_real(self.resolution, "resolution", positive=True, expected="a length [m]")
@@ -111,6 +120,10 @@ class ReachSettings:
         check_integer(self.chunk_voxels, "chunk_voxels", minimum=1)
         if self.frame is not None and not isinstance(self.frame, str):
             raise InvalidParameterError(f"frame must be a frame's name or None, got {self.frame!r}")
+        if self.avoid_collisions is not None:
+            check_instance(self.avoid_collisions, CollisionAvoidance, "avoid_collisions")
+            if self.avoid_collisions.scene is not None and self.avoid_collisions.scene.moving:
+                raise InvalidParameterError("a reachability map's avoid_collisions takes static obstacles only")
         if self.region is not None:
             corners = np.asarray(self.region, dtype=float) if _is_box(self.region) else None
             if corners is None or not np.isfinite(corners).all() or not (corners[0] <= corners[1]).all():
@@ -199,6 +212,11 @@ def map_chunk(robot: Robot, centres: FloatArray, first_voxel: int, settings: Rea
     """One chunk of the map: the poses of voxels ``first_voxel ..`` at ``centres``, in every
     orientation. A pure function of its arguments: the same arrays wherever it runs.
 
+    Each pose is solved from the previous voxel's solution in the same orientation where there
+    is one (else from the middle of the limits), with ``max_seeds`` seeds; a pose left unsolved
+    is tried once more from the next voxel's solution. Neighbours within the chunk only, so
+    that the chunk depends on nothing else.
+
     Returns:
         ``{"solved": (C, N), "q": (C, N, nq), "manipulability": (C, N)}``.
     """
@@ -211,25 +229,38 @@ def map_chunk(robot: Robot, centres: FloatArray, first_voxel: int, settings: Rea
     nominal = nominal_configuration(robot)
     model, data, frame_id = robot.model, robot.model.createData(), robot.frame_id(frame)
     world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def attempt(row: int, column: int, seed: FloatArray, seeds: int) -> None:
+        result = solve(
+            robot,
+            pin.SE3(rotations[column], centres[row]),
+            q0=seed,
+            frame=frame,
+            tolerance=settings.tolerance,
+            iterations_per_seed=settings.iterations_per_seed,
+            max_seeds=seeds,
+            rng=np.random.default_rng([settings.seed, first_voxel + row, column]),
+            avoid_collisions=settings.avoid_collisions,
+        )
+        if result.success:
+            solved[row, column] = True
+            q[row, column] = result.q
+            jacobian = pin.computeFrameJacobian(model, data, result.q, frame_id, world)
+            manipulability[row, column] = math.sqrt(max(float(np.linalg.det(jacobian @ jacobian.T)), 0.0))
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FeedbackIKWarning)  # an unreachable pose is a map's answer, not news
-        for row, centre in enumerate(centres):
-            for column, rotation in enumerate(rotations):
-                result = solve(
-                    robot,
-                    pin.SE3(rotation, centre),
-                    q0=nominal,
-                    frame=frame,
-                    tolerance=settings.tolerance,
-                    iterations_per_seed=settings.iterations_per_seed,
-                    max_seeds=settings.max_seeds,
-                    rng=np.random.default_rng([settings.seed, first_voxel + row, column]),
-                )
-                if result.success:
-                    solved[row, column] = True
-                    q[row, column] = result.q
-                    jacobian = pin.computeFrameJacobian(model, data, result.q, frame_id, world)
-                    manipulability[row, column] = math.sqrt(max(float(np.linalg.det(jacobian @ jacobian.T)), 0.0))
+        # The previous voxel of the chunk (the next one down the grid's z) in the same orientation
+        # seeds each pose where it was solved: a neighbour's solution is a seed close to this one.
+        for row in range(count):
+            for column in range(orientations):
+                seed = q[row - 1, column] if row > 0 and solved[row - 1, column] else nominal
+                attempt(row, column, seed, settings.max_seeds)
+        # Then each pose still unsolved, once from the voxel after it where that one was solved.
+        for row in range(count - 1):
+            for column in range(orientations):
+                if not solved[row, column] and solved[row + 1, column]:
+                    attempt(row, column, q[row + 1, column].copy(), 1)
     return {"solved": solved, "q": q, "manipulability": manipulability}
 
 
@@ -372,6 +403,33 @@ def _run_on_dask(
             own.close()
 
 
+def _settings_record(settings: ReachSettings) -> dict[str, Any]:
+    """The settings as JSON holds them: the collision settings by their margins and obstacles."""
+    record = {key: value for key, value in asdict(settings).items() if key != "avoid_collisions"}
+    avoid = settings.avoid_collisions
+    if avoid is None:
+        record["avoid_collisions"] = None
+    else:
+        obstacles = [] if avoid.scene is None else list(avoid.scene)
+        record["avoid_collisions"] = {
+            "safety_distance": avoid.safety_distance,
+            "influence_distance": avoid.influence_distance,
+            "self_collisions": avoid.self_collisions,
+            "srdf": None if avoid.srdf is None else str(avoid.srdf),
+            "obstacles": [
+                {
+                    "name": obstacle.name,
+                    "shape": obstacle.shape,
+                    "dimensions": [float(value) for value in obstacle.dimensions],
+                    "mesh": None if obstacle.mesh_path is None else str(obstacle.mesh_path),
+                    "placement": obstacle.transform_obstacle_to_world(0.0).homogeneous.round(12).tolist(),
+                }
+                for obstacle in obstacles
+            ],
+        }
+    return record
+
+
 class _Store:
     """The map's directory store (module docstring)."""
 
@@ -380,7 +438,7 @@ class _Store:
         self.header = {
             "robot": robot.name,
             "nq": robot.nq,
-            "settings": asdict(settings),
+            "settings": _settings_record(settings),
             "voxels": int(centres.shape[0]),
             "centres_sum": float(centres.sum()),
         }

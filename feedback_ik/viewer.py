@@ -244,6 +244,34 @@ class Viewer:
                 node[f"part{part}"].set_transform(offset)
             node.set_transform(_obstacle_transform(obstacle, t))
 
+    def draw_reach_map(self, reach_map: Any, minimum: float = 1e-9) -> None:
+        """Draw a reachability map (:class:`~feedback_ik.reach.ReachabilityMap`) under
+        ``reach/``: each voxel whose reachability index is at least ``minimum`` as a point of
+        the voxel's size, coloured from blue (few orientations solved) through green to yellow
+        (all), and the robot at home."""
+        index = np.asarray(reach_map.reachability_index, dtype=float)
+        kept = index >= minimum
+        shown = np.clip(index[kept], 0.0, 1.0)
+        # viridis' ends and middle, interpolated: dark blue (0), teal-green (0.5), yellow (1)
+        stops = np.array([[0.267, 0.005, 0.329], [0.128, 0.567, 0.551], [0.993, 0.906, 0.144]])
+        lower = np.where(shown < 0.5, 0, 1)
+        share = np.where(shown < 0.5, shown / 0.5, (shown - 0.5) / 0.5)[:, None]
+        colours = (1.0 - share) * stops[lower] + share * stops[lower + 1]
+        points = np.asarray(reach_map.centres, dtype=float)[kept]
+        self.visualizer["reach"].set_object(
+            geometry.PointsGeometry(points.T.copy(), color=colours.T.copy()),
+            geometry.PointsMaterial(size=float(reach_map.settings.resolution)),
+        )
+        self.display(self.robot.home)
+
+    def save_reach_html(self, reach_map: Any, path: str | Path, minimum: float = 1e-9) -> Path:
+        """Write one self-contained HTML page of :meth:`draw_reach_map`, with no server."""
+        if reach_map.robot != self.robot.name:
+            raise InvalidParameterError(f"the map is of {reach_map.robot!r}, the viewer shows {self.robot.name!r}")
+        self.draw_reach_map(reach_map, minimum)
+        page = self.visualizer.static_html()
+        return write_atomically(Path(path), lambda partial: partial.write_text(page, encoding="utf-8"), "HTML page")
+
     def show_result(self, result: TrackingResult) -> None:
         """Draw a run's desired path and actual trace (and, for a run that avoided collisions,
         its obstacles and the witness points of its closest pair), and show its first

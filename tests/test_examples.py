@@ -35,6 +35,13 @@ def test_solve_panda() -> None:
     assert figures["unreachable_success"] == 0.0 and figures["unreachable_residual"] > 0.5
 
 
+def test_reach_panda() -> None:
+    figures = example("reach_panda")(resolution=0.15, orientations=8, samples=400)
+    assert figures["worst_stored_error"] <= 1e-5
+    assert figures["bins_shown_reachable"] >= 50 and figures["share_of_them_in_the_map"] >= 0.95
+    assert figures["base_verified_share"] >= 0.98
+
+
 @pytest.mark.parametrize("name", sorted(path.stem for path in EXAMPLES.glob("*.py")), ids=lambda name: name)
 def test_every_example_has_a_main_guard_and_a_docstring(name: str) -> None:
     text = (EXAMPLES / f"{name}.py").read_text(encoding="utf-8")

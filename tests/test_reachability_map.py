@@ -6,6 +6,7 @@ misses nothing that a dense forward-kinematics sample shows reachable; base plac
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -252,3 +253,69 @@ def test_bad_settings_are_refused_by_name(ur5: fik.Robot) -> None:
         ReachSettings(orientations=0)
     with pytest.raises(InvalidParameterError, match="workers"):
         reachability_map(ur5, SMALL, workers=0)
+
+
+@pytest.mark.skipif(
+    shutil.which("chromium") is None and not os.environ.get("CI"),
+    reason="Debian's chromium is not installed (.ci/run installs it; CI never skips this)",
+)
+def test_the_html_export_draws_the_voxels_in_colour(ur5: fik.Robot, reference, tmp_path: Path) -> None:
+    """The map's page, rendered by headless Chromium, shows its voxels: yellow where every
+    orientation was solved, dark blue where few were."""
+    from browser import colour_mask, screenshot_file
+
+    from feedback_ik.viewer import Viewer
+
+    with Viewer(ur5) as viewer:
+        page = viewer.save_reach_html(reference, tmp_path / "map.html")
+    assert page.stat().st_size > 10_000
+    image = screenshot_file(page)
+    full = reference.reachability_index.max() == 1.0
+    yellow = colour_mask(image, (253, 231, 37)).sum()
+    coloured = colour_mask(image, (68, 1, 84)).sum() + colour_mask(image, (33, 145, 140)).sum() + yellow
+    assert coloured > 200, "no voxel drawn"
+    assert yellow > 0 or not full
+
+
+def test_a_run_killed_by_sigkill_resumes_to_the_same_map(ur5: fik.Robot, tmp_path: Path) -> None:
+    """`feedback-ik reach --out` killed (SIGKILL) once some chunks are stored, then run again
+    with --resume: only the missing chunks are computed, and the map is the one computed whole."""
+    out = tmp_path / "map"
+    command = [
+        sys.executable, "-m", "feedback_ik.cli", "reach", "--robot", "ur5", "--resolution", "0.3",
+        "--orientations", "4", "--max-seeds", "2", "--workers", "1", "--out", str(out), "--json",
+    ]  # fmt: skip
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(out.glob("chunk-*.npz"))) < 2 and process.poll() is None:
+        time.sleep(0.01)
+    process.send_signal(signal.SIGKILL)
+    process.wait(timeout=30)
+    stored = len(list(out.glob("chunk-*.npz")))
+    settings = ReachSettings(resolution=0.3, orientations=4, max_seeds=2, frame=ur5.end_effector)
+    whole = reachability_map(ur5, settings)
+    chunks = -(-len(whole.centres) // settings.chunk_voxels)
+    assert 2 <= stored < chunks, f"the run was not killed mid-way ({stored} of {chunks} chunks stored)"
+    resumed = reachability_map(ur5, settings, out=out, resume=True)
+    assert resumed.computed_chunks == chunks - stored
+    assert_same_map(resumed, whole)
+
+
+def test_a_map_with_a_scene_counts_only_collision_free_solutions(ur5: fik.Robot) -> None:
+    """With avoid_collisions, every stored solution keeps the margin from a wall beside the
+    arm and from itself, by coal; poses inside the wall are not solved."""
+    from feedback_ik.collision import CollisionAvoidance
+    from feedback_ik.scene import Scene
+
+    scene = Scene()
+    scene.add_box("wall", (0.1, 1.0, 1.0), (0.45, 0.0, 0.4))
+    avoid = CollisionAvoidance(scene, safety_distance=0.02)
+    region = ((0.2, -0.3, 0.2), (0.6, 0.3, 0.6))
+    settings = ReachSettings(resolution=0.2, orientations=2, max_seeds=3, region=region, avoid_collisions=avoid)
+    reach_map = reachability_map(ur5, settings)
+    constraint = avoid.bind(ur5)  # its margins: d_s, or half the home distance of a self pair inside it
+    assert reach_map.solved.any()
+    for voxel, orientation in zip(*np.nonzero(reach_map.solved), strict=True):
+        assert constraint.clearance(reach_map.q[voxel, orientation])[1] >= -1e-9
+    inside = np.abs(reach_map.centres[:, 0] - 0.45) < 0.05
+    assert inside.any() and not reach_map.solved[inside].any()
