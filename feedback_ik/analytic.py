@@ -29,6 +29,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from . import _compiled, _compiled_kinematics, _compiled_run
+from .checks import check_flag, check_real
 from .exceptions import InvalidParameterError, SolverError
 from .robot import Robot
 
@@ -105,8 +106,7 @@ class AnalyticIK:
         self._lower = np.where(self._continuous, -np.inf, lower[self._idx_q])
         self._upper = np.where(self._continuous, np.inf, upper[self._idx_q])
         self._chain = _compiled_kinematics.KinematicChain.build(model, frame_id)
-        self._work = _compiled_run.work_table()
-        self._jacobian = np.zeros((6, model.nv))
+        self._nv = model.nv
 
     def __repr__(self) -> str:
         return f"AnalyticIK(robot={self.robot.name!r}, frame={self.frame!r}, family={self.family!r})"
@@ -131,11 +131,14 @@ class AnalyticIK:
             compiled: Whether to wrap and check the branches in compiled code (numba), when
                 installed; the same rows either way.
         """
-        from .solve import nominal_configuration
+        from .solve import _target_pose, nominal_configuration
 
         robot = self.robot
+        pose = _target_pose(target)
+        tolerance = check_real(tolerance, "AnalyticIK tolerance", positive=True)
+        compiled = check_flag(compiled, "AnalyticIK compiled")
         q0 = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
-        return self.checked_solutions(target, q0, tolerance, compiled)[0]
+        return self.checked_solutions(pose, q0, tolerance, compiled)[0]
 
     def checked_solutions(
         self, target: pin.SE3, q0: FloatArray, tolerance: float, compiled: bool = True
@@ -144,10 +147,11 @@ class AnalyticIK:
         angles, least_squares = self.branches(target)
         if compiled and _compiled.AVAILABLE and self._chain is not None:
             out, errors = np.empty((angles.shape[0], q0.size)), np.empty(angles.shape[0])
+            work, jacobian = _compiled_run.work_table(), np.zeros((6, self._nv))  # this call's own: threads
             kept = _compiled_run.analytic_branches(
                 angles, least_squares, self._lower, self._upper, self._idx_q, self._continuous, q0,
                 self._chain.joints, self._chain.values, target.homogeneous, tolerance * tolerance,
-                self._work, self._jacobian, out, errors,
+                work, jacobian, out, errors,
             )  # fmt: skip
             return out[:kept], errors[:kept]
         return self._solutions_numpy(angles[~least_squares], q0, target, tolerance)

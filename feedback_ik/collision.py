@@ -622,6 +622,8 @@ class CollisionConstraint:
         #: shown outside ``d_i`` (so inside no margin), by (C3) or by its distance, since
         #: :meth:`start_run`.
         self.free_steps: list[tuple[int, int]] = []
+        #: Whether :meth:`mark_free` records (a run of ``track``; not the online controller's ticks).
+        self.recording = False
         # A self pair already inside the margin at home (a humanoid's thighs) may close to half
         # its home distance instead: the start would otherwise break the constraint, and a
         # pair held at its home distance would hold a row active from the first step.
@@ -694,8 +696,9 @@ class CollisionConstraint:
         self._cached = None
 
     def mark_free(self, first: int, last: int) -> None:
-        """Record that steps ``first .. last - 1`` of the run started in free space."""
-        if last <= first:
+        """Record that steps ``first .. last - 1`` of the run started in free space (while
+        :attr:`recording`)."""
+        if last <= first or not self.recording:
             return
         steps = self.free_steps
         if steps and steps[-1][1] == first:
@@ -708,6 +711,7 @@ class CollisionConstraint:
         twin = copy.copy(self)
         twin.model = self.model.fork()
         twin._cached = None
+        twin._anchor_q = None  # the twin's own anchors, from its own first proof
         twin.free_steps = list(self.free_steps)
         return twin
 

@@ -297,6 +297,8 @@ class FeedbackIK:
             )
             raise ShapeMismatchError(f"the trajectories of one run must have the same duration; got {durations}")
         stepper.reset()  # a run does not depend on the runs before it
+        if stepper.collisions is not None:
+            stepper.collisions.recording = True  # the steps shown free, for the record's margin check
         held = stepper.held_targets(chosen, q)
         steps = t.size - 1
         kept = np.arange(0, t.size, min(log_every, t.size))
@@ -368,6 +370,8 @@ class FeedbackIK:
         finally:
             if bar is not None:
                 bar.close()
+            if stepper.collisions is not None:
+                stepper.collisions.recording = False
         q_log[-1] = q
         e_log[-1] = stepper.errors(q, [sampled[-1] for sampled in targets])
         if log_every > 1:

@@ -9,7 +9,8 @@ install therefore pays the compilation, about 1 to 25 s per stage.
 :func:`precompile` pays it once, up front, by running short real workloads that reach every
 compiled stage with the argument types a run hands it: the pose and vector steps under each
 compiled law and map, with and without the posture and the velocity limits, the online tick,
-the task stack, the pose solve (continuous joints included) and the collision-guarded run.
+the task stack, the pose solve (continuous joints included), the analytic stage (with the
+``analytic`` extra) and the collision-guarded run.
 The workloads are shared by ``jobs`` processes, each taking the next one, since numba compiles
 on one core.
 """
@@ -33,6 +34,7 @@ WORKLOADS: tuple[str, ...] = (
     "stack",
     "whole-body",
     "solve",
+    "analytic",
     "pose-posture",
     "collisions",
 )
@@ -109,6 +111,17 @@ def _solve() -> None:
         solve(robot, robot.transform_frame_to_world(robot.random_configuration(rng)), rng=rng)
 
 
+def _analytic() -> None:
+    import importlib.util
+
+    from . import load_robot, solve
+
+    if importlib.util.find_spec("eaik") is None:
+        return  # the analytic extra is not installed: its stage is never called
+    robot = load_robot("ur5")
+    solve(robot, robot.transform_frame_to_world(robot.home), analytic=True, all_solutions=True)
+
+
 def _stack() -> None:
     from . import FeedbackIK, PositionTask, load_robot
 
@@ -144,6 +157,7 @@ _RUNS: dict[str, Callable[[], None]] = {
     "pose-posture": _pose_posture,
     "vector-tasks": _vector_tasks,
     "solve": _solve,
+    "analytic": _analytic,
     "stack": _stack,
     "whole-body": _whole_body,
     "collisions": _collisions,

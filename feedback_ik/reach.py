@@ -32,9 +32,11 @@ again on another worker.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import time
+import uuid
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
@@ -45,14 +47,19 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .checks import check_instance, check_integer, check_real
+from .checks import check_flag, check_instance, check_integer, check_real
 from .collision import CollisionAvoidance
-from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError
+from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError, MemoryBudgetError
 from .files import write_atomically
 from .robot import Robot
 from .solve import nominal_configuration, solve
 
 FloatArray = NDArray[np.float64]
+
+#: The largest grid :func:`voxel_centres` builds (points of the cube around the reach ball).
+MAX_GRID_POINTS = 50_000_000
+#: The store's format, recorded in ``map.json``.
+STORE_FORMAT = 1
 
 #: The super-Fibonacci spiral's second constant: the real root of psi^4 = psi + 4.
 _PSI = 1.533751168755204288118041
@@ -91,8 +98,10 @@ class ReachSettings:
         seed: The restarts' generator seed (with the voxel and orientation indices).
         chunk_voxels: Voxels per chunk, the unit of work and of the store.
         region: ``((x, y, z), (x, y, z))``, the lower and upper corners of a box [m, world]:
-            only the voxels whose centres lie in it (a work cell's part of the map); the
-            whole reach ball when ``None``.
+            only the voxels whose centres lie in it; the whole reach ball when ``None``. A
+            region's map numbers its own voxels (the restarts' generators, the chunks and the
+            neighbour seeds follow that numbering), so it is a map of its own, not a cut-out
+            of the whole map.
         avoid_collisions: Count only solutions free of collision with these margins, the
             robot's own bodies and a scene's static obstacles
             (:class:`~feedback_ik.collision.CollisionAvoidance`; each solve then keeps the
@@ -111,13 +120,17 @@ class ReachSettings:
     avoid_collisions: CollisionAvoidance | None = None
 
     def __post_init__(self) -> None:
-        check_real(self.resolution, "resolution", positive=True, expected="a length [m]")
-        check_integer(self.orientations, "orientations", minimum=1)
-        check_real(self.tolerance, "tolerance", positive=True)
-        check_integer(self.max_seeds, "max_seeds", minimum=1)
-        check_integer(self.iterations_per_seed, "iterations_per_seed", minimum=1)
-        check_integer(self.seed, "seed", minimum=0)
-        check_integer(self.chunk_voxels, "chunk_voxels", minimum=1)
+        checked = {
+            "resolution": check_real(self.resolution, "resolution", positive=True, expected="a length [m]"),
+            "orientations": check_integer(self.orientations, "orientations", minimum=1),
+            "tolerance": check_real(self.tolerance, "tolerance", positive=True),
+            "max_seeds": check_integer(self.max_seeds, "max_seeds", minimum=1),
+            "iterations_per_seed": check_integer(self.iterations_per_seed, "iterations_per_seed", minimum=1),
+            "seed": check_integer(self.seed, "seed", minimum=0),
+            "chunk_voxels": check_integer(self.chunk_voxels, "chunk_voxels", minimum=1),
+        }
+        for name, value in checked.items():  # plain floats and ints, as the store's JSON holds them
+            object.__setattr__(self, name, value)
         if self.frame is not None and not isinstance(self.frame, str):
             raise InvalidParameterError(f"frame must be a frame's name or None, got {self.frame!r}")
         if self.avoid_collisions is not None:
@@ -152,6 +165,11 @@ def voxel_centres(robot: Robot, frame: str, resolution: float) -> FloatArray:
         raise FeedbackIKError(f"no reachability map for {frame!r}: it has no proven reach ball ({reason})")
     centre = np.asarray(ball.center, dtype=float)
     steps = math.ceil(ball.radius / resolution)
+    if (2 * steps + 1) ** 3 > MAX_GRID_POINTS:
+        raise MemoryBudgetError(
+            f"a {resolution:g} m grid over the reach ball of {frame!r} (radius {ball.radius:.3g} m) has "
+            f"{(2 * steps + 1) ** 3:,} points, more than {MAX_GRID_POINTS:,}: choose a coarser resolution or a region"
+        )
     axis = resolution * np.arange(-steps, steps + 1)
     grid = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
     half_diagonal = 0.5 * math.sqrt(3.0) * resolution
@@ -294,12 +312,22 @@ def reachability_map(
     settings = ReachSettings() if settings is None else settings
     check_instance(settings, ReachSettings, "reachability_map settings")
     workers = check_integer(workers, "workers", minimum=1)
+    resume = check_flag(resume, "resume")
+    if client is not None and not isinstance(client, str) and not hasattr(client, "submit"):
+        raise InvalidParameterError(
+            f"client must be a dask.distributed.Client or a scheduler's address, got {type(client).__name__}"
+        )
     frame = robot.end_effector if settings.frame is None else settings.frame
     robot.frame_id(frame)
     centres = voxel_centres(robot, frame, settings.resolution)
     if settings.region is not None:
         low, high = np.asarray(settings.region)
         centres = centres[((centres >= low) & (centres <= high)).all(axis=1)]
+        if not len(centres):
+            raise InvalidParameterError(
+                f"the region {settings.region} holds no voxel centre of the {settings.resolution:g} m grid over the "
+                f"reach ball of {frame!r}"
+            )
     chunks = [
         (first, min(first + settings.chunk_voxels, len(centres)))
         for first in range(0, len(centres), settings.chunk_voxels)
@@ -361,7 +389,8 @@ def _run_chunks(
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    try:
         futures = {
             pool.submit(
                 map_chunk, robot, centres[chunks[index][0] : chunks[index][1]], chunks[index][0], settings
@@ -370,6 +399,8 @@ def _run_chunks(
         }
         for future in as_completed(futures):
             yield futures[future], future.result()
+    finally:  # on an error (a store that cannot be written, say), the chunks not started are dropped
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_on_dask(
@@ -389,10 +420,11 @@ def _run_on_dask(
         own = client = Client(client)
     try:
         shared = client.scatter(robot, broadcast=True)
+        run = uuid.uuid4().hex  # this run's keys on the scheduler, which no other run's match
         futures = {
             client.submit(
                 map_chunk, shared, centres[chunks[index][0] : chunks[index][1]], chunks[index][0], settings,
-                key=f"feedback-ik-reach-chunk-{index}-{id(centres)}", retries=3,
+                key=f"feedback-ik-reach-{run}-chunk-{index}", retries=3,
             ): index
             for index in todo
         }  # fmt: skip
@@ -436,8 +468,11 @@ class _Store:
     def __init__(self, folder: Path, robot: Robot, settings: ReachSettings, centres: FloatArray, resume: bool) -> None:
         self.folder = folder
         self.header = {
+            "format": STORE_FORMAT,
             "robot": robot.name,
             "nq": robot.nq,
+            "urdf_sha1": hashlib.sha1(robot.urdf_xml.encode()).hexdigest() if robot.urdf_xml else None,
+            "limits": [robot.lower_limits.tolist(), robot.upper_limits.tolist()],
             "settings": _settings_record(settings),
             "voxels": int(centres.shape[0]),
             "centres_sum": float(centres.sum()),
@@ -448,7 +483,10 @@ class _Store:
                 raise InvalidParameterError(
                     f"{folder} already holds a map: resume it (resume=True, --resume) or give another directory"
                 )
-            stored = json.loads(meta.read_text())
+            try:
+                stored = json.loads(meta.read_text())
+            except (OSError, ValueError) as error:
+                raise InvalidParameterError(f"cannot read the map header {meta}: {error}") from error
             self.header = json.loads(json.dumps(self.header))  # as JSON reads it back (tuples as lists)
             if stored != self.header:
                 changed = sorted(key for key in self.header if stored.get(key) != self.header[key])
@@ -457,7 +495,12 @@ class _Store:
                     f"with these; stored {stored}, asked {self.header}"
                 )
         else:
-            folder.mkdir(parents=True, exist_ok=True)
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as error:
+                raise InvalidParameterError(
+                    f"cannot make the map's directory {folder}: {error.strerror or error}"
+                ) from error
             write_atomically(meta, lambda path: path.write_text(json.dumps(self.header, indent=2)), "map header")
 
     def read(self) -> dict[int, dict[str, Any]]:
@@ -519,17 +562,23 @@ def place_base(
     check_instance(reach_map, ReachabilityMap, "place_base reach_map")
     if reach_map.robot != robot.name:
         raise InvalidParameterError(f"the map is of {reach_map.robot!r}, not of {robot.name!r}")
-    poses = list(task_poses)
+    poses = [task_poses] if isinstance(task_poses, pin.SE3) else list(task_poses)
     if not poses:
         raise InvalidParameterError("place_base needs at least one task pose")
     for index, pose in enumerate(poses):
         check_instance(pose, pin.SE3, f"task pose {index}")
     yaws = check_integer(yaws, "yaws", minimum=1)
     checked = check_integer(checked, "checked", minimum=1)
+    height = check_real(height, "height", expected="a height [m]")
+    if reach_map.settings.avoid_collisions is not None:
+        raise InvalidParameterError(
+            "place_base checks its candidates without collisions: give it a map made without avoid_collisions"
+        )
     resolution = reach_map.settings.resolution
     frame = robot.end_effector if reach_map.settings.frame is None else reach_map.settings.frame
-    ball, _ = robot.proven_reach_ball(frame)
-    assert ball is not None  # the map exists: so does its ball
+    ball, reason = robot.proven_reach_ball(frame)
+    if ball is None:
+        raise FeedbackIKError(f"no base placement for {frame!r}: it has no proven reach ball ({reason})")
     positions = np.array([pose.translation for pose in poses])
     rotations = np.array([pose.rotation for pose in poses])
     reach = ball.radius + float(np.linalg.norm(np.asarray(ball.center)[:2]))

@@ -165,7 +165,8 @@ def solve(
             (``approach_speed = d_i - d_s`` per iteration), the restarts are drawn free of
             collision, and a converged configuration is checked by coal before it is returned.
         objective: Which solution to return (TRAC-IK's solve types): ``"speed"``, the first
-            found; ``"distance"``, of those found over every seed (``max_seeds`` or
+            found (with ``all_solutions`` or ``analytic``, where several are found at once, the
+            nearest to ``q0``); ``"distance"``, of those found over every seed (``max_seeds`` or
             ``timeout``), the nearest to ``q0`` in joint space (``|q (-) q0|``);
             ``"manipulability"``, the one of largest ``sqrt(det(J J^T))`` (Yoshikawa), with
             ``J`` the frame's Jacobian.
@@ -341,23 +342,35 @@ def _solve_for_objective(
             "solve's analytic stage and the manipulability objective place a frame: give a frame, not a task"
         )
     max_seeds = check_integer(max_seeds, "solve max_seeds", minimum=1)
+    iterations_per_seed = check_integer(iterations_per_seed, "solve iterations_per_seed", minimum=1)
     tolerance = check_real(tolerance, "solve tolerance", positive=True)
+    damping = check_real(damping, "solve damping", positive=True)
     if timeout is not None:
         timeout = check_real(timeout, "solve timeout", positive=True)
     rng = check_generator(rng, "solve rng")
+    compiled = check_flag(compiled, "solve compiled")
+    if avoid_collisions is not None:
+        check_instance(avoid_collisions, CollisionAvoidance, "solve's avoid_collisions")
+        if avoid_collisions.scene is not None and avoid_collisions.scene.moving:
+            raise InvalidParameterError(
+                "solve's avoid_collisions has moving obstacles; a pose solve has no time: give it the obstacles "
+                "where they are (a Scene of static ones)"
+            )
     frame_name = robot.end_effector if frame is None else frame
     robot.frame_id(frame_name)
     start = time.perf_counter()
     seed_q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     found: list[FloatArray] = []
+    found_errors: list[float] = []
     iterations = seeds = 0
     if analytic:
         pose = _target_pose(target)
         solver = _analytic_solver(robot, frame_name)
         rows, errors = solver.checked_solutions(pose, seed_q, tolerance, compiled)
         constraint = None
-        if avoid_collisions is not None:
-            constraint = CollisionAvoidance.bind(avoid_collisions, robot)
+        if avoid_collisions is not None:  # the solve's cached constraint for these settings and obstacles
+            constraint = _solve_stepper(robot, frame_name, damping, False, False, avoid_collisions).collisions
+            assert constraint is not None
             free = np.array([constraint.clearance(row)[1] >= -CLEARANCE_ROUND_OFF for row in rows], dtype=bool)
             rows, errors = rows[free], errors[free]
         if len(rows):
@@ -386,6 +399,7 @@ def _solve_for_objective(
             iterations += last.iterations
             if last.success and all(np.abs(last.q - other).max() > DISTINCT_SOLUTIONS for other in found):
                 found.append(np.array(last.q))
+                found_errors.append(last.error)
                 if objective == "speed" and not all_solutions:
                     break
             current = robot.random_configuration(generator)
@@ -399,10 +413,12 @@ def _solve_for_objective(
     rows = np.array(found)
     order = _order(robot, frame_name, rows, seed_q, objective)
     best = rows[order[0]]
-    error = _pose_error(robot, frame_name, best, target) if task is None else 0.0
+    error = found_errors[int(order[0])]
     clearance = None
     if avoid_collisions is not None:
-        clearance = CollisionAvoidance.bind(avoid_collisions, robot).clearance(best)[1]
+        cached = _solve_stepper(robot, frame_name, damping, False, False, avoid_collisions).collisions
+        assert cached is not None
+        clearance = cached.clearance(best)[1]
     solutions = tuple(rows[order]) if all_solutions else ()
     return SolveResult(best, error, iterations, seeds, True, seconds, clearance, solutions)
 
@@ -436,28 +452,12 @@ def _plain_vector(model: pin.Model) -> bool:
     return model.nq == model.nv and all(joint.shortname() in VECTOR_JOINT_NAMES for joint in model.joints[1:])
 
 
-def _pose_error(robot: Robot, frame: str, q: FloatArray, target: pin.SE3 | ArrayLike) -> float:
-    """``|log6(T(q)^-1 T_d)|`` of the frame at ``q``."""
-    pose = _target_pose(target)
-    return float(np.linalg.norm(pin.log6(robot.transform_frame_to_world(q, frame).actInv(pose)).vector))
-
-
-#: The analytic solvers by robot and frame (EAIK's set-up costs milliseconds; a solve, microseconds).
-_ANALYTIC: dict[tuple[int, str], tuple[weakref.ref[Robot], Any]] = {}
-
-
 def _analytic_solver(robot: Robot, frame: str) -> Any:
-    """The robot's :class:`~feedback_ik.analytic.AnalyticIK` for ``frame``, made once."""
+    """The robot's :class:`~feedback_ik.analytic.AnalyticIK` for ``frame``, made once for its
+    current joint limits (EAIK's set-up costs milliseconds; a solve, microseconds)."""
     from .analytic import AnalyticIK
 
-    cached = _ANALYTIC.get((id(robot), frame))
-    if cached is not None and cached[0]() is robot:
-        return cached[1]
-    solver = AnalyticIK(robot, frame)
-    if len(_ANALYTIC) >= _MAX_STEPPERS:
-        _ANALYTIC.pop(next(iter(_ANALYTIC)))
-    _ANALYTIC[(id(robot), frame)] = (weakref.ref(robot), solver)
-    return solver
+    return robot._cached_for_limits(f"analytic stage of {frame}", lambda: AnalyticIK(robot, frame))
 
 
 #: Random configurations drawn at most for a restart free of collision.

@@ -191,7 +191,7 @@ def test_sphere_and_plane_bounds_never_exceed_the_distance(panda: fik.Robot) -> 
 def test_pairs_proven_never_to_close_are_truly_never_within_their_margin() -> None:
     """The UR5's wrist pairs inside d_i at home are proven (C3 and branch and bound) never to
     come within their margin, so they hold no row; sampling their joints' whole ranges finds
-    no configuration closer than the proven bound."""
+    no configuration within their margin."""
     robot = fik.load_robot("ur5")
     constraint = CollisionAvoidance().bind(robot)
     model = constraint.model
