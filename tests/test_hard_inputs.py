@@ -41,16 +41,17 @@ def test_track_refuses_bad_flags_before_running(flags, message, tmp_path, capsys
 
 
 def test_ctrl_c_ends_a_run_with_one_line_and_exit_130(tmp_path) -> None:
+    # The run starts as from a terminal, with Ctrl-C's default disposition: a child inherits an
+    # ignored SIGINT, and in full runs of the suite the worker running this test had come to
+    # ignore it (the run then ignored every Ctrl-C; alone, the test always passed).
     process = subprocess.Popen(
         [sys.executable, "-m", "feedback_ik.cli", "track", "--robot", "talos", "--duration", "600"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    # Ctrl-C once the run is under way, and again every 5 s while it is not over, as a user
-    # would: in two full CI runs on a loaded machine the first one, sent while the process was
-    # probably still starting, was lost (never reproduced alone); which library drops it is
-    # not known.
+    # Ctrl-C once the run is under way, and again every 5 s while it is not over, as a user would.
     time.sleep(4.0)
     for _ in range(12):
         process.send_signal(signal.SIGINT)
