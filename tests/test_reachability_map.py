@@ -5,6 +5,7 @@ misses nothing that a dense forward-kinematics sample shows reachable; base plac
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -319,3 +320,16 @@ def test_a_map_with_a_scene_counts_only_collision_free_solutions(ur5: fik.Robot)
         assert constraint.clearance(reach_map.q[voxel, orientation])[1] >= -1e-9
     inside = np.abs(reach_map.centres[:, 0] - 0.45) < 0.05
     assert inside.any() and not reach_map.solved[inside].any()
+
+
+def test_place_on_the_command_line_reaches_its_task_poses(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from feedback_ik.cli import main
+
+    tasks = tmp_path / "poses.csv"
+    tasks.write_text("x,y,z,qx,qy,qz,qw\n1.3,0.0,0.4,1,0,0,0\n1.35,0.1,0.4,1,0,0,0\n")
+    code = main(
+        ["place", "--robot", "ur5", "--tasks", str(tasks), "--resolution", "0.3", "--orientations", "4", "--json"]
+    )
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["tasks"] == 2 and summary["verified_share"] == 1.0
