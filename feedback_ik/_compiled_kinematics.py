@@ -111,6 +111,17 @@ class KinematicChain:
         return rotation, translation, jacobian
 
 
+def joint_axis(joint: pin.JointModel) -> np.ndarray:
+    """The unit axis of a revolute, continuous or prismatic joint in its own frame."""
+    return _axis(joint, _KINDS[joint.shortname()])
+
+
+def plain_vector(model: pin.Model) -> bool:
+    """Whether ``q`` is a plain vector: every joint revolute or prismatic, ``nq == nv``, so
+    that ``q (-) q0 = q - q0`` and a step integrates by addition."""
+    return model.nq == model.nv and all(joint.shortname() in VECTOR_JOINT_NAMES for joint in model.joints[1:])
+
+
 def _axis(joint: pin.JointModel, kind: int) -> np.ndarray:
     """The unit axis of a one-degree-of-freedom joint, read from its motion subspace."""
     data = joint.createData()

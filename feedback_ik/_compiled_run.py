@@ -89,7 +89,7 @@ def pose_run(
     log_now, log_next, jlog = work[LOG_NOW], work[LOG_NEXT], work[JLOG : JLOG + 6]
     pull = np.zeros(0)
     for k in range(first, last):
-        if _travel_spent(travel_weights, slack, moved):
+        if travel_spent(travel_weights, slack, moved):
             return k
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         _relative(targets[k], rotation, translation, error_rotation, error_translation)  # T_d^-1 T
@@ -139,7 +139,7 @@ def vector_run(
     rotation, translation = homogeneous[:3, :3], homogeneous[:3, 3]
     pull = np.zeros(0)
     for k in range(first, last):
-        if _travel_spent(travel_weights, slack, moved):
+        if travel_spent(travel_weights, slack, moved):
             return k
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         if dls:
@@ -164,7 +164,7 @@ def _add_travel(q: np.ndarray, before: np.ndarray, moved: np.ndarray) -> None:
 
 
 @_jit_inline
-def _travel_spent(weights: np.ndarray, slack: np.ndarray, moved: np.ndarray) -> bool:
+def travel_spent(weights: np.ndarray, slack: np.ndarray, moved: np.ndarray) -> bool:
     """Whether ``weights[p] @ moved >= slack[p]`` for a row ``p >= 1``, read only once row 0
     (which bounds them all) is reached."""
     if _row_travel(weights, 0, moved) < slack[0]:

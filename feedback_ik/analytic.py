@@ -82,7 +82,7 @@ class AnalyticIK:
         axes, points = [], []
         for index in chain:
             joint = model.joints[index]
-            local = _local_axis(joint)
+            local = _compiled_kinematics.joint_axis(joint)
             axes.append(data.oMi[index].rotation @ local)
             points.append(np.array(data.oMi[index].translation))
         tool = data.oMf[frame_id]
@@ -101,7 +101,7 @@ class AnalyticIK:
         self._idx_q = np.array([model.joints[index].idx_q for index in chain], dtype=np.int64)
         self._continuous = np.array([kind in _CONTINUOUS_JOINTS for kind in kinds])
         #: Whether ``q`` is a plain vector (no joint of the model has a (cos, sin) pair or more).
-        self.plain = model.nq == model.nv and all(joint.nq == 1 for joint in model.joints[1:])
+        self.plain = _compiled_kinematics.plain_vector(model)
         lower, upper = robot.lower_limits, robot.upper_limits
         self._lower = np.where(self._continuous, -np.inf, lower[self._idx_q])
         self._upper = np.where(self._continuous, np.inf, upper[self._idx_q])
@@ -179,18 +179,6 @@ class AnalyticIK:
                 rows.append(q)
                 errors.append(error)
         return np.array(rows).reshape(-1, q0.size), np.array(errors)
-
-
-def _local_axis(joint: pin.JointModel) -> FloatArray:
-    """A revolute joint's axis in its own frame."""
-    name = joint.shortname()
-    if name.endswith("X"):
-        return np.array([1.0, 0.0, 0.0])
-    if name.endswith("Y"):
-        return np.array([0.0, 1.0, 0.0])
-    if name.endswith("Z"):
-        return np.array([0.0, 0.0, 1.0])
-    return np.asarray(joint.extract().axis, dtype=float)
 
 
 def _seed_angles(q0: FloatArray, idx_q: NDArray[np.int64], continuous: NDArray[np.bool_]) -> FloatArray:

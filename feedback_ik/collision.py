@@ -64,6 +64,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ._compiled_kinematics import joint_axis
 from .checks import check_instance, check_real
 from .exceptions import InvalidParameterError, URDFError
 from .robot import Robot
@@ -351,7 +352,7 @@ class CollisionModel:
                 if not np.isfinite(travel[j]):
                     return None
             else:
-                axes[j] = _revolute_axis(joint)
+                axes[j] = joint_axis(joint)
 
         def chain(joint: int) -> list[int]:
             path = []
@@ -508,16 +509,6 @@ class CollisionModel:
         nx, ny, nz = normal.tolist()
         moment = np.array([ny * lz - nz * ly, nz * lx - nx * lz, nx * ly - ny * lx])
         return normal @ jacobian[:3] - moment @ jacobian[3:]
-
-
-def _revolute_axis(joint: pin.JointModel) -> FloatArray:
-    """A revolute joint's unit axis in its own frame."""
-    name = joint.shortname()
-    for suffix, axis in (("X", (1.0, 0.0, 0.0)), ("Y", (0.0, 1.0, 0.0)), ("Z", (0.0, 0.0, 1.0))):
-        if name.endswith(suffix) and not name.endswith("Unaligned"):
-            return np.array(axis)
-    axis = np.asarray(joint.extract().axis, dtype=float)
-    return axis / np.linalg.norm(axis)
 
 
 def _bounding_radius(shape: coal.CollisionGeometry) -> float:

@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ._compiled_kinematics import VECTOR_JOINT_NAMES
+from ._compiled_kinematics import plain_vector
 from .checks import (
     LARGEST,
     check_flag,
@@ -213,13 +213,7 @@ def solve(
         task.law = task.joint_map = None
     constraint = None
     if avoid_collisions is not None:
-        check_instance(avoid_collisions, CollisionAvoidance, "solve's avoid_collisions")
-        if avoid_collisions.scene is not None and avoid_collisions.scene.moving:
-            moving = ", ".join(o.name for o in avoid_collisions.scene if o.moving)
-            raise InvalidParameterError(
-                f"solve's avoid_collisions has moving obstacles ({moving}); a pose solve has no time: give it the "
-                "obstacles where they are (a Scene of static ones)"
-            )
+        _check_static_collisions(avoid_collisions)
         # One iteration is one "second" of the loop: the damper may close to the margin in one.
         per_iteration = replace(
             avoid_collisions,
@@ -313,6 +307,17 @@ OBJECTIVES = ("speed", "distance", "manipulability")
 DISTINCT_SOLUTIONS = 1e-4
 
 
+def _check_static_collisions(avoid_collisions: Any) -> None:
+    """Refuse collision settings that are not a CollisionAvoidance, or that hold moving obstacles."""
+    check_instance(avoid_collisions, CollisionAvoidance, "solve's avoid_collisions")
+    if avoid_collisions.scene is not None and avoid_collisions.scene.moving:
+        moving = ", ".join(o.name for o in avoid_collisions.scene if o.moving)
+        raise InvalidParameterError(
+            f"solve's avoid_collisions has moving obstacles ({moving}); a pose solve has no time: give it the "
+            "obstacles where they are (a Scene of static ones)"
+        )
+
+
 def _solve_for_objective(
     robot: Robot,
     target: pin.SE3 | ArrayLike,
@@ -350,12 +355,7 @@ def _solve_for_objective(
     rng = check_generator(rng, "solve rng")
     compiled = check_flag(compiled, "solve compiled")
     if avoid_collisions is not None:
-        check_instance(avoid_collisions, CollisionAvoidance, "solve's avoid_collisions")
-        if avoid_collisions.scene is not None and avoid_collisions.scene.moving:
-            raise InvalidParameterError(
-                "solve's avoid_collisions has moving obstacles; a pose solve has no time: give it the obstacles "
-                "where they are (a Scene of static ones)"
-            )
+        _check_static_collisions(avoid_collisions)
     frame_name = robot.end_effector if frame is None else frame
     robot.frame_id(frame_name)
     start = time.perf_counter()
@@ -439,17 +439,12 @@ def _order(
             scores.append(-math.sqrt(max(float(np.linalg.det(jacobian @ jacobian.T)), 0.0)))
         return np.argsort(np.array(scores), kind="stable")
     if plain is None:
-        plain = robot._cached_for_limits("plain vector", lambda: _plain_vector(model))
+        plain = robot._cached_for_limits("plain vector", lambda: plain_vector(model))
     if plain:
         away = rows - seed_q
         return np.argsort((away * away).sum(axis=1), kind="stable")
     distances = [float(np.linalg.norm(pin.difference(model, seed_q, q))) for q in rows]
     return np.argsort(np.array(distances), kind="stable")
-
-
-def _plain_vector(model: pin.Model) -> bool:
-    """Whether ``q`` is a plain vector (every joint revolute or prismatic): ``q (-) q0 = q - q0``."""
-    return model.nq == model.nv and all(joint.shortname() in VECTOR_JOINT_NAMES for joint in model.joints[1:])
 
 
 def _analytic_solver(robot: Robot, frame: str) -> Any:

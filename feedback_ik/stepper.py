@@ -64,7 +64,6 @@ from .tasks.joint import JointTask
 FloatArray = NDArray[np.float64]
 
 # Joints whose configuration is a plain vector that Pinocchio integrates as q + v.
-_VECTOR_JOINTS = _compiled_kinematics.VECTOR_JOINT_NAMES
 _DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
 
 #: A collision row broken by less than this [m] per step is met (round-off).
@@ -391,8 +390,7 @@ class Stepper:
                         return reached  # the compiled step declined: the numpy step takes it
                     reached = taken
                     if reached < last:
-                        travelled = weights @ moved
-                        if not (travelled[0] >= slack[0] and (travelled[1:] >= slack[1:]).any()):
+                        if not _compiled_run.travel_spent(weights, slack, moved):
                             return reached  # declined, not out of proof
                         proven[0] = -1
                 return reached
@@ -584,9 +582,7 @@ class _CompiledStage:
         robot = stepper.robot
         model = robot.model
         self.frame_id = robot.frame_id(task.frame)
-        self.owns_configuration = model.nq == model.nv and all(
-            joint.shortname() in _VECTOR_JOINTS for joint in model.joints[1:]
-        )
+        self.owns_configuration = _compiled_kinematics.plain_vector(model)
         level = stepper.levels[0]
         c = _compiled
         scalars = {c.DT: stepper.dt}
