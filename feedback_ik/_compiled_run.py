@@ -306,7 +306,9 @@ def solve_seed(
 @_jit
 def analytic_branches(
     branches: np.ndarray,
-    least_squares: np.ndarray,
+    offsets: np.ndarray,
+    first: int,
+    last: int,
     lower: np.ndarray,
     upper: np.ndarray,
     idx_q: np.ndarray,
@@ -314,32 +316,35 @@ def analytic_branches(
     q0: np.ndarray,
     joints: np.ndarray,
     values: np.ndarray,
-    target: np.ndarray,
+    targets: np.ndarray,
     tolerance_squared: float,
     work: np.ndarray,
     jacobian: np.ndarray,
     out: np.ndarray,
     errors: np.ndarray,
-) -> int:
+    counts: np.ndarray,
+) -> None:
     """:class:`~feedback_ik.analytic.AnalyticIK`'s branches wrapped into the limits, checked
-    and made distinct, in one call (its ``_solutions_numpy`` is the reference).
+    and made distinct, for targets ``first .. last`` in one call (its ``_solutions_numpy`` is
+    the reference). Calls on disjoint ranges of targets, each with its own ``work`` and
+    ``jacobian``, may run at once on several threads (the function holds no GIL).
 
     Args:
-        branches: ``(k, 6)`` the branches' angles [rad], in the chain's order.
-        least_squares: ``(k,)`` whether each is a least-squares branch (left out).
+        branches: ``(K, 6)`` every target's branches' angles [rad], in the chain's order:
+            target ``n``'s are rows ``offsets[n] .. offsets[n + 1]``.
+        offsets: ``(N + 1,)`` where each target's branches start.
+        first, last: The targets to check.
         lower, upper: The six joints' limits (infinite for a continuous joint).
         idx_q: Each joint's index in ``q``; continuous: whether it is a (cos, sin) joint.
         q0: The seed: each angle is moved by whole turns to the value nearest the seed's, and
             every row keeps its other joints.
         joints, values: The frame's :class:`~feedback_ik._compiled_kinematics.KinematicChain` tables.
-        target: ``(4, 4)`` the frame's pose in the world.
+        targets: ``(N, 4, 4)`` the frame's poses in the world.
         tolerance_squared: The largest ``|log6(T(q)^-1 T_d)|^2`` kept.
         work, jacobian: :func:`work_table` and ``(6, nv)`` scratch.
-        out: ``(k, nq)``, receives the rows kept, first.
-        errors: ``(k,)``, receives their ``|log6(T(q)^-1 T_d)|``.
-
-    Returns:
-        The number of rows kept.
+        out: ``(K, nq)``, receives target ``n``'s rows kept in its own rows, first.
+        errors: ``(K,)``, receives their ``|log6(T(q)^-1 T_d)|`` there.
+        counts: ``(N,)``, receives the number of rows kept for each target.
     """
     rotation, translation = work[ROTATION : ROTATION + 3, :3], work[TRANSLATION, :3]
     error_rotation, error_translation = work[ERROR_ROTATION : ERROR_ROTATION + 3, :3], work[ERROR_TRANSLATION, :3]
@@ -349,48 +354,48 @@ def analytic_branches(
     for j in range(6):
         index = idx_q[j]
         reference[j] = np.arctan2(q0[index + 1], q0[index]) if continuous[j] else q0[index]
-    kept = 0
-    for row in range(branches.shape[0]):
-        if least_squares[row]:
-            continue
-        q = out[kept]
-        q[:] = q0
-        fits = True
-        for j in range(6):
-            value = reference[j] + ((branches[row, j] - reference[j] + np.pi) % turn) - np.pi
-            if value > upper[j]:
-                value -= turn
-            elif value < lower[j]:
-                value += turn
-            if not lower[j] <= value <= upper[j]:
-                fits = False
-                break
-            if continuous[j]:
-                q[idx_q[j]], q[idx_q[j] + 1] = np.cos(value), np.sin(value)
-            else:
-                q[idx_q[j]] = value
-        if not fits:
-            continue
-        frame_kinematics(joints, values, q, rotation, translation, jacobian)
-        _relative(target, rotation, translation, error_rotation, error_translation)  # T_d^-1 T
-        log6(error_rotation, error_translation, log_error, normed)
-        error_squared = 0.0
-        for i in range(6):
-            error_squared += log_error[i] * log_error[i]
-        if error_squared > tolerance_squared:
-            continue
-        repeated = False  # EAIK may list a branch twice at a singular configuration
-        for other in range(kept):
-            largest = 0.0
-            for i in range(q.shape[0]):
-                largest = max(largest, abs(q[i] - out[other, i]))
-            if largest <= DISTINCT:
-                repeated = True
-                break
-        if not repeated:
-            errors[kept] = np.sqrt(error_squared)
-            kept += 1
-    return kept
+    for n in range(first, last):
+        target, start = targets[n], offsets[n]
+        kept = 0
+        for row in range(offsets[n], offsets[n + 1]):
+            q = out[start + kept]
+            q[:] = q0
+            fits = True
+            for j in range(6):
+                value = reference[j] + ((branches[row, j] - reference[j] + np.pi) % turn) - np.pi
+                if value > upper[j]:
+                    value -= turn
+                elif value < lower[j]:
+                    value += turn
+                if not lower[j] <= value <= upper[j]:
+                    fits = False
+                    break
+                if continuous[j]:
+                    q[idx_q[j]], q[idx_q[j] + 1] = np.cos(value), np.sin(value)
+                else:
+                    q[idx_q[j]] = value
+            if not fits:
+                continue
+            frame_kinematics(joints, values, q, rotation, translation, jacobian)
+            _relative(target, rotation, translation, error_rotation, error_translation)  # T_d^-1 T
+            log6(error_rotation, error_translation, log_error, normed)
+            error_squared = 0.0
+            for i in range(6):
+                error_squared += log_error[i] * log_error[i]
+            if error_squared > tolerance_squared:
+                continue
+            repeated = False  # EAIK may list a branch twice at a singular configuration
+            for other in range(kept):
+                largest = 0.0
+                for i in range(q.shape[0]):
+                    largest = max(largest, abs(q[i] - out[start + other, i]))
+                if largest <= DISTINCT:
+                    repeated = True
+                    break
+            if not repeated:
+                errors[start + kept] = np.sqrt(error_squared)
+                kept += 1
+        counts[n] = kept
 
 
 #: Two analytic solutions closer than this in every coordinate are one [rad or m].

@@ -15,21 +15,25 @@ has the world's orientation at zero: ours is EAIK's times ``(R_tool(0), 0)``.
 EAIK knows no joint limits, and an angle and the same angle plus a turn reach the same pose.
 Each branch's angles are therefore moved by whole turns to the value nearest the seed, and by
 one more turn into the limits if they lie beyond them; a branch that still does not fit is
-dropped. Every branch kept is checked by our own forward kinematics: ``|log6(T(q)^-1 T_d)|``
-within the tolerance. The check and the wrapping run in compiled code
-(:func:`feedback_ik._compiled_run.analytic_branches`) beside the numpy reference here.
+dropped. Every branch kept, EAIK's least-squares ones included, is checked by our own
+forward kinematics: ``|log6(T(q)^-1 T_d)|`` within the tolerance. The check and the
+wrapping run in compiled code (:func:`feedback_ik._compiled_run.analytic_branches`, one call
+for a whole batch) beside the numpy reference here.
 """
 
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from . import _compiled, _compiled_kinematics, _compiled_run
-from .checks import check_flag, check_real
+from .checks import check_flag, check_integer, check_pose_array, check_real
 from .exceptions import InvalidParameterError, SolverError
 from .robot import Robot
 
@@ -39,6 +43,8 @@ FloatArray = NDArray[np.float64]
 _ANGLE_JOINTS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 _CONTINUOUS_JOINTS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned")
 _TURN = 2.0 * math.pi
+#: :meth:`AnalyticIK.solutions_many` checks fewer targets than this on one thread.
+_TARGETS_PER_THREAD = 256
 
 
 class AnalyticIK:
@@ -120,8 +126,10 @@ class AnalyticIK:
     def solutions(
         self, target: pin.SE3, q0: FloatArray | None = None, tolerance: float = 1e-5, compiled: bool = True
     ) -> FloatArray:
-        """The distinct exact branches that fit the joint limits and reach ``target`` within
-        ``tolerance`` by our forward kinematics, as configurations ``(k, nq)``.
+        """The distinct branches that fit the joint limits and reach ``target`` within
+        ``tolerance`` by our forward kinematics, as configurations ``(k, nq)``. EAIK's
+        least-squares branches are checked like the others: at a singular pose (the UR5's
+        zero configuration, say) EAIK flags every branch least-squares, and some are exact.
 
         Args:
             target: The frame's pose in the world.
@@ -144,17 +152,94 @@ class AnalyticIK:
         self, target: pin.SE3, q0: FloatArray, tolerance: float, compiled: bool = True
     ) -> tuple[FloatArray, FloatArray]:
         """:meth:`solutions` for a checked seed, with each row's ``|log6(T(q)^-1 T_d)|``."""
-        angles, least_squares = self.branches(target)
+        angles = self.branches(target)[0]
         if compiled and _compiled.AVAILABLE and self._chain is not None:
+            offsets = np.array([0, angles.shape[0]], dtype=np.int64)
             out, errors = np.empty((angles.shape[0], q0.size)), np.empty(angles.shape[0])
-            work, jacobian = _compiled_run.work_table(), np.zeros((6, self._nv))  # this call's own: threads
-            kept = _compiled_run.analytic_branches(
-                angles, least_squares, self._lower, self._upper, self._idx_q, self._continuous, q0,
-                self._chain.joints, self._chain.values, target.homogeneous, tolerance * tolerance,
-                work, jacobian, out, errors,
-            )  # fmt: skip
+            counts = np.empty(1, dtype=np.int64)
+            self._check_branches(angles, offsets, 0, 1, q0, target.homogeneous[None], tolerance, out, errors, counts)
+            kept = int(counts[0])
             return out[:kept], errors[:kept]
-        return self._solutions_numpy(angles[~least_squares], q0, target, tolerance)
+        return self._solutions_numpy(angles, q0, target, tolerance)
+
+    def solutions_many(
+        self,
+        targets: Sequence[pin.SE3] | FloatArray,
+        q0: FloatArray | None = None,
+        tolerance: float = 1e-5,
+        compiled: bool = True,
+        threads: int | None = None,
+    ) -> list[FloatArray]:
+        """:meth:`solutions` for many targets in one call: EAIK solves the batch on ``threads``
+        threads, and the branches of every target are wrapped and checked in one compiled call.
+
+        Args:
+            targets: The frame's poses in the world: ``pinocchio.SE3`` objects or an
+                ``(N, 4, 4)`` array of homogeneous matrices.
+            q0: The seed of every target (see :meth:`solutions`).
+            tolerance: The largest ``|log6(T(q)^-1 T_d)|`` kept.
+            compiled: Whether to wrap and check in compiled code (numba), when installed.
+            threads: EAIK's worker threads; every core by default.
+
+        Returns:
+            One ``(k_n, nq)`` array per target, in the order given: row for row what
+            :meth:`solutions` returns for it.
+        """
+        from .solve import nominal_configuration
+
+        robot = self.robot
+        matrices = check_pose_array(targets, "AnalyticIK targets")
+        tolerance = check_real(tolerance, "AnalyticIK tolerance", positive=True)
+        compiled = check_flag(compiled, "AnalyticIK compiled")
+        threads = (os.cpu_count() or 1) if threads is None else check_integer(threads, "AnalyticIK threads", minimum=1)
+        q0 = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
+        if not matrices.shape[0]:
+            return []
+        answers = self._solver.IK_batched(list(matrices @ self._tool_inverse), threads)
+        found = [answer.Q for answer in answers]  # (k, 6) arrays
+        if not (compiled and _compiled.AVAILABLE and self._chain is not None):
+            return [
+                self._solutions_numpy(np.reshape(angles, (-1, 6)), q0, pin.SE3(matrix), tolerance)[0]
+                for angles, matrix in zip(found, matrices, strict=True)
+            ]
+        offsets = np.zeros(len(found) + 1, dtype=np.int64)
+        np.cumsum([len(angles) for angles in found], out=offsets[1:])
+        branches = np.concatenate([angles for angles in found if len(angles)] or [np.zeros((0, 6))], dtype=float)
+        out, errors = np.empty((branches.shape[0], q0.size)), np.empty(branches.shape[0])
+        counts = np.empty(len(found), dtype=np.int64)
+
+        def check(first: int, last: int) -> None:
+            self._check_branches(branches, offsets, first, last, q0, matrices, tolerance, out, errors, counts)
+
+        parts = min(threads, math.ceil(len(found) / _TARGETS_PER_THREAD))
+        bounds = [len(found) * part // parts for part in range(parts + 1)]
+        if parts > 1:
+            with ThreadPoolExecutor(parts) as pool:
+                list(pool.map(check, bounds[:-1], bounds[1:]))
+        else:
+            check(0, len(found))
+        return [out[start : start + count] for start, count in zip(offsets[:-1].tolist(), counts.tolist(), strict=True)]
+
+    def _check_branches(
+        self,
+        branches: FloatArray,
+        offsets: NDArray[np.int64],
+        first: int,
+        last: int,
+        q0: FloatArray,
+        matrices: FloatArray,
+        tolerance: float,
+        out: FloatArray,
+        errors: FloatArray,
+        counts: NDArray[np.int64],
+    ) -> None:
+        """:func:`feedback_ik._compiled_run.analytic_branches` on targets ``first .. last``,
+        with scratch of this call's own (threads)."""
+        _compiled_run.analytic_branches(
+            branches, offsets, first, last, self._lower, self._upper, self._idx_q, self._continuous, q0,
+            self._chain.joints, self._chain.values, matrices, tolerance * tolerance,
+            _compiled_run.work_table(), np.zeros((6, self._nv)), out, errors, counts,
+        )  # fmt: skip
 
     def _solutions_numpy(
         self, exact: FloatArray, q0: FloatArray, target: pin.SE3, tolerance: float

@@ -23,8 +23,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from .checks import LARGEST, RIGID_TOLERANCE, check_instance, check_integer, check_rotation, check_translation
-from .exceptions import InvalidParameterError, ShapeMismatchError
+from .checks import check_instance, check_integer, check_pose_array
+from .exceptions import InvalidParameterError
 from .robot import Robot
 from .solve import solve
 
@@ -127,7 +127,7 @@ def solve_many(
         )
     workers = (os.cpu_count() or 1) if workers is None else check_integer(workers, "solve_many workers", minimum=0)
     seed = check_integer(seed, "solve_many seed", minimum=0)
-    matrices = _matrices(targets)
+    matrices = check_pose_array(targets, "solve_many's targets")
     count = matrices.shape[0]
     if chunk_size is None:
         chunk_size = max(16, math.ceil(count / max(4 * workers, 1)))
@@ -154,35 +154,3 @@ def solve_many(
         q[rows], success[rows], error[rows] = part_q, part_success, part_error
         iterations[rows], seeds[rows] = part_iterations, part_seeds
     return BatchSolveResult(q, success, error, iterations, seeds, time.perf_counter() - start, workers)
-
-
-def _matrices(targets: Sequence[pin.SE3] | FloatArray) -> FloatArray:
-    """The targets as an ``(N, 4, 4)`` array of rigid motions, or an error naming the first bad one."""
-    if isinstance(targets, np.ndarray):
-        matrices = np.asarray(targets, dtype=float)
-    else:
-        try:
-            matrices = np.array([target.homogeneous for target in targets], dtype=float).reshape(-1, 4, 4)
-        except (AttributeError, TypeError) as error:
-            raise ShapeMismatchError(
-                f"solve_many's targets must be pinocchio.SE3 poses or an (N, 4, 4) array; got {error}"
-            ) from None
-    if matrices.ndim != 3 or matrices.shape[1:] != (4, 4):
-        raise ShapeMismatchError(
-            f"solve_many's targets must be an (N, 4, 4) array of poses, got shape {matrices.shape}"
-        )
-    finite = np.isfinite(matrices).all(axis=(1, 2))
-    bottom = (matrices[:, 3] == (0.0, 0.0, 0.0, 1.0)).all(axis=1)
-    for index in np.flatnonzero(~(finite & bottom))[:1]:
-        raise InvalidParameterError(
-            f"solve_many's target {index} is not a finite homogeneous transform (bottom row [0, 0, 0, 1]): "
-            f"{matrices[index].tolist()}"
-        )
-    rotations = matrices[:, :3, :3]
-    gram = np.abs(np.einsum("nji,njk->nik", rotations, rotations) - np.eye(3)).max(axis=(1, 2))
-    determinant = np.abs(np.linalg.det(rotations) - 1.0) if len(rotations) else np.zeros(0)
-    for index in np.flatnonzero(~((gram <= RIGID_TOLERANCE) & (determinant <= RIGID_TOLERANCE)))[:1]:
-        check_rotation(rotations[index], f"solve_many's target {index}")
-    for index in np.flatnonzero(np.abs(matrices[:, :3, 3]).max(axis=1) > LARGEST)[:1]:
-        check_translation(matrices[index, :3, 3], f"solve_many's target {index}")
-    return matrices

@@ -158,6 +158,8 @@ def bench_solve(
     figures["peers"] = [peer if isinstance(peer, dict) else next(rows) for peer in made]
     if analytic_results:
         figures["analytic"] = _analytic_figures(robot, targets, analytic_results, np.array(analytic_walls))
+        eaik = next((peer for peer in timed if peer.name == "eaik"), None)
+        figures["analytic"]["batch"] = _analytic_batch_figures(robot, targets, nominal, eaik)
     elif "eaik" in peers:
         figures["analytic"] = {"skipped": no_analytic}
     for row in figures["peers"]:
@@ -200,6 +202,46 @@ def _analytic_figures(robot: Robot, targets: list[pin.SE3], results: list[Any], 
         "median_us": 1e6 * float(np.median(seconds)),
         "p99_us": 1e6 * float(np.percentile(seconds, 99)),
         "branches_mean": float(np.mean(branches)),
+        "verified_by_fk": 100.0 * good / max(checked, 1),
+    }
+
+
+#: Times :func:`_analytic_batch_figures` runs each batch, in turns.
+BATCH_REPEATS = 3
+
+
+def _analytic_batch_figures(
+    robot: Robot, targets: list[pin.SE3], nominal: np.ndarray, eaik: Any | None
+) -> dict[str, Any]:
+    """Every branch of every target in one call, ``AnalyticIK(robot).solutions_many(targets,
+    q0=nominal)`` (set-up included), against the eaik peer's own ``IK_batched`` on the same
+    targets (its raw branches: no wrapping, no check) when it runs, both on every core, in
+    turns; every row we return is checked by our FK."""
+    from .analytic import AnalyticIK
+
+    clock, threads, ours, theirs = time.perf_counter, os.cpu_count() or 1, [], []
+    for _ in range(BATCH_REPEATS):
+        start = clock()
+        rows = AnalyticIK(robot).solutions_many(targets, q0=nominal, threads=threads)
+        ours.append(clock() - start)
+        if eaik is not None:
+            theirs.append(eaik.batch_seconds(targets, threads))
+    checked = good = 0
+    for target, found in zip(targets, rows, strict=True):
+        for row in found:
+            checked += 1
+            good += float(np.linalg.norm(pin.log6(robot.transform_frame_to_world(row).actInv(target)).vector)) <= 1e-5
+    ours_us = 1e6 * statistics.median(ours) / len(targets)
+    theirs_us = 1e6 * statistics.median(theirs) / len(targets) if theirs else None
+    return {
+        "settings": f"AnalyticIK(robot).solutions_many(targets, q0=nominal, threads={threads}), set-up included, "
+        f"against eaik's UrdfRobot.IK_batched on {threads} threads (its raw branches), median of {BATCH_REPEATS} "
+        "in turns",
+        "success_rate": 100.0 * sum(found.shape[0] > 0 for found in rows) / len(rows),
+        "us_per_target": ours_us,
+        "eaik_us_per_target": theirs_us,
+        "ours_over_eaik": None if theirs_us is None else ours_us / theirs_us,
+        "branches_mean": float(np.mean([found.shape[0] for found in rows])),
         "verified_by_fk": 100.0 * good / max(checked, 1),
     }
 
@@ -412,6 +454,15 @@ def format_solve(figures: dict[str, Any]) -> str:
             f"{analytic['mean_us']:.1f} us, median {analytic['median_us']:.1f} us, p99 {analytic['p99_us']:.1f} us, "
             f"{analytic['branches_mean']:.2f} branches, {analytic['verified_by_fk']:.2f} % of them verified by our FK; "
             f"{analytic['settings']}"
+        )
+        batch = analytic["batch"]
+        eaik = "-" if batch["eaik_us_per_target"] is None else format(batch["eaik_us_per_target"], ".1f")
+        ratio = "-" if batch["ours_over_eaik"] is None else format(batch["ours_over_eaik"], ".2f")
+        line += (
+            f"\n    feedback-ik analytic batch, every branch: {batch['success_rate']:.2f} % solved, "
+            f"{batch['us_per_target']:.1f} us a target (eaik's raw batch {eaik} us, ours / eaik {ratio}), "
+            f"{batch['branches_mean']:.2f} branches, {batch['verified_by_fk']:.2f} % of them verified by our FK; "
+            f"{batch['settings']}"
         )
     return line
 

@@ -29,6 +29,7 @@ __all__ = [
     "check_integer",
     "check_output_path",
     "check_pose",
+    "check_pose_array",
     "check_real",
     "check_rotation",
     "check_text",
@@ -302,3 +303,32 @@ def check_translation(translation: NDArray[np.float64], what: str) -> None:
     largest = float(np.abs(translation).max()) if np.size(translation) else 0.0
     if largest > LARGEST:
         raise InvalidParameterError(f"{what} is {largest:.3g} m from the origin; at most {LARGEST:g} m is accepted")
+
+
+def check_pose_array(targets: Any, what: str) -> NDArray[np.float64]:
+    """Poses given as ``pinocchio.SE3`` objects or an ``(N, 4, 4)`` array of homogeneous
+    matrices, as an ``(N, 4, 4)`` array of rigid motions, or an error naming the first bad one."""
+    if isinstance(targets, np.ndarray):
+        matrices = np.ascontiguousarray(targets, dtype=float)
+    else:
+        try:
+            matrices = np.array([target.homogeneous for target in targets], dtype=float).reshape(-1, 4, 4)
+        except (AttributeError, TypeError) as error:
+            raise ShapeMismatchError(f"{what} must be pinocchio.SE3 poses or an (N, 4, 4) array; got {error}") from None
+    if matrices.ndim != 3 or matrices.shape[1:] != (4, 4):
+        raise ShapeMismatchError(f"{what} must be an (N, 4, 4) array of poses, got shape {matrices.shape}")
+    finite = np.isfinite(matrices).all(axis=(1, 2))
+    bottom = (matrices[:, 3] == (0.0, 0.0, 0.0, 1.0)).all(axis=1)
+    for index in np.flatnonzero(~(finite & bottom))[:1]:
+        raise InvalidParameterError(
+            f"{what}[{index}] is not a finite homogeneous transform (bottom row [0, 0, 0, 1]): "
+            f"{matrices[index].tolist()}"
+        )
+    rotations = matrices[:, :3, :3]
+    gram = np.abs(np.einsum("nji,njk->nik", rotations, rotations) - np.eye(3)).max(axis=(1, 2))
+    determinant = np.abs(np.linalg.det(rotations) - 1.0) if len(rotations) else np.zeros(0)
+    for index in np.flatnonzero(~((gram <= RIGID_TOLERANCE) & (determinant <= RIGID_TOLERANCE)))[:1]:
+        check_rotation(rotations[index], f"{what}[{index}]")
+    for index in np.flatnonzero(np.abs(matrices[:, :3, 3]).max(axis=1) > LARGEST)[:1]:
+        check_translation(matrices[index, :3, 3], f"{what}[{index}]")
+    return matrices

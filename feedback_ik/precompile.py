@@ -118,8 +118,12 @@ def _analytic() -> None:
 
     if importlib.util.find_spec("eaik") is None:
         return  # the analytic extra is not installed: its stage is never called
+    from .analytic import AnalyticIK
+
     robot = load_robot("ur5")
-    solve(robot, robot.transform_frame_to_world(robot.home), analytic=True, all_solutions=True)
+    target = robot.transform_frame_to_world(robot.home)
+    solve(robot, target, analytic=True, all_solutions=True)
+    AnalyticIK(robot).solutions_many([target])
 
 
 def _stack() -> None:

@@ -105,3 +105,51 @@ def test_a_bad_objective_is_refused_by_name() -> None:
     robot = fik.load_robot("ur5")
     with pytest.raises(fik.InvalidParameterError, match="objective must be one of speed, distance, manipulability"):
         fik.solve(robot, robot.transform_frame_to_world(robot.home), objective="fastest")
+
+
+@pytest.mark.parametrize("name", ["ur5", "kinova"])
+def test_solutions_many_is_solutions_row_for_row(name: str) -> None:
+    """The batch call returns, target by target, the rows of the single call, compiled and
+    numpy alike; an unreachable target gets no row, on any thread count."""
+    robot = fik.load_robot(name)
+    analytic = AnalyticIK(robot)
+    rng = np.random.default_rng(21)
+    targets = [robot.transform_frame_to_world(robot.random_configuration(rng)) for _ in range(60)]
+    targets.append(pin.SE3(np.eye(3), np.array([5.0, 0.0, 0.0])))  # out of reach
+    batch = analytic.solutions_many(targets, tolerance=1e-9)
+    assert len(batch) == len(targets) and batch[-1].shape == (0, robot.nq)
+    for threads in (1, 2):
+        again = analytic.solutions_many(np.array([t.homogeneous for t in targets]), tolerance=1e-9, threads=threads)
+        reference = analytic.solutions_many(targets, tolerance=1e-9, compiled=False, threads=threads)
+        for rows, other, numpy_rows, target in zip(batch, again, reference, targets, strict=True):
+            np.testing.assert_array_equal(rows, analytic.solutions(target, tolerance=1e-9))
+            np.testing.assert_array_equal(rows, other)
+            np.testing.assert_array_equal(rows, numpy_rows)
+    assert sum(rows.shape[0] for rows in batch[:-1]) >= 60
+
+
+def test_a_singular_pose_keeps_its_exact_branches() -> None:
+    """At the UR5's zero configuration EAIK flags every branch least-squares; the exact ones
+    (the zero configuration among them) are kept by our FK's verdict."""
+    robot = fik.load_robot("ur5")
+    zero = np.zeros(robot.nq)
+    target = robot.transform_frame_to_world(zero)
+    rows = AnalyticIK(robot).solutions(target, q0=zero, tolerance=1e-9)
+    assert rows.shape[0] >= 1
+    np.testing.assert_allclose(rows[0], zero, atol=1e-9)
+    for row in rows:
+        assert pose_error(robot, row, target) <= 1e-9
+
+
+def test_solutions_many_refuses_bad_input_by_name() -> None:
+    robot = fik.load_robot("ur5")
+    analytic = AnalyticIK(robot)
+    with pytest.raises(fik.ShapeMismatchError, match=r"AnalyticIK targets must be an \(N, 4, 4\)"):
+        analytic.solutions_many(np.zeros((3, 3, 3)))
+    bad = np.tile(np.eye(4), (2, 1, 1))
+    bad[1, 0, 3] = np.inf
+    with pytest.raises(fik.InvalidParameterError, match=r"AnalyticIK targets\[1\] is not a finite"):
+        analytic.solutions_many(bad)
+    with pytest.raises(fik.InvalidParameterError, match="AnalyticIK threads"):
+        analytic.solutions_many(bad[:1], threads=0)
+    assert analytic.solutions_many([]) == []

@@ -74,11 +74,11 @@ def test_bad_inputs_are_refused_with_the_reason() -> None:
         solve_many(robot, targets, workers=-1)
     sheared = np.array([target.homogeneous for target in targets])
     sheared[2, 0, 1] += 0.1
-    with pytest.raises(fik.InvalidParameterError, match="target 2 is not a rigid motion"):
+    with pytest.raises(fik.InvalidParameterError, match=r"targets\[2\] is not a rigid motion"):
         solve_many(robot, sheared)
     nan = np.array([target.homogeneous for target in targets])
     nan[1, 0, 3] = np.nan
-    with pytest.raises(fik.InvalidParameterError, match="target 1 is not a finite"):
+    with pytest.raises(fik.InvalidParameterError, match=r"targets\[1\] is not a finite"):
         solve_many(robot, nan)
     with pytest.raises(fik.ShapeMismatchError, match=r"\(N, 4, 4\)"):
         solve_many(robot, np.zeros((3, 3, 3)))

@@ -260,6 +260,9 @@ def test_cli_bench_solve_runs_the_peers_on_the_same_targets(capsys: pytest.Captu
         assert peer["success_rate"] >= 90.0  # each answer re-checked by our FK at 1e-5
         assert peer["our_mean_over_theirs"] > 0.0 and math.isfinite(peer["our_mean_over_theirs"])
     assert peers["eaik"]["all_branches_us"] > 0.0
+    batch = row["analytic"]["batch"]  # every branch of every target in one call, against EAIK's raw batch
+    assert batch["success_rate"] == 100.0 and batch["verified_by_fk"] == 100.0
+    assert batch["branches_mean"] >= 1.0 and batch["ours_over_eaik"] > 0.0
 
 
 def test_cli_bench_many_reports_both_worker_counts(capsys: pytest.CaptureFixture[str]) -> None:

@@ -456,6 +456,14 @@ class EAIKPeer(Peer):
             return None
         return self.joints.to_ours(best)
 
+    def batch_seconds(self, targets: list[pin.SE3], threads: int) -> float:
+        """The wall time [s] of one ``UrdfRobot.IK_batched`` call on ``targets``, their
+        conversion to EAIK's frame included (its raw branches, unchecked: a floor for any
+        batch that checks them)."""
+        start = time.perf_counter()
+        self._solver.IK_batched([(target * self._offset).homogeneous for target in targets], threads)
+        return time.perf_counter() - start
+
     def reset_statistics(self) -> None:
         """Forget the timings of EAIK's calls."""
         self._seconds, self._branches = [], []
