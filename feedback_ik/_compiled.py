@@ -147,6 +147,22 @@ def damped_pose_step_into(
         system, y: ``6 x 6`` and ``(6,)`` work arrays (nothing is allocated).
     """
     pose_jacobian_into(jacobian_world, rotation_frame_to_world, jlog, local, jacobian)
+    damped_step_into(jacobian, e, half_damping, floor_squared, step, system, y)
+
+
+@_jit_inline
+def damped_step_into(
+    jacobian: np.ndarray,
+    e: np.ndarray,
+    half_damping: float,
+    floor_squared: float,
+    step: np.ndarray,
+    system: np.ndarray,
+    y: np.ndarray,
+) -> None:
+    """``step = J^T (J J^T + lambda^2 I)^-1 e`` for a ``6 x nv`` task Jacobian, with
+    ``lambda^2 = min(damping |e|^2 / 2, tr(J J^T) / 6) + floor^2`` (the second half of
+    :func:`damped_pose_step_into`)."""
     nv = jacobian.shape[1]
     gram_into(jacobian, system)
     y[:] = e
@@ -164,6 +180,48 @@ def damped_pose_step_into(
         for i in range(6):
             total += jacobian[i, n] * y[i]
         step[n] = total
+
+
+@_jit_inline
+def held_damped_step_into(
+    q: np.ndarray,
+    limits: np.ndarray,
+    jacobian: np.ndarray,
+    e: np.ndarray,
+    half_damping: float,
+    floor_squared: float,
+    step: np.ndarray,
+    free: np.ndarray,
+    fixed: np.ndarray,
+    system: np.ndarray,
+    y: np.ndarray,
+) -> None:
+    """:func:`damped_step_into` with the joint limits held inside the step: a joint whose step
+    would cross a limit is moved exactly onto it (``fixed``), its column of ``J`` is zeroed
+    (``free = 0``) and the step is solved again for the others, until no free joint crosses
+    one: ``step = diag(free) J_F^T (J_F J_F^T + lambda_F^2 I)^-1 e + fixed`` with
+    ``J_F = J diag(free)`` (the active set of :meth:`feedback_ik.stepper.Stepper.increment`,
+    whose numpy step is the reference). ``limits`` is
+    :func:`~feedback_ik.limits.limits_by_velocity`'s table; ``jacobian`` is overwritten."""
+    nv = jacobian.shape[1]
+    for n in range(nv):
+        free[n], fixed[n] = 1.0, 0.0
+    for _ in range(nv + 1):
+        damped_step_into(jacobian, e, half_damping, floor_squared, step, system, y)
+        crossing = False
+        for n in range(nv):
+            step[n] = step[n] * free[n] + fixed[n]
+            index = int(limits[0, n])
+            if index < 0 or free[n] == 0.0:
+                continue
+            reached = q[index] + step[n]
+            if reached < limits[1, n] or reached > limits[2, n]:
+                bound = limits[1, n] if reached < limits[1, n] else limits[2, n]
+                fixed[n], free[n], crossing = bound - q[index], 0.0, True
+                for i in range(jacobian.shape[0]):
+                    jacobian[i, n] = 0.0
+        if not crossing:
+            return
 
 
 @_jit_inline

@@ -20,7 +20,8 @@ from ._compiled import (
     TAKEN,
     _jit,
     _jit_inline,
-    damped_pose_step_into,
+    held_damped_step_into,
+    pose_jacobian_into,
     pose_linear_dls_step,
     pose_task_step,
     vector_linear_dls_step,
@@ -238,6 +239,7 @@ def solve_seed(
     q: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
+    limits: np.ndarray,
     step_limit: np.ndarray,
     half_damping: float,
     floor_squared: float,
@@ -257,9 +259,11 @@ def solve_seed(
     ``tolerance_squared`` (``q`` is the solution), or when it has not fallen to a quarter of
     its value ``stall_window`` iterations before (the seed stalled), or after ``iterations``;
     otherwise ``q <- clamp(integrate(q, dq))`` (:func:`~feedback_ik._compiled_kinematics.integrate_into`,
-    by the ``integration`` table) with :func:`~feedback_ik._compiled.damped_pose_step_into`'s
-    ``dq`` scaled to ``step_limit``. ``best_q`` and ``best[0]`` keep the best iterate over
-    the calls, and its squared error.
+    by the ``integration`` table) with the damped Newton step ``dq`` with the joints that
+    would cross a limit held on it (:func:`~feedback_ik._compiled.held_damped_step_into`, by
+    ``limits``, :func:`~feedback_ik.limits.limits_by_velocity`'s table), scaled to
+    ``step_limit``. ``best_q`` and ``best[0]`` keep the best iterate over the calls, and its
+    squared error.
 
     Returns:
         ``(iterations taken, CONVERGED or STALLED)``; on ``CONVERGED``, ``q`` is the solution.
@@ -272,6 +276,7 @@ def solve_seed(
     history = np.full(stall_window, np.inf)
     nv = increment.shape[0]
     local, task_jacobian, system, y = np.empty((6, nv)), np.empty((6, nv)), np.empty((6, 6)), np.empty(6)
+    free, fixed = np.empty(nv), np.empty(nv)
     for iteration in range(iterations):
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         _relative(target, rotation, translation, error_rotation, error_translation)  # T_d^-1 T
@@ -290,8 +295,9 @@ def solve_seed(
             return iteration + 1, STALLED
         history[slot] = error_squared
         jlog6(error_rotation, error_translation, jlog, normed, axis)
-        damped_pose_step_into(
-            jlog, rotation, jacobian, e, half_damping, floor_squared, increment, local, task_jacobian, system, y
+        pose_jacobian_into(jacobian, rotation, jlog, local, task_jacobian)
+        held_damped_step_into(
+            q, limits, task_jacobian, e, half_damping, floor_squared, increment, free, fixed, system, y
         )
         ratio = 0.0
         for n in range(nv):

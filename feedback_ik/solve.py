@@ -11,10 +11,13 @@ with ``J_x = Jlog6(T_d^-1 T) J_local`` (see :class:`~feedback_ik.tasks.PoseTask`
 damping follows Levenberg-Marquardt (Sugihara's choice, capped):
 ``lambda^2 = min(damping * E, tr(J_x J_x^T) / m) + floor^2`` with ``E = |e|^2 / 2``
 (:class:`~feedback_ik.maps.LevenbergMarquardt`). It is large far from the target, where the linear model is poor,
-and vanishes at the solution, where the iteration converges quadratically. Each step is
-clamped to the joint limits (a projected Newton method; the tracking loop holds a joint on
-its limit instead, which a solve toward one constant target does not need). When a seed stalls (no progress, or too many
-iterations) the solve restarts from a random configuration within the limits.
+and vanishes at the solution, where the iteration converges quadratically. The joint limits
+are kept inside the step, as the tracking loop keeps them: a joint whose step would cross a
+limit is moved exactly onto it and held, its column of ``J_x`` removed, and the step solved
+again for the others (an active set), so that the iteration converges on a face of the
+joint box as fast as inside it, where clamping the step would leave it crawling along the
+face. When a seed stalls (no progress, or too many iterations) the solve restarts from a
+random configuration within the limits.
 """
 
 from __future__ import annotations
@@ -544,7 +547,6 @@ def _solve_stepper(
         dt=1.0,
         compiled=compiled,
         midpoint=False,
-        hold_limits=False,
         collisions=collisions,
     )
     if not custom:

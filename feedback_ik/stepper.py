@@ -825,11 +825,11 @@ class _CompiledStage:
         ``None`` where the stage cannot."""
         if self.kind != "pose-lm" or self.chain is None or self.integration is None:
             return None
-        if self.step_gain != 1.0 or self.stepper.hold_limits:
+        if self.step_gain != 1.0 or not self.stepper.hold_limits:
             return None
         stepper, chain = self.stepper, self.chain
         joints, values, lower, upper = chain.joints, chain.values, stepper.lower, stepper.upper
-        step_limit = self.tables.state[_compiled.STEP_LIMIT]
+        limits, step_limit = stepper.limits_table, self.tables.state[_compiled.STEP_LIMIT]
         half_damping, floor_squared = 0.5 * self.lm.damping, self.lm.floor * self.lm.floor
         homogeneous = np.array(target.homogeneous)
         work, jacobian, increment, seed = self.run_work, self.run_jacobian, self.increment, _compiled_run.solve_seed
@@ -845,8 +845,8 @@ class _CompiledStage:
             best: FloatArray,
         ) -> tuple[int, bool]:
             taken, outcome = seed(
-                joints, values, integration, homogeneous, q, lower, upper, step_limit, half_damping, floor_squared,
-                iterations, tolerance_squared, stall_window, best_q, best, work, jacobian, increment,
+                joints, values, integration, homogeneous, q, lower, upper, limits, step_limit, half_damping,
+                floor_squared, iterations, tolerance_squared, stall_window, best_q, best, work, jacobian, increment,
             )  # fmt: skip
             return taken, outcome == converged_code
 

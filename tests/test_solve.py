@@ -271,3 +271,29 @@ def test_cli_bench_many_reports_both_worker_counts(capsys: pytest.CaptureFixture
     assert row["identical"] is True
     assert row["solves_per_second_1"] > 0.0 and row["solves_per_second_2"] > 0.0
     assert row["success_rate"] >= 95.0
+
+
+def test_the_limits_are_held_inside_the_step_compiled_as_numpy() -> None:
+    """Targets reached with two of the Panda's joints on a limit: the solve's step holds a
+    joint that would cross its limit on it and solves again for the others, compiled and
+    numpy alike (the same iterates, counts and outcomes). Holding converges on the face of
+    the joint box: 27 of these 40 converge from the nominal seed (clamping the step instead,
+    22, with 69 % more iterations)."""
+    pytest.importorskip("numba", reason="the compiled seed needs numba (the 'fast' extra)")
+    robot = fik.load_robot("panda")
+    lower, upper = robot.lower_limits, robot.upper_limits
+    rng = np.random.default_rng(5)
+    first_seed = 0
+    for _ in range(40):
+        q = robot.random_configuration(rng)
+        joints = rng.choice(robot.nq, size=2, replace=False)
+        q[joints] = np.where(rng.random(2) < 0.5, lower[joints], upper[joints])
+        target = robot.transform_frame_to_world(q)
+        compiled = solve(robot, target, rng=np.random.default_rng(8))
+        plain = solve(robot, target, compiled=False, rng=np.random.default_rng(8))
+        np.testing.assert_allclose(compiled.q, plain.q, rtol=0.0, atol=1e-9)
+        assert (compiled.iterations, compiled.seeds, compiled.success) == (plain.iterations, plain.seeds, plain.success)
+        assert compiled.success and pose_error(robot, compiled.q, target) <= 1e-5
+        assert within_limits(robot, compiled.q)
+        first_seed += compiled.seeds == 1
+    assert first_seed >= 25
