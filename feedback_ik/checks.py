@@ -97,6 +97,8 @@ def check_integer(value: Any, name: str, *, minimum: int | None = None, maximum:
     Raises:
         InvalidParameterError: naming ``name``, the value and the range.
     """
+    if type(value) is int and (minimum is None or value >= minimum) and (maximum is None or value <= maximum):
+        return value  # the common case, without the general conversions below
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
         raise InvalidParameterError(f"{name} must be an integer, got {_shown(value)}")
     number = int(value)

@@ -20,7 +20,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .checks import check_generator, real_array
+from . import _compiled
+from ._compiled_checks import configuration_is_valid
+from .checks import LARGEST, check_generator, real_array
 from .exceptions import (
     FeedbackIKError,
     FeedbackIKWarning,
@@ -75,12 +77,23 @@ _UNIT_PARTS = {
 
 _MIMIC = "JointModelMimic"
 
+#: A configuration may lie this far beyond a position limit [rad or m] (round-off).
+LIMIT_MARGIN = 1e-12
+
 
 @dataclass(frozen=True)
 class _UnitParts:
     """Where the unit quaternions and (cos, sin) pairs of a model's configuration sit."""
 
     joints: tuple[tuple[str, str, int, int], ...]  # (joint, what, start, stop)
+
+    @cached_property
+    def bounds(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Every unit part's start and stop in ``q``, as arrays (for the compiled check)."""
+        return (
+            np.array([start for _, _, start, _ in self.joints], dtype=np.int64),
+            np.array([stop for _, _, _, stop in self.joints], dtype=np.int64),
+        )
 
     @classmethod
     def of(cls, model: pin.Model) -> _UnitParts:
@@ -113,6 +126,11 @@ def _check_configuration(
 ) -> FloatArray:
     """Size, finiteness, unit quaternions and (cos, sin) pairs, and (with ``limits``) the
     position limits of ``q``."""
+    if limits and _compiled.AVAILABLE and type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (model.nq,):
+        starts, stops = units.bounds
+        low, high = model.lowerPositionLimit, model.upperPositionLimit
+        if configuration_is_valid(q, low, high, starts, stops, LARGEST, UNIT_NORM_TOLERANCE, LIMIT_MARGIN):
+            return q.copy()  # what the checks below return for it
     q_array = real_array(q, what)
     if q_array.shape != (model.nq,):
         joints = ", ".join(model.names[i] for i in range(1, model.njoints) if model.joints[i].nq)
@@ -124,11 +142,11 @@ def _check_configuration(
         return q_array
     low, high = model.lowerPositionLimit, model.upperPositionLimit
     if q_array.size <= 64 and all(  # a short vector: compared in Python floats, the same test
-        lo - 1e-12 <= value <= hi + 1e-12
+        lo - LIMIT_MARGIN <= value <= hi + LIMIT_MARGIN
         for value, lo, hi in zip(q_array.tolist(), low.tolist(), high.tolist(), strict=True)
     ):
         return q_array
-    outside = np.flatnonzero((q_array < low - 1e-12) | (q_array > high + 1e-12))
+    outside = np.flatnonzero((q_array < low - LIMIT_MARGIN) | (q_array > high + LIMIT_MARGIN))
     if outside.size:
         details = "; ".join(f"q[{i}] = {q_array[i]:.6g} not in [{low[i]:.6g}, {high[i]:.6g}]" for i in outside)
         raise JointLimitError(f"{what} is outside the joint limits of {robot!r}: {details}")

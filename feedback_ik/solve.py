@@ -35,9 +35,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from . import _compiled
+from ._compiled_checks import pose_is_valid
 from ._compiled_kinematics import plain_vector
 from .checks import (
     LARGEST,
+    RIGID_TOLERANCE,
     check_flag,
     check_generator,
     check_instance,
@@ -100,6 +103,8 @@ class SolveResult:
 
 def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
     if isinstance(target, pin.SE3):
+        if _compiled.AVAILABLE and pose_is_valid(target.homogeneous, LARGEST, RIGID_TOLERANCE):
+            return target  # what the checks below pass
         pose = target
     else:
         matrix = float_array(target, "target", "a pinocchio.SE3 or a 4x4 homogeneous matrix")
@@ -234,11 +239,13 @@ def solve(
     iterations = 0
     seed = 0
     # A seed's iterations in one compiled call, where the stage can (any other way: below).
-    run_seed = getattr(stepper.compiled_stage, "bind_seed", lambda target: None)(target) if constraint is None else None
+    run_seed = getattr(stepper.compiled_stage, "seed_runner", lambda: None)() if constraint is None else None
     if run_seed is not None:
-        q, best_q, best = np.array(q, dtype=float), np.array(q, dtype=float), np.array([math.inf])
+        homogeneous, best_q, best = target.homogeneous, q.copy(), np.array([math.inf])
         for seed in range(1, max_seeds + 1):
-            taken, converged = run_seed(q, iterations_per_seed, tolerance_squared, _STALL_WINDOW, best_q, best)
+            taken, converged = run_seed(
+                homogeneous, q, iterations_per_seed, tolerance_squared, _STALL_WINDOW, best_q, best
+            )
             iterations += taken
             if converged:
                 return SolveResult(q, math.sqrt(best[0]), iterations, seed, True, time.perf_counter() - start)

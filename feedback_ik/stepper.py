@@ -617,6 +617,7 @@ class _CompiledStage:
         # How the compiled solve integrates q (vector and continuous joints), or None.
         self.integration = _compiled_kinematics.integration_table(model)
         self.advance_warmed = False
+        self._seed_runner: Callable[..., tuple[int, bool]] | None = None
         if self.chain is not None:
             self.run_jacobian = np.zeros((6, model.nv))
             self.run_work = _compiled_run.work_table()
@@ -817,26 +818,26 @@ class _CompiledStage:
 
         return advance
 
-    def bind_seed(self, target: pin.SE3) -> Callable[..., tuple[int, bool]] | None:
+    def seed_runner(self) -> Callable[..., tuple[int, bool]] | None:
         """For the solve (the ``pose-lm`` stage on a chain with a compiled twin and a plain
-        configuration vector): ``run_seed(q, iterations, tolerance_squared, stall_window,
-        best_q, best)``, one seed's iterations in one compiled call
-        (:func:`~feedback_ik._compiled_run.solve_seed`); returns ``(iterations, converged)``.
-        ``None`` where the stage cannot."""
-        if self.kind != "pose-lm" or self.chain is None or self.integration is None:
-            return None
+        configuration vector): ``run_seed(target_homogeneous, q, iterations, tolerance_squared,
+        stall_window, best_q, best)``, one seed's iterations toward the ``4 x 4`` target pose
+        in one compiled call (:func:`~feedback_ik._compiled_run.solve_seed`); returns
+        ``(iterations, converged)``. Made once per stage; ``None`` where the stage cannot."""
+        if self._seed_runner is not None or self.kind != "pose-lm" or self.chain is None or self.integration is None:
+            return self._seed_runner
         if self.step_gain != 1.0 or not self.stepper.hold_limits:
             return None
         stepper, chain = self.stepper, self.chain
         joints, values, lower, upper = chain.joints, chain.values, stepper.lower, stepper.upper
         limits, step_limit = stepper.limits_table, self.tables.state[_compiled.STEP_LIMIT]
         half_damping, floor_squared = 0.5 * self.lm.damping, self.lm.floor * self.lm.floor
-        homogeneous = np.array(target.homogeneous)
         work, jacobian, increment, seed = self.run_work, self.run_jacobian, self.increment, _compiled_run.solve_seed
         integration = self.integration
         converged_code = _compiled_run.CONVERGED
 
         def run_seed(
+            homogeneous: FloatArray,
             q: FloatArray,
             iterations: int,
             tolerance_squared: float,
@@ -850,6 +851,7 @@ class _CompiledStage:
             )  # fmt: skip
             return taken, outcome == converged_code
 
+        self._seed_runner = run_seed
         return run_seed
 
     def _bind_levenberg_marquardt(

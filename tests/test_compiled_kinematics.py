@@ -187,7 +187,7 @@ def test_compiled_solve_seeds_match_the_numpy_solve(name: str) -> None:
 
     robot = fik.load_robot(name)
     stepper = _solve_stepper(robot, fik.PoseTask(robot.end_effector), 0.1, True, custom=False)
-    assert stepper.compiled_stage.bind_seed(pin.SE3.Identity()) is not None, "the solve should take the seed path"
+    assert stepper.compiled_stage.seed_runner() is not None, "the solve should take the seed path"
     rng, restarts = np.random.default_rng(31), 0
     for _ in range(40):
         target = robot.transform_frame_to_world(robot.random_configuration(rng))
