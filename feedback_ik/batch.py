@@ -30,6 +30,9 @@ from .solve import solve
 
 FloatArray = NDArray[np.float64]
 
+#: The chunks a worker gets by default: enough that the last to finish leaves the others idle
+#: for a small share of the run.
+CHUNKS_PER_WORKER = 16
 #: Options of :func:`~feedback_ik.solve.solve` that :func:`solve_many` passes on.
 PASSED_ON = frozenset({"q0", "frame", "tolerance", "iterations_per_seed", "max_seeds", "damping", "compiled"})
 
@@ -105,8 +108,8 @@ def solve_many(
         workers: Worker processes; every core by default (``os.cpu_count()``); 0 solves in
             this process.
         seed: The seed of every target's generator, ``np.random.default_rng([seed, index])``.
-        chunk_size: Targets per task sent to a worker; by default the targets split in four
-            chunks per worker (at least 16 targets each).
+        chunk_size: Targets per task sent to a worker; by default the targets split in
+            :data:`CHUNKS_PER_WORKER` chunks per worker (at least 16 targets each).
         **options: Passed to :func:`~feedback_ik.solve.solve`: ``q0``, ``frame``,
             ``tolerance``, ``iterations_per_seed``, ``max_seeds``, ``damping``, ``compiled``.
 
@@ -130,7 +133,7 @@ def solve_many(
     matrices = check_pose_array(targets, "solve_many's targets")
     count = matrices.shape[0]
     if chunk_size is None:
-        chunk_size = max(16, math.ceil(count / max(4 * workers, 1)))
+        chunk_size = max(16, math.ceil(count / max(CHUNKS_PER_WORKER * workers, 1)))
     chunk_size = check_integer(chunk_size, "solve_many chunk_size", minimum=1)
     if count:  # the options are checked here, by one short solve, before any worker starts
         solve(robot, pin.SE3(matrices[0]), max_seeds=1, iterations_per_seed=1, **options)

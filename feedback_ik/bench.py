@@ -267,10 +267,11 @@ def _verified(robot: Robot, targets: list[pin.SE3], results: list[Any], toleranc
     return 100.0 * good / max(len(successes), 1)
 
 
-def bench_many(name: str, samples: int = 4_000, seed: int = 0) -> dict[str, Any]:
+def bench_many(name: str, samples: int = 4_000, seed: int = 0, repeats: int = 3) -> dict[str, Any]:
     """:func:`~feedback_ik.batch.solve_many` on one and on two worker processes (the
     machine's cores), the same targets as :func:`bench_solve`, wall clock around each call
-    (the workers' start included); checks the two give the same rows."""
+    (the workers' start included), ``repeats`` times each in turns (the median counts);
+    checks that every call gives the same rows."""
     from .batch import solve_many
 
     robot = load_robot(name)
@@ -278,18 +279,25 @@ def bench_many(name: str, samples: int = 4_000, seed: int = 0) -> dict[str, Any]
     targets = [robot.transform_frame_to_world(robot.random_configuration(rng)) for _ in range(samples)]
     nominal = nominal_configuration(robot)
     solve(robot, targets[0], q0=nominal)  # loads the compiled step
-    runs = {}
-    for workers in (1, 2):
-        start = time.perf_counter()
-        runs[workers] = solve_many(robot, targets, workers=workers, q0=nominal)
-        runs[workers] = (runs[workers], time.perf_counter() - start)
-    one, two = runs[1][0], runs[2][0]
-    identical = all(np.array_equal(getattr(one, f), getattr(two, f)) for f in ("q", "success", "iterations", "seeds"))
-    rates = {workers: samples / seconds for workers, (_, seconds) in runs.items()}
+    seconds: dict[int, list[float]] = {1: [], 2: []}
+    results = []
+    for _ in range(repeats):
+        for workers in (1, 2):
+            start = time.perf_counter()
+            results.append(solve_many(robot, targets, workers=workers, q0=nominal))
+            seconds[workers].append(time.perf_counter() - start)
+    first = results[0]
+    identical = all(
+        np.array_equal(getattr(first, f), getattr(other, f))
+        for other in results[1:]
+        for f in ("q", "success", "iterations", "seeds")
+    )
+    rates = {workers: samples / statistics.median(times) for workers, times in seconds.items()}
     return {
         "robot": name,
         "samples": samples,
-        "success_rate": 100.0 * one.success_rate,
+        "repeats": repeats,
+        "success_rate": 100.0 * first.success_rate,
         "solves_per_second_1": rates[1],
         "solves_per_second_2": rates[2],
         "speed_up": rates[2] / rates[1],
@@ -302,7 +310,8 @@ def format_many(figures: dict[str, Any]) -> str:
     return (
         f"{figures['robot']:10} solve_many: {figures['solves_per_second_1']:.0f} solves/s on 1 worker, "
         f"{figures['solves_per_second_2']:.0f} on 2 ({figures['speed_up']:.2f}x), "
-        f"{figures['success_rate']:.2f} % solved, rows identical: {figures['identical']} ({figures['samples']} targets)"
+        f"{figures['success_rate']:.2f} % solved, rows identical: {figures['identical']} "
+        f"({figures['samples']} targets, median of {figures['repeats']} in turns)"
     )
 
 

@@ -931,7 +931,10 @@ def _main(args: argparse.Namespace) -> int:
                 figures = bench_reach(args.robot[0] if args.robot else "panda")
                 print(strict_json(figures) if args.json else format_reach_bench(figures))
             elif args.many:
-                rows = [bench_many(name, samples=args.samples or 4_000) for name in (args.robot or ["ur5", "panda"])]
+                rows = [
+                    bench_many(name, samples=args.samples or 4_000, repeats=args.repeats or 3)
+                    for name in (args.robot or ["ur5", "panda"])
+                ]
                 print(strict_json(rows) if args.json else "\n".join(format_many(row) for row in rows))
             elif args.step:
                 figures = bench_step(repeats=args.repeats or 7, compiled=not args.numpy)
