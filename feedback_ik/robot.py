@@ -203,6 +203,7 @@ class Robot:
     mimic: bool = False
     collision_srdf: Path | None = None
     _frame_names: tuple[str, ...] = field(init=False, repr=False)
+    _frame_ids: dict[str, int] = field(init=False, repr=False, compare=False)
     _thread_local: threading.local = field(init=False, repr=False, compare=False)
     _units: _UnitParts = field(init=False, repr=False)
 
@@ -210,6 +211,13 @@ class Robot:
         self._thread_local = threading.local()
         self.floating_base = floating_base_kind(self.floating_base)
         self._frame_names = tuple(frame.name for frame in self.model.frames)
+        # A URDF link and a fixed joint may share a name; the link (BODY frame) is meant.
+        self._frame_ids = {}
+        body = pin.FrameType.BODY
+        for index, frame in enumerate(self.model.frames):
+            known = self._frame_ids.get(frame.name)
+            if known is None or (frame.type == body and self.model.frames[known].type != body):
+                self._frame_ids[frame.name] = index
         self._units = _UnitParts.of(self.model)
         self.frame_id(self.end_effector)
         self.home = self.check_configuration(self.home, what="home configuration")
@@ -275,14 +283,10 @@ class Robot:
         """
         if not isinstance(frame, str):
             raise FrameNotFoundError(f"a frame is named by a string, got {type(frame).__name__} {frame!r:.80}")
-        matches = [i for i, name in enumerate(self._frame_names) if name == frame]
-        if not matches:
+        index = self._frame_ids.get(frame)
+        if index is None:
             raise FrameNotFoundError(unknown_name_message("frame", str(frame), self._frame_names))
-        if len(matches) > 1:
-            # A URDF link and a fixed joint may share a name; the link (BODY frame) is meant.
-            bodies = [i for i in matches if self.model.frames[i].type == pin.FrameType.BODY]
-            matches = bodies or matches
-        return matches[0]
+        return index
 
     def check_configuration(self, q: ArrayLike, what: str = "configuration") -> FloatArray:
         """Validate a configuration: its size, finiteness, unit parts and joint limits.
