@@ -16,8 +16,9 @@ are kept inside the step, as the tracking loop keeps them: a joint whose step wo
 limit is moved exactly onto it and held, its column of ``J_x`` removed, and the step solved
 again for the others (an active set), so that the iteration converges on a face of the
 joint box as fast as inside it, where clamping the step would leave it crawling along the
-face. When a seed stalls (no progress, or too many iterations) the solve restarts from a
-random configuration within the limits.
+face. (With collision rows, ``avoid_collisions``, the step is clamped to the limits instead.)
+When a seed stalls (no progress, or too many iterations) the solve restarts from a random
+configuration within the limits.
 """
 
 from __future__ import annotations
@@ -528,7 +529,8 @@ def _solve_stepper(
     collisions: CollisionAvoidance | None = None,
 ) -> Stepper:
     """The solve's stepper: the rate-free P law at ``kp dt = 1`` with the Levenberg-Marquardt map,
-    the midpoint rule off and the joint limits clamped (and the collision rows, if given).
+    the midpoint rule off, and the joint limits held inside the step; with collision rows, the
+    limits are clamped after the step instead (docs/results.md, the collision-free solve).
     Cached for the frame tasks of :func:`solve` (with collision rows, by their settings and
     the very obstacles: building the collision model costs more than a solve); a caller's own
     task gets a stepper of its own."""
@@ -554,6 +556,7 @@ def _solve_stepper(
         dt=1.0,
         compiled=compiled,
         midpoint=False,
+        hold_limits=collisions is None,
         collisions=collisions,
     )
     if not custom:
