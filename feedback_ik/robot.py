@@ -122,11 +122,20 @@ class _UnitParts:
 
 
 def _check_configuration(
-    model: pin.Model, units: _UnitParts, q: ArrayLike, what: str, robot: str, limits: bool = True
+    model: pin.Model,
+    units: _UnitParts,
+    q: ArrayLike,
+    what: str,
+    robot: str,
+    limits: bool = True,
+    compiled: bool = False,
 ) -> FloatArray:
     """Size, finiteness, unit quaternions and (cos, sin) pairs, and (with ``limits``) the
-    position limits of ``q``."""
-    if limits and _compiled.AVAILABLE and type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (model.nq,):
+    position limits of ``q``; with ``compiled``, a float vector of the right size is first
+    offered to the compiled check (:mod:`feedback_ik._compiled_checks`), which passes what the
+    checks below pass."""
+    fits = compiled and limits and type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (model.nq,)
+    if fits and _compiled.AVAILABLE:
         starts, stops = units.bounds
         low, high = model.lowerPositionLimit, model.upperPositionLimit
         if configuration_is_valid(q, low, high, starts, stops, LARGEST, UNIT_NORM_TOLERANCE, LIMIT_MARGIN):
@@ -220,7 +229,8 @@ class Robot:
                 self._frame_ids[frame.name] = index
         self._units = _UnitParts.of(self.model)
         self.frame_id(self.end_effector)
-        self.home = self.check_configuration(self.home, what="home configuration")
+        # Loading a robot runs no compiled code: numba starts with the first run, not with every load.
+        self.home = _check_configuration(self.model, self._units, self.home, "home configuration", self.name)
 
     def __getstate__(self) -> dict[str, Any]:
         """The fields, for pickling (to worker processes): the data buffer, the thread-local
@@ -309,7 +319,7 @@ class Robot:
                 (cos, sin) pair that is not of unit norm (the message names the joint and the norm).
             JointLimitError: if a joint is outside its position limits.
         """
-        return _check_configuration(self.model, self._units, q, what, self.name)
+        return _check_configuration(self.model, self._units, q, what, self.name, compiled=True)
 
     def transform_frame_to_world(self, q: ArrayLike, frame: str | None = None) -> pin.SE3:
         """Forward kinematics: the pose of ``frame`` (default: the end effector) in the world.
