@@ -16,31 +16,28 @@ import math
 
 import numpy as np
 
-from ._compiled import _jit
+from ._compiled import _jit, _jit_inline
+from .checks import rotation_entries_error
+
+#: :func:`feedback_ik.checks.rotation_entries_error`, compiled: the numpy check's own sums.
+_rotation_entries_error = _jit_inline(rotation_entries_error)
 
 
 @_jit
 def pose_is_valid(homogeneous: np.ndarray, largest: float, tolerance: float) -> bool:
     """Whether a ``4 x 4`` homogeneous matrix's top three rows are finite and at most
     ``largest`` in size, and its rotation is orthonormal with determinant +1 to ``tolerance``
-    (:func:`feedback_ik.checks.rigid_motion_error`). Its bottom row is not read."""
+    (:func:`feedback_ik.checks.rotation_entries_error`). Its bottom row is not read."""
     for i in range(3):
         for j in range(4):
             if not abs(homogeneous[i, j]) <= largest:  # NaN fails <=
                 return False
-    a, b, c = homogeneous[0, 0], homogeneous[0, 1], homogeneous[0, 2]
-    d, e, f = homogeneous[1, 0], homogeneous[1, 1], homogeneous[1, 2]
-    g, h, i = homogeneous[2, 0], homogeneous[2, 1], homogeneous[2, 2]
-    gram = max(
-        abs(a * a + d * d + g * g - 1.0),
-        abs(b * b + e * e + h * h - 1.0),
-        abs(c * c + f * f + i * i - 1.0),
-        abs(a * b + d * e + g * h),
-        abs(a * c + d * f + g * i),
-        abs(b * c + e * f + h * i),
-    )
-    determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    return gram <= tolerance and abs(determinant - 1.0) <= tolerance
+    gram, determinant = _rotation_entries_error(
+        homogeneous[0, 0], homogeneous[0, 1], homogeneous[0, 2],
+        homogeneous[1, 0], homogeneous[1, 1], homogeneous[1, 2],
+        homogeneous[2, 0], homogeneous[2, 1], homogeneous[2, 2],
+    )  # fmt: skip
+    return gram <= tolerance and determinant <= tolerance
 
 
 @_jit

@@ -154,10 +154,7 @@ class AnalyticIK:
         """:meth:`solutions` for a checked seed, with each row's ``|log6(T(q)^-1 T_d)|``."""
         angles = self.branches(target)[0]
         if compiled and _compiled.AVAILABLE and self._chain is not None:
-            offsets = np.array([0, angles.shape[0]], dtype=np.int64)
-            out, errors = np.empty((angles.shape[0], q0.size)), np.empty(angles.shape[0])
-            counts = np.empty(1, dtype=np.int64)
-            self._check_branches(angles, offsets, 0, 1, q0, target.homogeneous[None], tolerance, out, errors, counts)
+            out, errors, _, counts = self._check_all([angles], target.homogeneous[None], q0, tolerance, 1)
             kept = int(counts[0])
             return out[:kept], errors[:kept]
         return self._solutions_numpy(angles, q0, target, tolerance)
@@ -202,6 +199,16 @@ class AnalyticIK:
                 self._solutions_numpy(np.reshape(angles, (-1, 6)), q0, pin.SE3(matrix), tolerance)[0]
                 for angles, matrix in zip(found, matrices, strict=True)
             ]
+        out, _, offsets, counts = self._check_all(found, matrices, q0, tolerance, threads)
+        return [out[start : start + count] for start, count in zip(offsets[:-1].tolist(), counts.tolist(), strict=True)]
+
+    def _check_all(
+        self, found: list[FloatArray], matrices: FloatArray, q0: FloatArray, tolerance: float, threads: int
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.int64], NDArray[np.int64]]:
+        """Every target's branches ``found[n]`` ``(k_n, 6)`` wrapped and checked against
+        ``matrices[n]`` by :func:`feedback_ik._compiled_run.analytic_branches`, on up to
+        ``threads`` threads, each with scratch of its own: ``(out, errors, offsets, counts)``,
+        target ``n``'s ``counts[n]`` rows kept from row ``offsets[n]`` of ``out`` and ``errors``."""
         offsets = np.zeros(len(found) + 1, dtype=np.int64)
         np.cumsum([len(angles) for angles in found], out=offsets[1:])
         branches = np.concatenate([angles for angles in found if len(angles)] or [np.zeros((0, 6))], dtype=float)
@@ -209,45 +216,28 @@ class AnalyticIK:
         counts = np.empty(len(found), dtype=np.int64)
 
         def check(first: int, last: int) -> None:
-            self._check_branches(branches, offsets, first, last, q0, matrices, tolerance, out, errors, counts)
+            _compiled_run.analytic_branches(
+                branches, offsets, first, last, self._lower, self._upper, self._idx_q, self._continuous, q0,
+                self._chain.joints, self._chain.values, matrices, tolerance * tolerance,
+                _compiled_run.work_table(), np.zeros((6, self._nv)), out, errors, counts,
+            )  # fmt: skip
 
-        parts = min(threads, math.ceil(len(found) / _TARGETS_PER_THREAD))
+        parts = max(1, min(threads, math.ceil(len(found) / _TARGETS_PER_THREAD)))
         bounds = [len(found) * part // parts for part in range(parts + 1)]
         if parts > 1:
             with ThreadPoolExecutor(parts) as pool:
                 list(pool.map(check, bounds[:-1], bounds[1:]))
         else:
             check(0, len(found))
-        return [out[start : start + count] for start, count in zip(offsets[:-1].tolist(), counts.tolist(), strict=True)]
-
-    def _check_branches(
-        self,
-        branches: FloatArray,
-        offsets: NDArray[np.int64],
-        first: int,
-        last: int,
-        q0: FloatArray,
-        matrices: FloatArray,
-        tolerance: float,
-        out: FloatArray,
-        errors: FloatArray,
-        counts: NDArray[np.int64],
-    ) -> None:
-        """:func:`feedback_ik._compiled_run.analytic_branches` on targets ``first .. last``,
-        with scratch of this call's own (threads)."""
-        _compiled_run.analytic_branches(
-            branches, offsets, first, last, self._lower, self._upper, self._idx_q, self._continuous, q0,
-            self._chain.joints, self._chain.values, matrices, tolerance * tolerance,
-            _compiled_run.work_table(), np.zeros((6, self._nv)), out, errors, counts,
-        )  # fmt: skip
+        return out, errors, offsets, counts
 
     def _solutions_numpy(
-        self, exact: FloatArray, q0: FloatArray, target: pin.SE3, tolerance: float
+        self, branches: FloatArray, q0: FloatArray, target: pin.SE3, tolerance: float
     ) -> tuple[FloatArray, FloatArray]:
         """The numpy reference of :func:`feedback_ik._compiled_run.analytic_branches`."""
         robot, rows, errors = self.robot, [], []
         reference = _seed_angles(q0, self._idx_q, self._continuous)
-        for branch in exact:
+        for branch in branches:
             wrapped = reference + np.remainder(branch - reference + math.pi, _TURN) - math.pi
             wrapped = np.where(wrapped > self._upper, wrapped - _TURN, wrapped)
             wrapped = np.where(wrapped < self._lower, wrapped + _TURN, wrapped)

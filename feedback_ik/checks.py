@@ -37,6 +37,7 @@ __all__ = [
     "float_array",
     "real_array",
     "rigid_motion_error",
+    "rotation_entries_error",
 ]
 
 #: The largest magnitude accepted for a number the user gives (a length [m], a time [s], a gain).
@@ -255,21 +256,29 @@ def check_output_path(value: Any, name: str = "path") -> Path:
 RIGID_TOLERANCE = 1e-9
 
 
+def rotation_entries_error(
+    a: float, b: float, c: float, d: float, e: float, f: float, g: float, h: float, i: float
+) -> tuple[float, float]:
+    """``(max |R^T R - I|, |det R - 1|)`` of the rotation ``[[a, b, c], [d, e, f], [g, h, i]]``
+    in plain arithmetic on its entries (also compiled, as is, by
+    :mod:`feedback_ik._compiled_checks`, so that both compute the same sums)."""
+    gram = max(
+        abs(a * a + d * d + g * g - 1.0),
+        abs(b * b + e * e + h * h - 1.0),
+        abs(c * c + f * f + i * i - 1.0),
+        abs(a * b + d * e + g * h),
+        abs(a * c + d * f + g * i),
+        abs(b * c + e * f + h * i),
+    )
+    determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    return gram, abs(determinant - 1.0)
+
+
 def rigid_motion_error(rotations: NDArray[np.float64]) -> tuple[float, float]:
     """``(max |R^T R - I|, max |det R - 1|)`` over one ``(3, 3)`` rotation or an ``(N, 3, 3)``
     stack of them."""
     if isinstance(rotations, np.ndarray) and rotations.shape == (3, 3) and rotations.dtype == np.float64:
-        (a, b, c), (d, e, f), (g, h, i) = rotations.tolist()  # one rotation: in Python floats
-        gram = max(
-            abs(a * a + d * d + g * g - 1.0),
-            abs(b * b + e * e + h * h - 1.0),
-            abs(c * c + f * f + i * i - 1.0),
-            abs(a * b + d * e + g * h),
-            abs(a * c + d * f + g * i),
-            abs(b * c + e * f + h * i),
-        )
-        determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-        return gram, abs(determinant - 1.0)
+        return rotation_entries_error(*rotations.ravel().tolist())  # one rotation: in Python floats
     stack = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
     gram = np.einsum("nji,njk->nik", stack, stack)
     return float(np.abs(gram - np.eye(3)).max()), float(np.abs(np.linalg.det(stack) - 1.0).max())

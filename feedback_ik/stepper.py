@@ -63,7 +63,6 @@ from .tasks.joint import JointTask
 
 FloatArray = NDArray[np.float64]
 
-# Joints whose configuration is a plain vector that Pinocchio integrates as q + v.
 _DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
 
 #: A collision row broken by less than this [m] per step is met (round-off).
