@@ -21,11 +21,13 @@ Where the configuration is a plain vector (revolute and prismatic joints only), 
 compiled call costs about 0.07 us, so the state travels in a few preallocated tables
 (:class:`StepTables`).
 
-It is a fast path, not a second method. It declines whenever the PD+SMC solution leaves the
-current piece (it enters or leaves the boundary layer on some axis), or the step would push a
-joint that sits on a limit. The integrator then redoes that step with the generic code, whose
-globalised Newton is the reference and moves the law to its new piece, and which holds the
-joint. The tests check that both paths give the same run to round-off.
+It is a fast path, not a second method. Where the PD+SMC solution leaves the current piece
+(it enters or leaves the boundary layer on some axis), the step runs the law's globalised
+Newton in compiled code (:func:`sliding_newton`, step for step the numpy resolver's, its
+oracle) and writes the new piece to the law's table. It declines when the step would push a
+joint that sits on a limit (or that Newton does not converge): the integrator then redoes
+that step with the generic code, which holds the joint. The tests check that both paths give
+the same run to round-off, with the same Newton iterations.
 """
 
 from __future__ import annotations
@@ -275,7 +277,7 @@ def solve_piece(
         increment must not be used and the piece must change. (Outputs go to arrays:
         returning a new array from compiled code costs more than the whole step.)
     """
-    m, nv = jacobian.shape
+    m = jacobian.shape[0]
     for i in range(m):
         system[i, i] += piece[0, i]
         y[i] = piece[4, i] * e[i] + c[i] + piece[1, i]
@@ -285,12 +287,138 @@ def solve_piece(
         region = piece[2, i]
         if (region == 0.0 and abs(scaled) > 1.0) or (region > 0.0 and scaled < 1.0) or (region < 0.0 and scaled > -1.0):
             return False
+    joint_increment(jacobian, y, extra, dt, increment)
+    return True
+
+
+@_jit_inline
+def joint_increment(jacobian: np.ndarray, y: np.ndarray, extra: np.ndarray, dt: float, increment: np.ndarray) -> None:
+    """``increment <- (J^T y + extra) dt``."""
+    m, nv = jacobian.shape
     for j in range(nv):
         total = extra[j]
         for i in range(m):
             total += jacobian[i, j] * y[i]
         increment[j] = total * dt
-    return True
+
+
+#: The bound on the compiled Newton's iterations (:func:`sliding_newton`); a solve that needs
+#: more declines, and the numpy law, with its own bound, takes the step.
+NEWTON_ITERATIONS = 100
+
+
+@_jit_inline
+def _classify(value: float, edge: float) -> float:
+    """The region of ``y_i``: 0 inside the layer (``|y_i| <= f(phi)``), else its sign."""
+    if -edge <= value <= edge:
+        return 0.0
+    return 1.0 if value > 0.0 else -1.0
+
+
+@_jit_inline
+def _piece_merit(y: np.ndarray, gram_matrix: np.ndarray, b: np.ndarray, piece: np.ndarray) -> float:
+    """``Phi(y) = sum_i F_i(y_i) + 1/2 y' A y - b' y`` (see
+    :meth:`~feedback_ik.laws.SlidingModeResolver._merit`)."""
+    m = y.shape[0]
+    total = 0.0
+    for i in range(m):
+        slope, kd, switching, edge = piece[LAYER_SLOPE, i], piece[KD_ROW, i], piece[SWITCHING, i], piece[EDGE, i]
+        magnitude = abs(y[i])
+        if magnitude <= edge:
+            total += y[i] * y[i] / (2.0 * slope)
+        else:
+            layer = kd * piece[PHI_ROW, i]
+            total += edge * edge / (2.0 * slope) + ((magnitude - switching) ** 2 - layer * layer) / (2.0 * kd)
+    quadratic = 0.0
+    for i in range(m):
+        row = 0.0
+        for j in range(m):
+            row += gram_matrix[i, j] * y[j]
+        quadratic += y[i] * row
+    linear = 0.0
+    for i in range(m):
+        linear += b[i] * y[i]
+    return total + 0.5 * quadratic - linear
+
+
+@_jit
+def sliding_newton(
+    gram_matrix: np.ndarray, b: np.ndarray, y: np.ndarray, piece: np.ndarray, system: np.ndarray, work: np.ndarray
+) -> int:
+    """The PD+SMC loop's globalised Newton, from ``y`` (the current piece's solution, which
+    left the piece), in place: :meth:`~feedback_ik.laws.SlidingModeResolver._globalized`,
+    step for step.
+
+    It solves ``f^-1(y) + A y = b`` (the resolver's docstring): classify ``y``'s axes, solve
+    that piece's system ``(P + A) y' = b + o``, and accept ``y'`` if its axes keep the
+    classification; otherwise take an Armijo step on ``Phi`` toward ``y'`` and classify again.
+
+    Args:
+        gram_matrix: ``A = J J^T``, ``(m, m)``.
+        b: ``beta e + c``, ``(m,)``.
+        y: ``(m,)``; receives the solution.
+        piece: The law's piece table (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`);
+            rows 0-2 receive the solution's piece, as the resolver's ``_set_piece`` writes them.
+        system: ``(m, m)`` scratch.
+        work: ``(3, m)`` scratch.
+
+    Returns:
+        The iterations, counted as the resolver counts them (2 for one extra solve), or 0
+        when :data:`NEWTON_ITERATIONS` did not suffice (the caller declines).
+    """
+    m = y.shape[0]
+    candidate, gradient, trial = work[0], work[1], work[2]
+    sigma = 1e-4
+    scale = 0.0
+    for i in range(m):
+        scale = max(scale, abs(b[i]))
+    scale += 1.0
+    for iteration in range(2, NEWTON_ITERATIONS + 2):
+        worst = 0.0
+        for i in range(m):
+            region = _classify(y[i], piece[EDGE, i])
+            piece[0, i] = 1.0 / (piece[LAYER_SLOPE, i] if region == 0.0 else piece[KD_ROW, i])
+            piece[1, i] = region * (piece[SWITCHING, i] / piece[KD_ROW, i])
+            piece[2, i] = region
+            if region == 0.0:
+                inverse = y[i] / piece[LAYER_SLOPE, i]
+            else:
+                inverse = (y[i] - region * piece[SWITCHING, i]) / piece[KD_ROW, i]
+            total = 0.0
+            for j in range(m):
+                total += gram_matrix[i, j] * y[j]
+            gradient[i] = inverse + total - b[i]
+            worst = max(worst, abs(gradient[i]))
+        if worst <= 1e-13 * scale:
+            return iteration
+        for i in range(m):
+            for j in range(m):
+                system[i, j] = gram_matrix[i, j]
+            system[i, i] += piece[0, i]
+            candidate[i] = b[i] + piece[1, i]
+        cholesky_solve(system, candidate)
+        holds = True
+        for i in range(m):
+            holds = holds and _classify(candidate[i], piece[EDGE, i]) == piece[2, i]
+        if holds:
+            for i in range(m):
+                y[i] = candidate[i]
+            return iteration
+        slope = 0.0
+        for i in range(m):
+            candidate[i] -= y[i]  # the direction
+            slope += gradient[i] * candidate[i]
+        merit = _piece_merit(y, gram_matrix, b, piece)
+        step = 1.0
+        while step > 1e-12:
+            for i in range(m):
+                trial[i] = y[i] + step * candidate[i]
+            if _piece_merit(trial, gram_matrix, b, piece) <= merit + sigma * step * slope:
+                break
+            step *= 0.5
+        for i in range(m):
+            y[i] = trial[i]
+    return 0
 
 
 @_jit
@@ -362,7 +490,13 @@ STATE_ROWS = 26
 # ``scratch`` is ``(SCRATCH_ROWS, 6)``, for the m x m systems and the m-vectors:
 GRAM, SYSTEM, INVERSE = 0, 6, 12  # 6-row blocks
 ERROR, RATE, RHS = 18, 19, 20  # e_k, its rate c_k, a right-hand side
-SCRATCH_ROWS = 21
+NEWTON = 21  # [0]: Newton iterations beyond one per step, [1]: 1 once the law's piece moved
+SCRATCH_ROWS = 22
+# The PD+SMC law's piece table (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`), ``(PIECE_ROWS, m)``:
+# rows 0-4 the current piece (diagonal of P, offset o, region, 1 / f(phi), beta), then the
+# law's constants that the Newton of :func:`sliding_newton` needs to change pieces.
+LAYER_SLOPE, KD_ROW, SWITCHING, EDGE, PHI_ROW = 5, 6, 7, 8, 9  # kd + H / phi, kd, H, f(phi) = kd phi + H, phi
+PIECE_ROWS = 10
 # ``parameters`` holds the run's scalars:
 (
     KP,
@@ -384,6 +518,7 @@ DECLINED, TAKEN, TAKEN_INCREMENT = 0, 1, 2
 
 @_jit_inline
 def _vector_prologue(
+    m: int,
     jacobian_frame: np.ndarray,
     homogeneous: np.ndarray,
     targets: np.ndarray,
@@ -394,7 +529,6 @@ def _vector_prologue(
 ) -> None:
     """``e_k`` (eq. 17), ``c_k`` and the task Jacobian rows at ``q_k`` of a position (m = 3)
     or position + yaw (m = 4) task (see :class:`~feedback_ik.tasks.PositionYawTask`)."""
-    m = targets.shape[1]
     nv = jacobian_frame.shape[1]
     now, e, c = state[NOW : NOW + m], scratch[ERROR], scratch[RATE]
     for j in range(nv):
@@ -499,18 +633,40 @@ def _posture_velocity(
 
 @_jit_inline
 def _sliding_body(m: int, piece: np.ndarray, parameters: np.ndarray, state: np.ndarray, scratch: np.ndarray) -> bool:
-    """The PD+SMC law with the J^T map on the law's current piece (:func:`solve_piece`)."""
-    return solve_piece(
-        state[MID : MID + m],
-        scratch[ERROR, :m],
-        scratch[RATE, :m],
-        piece,
-        state[EXTRA],
-        parameters[DT],
-        state[INCREMENT],
-        scratch[GRAM : GRAM + m, :m],  # J J^T, from the prologue
-        scratch[RHS, :m],
-    )
+    """The PD+SMC law with the J^T map: the law's current piece (:func:`solve_piece`), and
+    where its solution leaves the piece, the Newton that finds the solution's piece
+    (:func:`sliding_newton`), which it writes to ``piece`` and counts in ``scratch[NEWTON]``.
+    False only when that Newton does not converge."""
+    gram_matrix, system = scratch[GRAM : GRAM + m, :m], scratch[SYSTEM : SYSTEM + m, :m]  # J J^T, from the prologue
+    for i in range(m):
+        for j in range(m):
+            system[i, j] = gram_matrix[i, j]
+    jacobian, e, c, y = state[MID : MID + m], scratch[ERROR, :m], scratch[RATE, :m], scratch[RHS, :m]
+    extra, dt, increment = state[EXTRA], parameters[DT], state[INCREMENT]
+    if solve_piece(jacobian, e, c, piece, extra, dt, increment, system, y):
+        return True
+    return _change_piece(m, jacobian, piece, parameters, state, scratch)
+
+
+@_jit
+def _change_piece(
+    m: int, jacobian: np.ndarray, piece: np.ndarray, parameters: np.ndarray, state: np.ndarray, scratch: np.ndarray
+) -> bool:
+    """:func:`_sliding_body` where the solution ``scratch[RHS]`` left the current piece: the
+    Newton of :func:`sliding_newton` from there, the increment, and the counts (a call, not
+    inlined: it runs at a few steps of a run)."""
+    e, c, y = scratch[ERROR, :m], scratch[RATE, :m], scratch[RHS, :m]
+    b = scratch[INVERSE + 3, :m]
+    for i in range(m):
+        b[i] = piece[4, i] * e[i] + c[i]
+    work, system = scratch[INVERSE : INVERSE + 3, :m], scratch[SYSTEM : SYSTEM + m, :m]
+    iterations = sliding_newton(scratch[GRAM : GRAM + m, :m], b, y, piece, system, work)
+    if iterations == 0:
+        return False
+    joint_increment(jacobian, y, state[EXTRA], parameters[DT], state[INCREMENT])
+    scratch[NEWTON, 0] += iterations - 1
+    scratch[NEWTON, 1] = 1.0
+    return True
 
 
 @_jit_inline
@@ -593,21 +749,24 @@ def _epilogue(
     if ratio > 1.0:  # as within_velocity_limits: the step scaled down as a whole
         for n in range(nv):
             increment[n] = increment[n] / ratio
-    state[PREVIOUS : PREVIOUS + m] = state[NOW : NOW + m]
-    e_log[k] = scratch[ERROR, :m]
-    q_log[k] = q
+    for i in range(m):  # element by element: numba's slice assignment costs more at these sizes
+        for n in range(nv):
+            state[PREVIOUS + i, n] = state[NOW + i, n]
+        e_log[k, i] = scratch[ERROR, i]
+    for n in range(q.shape[0]):  # nq entries
+        q_log[k, n] = q[n]
     if parameters[OWNS_CONFIGURATION] == 0.0:
         return TAKEN_INCREMENT
     # The configuration is a plain vector (revolute and prismatic joints only): there,
     # Pinocchio's integrate is q + increment, and the clamp is to the limits table's bounds.
-    lower, upper = state[LIMITS + 1], state[LIMITS + 2]
     for n in range(nv):
-        q[n] = min(max(q[n] + increment[n], lower[n]), upper[n])
+        q[n] = min(max(q[n] + increment[n], state[LIMITS + 1, n]), state[LIMITS + 2, n])
     return TAKEN
 
 
 @_jit_inline
 def vector_task_step(
+    m: int,
     jacobian_frame: np.ndarray,
     homogeneous: np.ndarray,
     targets: np.ndarray,
@@ -628,6 +787,7 @@ def vector_task_step(
     midpoint, the posture, then :func:`solve_piece`.
 
     Args:
+        m: The task's dimension, ``targets.shape[1]``.
         jacobian_frame: 6 x nv world-aligned frame Jacobian at ``q_k``.
         homogeneous: 4 x 4 frame pose at ``q_k``.
         targets: ``(N, m)`` reference.
@@ -642,11 +802,10 @@ def vector_task_step(
         q_log, e_log: The run's logs; row ``k`` receives ``q_k`` and ``e_k``.
 
     Returns:
-        ``DECLINED``, ``TAKEN`` or ``TAKEN_INCREMENT``. A step declines when its solution
-        leaves the law's piece or pushes a joint that sits on a limit.
+        ``DECLINED``, ``TAKEN`` or ``TAKEN_INCREMENT``. A step declines when it pushes a
+        joint that sits on a limit, or when the law's Newton does not converge.
     """
-    m = targets.shape[1]
-    _vector_prologue(jacobian_frame, homogeneous, targets, rates, k, state, scratch)
+    _vector_prologue(m, jacobian_frame, homogeneous, targets, rates, k, state, scratch)
     _shared_prologue(m, parameters, posture_pull, q, state, scratch)
     if not _sliding_body(m, piece, parameters, state, scratch):
         return DECLINED
@@ -655,6 +814,7 @@ def vector_task_step(
 
 @_jit_inline
 def vector_linear_dls_step(
+    m: int,
     jacobian_frame: np.ndarray,
     homogeneous: np.ndarray,
     targets: np.ndarray,
@@ -674,8 +834,7 @@ def vector_linear_dls_step(
     is unused (there so that the steps share one signature), and the step declines only at
     a joint limit. ``parameters[KP]``, ``[KD]`` and ``[FEEDFORWARD]`` (1 or 0) are the
     discretised law, ``[MAX_DAMPING]``, ``[THRESHOLD]`` and ``[MIN_DAMPING]`` the map."""
-    m = targets.shape[1]
-    _vector_prologue(jacobian_frame, homogeneous, targets, rates, k, state, scratch)
+    _vector_prologue(m, jacobian_frame, homogeneous, targets, rates, k, state, scratch)
     _shared_prologue(m, parameters, posture_pull, q, state, scratch)
     _linear_dls_body(m, parameters, state, scratch)
     return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
@@ -903,10 +1062,11 @@ def warm_up(kind: str, nv: int, m: int, owns: bool | None = None, posture: bool 
                 pulls = pulls[1:] if posture and not owning else pulls[:1]
             for pull, e_log in itertools.product(pulls, logs):
                 STEPS[kind](
+                    *((m,) if kind.startswith("vector") else ()),
                     jacobian_frame,
                     *task,
                     0,
-                    np.ones((5, m)),
+                    np.ones((PIECE_ROWS, m)),
                     tables.parameters,
                     pull,
                     tables.state,

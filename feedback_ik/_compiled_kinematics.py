@@ -217,7 +217,7 @@ def _quaternion_rotation(x: float, y: float, z: float, w: float) -> tuple:
     )
 
 
-@_jit
+@_jit_inline
 def frame_kinematics(
     joints: np.ndarray,
     values: np.ndarray,

@@ -5,14 +5,16 @@
 compiled twin (:class:`~feedback_ik._compiled_kinematics.KinematicChain`) and the
 configuration is a plain vector, these functions compute those values too, and step from
 ``first`` to ``last`` without returning to Python. They stop at the first step the compiled
-step declines (the PD+SMC law leaves its piece, or a joint sits on a limit) and return its
-index; the caller takes that step with the numpy code and calls again.
+step declines (a joint sits on a limit) and return its index; the caller takes that step
+with the numpy code and calls again.
 
 Each step is the same as :func:`~feedback_ik._compiled.pose_task_step` and the others fed by
 Pinocchio: the same maths in the same order, to round-off (the tests compare the runs).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -89,8 +91,9 @@ def pose_run(
     normed, axis = work[NORMED : NORMED + 3, :3], work[AXIS, :3]
     log_now, log_next, jlog = work[LOG_NOW], work[LOG_NEXT], work[JLOG : JLOG + 6]
     pull = np.zeros(0)
+    bounded = slack[0] < math.inf  # collision avoidance bounds the run's travel
     for k in range(first, last):
-        if travel_spent(travel_weights, slack, moved):
+        if bounded and travel_spent(travel_weights, slack, moved):
             return k
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         _relative(targets[k], rotation, translation, error_rotation, error_translation)  # T_d^-1 T
@@ -108,7 +111,8 @@ def pose_run(
             )
         if taken != TAKEN:
             return k
-        _add_travel(q, q_log[k], moved)
+        if bounded:
+            _add_travel(q, q_log[k], moved)
     return last
 
 
@@ -136,24 +140,27 @@ def vector_run(
 ) -> int:
     """Steps ``first .. last - 1`` of a position or position + yaw task; arguments as for
     :func:`pose_run`, with ``targets (N, m)`` and their secant ``rates (N - 1, m)``."""
+    m = targets.shape[1]
     homogeneous = work[HOMOGENEOUS : HOMOGENEOUS + 4, :4]
     rotation, translation = homogeneous[:3, :3], homogeneous[:3, 3]
     pull = np.zeros(0)
+    bounded = slack[0] < math.inf  # collision avoidance bounds the run's travel
     for k in range(first, last):
-        if travel_spent(travel_weights, slack, moved):
+        if bounded and travel_spent(travel_weights, slack, moved):
             return k
         frame_kinematics(joints, values, q, rotation, translation, jacobian)
         if dls:
             taken = vector_linear_dls_step(
-                jacobian, homogeneous, targets, rates, k, piece, parameters, pull, state, scratch, q, q_log, e_log
+                m, jacobian, homogeneous, targets, rates, k, piece, parameters, pull, state, scratch, q, q_log, e_log
             )
         else:
             taken = vector_task_step(
-                jacobian, homogeneous, targets, rates, k, piece, parameters, pull, state, scratch, q, q_log, e_log
+                m, jacobian, homogeneous, targets, rates, k, piece, parameters, pull, state, scratch, q, q_log, e_log
             )
         if taken != TAKEN:
             return k
-        _add_travel(q, q_log[k], moved)
+        if bounded:
+            _add_travel(q, q_log[k], moved)
     return last
 
 

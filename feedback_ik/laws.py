@@ -434,13 +434,23 @@ class SlidingModeResolver(BoundLaw):
 
     @property
     def piece(self) -> FloatArray:
-        """The current linear piece as a ``(5, m)`` array, for the compiled step.
+        """The current linear piece as a ``(10, m)`` array, for the compiled step.
 
         Rows: the diagonal of ``P``, the offset ``o`` (so that ``(P + A) y = b + o`` on the
         piece), the region per axis (-1, 0 or +1), ``1 / (kd phi + H)`` (the inverse of the
-        layer's edge in ``y``) and ``beta``.
+        layer's edge in ``y``) and ``beta``; then the constants the compiled Newton needs to
+        move to another piece: ``kd + H / phi``, ``kd``, ``H``, ``kd phi + H`` and ``phi``.
+        The compiled step writes the piece it moves to into rows 0-2, in place; the law
+        takes it with :meth:`adopt_piece`.
         """
         return self._piece
+
+    def adopt_piece(self) -> None:
+        """Take the piece that the compiled step wrote into :attr:`piece` (rows 0-2), as the
+        warm start of the next call."""
+        regions = tuple(int(region) for region in self._piece[2])
+        if regions != self._regions:
+            self._set_piece(regions)
 
     def _set_piece(self, regions: tuple[int, ...]) -> None:
         """Cache the linear piece ``f^-1(y) = P y - o`` of a region pattern."""
@@ -450,7 +460,14 @@ class SlidingModeResolver(BoundLaw):
         self._o = z * self._offset_unit
         self._o_zero = bool(np.all(inside))
         self._regions = regions
-        self._piece = np.ascontiguousarray(np.stack([np.diag(self._P), self._o, z, self._inverse_edge, self.beta]))
+        self._piece = np.ascontiguousarray(
+            np.stack(
+                [
+                    np.diag(self._P), self._o, z, self._inverse_edge, self.beta,
+                    self._layer_slope, self.kd, self.H, self._y_edge, self.phi,
+                ]
+            )
+        )  # fmt: skip
 
     def _classify(self, y: list[float]) -> tuple[int, ...]:
         return tuple(

@@ -34,8 +34,8 @@ error has a compiled twin (:meth:`~feedback_ik.tasks.base.Task.compiled_twin`), 
 pair that :mod:`feedback_ik._compiled` computes, and optionally the null-space posture below
 it, is stepped by one compiled call. It is chosen when the stepper is built, from what each
 stage declares it can do. It computes the same step as the numpy path here, which is its
-test oracle, and hands a step back to it whenever it cannot take it (the PD+SMC law changes
-its linear piece, or a joint sits on a limit).
+test oracle, and hands a step back to it whenever it cannot take it (a joint sits on a
+limit; the PD+SMC law changes its linear piece in compiled code too).
 """
 
 from __future__ import annotations
@@ -609,7 +609,7 @@ class _CompiledStage:
             scalars,
         )
         self.law = level.law
-        self.no_piece = np.zeros((5, task.dim))
+        self.no_piece = np.zeros((_compiled.PIECE_ROWS, task.dim))
         self.empty = np.zeros(0)
         # The whole run in compiled code, kinematics included, where the chain allows it.
         self.chain = _compiled_kinematics.KinematicChain.build(model, self.frame_id)
@@ -709,6 +709,8 @@ class _CompiledStage:
         log6, jlog6 = pin.log6, pin.Jlog6
 
         run = stepper._run
+        newton, adopt_newton = scratch[_compiled.NEWTON], self.adopt_newton
+        task_dim = self.task_dim
 
         def step(q: FloatArray, k: int) -> FloatArray:
             if run.event_at == run.step - 1:
@@ -737,6 +739,7 @@ class _CompiledStage:
                 )
             else:
                 taken = function(
+                    task_dim,
                     jacobian_frame,
                     placement.homogeneous,
                     vector_targets,
@@ -755,6 +758,8 @@ class _CompiledStage:
                 return fallback(q, k)
             if sliding:
                 law.total_iterations += 1
+                if newton[1] != 0.0:
+                    adopt_newton()
             run.step += 1
             if taken == _TAKEN:
                 return q
@@ -766,6 +771,15 @@ class _CompiledStage:
         if self.chain is not None and self.owns_configuration and posture_reference is None:
             step.advance = self._bind_advance(pose_targets, vector_targets, vector_rates, q_log, log)  # type: ignore[attr-defined]
         return step
+
+    def adopt_newton(self) -> None:
+        """After compiled steps in which the PD+SMC law moved to another piece (the Newton of
+        :func:`~feedback_ik._compiled.sliding_newton`): the law takes that piece as its warm
+        start and counts the iterations."""
+        newton = self.tables.scratch[_compiled.NEWTON]
+        self.law.total_iterations += int(newton[0])
+        self.law.adopt_piece()
+        newton[0] = newton[1] = 0.0
 
     def _bind_advance(
         self,
@@ -784,6 +798,7 @@ class _CompiledStage:
         work, jacobian = self.run_work, self.run_jacobian
         travel_weights, slack, moved = self.travel_weights, self.travel_slack, self.travel_moved
         joints, values = chain.joints, chain.values
+        newton, adopt_newton = scratch[_compiled.NEWTON], self.adopt_newton
         if self.pose:
             homogeneous = np.array([target.homogeneous for target in pose_targets])
             pose_run = _compiled_run.pose_run
@@ -812,6 +827,8 @@ class _CompiledStage:
             reached = run_steps(q, first, last, law.piece if sliding else piece)
             if sliding:
                 law.total_iterations += reached - first
+                if newton[1] != 0.0:
+                    adopt_newton()
             run.step += reached - first
             return reached
 

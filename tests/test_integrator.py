@@ -209,6 +209,30 @@ def test_compiled_step_matches_generic_step(scara: fik.Robot, reachable: bool) -
     tolerance = 1e-11 if reachable else 1e-7
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=tolerance)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=tolerance)
+    assert runs[0].solver_iterations == runs[1].solver_iterations  # the compiled Newton's, counted as numpy's
+
+
+def test_the_compiled_run_changes_the_laws_piece_itself(scara: fik.Robot, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the PD+SMC solution leaves its piece (the layer entered or left on an axis, here
+    where the literal paper target goes out of reach and comes back), the compiled run takes
+    the step with its own Newton (the pose steps share it): no step goes to numpy, and the run
+    is the numpy run, with its Newton iteration count."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    trajectory = fik.PaperTrajectory(reachable=False, duration=8.0)
+    solvers = [fik.FeedbackIK(scara, fik.PositionYawTask("tool"), compiled=compiled) for compiled in (True, False)]
+    generic = solvers[1].track(trajectory, progress=False)
+    numpy_steps = []
+    increment = fik.stepper.Stepper.increment
+
+    def counted(self, q, k, *args):  # type: ignore[no-untyped-def]
+        numpy_steps.append(k)
+        return increment(self, q, k, *args)
+
+    monkeypatch.setattr(fik.stepper.Stepper, "increment", counted)
+    compiled = solvers[0].track(trajectory, progress=False)
+    assert numpy_steps == []
+    assert compiled.solver_iterations == generic.solver_iterations >= compiled.steps - 1 + 8  # 8 piece changes
+    np.testing.assert_allclose(compiled.q, generic.q, rtol=0.0, atol=1e-7)  # as the literal run above
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "kinova"])

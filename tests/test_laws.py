@@ -424,3 +424,35 @@ def test_law_names():
 def test_saturation():
     values = np.array([-5.0, -1.0, -0.25, 0.0, 0.5, 1.0, 3.0])
     np.testing.assert_array_equal(saturation(values), [-1.0, -1.0, -0.25, 0.0, 0.5, 1.0, 1.0])
+
+
+@pytest.mark.parametrize("m", DIMENSIONS)
+def test_the_compiled_newton_is_the_numpy_one(m, rng):
+    """:func:`feedback_ik._compiled.sliding_newton`, from the current piece's solution that
+    left it, against its numpy oracle ``SlidingModeResolver._globalized``: the same solution
+    (to the solve's round-off floor), the same iteration count and the same piece, written
+    into the piece table as ``_set_piece`` writes it."""
+    pytest.importorskip("numba", reason="the compiled Newton needs numba (the 'fast' extra)")
+    from feedback_ik import _compiled as compiled
+
+    resolver = PDSMCLaw().bind(m, dt=1e-3)
+    assert resolver.is_pure_sliding
+    changed = 0
+    for _ in range(400):
+        A, e, c = random_psd(rng, m), random_vector(rng, m), random_vector(rng, m)
+        resolver.reset()
+        b = resolver.beta * e + c
+        y = np.linalg.solve(np.diag(resolver.piece[0]) + A, b + resolver.piece[1])
+        if np.all(np.abs(y) * resolver.piece[3] <= 1.0):
+            continue  # the piece holds: no Newton
+        changed += 1
+        table = resolver.piece.copy()
+        y_compiled = y.copy()
+        iterations = compiled.sliding_newton(A, b, y_compiled, table, np.empty((m, m)), np.empty((3, m)))
+        y_numpy, expected = resolver._globalized(y.copy(), A, b)
+        assert iterations == expected
+        scale = tolerance(resolver, y_numpy, A)
+        np.testing.assert_allclose(y_compiled, y_numpy, rtol=0.0, atol=scale)
+        resolver._set_piece(resolver._classify(y_numpy.tolist()))
+        np.testing.assert_array_equal(table, resolver.piece)
+    assert changed > 100  # the samples leave the layer's piece often
