@@ -214,6 +214,9 @@ class Stepper:
             level.law.reset()
         for previous in self._previous:
             previous[:] = np.nan
+        forget = getattr(self.compiled_stage, "reset", None)  # a stage with counts of its own
+        if forget is not None:
+            forget()
         self._held_joints[:] = False
         self._run.held_at = self._run.event_at = -2
         self._run.step = 0
@@ -771,6 +774,11 @@ class _CompiledStage:
         if self.chain is not None and self.owns_configuration and posture_reference is None:
             step.advance = self._bind_advance(pose_targets, vector_targets, vector_rates, q_log, log)  # type: ignore[attr-defined]
         return step
+
+    def reset(self) -> None:
+        """Start a run: no Newton iterations or piece change left over from a run that stopped
+        on an error."""
+        self.tables.scratch[_compiled.NEWTON] = 0.0
 
     def adopt_newton(self) -> None:
         """After compiled steps in which the PD+SMC law moved to another piece (the Newton of
