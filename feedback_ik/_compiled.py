@@ -35,9 +35,12 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ._numba_cache import drop_stale_cache
 
 try:  # numba is optional: without it the generic loop runs.
     import numba
@@ -45,6 +48,9 @@ except ImportError:  # pragma: no cover - exercised only where numba is absent
     numba = None
 
 AVAILABLE = numba is not None
+if AVAILABLE:  # before any function is compiled or loaded from the cache
+    _here = Path(__file__).parent
+    drop_stale_cache(_here / "__pycache__", sorted(_here.glob("_compiled*.py")))
 
 
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
