@@ -322,6 +322,15 @@ def _classify(value: float, edge: float) -> float:
 
 
 @_jit_inline
+def _set_region(piece: np.ndarray, i: int, region: float) -> None:
+    """Axis ``i`` of the piece table on ``region``, as the resolver's ``_set_piece`` writes it:
+    ``P_ii = 1 / (kd + H / phi)`` inside the layer, ``1 / kd`` outside, ``o_i = region H / kd``."""
+    piece[0, i] = 1.0 / (piece[LAYER_SLOPE, i] if region == 0.0 else piece[KD_ROW, i])
+    piece[1, i] = region * (piece[SWITCHING, i] / piece[KD_ROW, i])
+    piece[2, i] = region
+
+
+@_jit_inline
 def _piece_merit(y: np.ndarray, gram_matrix: np.ndarray, b: np.ndarray, piece: np.ndarray) -> float:
     """``Phi(y) = sum_i F_i(y_i) + 1/2 y' A y - b' y`` (see
     :meth:`~feedback_ik.laws.SlidingModeResolver._merit`)."""
@@ -383,9 +392,7 @@ def sliding_newton(
         worst = 0.0
         for i in range(m):
             region = _classify(y[i], piece[EDGE, i])
-            piece[0, i] = 1.0 / (piece[LAYER_SLOPE, i] if region == 0.0 else piece[KD_ROW, i])
-            piece[1, i] = region * (piece[SWITCHING, i] / piece[KD_ROW, i])
-            piece[2, i] = region
+            _set_region(piece, i, region)
             if region == 0.0:
                 inverse = y[i] / piece[LAYER_SLOPE, i]
             else:
@@ -496,7 +503,8 @@ STATE_ROWS = 26
 # ``scratch`` is ``(SCRATCH_ROWS, 6)``, for the m x m systems and the m-vectors:
 GRAM, SYSTEM, INVERSE = 0, 6, 12  # 6-row blocks
 ERROR, RATE, RHS = 18, 19, 20  # e_k, its rate c_k, a right-hand side
-NEWTON = 21  # [0]: Newton iterations beyond one per step, [1]: 1 once the law's piece moved
+NEWTON = 21  # [0]: Newton iterations beyond one per step taken, [1]: 1 once the law's piece moved,
+# [2], [3]: the same for the step in progress, until it is taken or declined (_settle_piece)
 SCRATCH_ROWS = 22
 # The PD+SMC law's piece table (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`), ``(PIECE_ROWS, m)``:
 # rows 0-4 the current piece (diagonal of P, offset o, region, 1 / f(phi), beta), then the
@@ -662,17 +670,42 @@ def _change_piece(
     Newton of :func:`sliding_newton` from there, the increment, and the counts (a call, not
     inlined: it runs at a few steps of a run)."""
     e, c, y = scratch[ERROR, :m], scratch[RATE, :m], scratch[RHS, :m]
-    b = scratch[INVERSE + 3, :m]
+    b, regions = scratch[INVERSE + 3, :m], scratch[INVERSE + 4, :m]
     for i in range(m):
         b[i] = piece[4, i] * e[i] + c[i]
+        regions[i] = piece[2, i]
     work, system = scratch[INVERSE : INVERSE + 3, :m], scratch[SYSTEM : SYSTEM + m, :m]
     iterations = sliding_newton(scratch[GRAM : GRAM + m, :m], b, y, piece, system, work)
-    if iterations == 0:
+    if iterations == 0:  # the numpy law takes the step, from the piece it knows
+        _restore_piece(m, piece, scratch)
         return False
     joint_increment(jacobian, y, state[EXTRA], parameters[DT], state[INCREMENT])
-    scratch[NEWTON, 0] += iterations - 1
-    scratch[NEWTON, 1] = 1.0
+    scratch[NEWTON, 2] = iterations - 1  # this step's, counted once the step is taken
+    scratch[NEWTON, 3] = 1.0
     return True
+
+
+@_jit_inline
+def _restore_piece(m: int, piece: np.ndarray, scratch: np.ndarray) -> None:
+    """The piece as it was before :func:`_change_piece` (its regions kept in ``scratch``)."""
+    for i in range(m):
+        _set_region(piece, i, scratch[INVERSE + 4, i])
+
+
+@_jit_inline
+def _settle_piece(m: int, taken: int, piece: np.ndarray, scratch: np.ndarray) -> int:
+    """After a step whose law changed pieces (``scratch[NEWTON, 3]``): a step taken counts
+    its Newton iterations and flags the change for the law (:data:`NEWTON`); a step declined
+    (a joint on a limit) puts the piece back, for the numpy step that takes it instead.
+    Returns ``taken``."""
+    if scratch[NEWTON, 3] != 0.0:
+        if taken == DECLINED:
+            _restore_piece(m, piece, scratch)
+        else:
+            scratch[NEWTON, 0] += scratch[NEWTON, 2]
+            scratch[NEWTON, 1] = 1.0
+        scratch[NEWTON, 2] = scratch[NEWTON, 3] = 0.0
+    return taken
 
 
 @_jit_inline
@@ -815,7 +848,7 @@ def vector_task_step(
     _shared_prologue(m, parameters, posture_pull, q, state, scratch)
     if not _sliding_body(m, piece, parameters, state, scratch):
         return DECLINED
-    return _epilogue(m, k, parameters, q, state, scratch, q_log, e_log)
+    return _settle_piece(m, _epilogue(m, k, parameters, q, state, scratch, q_log, e_log), piece, scratch)
 
 
 @_jit_inline
@@ -884,7 +917,7 @@ def pose_task_step(
     _shared_prologue(6, parameters, posture_pull, q, state, scratch)
     if not _sliding_body(6, piece, parameters, state, scratch):
         return DECLINED
-    return _epilogue(6, k, parameters, q, state, scratch, q_log, e_log)
+    return _settle_piece(6, _epilogue(6, k, parameters, q, state, scratch, q_log, e_log), piece, scratch)
 
 
 @_jit_inline

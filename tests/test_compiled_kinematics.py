@@ -163,6 +163,7 @@ def test_compiled_pose_run_matches_the_numpy_loop(name: str, linear: bool) -> No
     )
     np.testing.assert_allclose(compiled.q, generic.q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(compiled.e, generic.e, rtol=0.0, atol=1e-11)
+    assert compiled.solver_iterations == generic.solver_iterations  # the Newton's, counted alike
 
 
 def test_compiled_vector_run_matches_the_numpy_loop() -> None:
@@ -174,6 +175,7 @@ def test_compiled_vector_run_matches_the_numpy_loop() -> None:
     )
     np.testing.assert_allclose(compiled.q, generic.q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(compiled.e, generic.e, rtol=0.0, atol=1e-11)
+    assert compiled.solver_iterations == generic.solver_iterations  # the Newton's, counted alike
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "kinova"])

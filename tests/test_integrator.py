@@ -248,6 +248,7 @@ def test_compiled_pose_step_matches_generic_step(name: str, request: pytest.Fixt
     runs = [solver.track(trajectory) for solver in solvers]
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+    assert runs[0].solver_iterations == runs[1].solver_iterations  # the Newton's, counted alike
 
 
 @pytest.mark.parametrize("velocity_limits", [False, True], ids=["free", "velocity-limited"])
@@ -280,6 +281,7 @@ def test_compiled_dls_pose_step_matches_generic_step(
     runs = [solver.track(trajectory, q0=q0) for solver in solvers]
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+    assert runs[0].solver_iterations == runs[1].solver_iterations  # the Newton's, counted alike
     assert runs[0].position_iae.max() < 1e-3
     q = runs[0].q
     rates = np.array([pin.difference(robot.model, a, b) for a, b in itertools.pairwise(q)]) / solvers[0].dt
@@ -321,6 +323,7 @@ def test_compiled_dls_pose_step_holds_a_joint_on_its_limit(ur5: fik.Robot) -> No
     assert runs[0].q[:, elbow].max() <= upper
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+    assert runs[0].solver_iterations == runs[1].solver_iterations  # the Newton's, counted alike
 
 
 @pytest.mark.parametrize(
@@ -357,6 +360,7 @@ def test_compiled_vector_steps_match_generic_step(
     runs = [solver.track(trajectory, q0=q0) for solver in solvers]
     np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+    assert runs[0].solver_iterations == runs[1].solver_iterations  # the Newton's, counted alike
     assert np.abs(runs[0].e[-100:]).max() < 1e-4
 
 
@@ -390,6 +394,7 @@ def test_compiled_vector_steps_with_limits_and_a_given_posture(name: str, reques
         runs = [solver.track(trajectory, q0=q0) for solver in solvers]
         np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0.0, atol=1e-11)
         np.testing.assert_allclose(runs[0].e, runs[1].e, rtol=0.0, atol=1e-11)
+        assert runs[0].solver_iterations == runs[1].solver_iterations  # the Newton's, counted alike
         first_rate = pin.difference(robot.model, runs[0].q[0], runs[0].q[1]) / solvers[0].dt
         assert np.isclose(np.abs(first_rate / robot.model.velocityLimit).max(), 1.0)  # scaled down
 
