@@ -651,13 +651,10 @@ def _sliding_body(m: int, piece: np.ndarray, parameters: np.ndarray, state: np.n
     where its solution leaves the piece, the Newton that finds the solution's piece
     (:func:`sliding_newton`), which it writes to ``piece`` and counts in ``scratch[NEWTON]``.
     False only when that Newton does not converge."""
-    gram_matrix, system = scratch[GRAM : GRAM + m, :m], scratch[SYSTEM : SYSTEM + m, :m]  # J J^T, from the prologue
-    for i in range(m):
-        for j in range(m):
-            system[i, j] = gram_matrix[i, j]
     jacobian, e, c, y = state[MID : MID + m], scratch[ERROR, :m], scratch[RATE, :m], scratch[RHS, :m]
     extra, dt, increment = state[EXTRA], parameters[DT], state[INCREMENT]
-    if solve_piece(jacobian, e, c, piece, extra, dt, increment, system, y):
+    # J J^T, from the prologue; the solve overwrites it (_change_piece makes it again).
+    if solve_piece(jacobian, e, c, piece, extra, dt, increment, scratch[GRAM : GRAM + m, :m], y):
         return True
     return _change_piece(m, jacobian, piece, parameters, state, scratch)
 
@@ -668,14 +665,17 @@ def _change_piece(
 ) -> bool:
     """:func:`_sliding_body` where the solution ``scratch[RHS]`` left the current piece: the
     Newton of :func:`sliding_newton` from there, the increment, and the counts (a call, not
-    inlined: it runs at a few steps of a run)."""
+    inlined: it runs at a few steps of a run). ``J J^T`` is made again here, since the piece's
+    solve overwrote it, rather than kept by a copy at every step."""
+    gram_matrix = scratch[GRAM : GRAM + m, :m]
+    gram_into(jacobian, gram_matrix)
     e, c, y = scratch[ERROR, :m], scratch[RATE, :m], scratch[RHS, :m]
     b, regions = scratch[INVERSE + 3, :m], scratch[INVERSE + 4, :m]
     for i in range(m):
         b[i] = piece[4, i] * e[i] + c[i]
         regions[i] = piece[2, i]
     work, system = scratch[INVERSE : INVERSE + 3, :m], scratch[SYSTEM : SYSTEM + m, :m]
-    iterations = sliding_newton(scratch[GRAM : GRAM + m, :m], b, y, piece, system, work)
+    iterations = sliding_newton(gram_matrix, b, y, piece, system, work)
     if iterations == 0:  # the numpy law takes the step, from the piece it knows
         _restore_piece(m, piece, scratch)
         return False
