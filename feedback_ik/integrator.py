@@ -328,15 +328,15 @@ class FeedbackIK:
                 targets, rates = stepper.sample(chosen, t[first : last + 1], held=held)
                 if log_every == 1:
                     q_window, e_window = q_log[first : last + 1], e_log[first : last + 1]
-                step = stepper.bind(targets, rates, q_window, e_window)
-                advance = getattr(step, "advance", None)  # many compiled steps per call, where the stage can
+                bound = stepper.bind(targets, rates, q_window, e_window)
+                runs = bound.has_run  # many compiled steps per call, where the stage can
                 start = time.perf_counter()
                 taken = 0  # steps of this window taken
                 try:
                     while taken < last - first:
                         k = first + taken
-                        if advance is not None:
-                            reached = advance(q, taken, min(last - first, taken + _FINITE_CHECK_EVERY))
+                        if runs:
+                            reached = bound.advance(q, taken, min(last - first, taken + _FINITE_CHECK_EVERY))
                             if reached > taken:
                                 taken, k = reached, first + reached - 1
                                 if not np.isfinite(q).all():
@@ -344,7 +344,7 @@ class FeedbackIK:
                                 if bar is not None:
                                     bar.update(k)
                                 continue
-                        q = step(q, taken)
+                        q = bound.step(q, taken)
                         taken += 1
                         if k % check_every == 0:
                             if not np.isfinite(q).all():

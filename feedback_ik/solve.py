@@ -261,13 +261,13 @@ def solve(
     targets, rates = [[target, target]], [np.zeros((1, task.dim))]
     q_log, e_log = np.empty((1, robot.nq)), np.empty((1, task.dim))
     stepper.reset(held=frozenset((0,)))
-    step = stepper.bind(targets, rates, q_log, e_log)
+    bound = stepper.bind(targets, rates, q_log, e_log)
     dot = np.dot
     best_q, best_error_squared = q, math.inf
     for seed in range(1, max_seeds + 1):
         history = [math.inf] * _STALL_WINDOW
         for iteration in range(iterations_per_seed):
-            q_next = step(q, 0)
+            q_next = bound.step(q, 0)
             e = e_log[0]
             error_squared = float(dot(e, e))
             iterations += 1

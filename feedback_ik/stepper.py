@@ -70,7 +70,8 @@ CONSTRAINT_TOLERANCE = 1e-12
 
 
 class _RunState:
-    """What a stepper carries from step to step of a run (reset by :meth:`Stepper.reset`).
+    """What a stepper carries from step to step of a run (reset by :meth:`Stepper.reset`), and
+    the one place where a step ends: integrate, clamp to the position limits, count.
 
     Attributes:
         held_tasks: The tasks (by index) whose targets stay constant (for the compiled stages).
@@ -79,11 +80,23 @@ class _RunState:
         event_at: The last step at which a joint newly stopped on a limit.
     """
 
-    __slots__ = ("event_at", "held_at", "held_tasks", "step")
+    __slots__ = ("event_at", "held_at", "held_tasks", "lower", "model", "step", "upper")
 
-    def __init__(self) -> None:
+    def __init__(self, model: pin.Model, lower: FloatArray, upper: FloatArray) -> None:
+        self.model, self.lower, self.upper = model, lower, upper
         self.held_tasks: frozenset[int] = frozenset()
         self.step, self.held_at, self.event_at = 0, -2, -2
+
+    def integrate(self, q: FloatArray, dq: FloatArray) -> FloatArray:
+        """End a step: ``q_{k+1} = integrate(q_k, dq)`` on the configuration manifold, clamped
+        to the joint position limits, and one more step counted."""
+        self.step += 1
+        return np.minimum(np.maximum(pin.integrate(self.model, q, dq), self.lower), self.upper)
+
+    def after_limit_event(self) -> bool:
+        """Whether a joint stopped on a limit in the step before this one (whose successor
+        takes the numpy step's midpoint rule)."""
+        return self.event_at == self.step - 1
 
 
 class Stepper:
@@ -186,7 +199,7 @@ class Stepper:
         set_(self, "_held_joints", np.zeros(model.nv, dtype=bool))  # held on a limit in the last step
         set_(self, "_demanded", np.zeros(model.nv))  # what the active collision rows demand of the step
         set_(self, "_escape", np.zeros(1, dtype=bool))  # whether one of them demands an escape (b > 0)
-        set_(self, "_run", _RunState())
+        set_(self, "_run", _RunState(model, self.lower, self.upper))
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
         if compiled and _compiled.AVAILABLE:
@@ -304,7 +317,8 @@ class Stepper:
         q_log: FloatArray,
         e_log: FloatArray,
     ) -> FloatArray:
-        """Take step ``k``: log ``q_k`` and the errors ``e_k``, and return ``q_{k+1}``.
+        """Take step ``k`` once: :meth:`bind`, then :meth:`BoundStep.take`. A loop binds once
+        and takes its steps from the bound step instead.
 
         Args:
             q: ``q_k``; the compiled stage may write ``q_{k+1}`` into it.
@@ -317,11 +331,7 @@ class Stepper:
         Returns:
             ``q_{k+1}`` (``q`` itself when the compiled stage integrated in place).
         """
-        step = self.bind(targets, rates, q_log, e_log)
-        advance = getattr(step, "advance", None)  # the compiled run, as track takes it, for one step
-        if advance is not None and advance(q, k, k + 1) == k + 1:
-            return q
-        return step(q, k)
+        return self.bind(targets, rates, q_log, e_log).take(q, k)
 
     def bind(
         self,
@@ -329,76 +339,18 @@ class Stepper:
         rates: Sequence[FloatArray | None],
         q_log: FloatArray,
         e_log: FloatArray,
-    ) -> Callable[[FloatArray, int], FloatArray]:
-        """:meth:`step` for one run's targets, rates and logs, as ``step(q_k, k) -> q_{k+1}``:
-        what a loop calls at every step (the compiled stage binds its constants once here)."""
-        model, lower, upper = self.robot.model, self.lower, self.upper
-        integrate, minimum, maximum, increment = pin.integrate, np.minimum, np.maximum, self.increment
-        run = self._run
+    ) -> BoundStep:
+        """This stepper bound to one run's targets, rates and logs: the object a loop calls at
+        every step (:class:`BoundStep`). Everything constant over the run is bound once here.
 
-        def numpy_step(q: FloatArray, k: int) -> FloatArray:
-            dq = increment(q, k, targets, rates, e_log[k])
-            q_log[k] = q
-            run.step += 1
-            return minimum(maximum(integrate(model, q, dq), lower), upper)
-
-        if self.compiled_stage is None:
-            return numpy_step
-        # The compiled stage's closure takes the numpy step itself when it declines.
-        compiled_step = self.compiled_stage.bind(targets, rates, q_log, e_log, numpy_step)
-        collisions = self.collisions
-        if collisions is None:
-            return compiled_step
-        dt = self.dt
-
-        def guarded_step(q: FloatArray, k: int) -> FloatArray:
-            # The compiled stages have no collision rows (C2): they take the steps where no
-            # pair is within d_i (free space), the numpy step the others.
-            if collisions.near(q, run.step * dt):
-                return numpy_step(q, k)
-            collisions.mark_free(run.step, run.step + 1)
-            return compiled_step(q, k)
-
-        advance = getattr(compiled_step, "advance", None)  # a compiled run, bounded in travel
-        slack = getattr(self.compiled_stage, "travel_slack", None)
-        if advance is not None and slack is not None and collisions.travel_weights is not None:
-            moved = self.compiled_stage.travel_moved  # type: ignore[union-attr]
-            weights = collisions.travel_weights
-            proven = [-1]  # the run's step up to which the last proof's travel was counted
-            near = [False]  # whether the last attempt found a pair within d_i
-
-            def guarded_advance(q: FloatArray, first: int, last: int) -> int:
-                # Free space at q_first, and as many steps as (C3) proves stay in it, proved
-                # again where the proof runs out; the proof of the last call holds on while no
-                # other step has been taken since. Near an obstacle, the step's own distances
-                # (near(), kept for its rows) say when free space is back.
-                reached = first
-                while reached < last:
-                    if proven[0] != run.step:
-                        t = run.step * dt
-                        if near[0] and collisions.near(q, t):
-                            return reached  # still within d_i: the numpy step with the rows
-                        free = collisions.free_travel(q, t)
-                        near[0] = free is None
-                        if free is None:
-                            return reached
-                        slack[:] = free
-                        moved[:] = 0.0
-                    start = run.step
-                    taken = advance(q, reached, last)
-                    collisions.mark_free(start, run.step)
-                    proven[0] = run.step
-                    if taken == reached:
-                        return reached  # the compiled step declined: the numpy step takes it
-                    reached = taken
-                    if reached < last:
-                        if not _compiled_run.travel_spent(weights, slack, moved):
-                            return reached  # declined, not out of proof
-                        proven[0] = -1
-                return reached
-
-            guarded_step.advance = guarded_advance  # type: ignore[attr-defined]
-        return guarded_step
+        The sequences are held, not copied: a caller that writes new targets into them in
+        place (the online tick) calls :meth:`BoundStep.targets_changed` and steps on."""
+        stage = self.compiled_stage
+        if stage is None:
+            return BoundStep(self, targets, rates, q_log, e_log)
+        if self.collisions is None:
+            return stage.bind(targets, rates, q_log, e_log)
+        return _GuardedStep(self, targets, rates, q_log, e_log)
 
     def increment(
         self,
@@ -566,6 +518,139 @@ class Stepper:
         return step, None if free is None else free == 0.0
 
 
+class BoundStep:
+    """A :class:`Stepper` bound to one run's targets, rates and logs (:meth:`Stepper.bind`):
+    what a loop calls at every step. This class is the numpy step, the reference of every
+    compiled stage; a compiled stage's bound step derives from it and hands it each step that
+    it declines.
+
+    Args:
+        stepper: The stepper.
+        targets: Each task's sampled targets, held (not copied).
+        rates: Each task's secant rates ``(N - 1, dim)``, or ``None`` where they depend on the state.
+        q_log, e_log: Row ``k`` of each receives ``q_k`` and the stacked errors ``e_k``.
+    """
+
+    def __init__(
+        self,
+        stepper: Stepper,
+        targets: Sequence[Sequence[Any]],
+        rates: Sequence[FloatArray | None],
+        q_log: FloatArray,
+        e_log: FloatArray,
+    ) -> None:
+        self.stepper, self.targets, self.rates, self.q_log, self.e_log = stepper, targets, rates, q_log, e_log
+        self.run = stepper._run
+        self._bind()
+
+    def _bind(self) -> None:
+        """Bind what a step needs beyond the run's sequences (a compiled stage's tables)."""
+
+    def step(self, q: FloatArray, k: int) -> FloatArray:
+        """Take step ``k``: log ``q_k`` and ``e_k``, and return ``q_{k+1}``.
+
+        Args:
+            q: ``q_k``; a compiled stage may write ``q_{k+1}`` into it.
+            k: The step: targets ``[k]`` and ``[k + 1]`` are used.
+
+        Returns:
+            ``q_{k+1}`` (``q`` itself when a compiled stage integrated in place).
+        """
+        dq = self.stepper.increment(q, k, self.targets, self.rates, self.e_log[k])
+        self.q_log[k] = q
+        return self.run.integrate(q, dq)
+
+    def advance(self, q: FloatArray, first: int, last: int) -> int:
+        """Take steps ``first .. last - 1`` in one compiled call, ``q`` updated in place, up to
+        the first step the compiled stage declines.
+
+        Returns:
+            The first step not taken, for :meth:`step` to take: ``first`` here, since the
+            numpy step has no compiled run.
+        """
+        return first
+
+    #: Whether :meth:`advance` can take steps (a compiled run); dispatch on it, not on the class.
+    has_run = False
+
+    def take(self, q: FloatArray, k: int) -> FloatArray:
+        """Take step ``k`` by the fastest way that can: :meth:`advance` over one step, else
+        :meth:`step`. Returns ``q_{k+1}`` (``q`` itself when it was updated in place)."""
+        if self.advance(q, k, k + 1) == k + 1:
+            return q
+        return self.step(q, k)
+
+    def targets_changed(self) -> None:
+        """Say that the bound target sequences were written in place (the online tick writes
+        each tick's targets into the sequences it bound once): a stage that keeps its own copy
+        of them (the compiled run's ``4 x 4`` poses) takes it again."""
+
+
+class _GuardedStep(BoundStep):
+    """A compiled stage's bound step under collision avoidance: the compiled stages have no
+    collision rows (C2 of :mod:`feedback_ik.collision`), so they take the steps where no pair
+    is within ``d_i`` (free space), and the numpy step, with the rows, the others. A compiled
+    run is bounded by the travel that (C3) proves free, and proved again where it runs out."""
+
+    def _bind(self) -> None:
+        stepper, stage = self.stepper, self.stepper.compiled_stage
+        assert stage is not None
+        compiled = stage.bind(self.targets, self.rates, self.q_log, self.e_log)
+        self.compiled = compiled
+        self.collisions = stepper.collisions
+        self.slack = getattr(stage, "travel_slack", None)
+        self.moved = getattr(stage, "travel_moved", None)
+        self.weights = None if self.collisions is None else self.collisions.travel_weights
+        self.proven = -1  # the run's step up to which the last proof's travel was counted
+        self.near = False  # whether the last attempt found a pair within d_i
+        self.has_run = compiled.has_run and self.slack is not None and self.weights is not None
+
+    def step(self, q: FloatArray, k: int) -> FloatArray:
+        collisions, run = self.collisions, self.run
+        assert collisions is not None
+        if collisions.near(q, run.step * self.stepper.dt):
+            return super().step(q, k)
+        collisions.mark_free(run.step, run.step + 1)
+        return self.compiled.step(q, k)
+
+    def advance(self, q: FloatArray, first: int, last: int) -> int:
+        # Free space at q_first, and as many steps as (C3) proves stay in it, proved again
+        # where the proof runs out; the proof of the last call holds on while no other step
+        # has been taken since. Near an obstacle, the step's own distances (near(), kept for
+        # its rows) say when free space is back.
+        slack, moved, weights, collisions, run = self.slack, self.moved, self.weights, self.collisions, self.run
+        if not self.has_run or slack is None or moved is None or weights is None or collisions is None:
+            return first
+        dt, compiled = self.stepper.dt, self.compiled
+        reached = first
+        while reached < last:
+            if self.proven != run.step:
+                t = run.step * dt
+                if self.near and collisions.near(q, t):
+                    return reached  # still within d_i: the numpy step with the rows
+                free = collisions.free_travel(q, t)
+                self.near = free is None
+                if free is None:
+                    return reached
+                slack[:] = free
+                moved[:] = 0.0
+            start = run.step
+            taken = compiled.advance(q, reached, last)
+            collisions.mark_free(start, run.step)
+            self.proven = run.step
+            if taken == reached:
+                return reached  # the compiled step declined: the numpy step takes it
+            reached = taken
+            if reached < last:
+                if not _compiled_run.travel_spent(weights, slack, moved):
+                    return reached  # declined, not out of proof
+                self.proven = -1
+        return reached
+
+    def targets_changed(self) -> None:
+        self.compiled.targets_changed()
+
+
 class _CompiledStage:
     """The compiled step of :mod:`feedback_ik._compiled` for a one-task stack (and the
     posture below it), with its tables. Built only when every stage declares it can."""
@@ -680,100 +765,23 @@ class _CompiledStage:
         rates: Sequence[FloatArray | None],
         q_log: FloatArray,
         e_log: FloatArray,
-        fallback: Callable[[FloatArray, int], FloatArray],
-    ) -> Callable[[FloatArray, int], FloatArray]:
-        """The compiled step for one run's targets and logs: ``step(q_k, k)`` returns
-        ``q_{k+1}``, through ``fallback`` (the numpy step) whenever the compiled call declines.
-
-        Everything constant over the run is bound once here, so a step costs the Pinocchio
-        calls, one compiled call and little else. (The pose and vector calls are written out
-        in two branches: packing their arguments into one call costs more per step.)"""
-        stepper = self.stepper
-        model, data, frame_id = stepper.robot.model, stepper.context.data, self.frame_id
-        if self.posture is not None and 1 not in stepper._run.held_tasks:
-            return fallback  # the posture follows a trajectory: the table holds a constant one
-        frame_jacobian, frame_placement, reference = (
-            frame_jacobian_calls(model)[0],
-            pin.updateFramePlacement,
-            FRAME_JACOBIAN_REFERENCE,
-        )
-        integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper
+    ) -> BoundStep:
+        """The compiled step for one run's targets and logs (:class:`_CompiledTaskStep`, or
+        :class:`_LevenbergMarquardtStep` for the pose solve's stage); the numpy step where
+        this stage cannot take the run."""
+        if self.posture is not None and 1 not in self.stepper._run.held_tasks:
+            # the posture follows a trajectory: the table holds a constant one
+            return BoundStep(self.stepper, targets, rates, q_log, e_log)
         if self.kind == "pose-lm":
-            return self._bind_levenberg_marquardt(targets[0], q_log, e_log, fallback)
-        tables, function, law = self.tables, self.function, self.law
-        parameters, state, scratch, increment = tables.parameters, tables.state, tables.scratch, tables.increment
-        sliding = self.sliding
-        piece = law.piece if sliding else self.no_piece
-        log = e_log if self.posture is None else e_log[:, : self.task_dim]  # finish() writes the posture's rows
-        pull_gain, posture_reference = self.posture_gain, None
-        if self.posture is not None and not self.owns_configuration:
-            posture_reference = self.posture.configuration
-        difference, empty = pin.difference, self.empty
-        log6, jlog6 = pin.log6, pin.Jlog6
+            return _LevenbergMarquardtStep(self.stepper, targets, rates, q_log, e_log)
+        return _CompiledTaskStep(self.stepper, targets, rates, q_log, e_log)
 
-        run = stepper._run
-        newton, adopt_newton = scratch[_compiled.NEWTON], self.adopt_newton
-        task_dim = self.task_dim
-
-        def step(q: FloatArray, k: int) -> FloatArray:
-            if run.event_at == run.step - 1:
-                return fallback(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
-            jacobian_frame = frame_jacobian(model, data, q, frame_id, reference)
-            placement = frame_placement(model, data, frame_id)
-            pull = empty if posture_reference is None else pull_gain * difference(model, q, posture_reference)
-            current = law.piece if sliding else piece  # the law may have moved to another piece
-            if pose:
-                target_to_frame = pose_targets[k].actInv(placement)  # T_d^-1 T
-                taken = function(
-                    jacobian_frame,
-                    placement.rotation,
-                    jlog6(target_to_frame),
-                    log6(target_to_frame).vector,
-                    log6(placement.actInv(pose_targets[k + 1])).vector,
-                    k,
-                    current,
-                    parameters,
-                    pull,
-                    state,
-                    scratch,
-                    q,
-                    q_log,
-                    log,
-                )
-            else:
-                taken = function(
-                    task_dim,
-                    jacobian_frame,
-                    placement.homogeneous,
-                    vector_targets,
-                    vector_rates,
-                    k,
-                    current,
-                    parameters,
-                    pull,
-                    state,
-                    scratch,
-                    q,
-                    q_log,
-                    log,
-                )
-            if taken == _DECLINED:
-                return fallback(q, k)
-            if sliding:
-                law.total_iterations += 1
-                if newton[1] != 0.0:
-                    adopt_newton()
-            run.step += 1
-            if taken == _TAKEN:
-                return q
-            return minimum(maximum(integrate(model, q, increment), lower), upper)
-
-        pose = self.pose
-        pose_targets = targets[0]
-        vector_targets, vector_rates = (None, None) if pose else (targets[0], rates[0])
-        if self.chain is not None and self.owns_configuration and posture_reference is None:
-            step.advance = self._bind_advance(pose_targets, vector_targets, vector_rates, q_log, log)  # type: ignore[attr-defined]
-        return step
+    def warm_run(self, bound: _CompiledTaskStep) -> None:
+        """Compile (or load from numba's cache) the compiled run before a run is timed."""
+        if not self.advance_warmed:
+            home = np.array(self.stepper.robot.home, dtype=float)
+            bound.run_steps(home, 0, 0, self.law.piece if self.sliding else self.no_piece)
+            self.advance_warmed = True
 
     def reset(self) -> None:
         """Start a run: no Newton iterations or piece change left over from a run that stopped
@@ -788,59 +796,6 @@ class _CompiledStage:
         self.law.total_iterations += int(newton[0])
         self.law.adopt_piece()
         newton[0] = newton[1] = 0.0
-
-    def _bind_advance(
-        self,
-        pose_targets: Sequence[pin.SE3],
-        vector_targets: FloatArray | None,
-        vector_rates: FloatArray | None,
-        q_log: FloatArray,
-        e_log: FloatArray,
-    ) -> Callable[[FloatArray, int, int], int]:
-        """``advance(q, first, last)``: steps ``first .. last - 1`` in one compiled call
-        (:mod:`feedback_ik._compiled_run`), ``q`` updated in place, up to the first step the
-        compiled step declines; returns the first step not taken, for the caller's numpy step."""
-        chain, law, run, sliding = self.chain, self.law, self.stepper._run, self.sliding
-        tables, piece, dls = self.tables, self.no_piece, not self.sliding
-        parameters, state, scratch = tables.parameters, tables.state, tables.scratch
-        work, jacobian = self.run_work, self.run_jacobian
-        travel_weights, slack, moved = self.travel_weights, self.travel_slack, self.travel_moved
-        joints, values = chain.joints, chain.values
-        newton, adopt_newton = scratch[_compiled.NEWTON], self.adopt_newton
-        if self.pose:
-            homogeneous = np.array([target.homogeneous for target in pose_targets])
-            pose_run = _compiled_run.pose_run
-
-            def run_steps(q: FloatArray, first: int, last: int, current: FloatArray) -> int:
-                return pose_run(
-                    joints, values, homogeneous, first, last, dls, current, parameters, state, scratch, work, jacobian,
-                    q, q_log, e_log, travel_weights, slack, moved,
-                )  # fmt: skip
-        else:
-            vector_run = _compiled_run.vector_run
-
-            def run_steps(q: FloatArray, first: int, last: int, current: FloatArray) -> int:
-                return vector_run(
-                    joints, values, vector_targets, vector_rates, first, last, dls, current, parameters, state,
-                    scratch, work, jacobian, q, q_log, e_log, travel_weights, slack, moved,
-                )  # fmt: skip
-
-        if not self.advance_warmed:  # compile (or load from numba's cache) before a run is timed
-            run_steps(np.array(self.stepper.robot.home, dtype=float), 0, 0, law.piece if sliding else piece)
-            self.advance_warmed = True
-
-        def advance(q: FloatArray, first: int, last: int) -> int:
-            if run.event_at == run.step - 1:
-                return first  # just after a joint stopped on a limit: the numpy midpoint rule
-            reached = run_steps(q, first, last, law.piece if sliding else piece)
-            if sliding:
-                law.total_iterations += reached - first
-                if newton[1] != 0.0:
-                    adopt_newton()
-            run.step += reached - first
-            return reached
-
-        return advance
 
     def seed_runner(self) -> Callable[..., tuple[int, bool]] | None:
         """For the solve (the ``pose-lm`` stage on a chain with a compiled twin and a plain
@@ -878,49 +833,6 @@ class _CompiledStage:
         self._seed_runner = run_seed
         return run_seed
 
-    def _bind_levenberg_marquardt(
-        self,
-        target_poses: Sequence[pin.SE3],
-        q_log: FloatArray,
-        e_log: FloatArray,
-        fallback: Callable[[FloatArray, int], FloatArray],
-    ) -> Callable[[FloatArray, int], FloatArray]:
-        """The damped Newton step toward a constant pose target (rate-free P law, LM map), as
-        :func:`~feedback_ik._compiled.damped_pose_step_into` computes it, for one run."""
-        stepper = self.stepper
-        model, data, frame_id = stepper.robot.model, stepper.context.data, self.frame_id
-        frame_jacobian, frame_placement = frame_jacobian_calls(model)[0], pin.updateFramePlacement
-        reference = FRAME_JACOBIAN_REFERENCE
-        log6, jlog6, integrate, minimum, maximum = pin.log6, pin.Jlog6, pin.integrate, np.minimum, np.maximum
-        damped_step, pushes = _compiled.damped_pose_step_into, _compiled.pushes_a_joint_past_its_limit
-        increment, gain, lower, upper = self.increment, self.step_gain, stepper.lower, stepper.upper
-        half_damping, floor_squared = 0.5 * self.lm.damping, self.lm.floor * self.lm.floor
-        hold, table, run = stepper.hold_limits, stepper.limits_table, stepper._run
-        step_limit = None if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt
-        nv = model.nv
-        work = (np.empty((6, nv)), np.empty((6, nv)), np.empty((6, 6)), np.empty(6))
-
-        def step(q: FloatArray, k: int) -> FloatArray | None:
-            jacobian_world = frame_jacobian(model, data, q, frame_id, reference)
-            placement = frame_placement(model, data, frame_id)
-            target_to_frame = target_poses[k].actInv(placement)  # T_d^-1 T
-            e = -log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
-            damped_step(
-                jlog6(target_to_frame), placement.rotation, jacobian_world, e, half_damping, floor_squared, increment,
-                *work,
-            )  # fmt: skip
-            dq = increment if gain == 1.0 else gain * increment
-            if hold and pushes(q, table, dq):
-                return fallback(q, k)  # the numpy step holds that joint
-            if step_limit is not None:
-                dq = within_velocity_limits(dq, step_limit)
-            q_log[k] = q
-            e_log[k] = e
-            run.step += 1
-            return minimum(maximum(integrate(model, q, dq), lower), upper)
-
-        return step
-
     def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
         """Write the posture's error rows of the logged steps, which the kernel leaves out of
         its hot loop: ``q_ref (-) q_k``, as the numpy step computes it."""
@@ -933,6 +845,166 @@ class _CompiledStage:
         model = self.stepper.robot.model
         for index, configuration in enumerate(q_log):
             e_log[index, rows] = pin.difference(model, configuration, reference)
+
+
+class _FrameStageStep(BoundStep):
+    """A bound step of :class:`_CompiledStage`, whose task drives one frame."""
+
+    def _bind(self) -> None:
+        stage = self.stepper.compiled_stage
+        assert isinstance(stage, _CompiledStage)
+        self.stage = stage
+        model = self.stepper.robot.model
+        self.model, self.data, self.frame_id = model, self.stepper.context.data, stage.frame_id
+        self.frame_jacobian = frame_jacobian_calls(model)[0]
+
+
+class _CompiledTaskStep(_FrameStageStep):
+    """:class:`_CompiledStage`'s step for one run: ``step(q_k, k)`` costs the Pinocchio calls,
+    one compiled call and little else, and goes to the numpy step whenever the compiled call
+    declines; ``advance`` runs many steps, kinematics included, in one compiled call
+    (:mod:`feedback_ik._compiled_run`) where the chain allows it. (The pose and vector calls
+    are written out in two branches: packing their arguments into one call costs more.)"""
+
+    def _bind(self) -> None:
+        super()._bind()
+        stage, targets, rates, e_log = self.stage, self.targets, self.rates, self.e_log
+        tables = stage.tables
+        self.parameters, self.state, self.scratch, self.increment = (
+            tables.parameters,
+            tables.state,
+            tables.scratch,
+            tables.increment,
+        )
+        self.law, self.sliding, self.pose, self.task_dim = stage.law, stage.sliding, stage.pose, stage.task_dim
+        self.function = stage.function
+        self.newton = self.scratch[_compiled.NEWTON]
+        # finish() writes the posture's rows; the compiled calls log the task's rows only
+        self.log = e_log if stage.posture is None else e_log[:, : stage.task_dim]
+        self.pull_gain, self.posture_reference = stage.posture_gain, None
+        if stage.posture is not None and not stage.owns_configuration:
+            self.posture_reference = stage.posture.configuration
+        self.pose_targets = targets[0]
+        self.vector_targets, self.vector_rates = (None, None) if self.pose else (targets[0], rates[0])
+        self.has_run = stage.chain is not None and stage.owns_configuration and self.posture_reference is None
+        self.homogeneous = np.zeros((0, 4, 4))
+        if self.has_run:
+            if self.pose:
+                self.targets_changed()
+            stage.warm_run(self)
+
+    def targets_changed(self) -> None:
+        if self.has_run and self.pose:
+            homogeneous, poses = self.homogeneous, self.pose_targets
+            if homogeneous.shape[0] != len(poses):
+                self.homogeneous = np.array([target.homogeneous for target in poses])
+                return
+            for index, target in enumerate(poses):
+                homogeneous[index] = target.homogeneous
+
+    def step(self, q: FloatArray, k: int) -> FloatArray:
+        run = self.run
+        if run.event_at == run.step - 1:
+            return super().step(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
+        model, data = self.model, self.data
+        jacobian_frame = self.frame_jacobian(model, data, q, self.frame_id, FRAME_JACOBIAN_REFERENCE)
+        placement = pin.updateFramePlacement(model, data, self.frame_id)
+        empty = self.stage.empty
+        pull = (
+            empty
+            if self.posture_reference is None
+            else self.pull_gain * pin.difference(model, q, self.posture_reference)
+        )
+        law, sliding = self.law, self.sliding
+        current = law.piece if sliding else self.stage.no_piece  # the law may have moved to another piece
+        if self.pose:
+            target_to_frame = self.pose_targets[k].actInv(placement)  # T_d^-1 T
+            taken = self.function(
+                jacobian_frame, placement.rotation, pin.Jlog6(target_to_frame), pin.log6(target_to_frame).vector,
+                pin.log6(placement.actInv(self.pose_targets[k + 1])).vector,
+                k, current, self.parameters, pull, self.state, self.scratch, q, self.q_log, self.log,
+            )  # fmt: skip
+        else:
+            taken = self.function(
+                self.task_dim, jacobian_frame, placement.homogeneous, self.vector_targets, self.vector_rates,
+                k, current, self.parameters, pull, self.state, self.scratch, q, self.q_log, self.log,
+            )  # fmt: skip
+        if taken == _DECLINED:
+            return super().step(q, k)
+        if sliding:
+            law.total_iterations += 1
+            if self.newton[1] != 0.0:
+                self.stage.adopt_newton()
+        if taken == _TAKEN:
+            run.step += 1
+            return q
+        return run.integrate(q, self.increment)
+
+    def run_steps(self, q: FloatArray, first: int, last: int, piece: FloatArray) -> int:
+        """Steps ``first .. last - 1`` in the compiled run, under the law's ``piece``."""
+        stage = self.stage
+        chain = stage.chain
+        assert chain is not None
+        if self.pose:
+            return _compiled_run.pose_run(
+                chain.joints, chain.values, self.homogeneous, first, last, not self.sliding, piece, self.parameters,
+                self.state, self.scratch, stage.run_work, stage.run_jacobian, q, self.q_log, self.log,
+                stage.travel_weights, stage.travel_slack, stage.travel_moved,
+            )  # fmt: skip
+        return _compiled_run.vector_run(
+            chain.joints, chain.values, self.vector_targets, self.vector_rates, first, last, not self.sliding, piece,
+            self.parameters, self.state, self.scratch, stage.run_work, stage.run_jacobian, q, self.q_log, self.log,
+            stage.travel_weights, stage.travel_slack, stage.travel_moved,
+        )  # fmt: skip
+
+    def advance(self, q: FloatArray, first: int, last: int) -> int:
+        run = self.run
+        if not self.has_run or run.event_at == run.step - 1:
+            return first  # just after a joint stopped on a limit: the numpy midpoint rule
+        law, sliding = self.law, self.sliding
+        reached = self.run_steps(q, first, last, law.piece if sliding else self.stage.no_piece)
+        if sliding:
+            law.total_iterations += reached - first
+            if self.newton[1] != 0.0:
+                self.stage.adopt_newton()
+        run.step += reached - first
+        return reached
+
+
+class _LevenbergMarquardtStep(_FrameStageStep):
+    """The damped Newton step toward a constant pose target (rate-free P law, LM map), as
+    :func:`~feedback_ik._compiled.damped_pose_step_into` computes it, for one run."""
+
+    def _bind(self) -> None:
+        super()._bind()
+        stepper, stage, model = self.stepper, self.stage, self.model
+        self.target_poses = self.targets[0]
+        self.increment, self.gain = stage.increment, stage.step_gain
+        self.half_damping, self.floor_squared = 0.5 * stage.lm.damping, stage.lm.floor * stage.lm.floor
+        self.hold, self.table = stepper.hold_limits, stepper.limits_table
+        self.step_limit = None if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt
+        nv = model.nv
+        self.work = (np.empty((6, nv)), np.empty((6, nv)), np.empty((6, 6)), np.empty(6))
+
+    def step(self, q: FloatArray, k: int) -> FloatArray:
+        model, data = self.model, self.data
+        jacobian_world = self.frame_jacobian(model, data, q, self.frame_id, FRAME_JACOBIAN_REFERENCE)
+        placement = pin.updateFramePlacement(model, data, self.frame_id)
+        target_to_frame = self.target_poses[k].actInv(placement)  # T_d^-1 T
+        e = -pin.log6(target_to_frame).vector  # log6(T^-1 T_d) = -log6(T_d^-1 T)
+        increment = self.increment
+        _compiled.damped_pose_step_into(
+            pin.Jlog6(target_to_frame), placement.rotation, jacobian_world, e, self.half_damping, self.floor_squared,
+            increment, *self.work,
+        )  # fmt: skip
+        dq = increment if self.gain == 1.0 else self.gain * increment
+        if self.hold and _compiled.pushes_a_joint_past_its_limit(q, self.table, dq):
+            return super().step(q, k)  # the numpy step holds that joint
+        if self.step_limit is not None:
+            dq = within_velocity_limits(dq, self.step_limit)
+        self.q_log[k] = q
+        self.e_log[k] = e
+        return self.run.integrate(q, dq)
 
 
 class _CompiledStack:
@@ -1074,92 +1146,94 @@ class _CompiledStack:
         rates: Sequence[FloatArray | None],
         q_log: FloatArray,
         e_log: FloatArray,
-        fallback: Callable[[FloatArray, int], FloatArray],
-    ) -> Callable[[FloatArray, int], FloatArray]:
-        """The compiled step for one run (see :meth:`_CompiledStage.bind`)."""
-        stepper = self.stepper
+    ) -> BoundStep:
+        """The compiled step for one run (:class:`_CompiledStackStep`)."""
+        return _CompiledStackStep(self.stepper, targets, rates, q_log, e_log)
+
+
+class _CompiledStackStep(BoundStep):
+    """:class:`_CompiledStack`'s step for one run: Pinocchio's values of the pose tasks and
+    every other task's rows in numpy, then one compiled call for the whole stack."""
+
+    def _bind(self) -> None:
+        stage = self.stepper.compiled_stage
+        assert isinstance(stage, _CompiledStack)
+        stepper, targets, rates = self.stepper, self.targets, self.rates
+        self.stage = stage
         context, model = stepper.context, stepper.robot.model
+        self.context, self.model = context, model
         held = stepper._run.held_tasks
-        for slot, index in enumerate(self.pose_slots):
-            self.pose_rows[slot, 1] = 1 if index in held else 0
-        pose = [(slot, stepper.tasks[index].frame, targets[index]) for slot, index in enumerate(self.pose_slots)]
-        others = [(stepper.tasks[index], stepper.rows[index], targets[index], rates[index]) for index in self.others]
-        frame_jacobians, rotations, jlogs, logs, logs_next = (
-            self.frame_jacobians,
-            self.rotations,
-            self.jlogs,
-            self.logs,
-            self.logs_next,
+        for slot, index in enumerate(stage.pose_slots):
+            stage.pose_rows[slot, 1] = 1 if index in held else 0
+        self.pose = [(slot, stepper.tasks[index].frame, targets[index]) for slot, index in enumerate(stage.pose_slots)]
+        self.others = [
+            (stepper.tasks[index], stepper.rows[index], targets[index], rates[index]) for index in stage.others
+        ]
+        self.arguments = (
+            stage.pose_rows,
+            stage.frame_jacobians,
+            stage.rotations,
+            stage.jlogs,
+            stage.logs,
+            stage.logs_next,
+            stage.level_rows,
+            stage.level_offsets,
+            stage.level_codes,
+            stage.order,
+            stage.laws,
+            stage.scales,
+            stage.previous,
+            stage.scalars,
         )
-        jacobian, c, function, dt = self.jacobian, self.c, self.function, stepper.dt
-        arguments = (
-            self.pose_rows,
-            frame_jacobians,
-            rotations,
-            jlogs,
-            logs,
-            logs_next,
-            self.level_rows,
-            self.level_offsets,
-            self.level_codes,
-            self.order,
-            self.laws,
-            self.scales,
-            self.previous,
-            self.scalars,
+        self.sliding_laws = [law for law, _ in stage.sliding]
+        self.held_poses = [stage.pose_rows[slot, 1] != 0 for slot in range(len(self.pose))]
+        self.whole_model_pass = context.whole_model_pass
+        self.frame_ids = {frame: context.frame_id(frame) for _, frame, _ in self.pose}
+        self.get_frame_jacobian = frame_jacobian_calls(model)[1]
+
+    def placement_and_jacobian(self, frame: str) -> tuple[pin.SE3, FloatArray]:
+        """A pose task's frame placement and Jacobian after the kinematics pass."""
+        if self.whole_model_pass:  # each update runs computeJointJacobians: read the frames directly
+            frame_id = self.frame_ids[frame]
+            placement = pin.updateFramePlacement(self.model, self.context.data, frame_id)
+            return placement, self.get_frame_jacobian(self.model, self.context.data, frame_id, FRAME_JACOBIAN_REFERENCE)
+        return self.context.transform_frame_to_world(frame), self.context.frame_jacobian(frame)
+
+    def step(self, q: FloatArray, k: int) -> FloatArray:
+        run, stage = self.run, self.stage
+        now = run.step
+        if run.event_at == now - 1:
+            return super().step(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
+        held_joints = self.stepper._held_joints
+        if run.held_at != now - 1:
+            held_joints[:] = False
+        stage._refresh_pieces()
+        context = self.context
+        context.update(q)
+        e = self.e_log[k]
+        for slot, frame, sampled in self.pose:
+            placement, stage.frame_jacobians[slot] = self.placement_and_jacobian(frame)
+            stage.rotations[slot] = placement.rotation
+            target_to_frame = sampled[k].actInv(placement)  # T_d^-1 T
+            stage.jlogs[slot] = pin.Jlog6(target_to_frame)
+            stage.logs[slot] = pin.log6(target_to_frame).vector
+            if not self.held_poses[slot]:
+                stage.logs_next[slot] = pin.log6(placement.actInv(sampled[k + 1])).vector
+        jacobian, c, dt = stage.jacobian, stage.c, self.stepper.dt
+        for task, rows, sampled, rate in self.others:
+            target = sampled[k]
+            if not isinstance(task, JointTask):
+                jacobian[rows] = task.jacobian(context, target)
+            e[rows] = task.error(context, target)
+            c[rows] = task.reference_rate(context, target, sampled[k + 1], dt) if rate is None else rate[k]
+        stepper = self.stepper
+        taken = stage.function(
+            jacobian, e, c, *self.arguments, q, stepper.limits_table, stage.step_limit, held_joints, stage.increment
         )
-        limits, step_limit, increment = stepper.limits_table, self.step_limit, self.increment
-        placement_of, jacobian_of = context.transform_frame_to_world, context.frame_jacobian
-        if context.whole_model_pass:  # each update runs computeJointJacobians: read the frames directly
-            data, ids = context.data, {frame: context.frame_id(frame) for _, frame, _ in pose}
-            get_frame_jacobian = frame_jacobian_calls(model)[1]
-
-            def placement_of(frame: str) -> pin.SE3:
-                return pin.updateFramePlacement(model, data, ids[frame])
-
-            def jacobian_of(frame: str) -> FloatArray:
-                return get_frame_jacobian(model, data, ids[frame], FRAME_JACOBIAN_REFERENCE)
-
-        log6, jlog6 = pin.log6, pin.Jlog6
-        integrate, minimum, maximum, lower, upper = pin.integrate, np.minimum, np.maximum, stepper.lower, stepper.upper
-        sliding_laws = [law for law, _ in self.sliding]
-        taken = _compiled_stack.TAKEN
-        refresh = self._refresh_pieces
-        held_poses = [self.pose_rows[slot, 1] != 0 for slot in range(len(pose))]
-
-        run, held_joints = stepper._run, stepper._held_joints
-
-        def step(q: FloatArray, k: int) -> FloatArray | None:
-            now = run.step
-            if run.event_at == now - 1:
-                return fallback(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
-            if run.held_at != now - 1:
-                held_joints[:] = False
-            refresh()
-            context.update(q)
-            e = e_log[k]
-            for slot, frame, sampled in pose:
-                placement = placement_of(frame)
-                frame_jacobians[slot] = jacobian_of(frame)
-                rotations[slot] = placement.rotation
-                target_to_frame = sampled[k].actInv(placement)  # T_d^-1 T
-                jlogs[slot] = jlog6(target_to_frame)
-                logs[slot] = log6(target_to_frame).vector
-                if not held_poses[slot]:
-                    logs_next[slot] = log6(placement.actInv(sampled[k + 1])).vector
-            for task, rows, sampled, rate in others:
-                target = sampled[k]
-                if not isinstance(task, JointTask):
-                    jacobian[rows] = task.jacobian(context, target)
-                e[rows] = task.error(context, target)
-                c[rows] = task.reference_rate(context, target, sampled[k + 1], dt) if rate is None else rate[k]
-            if function(jacobian, e, c, *arguments, q, limits, step_limit, held_joints, increment) != taken:
-                return fallback(q, k)
-            run.held_at = now
-            run.step = now + 1
-            for law in sliding_laws:
-                law.total_iterations += 1
-            q_log[k] = q
-            return minimum(maximum(integrate(model, q, increment), lower), upper)
-
-        return step
+        if taken != _compiled_stack.TAKEN:
+            return super().step(q, k)
+        run.held_at = now
+        for law in self.sliding_laws:
+            law.total_iterations += 1
+        self.q_log[k] = q
+        return run.integrate(q, stage.increment)
