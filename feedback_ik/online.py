@@ -17,6 +17,7 @@ tasks not given a target hold what they met at ``q0`` (feet stay planted).
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Mapping
 from typing import Any
@@ -26,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InvalidParameterError, NonFiniteStateError, ShapeMismatchError, SolverError
 from .integrator import FeedbackIK
-from .tasks.base import Task
+from .stepper import BoundStep
 
 FloatArray = NDArray[np.float64]
 
@@ -41,8 +42,6 @@ class FeedbackController:
     Attributes:
         solver: The solver.
         q: The current configuration ``q_k`` (a copy is returned by :meth:`step`).
-        error: The primary task's error ``e_k`` of the last step, ``None`` before the first.
-        errors: Every task's error of the last step, by task name.
         steps: How many steps were taken.
 
     Raises:
@@ -63,25 +62,76 @@ class FeedbackController:
         robot = solver.robot
         self.solver = solver
         self.q = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
-        self.error: FloatArray | None = None
-        self.errors: dict[str, FloatArray] = {}
         self.steps = 0
         self._stopped: str | None = None
         stepper = solver.make_stepper()
         self._stepper = stepper
         self._stepping = threading.Lock()
         stepper.context.update(self.q)
-        self._held = [task.check_target(task.current_target(stepper.context)) for task in stepper.tasks]
-        stepper.reset(held=frozenset(range(1, len(stepper.tasks))))  # as track: the run does not depend on earlier ones
-        self._q_log = np.empty((1, robot.nq))
-        self._e_log = np.empty((1, stepper.dim))
+        tasks = stepper.tasks
+        self._held = [task.check_target(task.current_target(stepper.context)) for task in tasks]
+        stepper.reset(held=frozenset(range(1, len(tasks))))  # as track: the run does not depend on earlier ones
+        self._q_log = np.zeros((1, robot.nq))
+        self._e_log = np.zeros((1, stepper.dim))
+        self._fresh = False  # whether the logs hold a step whose errors were not read yet
+        self._logs_before = (np.zeros((1, robot.nq)), np.zeros((1, stepper.dim)))  # put back after a failed step
+        self._last_errors: FloatArray | None = None
+        # One two-sample target sequence per task, bound once and written in place each tick:
+        # (target_k, target_k+1), with its secant rate where that does not depend on the state.
+        self._sequences: list[Any] = []
+        self._given_rates: list[FloatArray | None] = []
+        self._held_rates = [np.zeros((1, task.dim)) for task in tasks]  # a held target does not move
+        for task, held in zip(tasks, self._held, strict=True):
+            if isinstance(held, np.ndarray):
+                sequence: Any = np.ascontiguousarray([held, held])
+                rate = task.target_rates(sequence, stepper.dt)
+                self._given_rates.append(None if rate is None else np.array(rate, dtype=float))
+            else:
+                sequence = [held, held]
+                self._given_rates.append(None)
+            self._sequences.append(sequence)
+        self._names = {task.name: index for index, task in reversed(list(enumerate(tasks)))}
+        self._every_task = frozenset(range(len(tasks)))
+        self._all_but_primary = frozenset(range(1, len(tasks)))
+        self._bound_held: frozenset[int] | None = None
+        self._bound = self._bind(self._every_task)
 
-    def _pair(self, task: Task, target: Any, target_next: Any) -> tuple[Any, FloatArray | None]:
-        """The two-sample target sequence of one tick and its secant rate."""
-        if isinstance(target, np.ndarray):
-            targets = np.ascontiguousarray([target, target_next])
-            return targets, task.target_rates(targets, self._stepper.dt)
-        return [target, target_next], None
+    @property
+    def error(self) -> FloatArray | None:
+        """The primary task's error ``e_k`` of the last step, ``None`` before the first."""
+        errors = self._errors()
+        return None if errors is None else errors[self._stepper.rows[0]].copy()
+
+    @property
+    def errors(self) -> dict[str, FloatArray]:
+        """Every task's error of the last step, by task name (empty before the first)."""
+        errors = self._errors()
+        if errors is None:
+            return {}
+        stepper = self._stepper
+        return {task.name: errors[rows].copy() for task, rows in zip(stepper.tasks, stepper.rows, strict=True)}
+
+    def _errors(self) -> FloatArray | None:
+        """The stacked errors of the last step, completed (the posture's rows) when first read."""
+        if self._fresh:
+            self._stepper.finish(self._q_log, self._e_log)
+            self._last_errors = self._e_log[0].copy()
+            self._fresh = False
+        return self._last_errors
+
+    def _bind(self, held: frozenset[int]) -> BoundStep:
+        """The stepper bound to the tick's sequences for this set of held tasks, made again
+        only when the set changes; a held task shows its start target, at rest."""
+        stepper = self._stepper
+        for index in held:
+            target = self._held[index]
+            self._sequences[index][0] = target
+            self._sequences[index][1] = target
+        rates = [self._held_rates[i] if i in held else self._given_rates[i] for i in range(len(stepper.tasks))]
+        stepper.reset_held(held)
+        self._bound = stepper.bind(self._sequences, rates, self._q_log, self._e_log)
+        self._bound_held = held
+        return self._bound
 
     def step(
         self, target: Any = None, target_next: Any | None = None, targets: Mapping[Any, Any] | None = None
@@ -121,47 +171,67 @@ class FeedbackController:
         if self._stopped is not None:
             raise NonFiniteStateError(self._stopped)
         stepper = self._stepper
+        tasks = stepper.tasks
         given: dict[int, tuple[Any, Any]] = {}
         if target is not None:
             given[0] = (target, target_next)
-        if targets is not None and not isinstance(targets, Mapping):
-            raise InvalidParameterError(
-                f"targets must be a mapping from tasks (or task names) to targets, got {type(targets).__name__}"
-            )
-        for key, value in (targets or {}).items():
-            matches = [i for i, task in enumerate(stepper.tasks) if task is key or task.name == key]
-            if not matches:
-                names = ", ".join(task.name for task in stepper.tasks)
-                raise InvalidParameterError(f"a target was given for {key!r:.80}, which is not a task here ({names})")
-            if isinstance(value, tuple) and len(value) != 2:
-                raise ShapeMismatchError(
-                    f"the target of {key!r} is a tuple of {len(value)}; expected a target or (target, target_next)"
+        if targets is not None:
+            if not isinstance(targets, Mapping):
+                raise InvalidParameterError(
+                    f"targets must be a mapping from tasks (or task names) to targets, got {type(targets).__name__}"
                 )
-            given[matches[0]] = value if isinstance(value, tuple) else (value, None)
-        sequences, rates = [], []
-        for index, task in enumerate(stepper.tasks):
-            if index in given:
-                now, following = given[index]
-                now = task.check_target(now, "target")
-                following = now if following is None else task.check_target(following, "target_next")
-                pair, rate = self._pair(task, now, following)
-            else:
-                pair, rate = self._pair(task, self._held[index], self._held[index])
-                rate = np.zeros((1, task.dim))
-            sequences.append(pair)
-            rates.append(rate)
-        stepper.reset_held(frozenset(i for i in range(len(stepper.tasks)) if i not in given))
-        q_next = stepper.step(self.q.copy(), 0, sequences, rates, self._q_log, self._e_log)
-        stepper.finish(self._q_log, self._e_log)
-        errors = self._e_log[0]
-        if not (np.isfinite(q_next).all() and np.isfinite(errors).all()):
+            for key, value in targets.items():
+                index = self._task_index(key)
+                if isinstance(value, tuple) and len(value) != 2:
+                    raise ShapeMismatchError(
+                        f"the target of {key!r} is a tuple of {len(value)}; expected a target or (target, target_next)"
+                    )
+                given[index] = value if isinstance(value, tuple) else (value, None)
+        checked = []
+        for index, (now, following) in given.items():
+            task = tasks[index]
+            now = task.check_target(now, "target")
+            following = now if following is None else task.check_target(following, "target_next")
+            checked.append((index, now, following))
+        if targets is None:
+            held = self._all_but_primary if given else self._every_task
+        else:
+            held = self._every_task.difference(given)
+        bound = self._bound if held == self._bound_held else self._bind(held)
+        sequences, rates, dt = self._sequences, self._given_rates, stepper.dt
+        for index, now, following in checked:
+            sequence = sequences[index]
+            sequence[0] = now
+            sequence[1] = following
+            rate = rates[index]
+            if rate is not None:
+                rate[:] = tasks[index].target_rates(sequence, dt)
+        bound.targets_changed()
+        if self._fresh:  # the last step's logs, whose errors are completed when first read
+            np.copyto(self._logs_before[0], self._q_log)
+            np.copyto(self._logs_before[1], self._e_log)
+        q_next = bound.take(self.q.copy(), 0)
+        if not (math.isfinite(q_next.sum()) and math.isfinite(self._e_log.sum())):
+            if self._fresh:
+                np.copyto(self._q_log, self._logs_before[0])
+                np.copyto(self._e_log, self._logs_before[1])
             self._stopped = (
                 f"step {self.steps} left a non-finite state (q = {q_next}); the controller stopped at the "
                 "configuration before it. Check the gains, dt and the targets, and make a new controller."
             )
             raise NonFiniteStateError(self._stopped)
-        self.error = errors[stepper.rows[0]].copy()
-        self.errors = {task.name: errors[rows].copy() for task, rows in zip(stepper.tasks, stepper.rows, strict=True)}
+        self._fresh = True
         self.q = q_next
         self.steps += 1
         return q_next.copy()
+
+    def _task_index(self, key: Any) -> int:
+        """The index of the task given as a task object or by its name."""
+        for index, task in enumerate(self._stepper.tasks):
+            if task is key:
+                return index
+        index = self._names.get(key) if isinstance(key, str) else None
+        if index is None:
+            names = ", ".join(task.name for task in self._stepper.tasks)
+            raise InvalidParameterError(f"a target was given for {key!r:.80}, which is not a task here ({names})")
+        return index

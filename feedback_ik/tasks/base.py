@@ -32,6 +32,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .. import _compiled
+from .._compiled_checks import pose_is_valid
 from ..checks import (
     LARGEST,
     RIGID_TOLERANCE,
@@ -320,6 +322,9 @@ class PoseTargetTask(Task):
         return pin.SE3ToXYZQUAT(target)
 
     def check_target(self, target: Any, what: str = "target") -> pin.SE3:
+        compiled = isinstance(target, pin.SE3) and _compiled.AVAILABLE
+        if compiled and pose_is_valid(target.homogeneous, LARGEST, RIGID_TOLERANCE):
+            return target  # what check_pose passes (the same sums, compiled)
         return check_pose(target, what, self.kind)
 
     def sample(self, trajectory: Trajectory, t: FloatArray) -> list[pin.SE3]:
