@@ -94,7 +94,7 @@ class FeedbackController:
         self._every_task = frozenset(range(len(tasks)))
         self._all_but_primary = frozenset(range(1, len(tasks)))
         self._bound_held: frozenset[int] | None = None
-        self._bound = self._bind(self._every_task)
+        self._bound = self._bind(self._all_but_primary)  # the common tick: a target for the primary task
 
     @property
     def error(self) -> FloatArray | None:

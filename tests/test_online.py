@@ -153,3 +153,35 @@ def test_the_online_example_tracks_its_stream() -> None:
     figures = runpy.run_path(str(path))["main"](duration=0.5)
     assert figures["ticks"] == 500
     assert figures["worst_error_after_0.1_s"] < 1e-6
+
+
+def test_the_controller_binds_its_step_once(panda: fik.Robot, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A tick writes its targets into the sequences bound when the controller was made: the
+    stepper is bound again only when the set of tasks given a target changes, and a stack's
+    held task is back on its start target, at rest, once it is no longer given one."""
+    binds = []
+    bind = fik.stepper.Stepper.bind
+
+    def counted(self, *args, **kwargs):
+        binds.append(1)
+        return bind(self, *args, **kwargs)
+
+    monkeypatch.setattr(fik.stepper.Stepper, "bind", counted)
+    hand = fik.PoseTask(panda.end_effector)
+    elbow = fik.PositionTask("panda_link4", priority=1)
+    solver = fik.FeedbackIK(panda, [hand, elbow])
+    path = fik.se3_test_path(panda, duration=0.2)
+    poses = path.poses(path.sample_times(solver.dt))
+    controller = fik.FeedbackController(solver)
+    start = controller.errors
+    assert start == {} and len(binds) == 1
+    for k in range(50):
+        controller.step(poses[k], poses[k + 1])
+    assert len(binds) == 1
+    held = controller._held[1]
+    controller.step(poses[50], poses[51], targets={"position:panda_link4": held + 0.001})
+    assert len(binds) == 2
+    for k in range(51, 60):
+        controller.step(poses[k], poses[k + 1])
+    assert len(binds) == 3
+    np.testing.assert_array_equal(controller._sequences[1], [held, held])
