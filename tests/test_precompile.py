@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from feedback_ik import _compiled
@@ -19,3 +21,41 @@ def test_precompile_runs_every_workload() -> None:
 def test_a_job_count_below_one_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["precompile", "--jobs", "0"]) == 2
     assert "jobs" in capsys.readouterr().err
+
+
+_FIRST_RUNS = """
+import contextlib, io, sys
+from numba.core.registry import CPUDispatcher
+from feedback_ik import _compiled, _compiled_checks, _compiled_kinematics, _compiled_run, _compiled_stack
+from feedback_ik.cli import main
+
+for robot in sys.argv[1:]:
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["track", "--robot", robot, "--duration", "0.1"]) == 0, robot
+for module in (_compiled, _compiled_checks, _compiled_kinematics, _compiled_run, _compiled_stack):
+    for name, value in vars(module).items():
+        if isinstance(value, CPUDispatcher) and sum(value.stats.cache_misses.values()):
+            print("compiled", module.__name__, name, [str(s) for s in value.stats.cache_misses])
+"""
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba (the fast extra) is not installed: nothing to compile")
+def test_a_first_run_after_precompile_compiles_nothing(tmp_path) -> None:
+    """After ``feedback-ik precompile``, the first ``feedback-ik track`` in a new process on
+    the Panda (posture on, nv = 7), Talos (its whole-body stack) and a 7-DOF URDF given by
+    path finds every signature it calls in numba's cache: numba compiles nothing."""
+    import subprocess
+    import sys
+
+    pybullet_data = pytest.importorskip("pybullet_data", reason="the sim extra (pybullet) ships the iiwa's URDF")
+    iiwa = Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf"
+    subprocess.run(
+        [sys.executable, "-m", "feedback_ik.cli", "precompile", "--jobs", "1"], check=True, capture_output=True
+    )
+    script = tmp_path / "first_runs.py"
+    script.write_text(_FIRST_RUNS)
+    done = subprocess.run(
+        [sys.executable, str(script), "panda", "talos", str(iiwa)], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "compiled" not in done.stdout, done.stdout
