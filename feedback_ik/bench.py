@@ -384,10 +384,13 @@ def format_reach(figures: dict[str, Any]) -> str:
 PLACO_ENVIRONMENT = Path("~/.cache/feedback-ik/placo-env")
 
 
-def bench_placo(environment: Path | None = None, duration: float = 10.0, repeats: int = 5) -> dict[str, Any]:
+def bench_placo(
+    environment: Path | None = None, duration: float = 10.0, repeats: int = 5, ticks: int = 10_000
+) -> dict[str, Any]:
     """The UR5 and Panda 5 cm SE3 circles at 1 kHz in feedback-ik (PD+SMC + J^T and P + DLS,
-    compiled) and in placo, timed in turn in one process
-    (:func:`feedback_ik.baselines.placo_peer.compare_tracking`).
+    compiled) and in placo, timed in turn in one process: whole runs
+    (:func:`feedback_ik.baselines.placo_peer.compare_tracking`) and ``ticks`` online ticks of
+    each (:func:`~feedback_ik.baselines.placo_peer.compare_ticks`; none for 0).
 
     placo 0.10.2 pins ``pin==3.8.0``: where it cannot be imported here, the run happens in an
     environment of its own with placo and this checkout (made once, by
@@ -404,18 +407,20 @@ def bench_placo(environment: Path | None = None, duration: float = 10.0, repeats
         folder = (environment or PLACO_ENVIRONMENT).expanduser()
         python = placo_peer.make_environment(folder)
         command = [str(python), "-m", "feedback_ik.baselines.placo_peer", "--tracking"]
-        command += ["--duration", str(duration), "--repeats", str(repeats)]
+        command += ["--duration", str(duration), "--repeats", str(repeats), "--ticks", str(ticks)]
         completed = subprocess.run(command, check=True, capture_output=True, text=True)
         figures = json.loads(completed.stdout)
         figures["environment"] = str(folder)
         return figures
     figures = placo_peer.compare_tracking(duration=duration, repeats=repeats)
+    if ticks > 0:
+        figures["ticks"] = placo_peer.compare_ticks(ticks=ticks)
     figures["environment"] = "this one"
     return figures
 
 
 def format_placo(figures: dict[str, Any]) -> str:
-    """The :func:`bench_placo` table."""
+    """The :func:`bench_placo` tables."""
     lines = [
         f"SE3 circle at 1 kHz, {figures['duration']:g} s, median of {figures['repeats']}; pin {figures['pinocchio']} "
         f"(environment: {figures['environment']})",
@@ -426,6 +431,18 @@ def format_placo(figures: dict[str, Any]) -> str:
             f"{row['robot']:7}{row['method']:38}{row['us_per_step']:9.2f}{row['speed_vs_placo']:9.2f}"
             f"{row['wall_us_per_step']:14.2f}{row['wall_speed_vs_placo']:9.2f}{row['max_position_error']:14.2e}"
         )
+    ticks = figures.get("ticks")
+    if ticks:
+        lines.append(
+            f"online ticks, wall clock around each call: {ticks['ticks']} of each, "
+            f"in {ticks['blocks']} interleaved blocks"
+        )
+        lines.append(f"{'robot':7}{'method':38}{'median us':>10}{'p99 us':>9}{'/ placo':>9}{'max |dp| [m]':>14}")
+        for row in ticks["rows"]:
+            lines.append(
+                f"{row['robot']:7}{row['method']:38}{row['median_us']:10.2f}{row['p99_us']:9.2f}"
+                f"{row['vs_placo']:9.2f}{row['max_position_error']:14.2e}"
+            )
     return "\n".join(lines)
 
 

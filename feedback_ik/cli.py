@@ -925,7 +925,12 @@ def _main(args: argparse.Namespace) -> int:
                 rows = [bench_solve(name, samples=samples, peers=peers) for name in names]
                 print(strict_json(rows) if args.json else "\n".join(format_solve(row) for row in rows))
             elif args.placo:
-                figures = bench_placo(args.placo_env, duration=2.0 if args.quick else 10.0, repeats=args.repeats or 5)
+                figures = bench_placo(
+                    args.placo_env,
+                    duration=2.0 if args.quick else 10.0,
+                    repeats=args.repeats or 5,
+                    ticks=2_000 if args.quick else 10_000,
+                )
                 print(strict_json(figures) if args.json else format_placo(figures))
             elif args.reach:
                 figures = bench_reach(args.robot[0] if args.robot else "panda")

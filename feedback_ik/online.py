@@ -73,9 +73,9 @@ class FeedbackController:
         stepper.reset(held=frozenset(range(1, len(tasks))))  # as track: the run does not depend on earlier ones
         self._q_log = np.zeros((1, robot.nq))
         self._e_log = np.zeros((1, stepper.dim))
-        self._fresh = False  # whether the logs hold a step whose errors were not read yet
-        self._logs_before = (np.zeros((1, robot.nq)), np.zeros((1, stepper.dim)))  # put back after a failed step
-        self._last_errors: FloatArray | None = None
+        self._errors_row = self._e_log[0]
+        self._primary = tasks[0]
+        self._last_errors: FloatArray | None = None  # the stacked errors of the last step taken
         # One two-sample target sequence per task, bound once and written in place each tick:
         # (target_k, target_k+1), with its secant rate where that does not depend on the state.
         self._sequences: list[Any] = []
@@ -99,25 +99,17 @@ class FeedbackController:
     @property
     def error(self) -> FloatArray | None:
         """The primary task's error ``e_k`` of the last step, ``None`` before the first."""
-        errors = self._errors()
+        errors = self._last_errors
         return None if errors is None else errors[self._stepper.rows[0]].copy()
 
     @property
     def errors(self) -> dict[str, FloatArray]:
         """Every task's error of the last step, by task name (empty before the first)."""
-        errors = self._errors()
+        errors = self._last_errors
         if errors is None:
             return {}
         stepper = self._stepper
         return {task.name: errors[rows].copy() for task, rows in zip(stepper.tasks, stepper.rows, strict=True)}
-
-    def _errors(self) -> FloatArray | None:
-        """The stacked errors of the last step, completed (the posture's rows) when first read."""
-        if self._fresh:
-            self._stepper.finish(self._q_log, self._e_log)
-            self._last_errors = self._e_log[0].copy()
-            self._fresh = False
-        return self._last_errors
 
     def _bind(self, held: frozenset[int]) -> BoundStep:
         """The stepper bound to the tick's sequences for this set of held tasks, made again
@@ -170,60 +162,63 @@ class FeedbackController:
     def _step(self, target: Any, target_next: Any | None, targets: Mapping[Any, Any] | None) -> FloatArray:
         if self._stopped is not None:
             raise NonFiniteStateError(self._stopped)
-        stepper = self._stepper
-        tasks = stepper.tasks
-        given: dict[int, tuple[Any, Any]] = {}
-        if target is not None:
-            given[0] = (target, target_next)
         if targets is not None:
-            if not isinstance(targets, Mapping):
-                raise InvalidParameterError(
-                    f"targets must be a mapping from tasks (or task names) to targets, got {type(targets).__name__}"
-                )
-            for key, value in targets.items():
-                index = self._task_index(key)
-                if isinstance(value, tuple) and len(value) != 2:
-                    raise ShapeMismatchError(
-                        f"the target of {key!r} is a tuple of {len(value)}; expected a target or (target, target_next)"
-                    )
-                given[index] = value if isinstance(value, tuple) else (value, None)
-        checked = []
-        for index, (now, following) in given.items():
-            task = tasks[index]
-            now = task.check_target(now, "target")
-            following = now if following is None else task.check_target(following, "target_next")
-            checked.append((index, now, following))
-        if targets is None:
-            held = self._all_but_primary if given else self._every_task
-        else:
-            held = self._every_task.difference(given)
+            checked, held = self._given(target, target_next, targets)
+        elif target is None:
+            checked, held = (), self._every_task
+        else:  # the common tick: a target for the primary task
+            task = self._primary
+            now = task.check_target(target, "target")
+            following = now if target_next is None else task.check_target(target_next, "target_next")
+            checked, held = ((0, now, following),), self._all_but_primary
         bound = self._bound if held == self._bound_held else self._bind(held)
-        sequences, rates, dt = self._sequences, self._given_rates, stepper.dt
+        rates = self._given_rates
         for index, now, following in checked:
-            sequence = sequences[index]
-            sequence[0] = now
-            sequence[1] = following
+            bound.write_targets(index, now, following)
             rate = rates[index]
             if rate is not None:
-                rate[:] = tasks[index].target_rates(sequence, dt)
-        bound.targets_changed()
-        if self._fresh:  # the last step's logs, whose errors are completed when first read
-            np.copyto(self._logs_before[0], self._q_log)
-            np.copyto(self._logs_before[1], self._e_log)
+                rate[:] = self._stepper.tasks[index].target_rates(self._sequences[index], self._stepper.dt)
         q_next = bound.take(self.q.copy(), 0)
-        if not (math.isfinite(q_next.sum()) and math.isfinite(self._e_log.sum())):
-            if self._fresh:
-                np.copyto(self._q_log, self._logs_before[0])
-                np.copyto(self._e_log, self._logs_before[1])
+        # A sum of Python floats: NaN or infinite if any entry is (and for a state beyond 1e308)
+        if not math.isfinite(sum(q_next.tolist()) + sum(self._errors_row.tolist())):
             self._stopped = (
                 f"step {self.steps} left a non-finite state (q = {q_next}); the controller stopped at the "
                 "configuration before it. Check the gains, dt and the targets, and make a new controller."
             )
             raise NonFiniteStateError(self._stopped)
-        self._fresh = True
+        self._stepper.finish(self._q_log, self._e_log)
+        self._last_errors = self._errors_row.copy()
         self.q = q_next
         self.steps += 1
         return q_next.copy()
+
+    def _given(
+        self, target: Any, target_next: Any | None, targets: Mapping[Any, Any]
+    ) -> tuple[list[tuple[int, Any, Any]], frozenset[int]]:
+        """The checked ``(task index, target, target_next)`` of a tick with ``targets`` for
+        other tasks, and the set of tasks held."""
+        if not isinstance(targets, Mapping):
+            raise InvalidParameterError(
+                f"targets must be a mapping from tasks (or task names) to targets, got {type(targets).__name__}"
+            )
+        given: dict[int, tuple[Any, Any]] = {}
+        if target is not None:
+            given[0] = (target, target_next)
+        for key, value in targets.items():
+            index = self._task_index(key)
+            if isinstance(value, tuple) and len(value) != 2:
+                raise ShapeMismatchError(
+                    f"the target of {key!r} is a tuple of {len(value)}; expected a target or (target, target_next)"
+                )
+            given[index] = value if isinstance(value, tuple) else (value, None)
+        checked = []
+        tasks = self._stepper.tasks
+        for index, (now, following) in given.items():
+            task = tasks[index]
+            now = task.check_target(now, "target")
+            following = now if following is None else task.check_target(following, "target_next")
+            checked.append((index, now, following))
+        return checked, self._every_task.difference(given)
 
     def _task_index(self, key: Any) -> int:
         """The index of the task given as a task object or by its name."""

@@ -343,8 +343,8 @@ class Stepper:
         """This stepper bound to one run's targets, rates and logs: the object a loop calls at
         every step (:class:`BoundStep`). Everything constant over the run is bound once here.
 
-        The sequences are held, not copied: a caller that writes new targets into them in
-        place (the online tick) calls :meth:`BoundStep.targets_changed` and steps on."""
+        The sequences are held, not copied: the online tick writes each tick's targets into
+        them through :meth:`BoundStep.write_targets` and steps on."""
         stage = self.compiled_stage
         if stage is None:
             return BoundStep(self, targets, rates, q_log, e_log)
@@ -580,10 +580,14 @@ class BoundStep:
             return q
         return self.step(q, k)
 
-    def targets_changed(self) -> None:
-        """Say that the bound target sequences were written in place (the online tick writes
-        each tick's targets into the sequences it bound once): a stage that keeps its own copy
-        of them (the compiled run's ``4 x 4`` poses) takes it again."""
+    def write_targets(self, index: int, now: Any, following: Any) -> None:
+        """Write task ``index``'s targets of steps 0 and 1 into the bound sequences, in place:
+        the online tick binds a two-sample sequence per task once and writes each tick's
+        targets into it. A stage that keeps its own copy of them (the compiled run's ``4 x 4``
+        poses) writes that too."""
+        sequence = self.targets[index]
+        sequence[0] = now
+        sequence[1] = following
 
 
 class _GuardedStep(BoundStep):
@@ -647,8 +651,8 @@ class _GuardedStep(BoundStep):
                 self.proven = -1
         return reached
 
-    def targets_changed(self) -> None:
-        self.compiled.targets_changed()
+    def write_targets(self, index: int, now: Any, following: Any) -> None:
+        self.compiled.write_targets(index, now, following)
 
 
 class _CompiledStage:
@@ -889,18 +893,26 @@ class _CompiledTaskStep(_FrameStageStep):
         self.has_run = stage.chain is not None and stage.owns_configuration and self.posture_reference is None
         self.homogeneous = np.zeros((0, 4, 4))
         if self.has_run:
+            chain = stage.chain
+            assert chain is not None
+            self.dls = not self.sliding
             if self.pose:
-                self.targets_changed()
+                self.homogeneous = np.array([target.homogeneous for target in self.pose_targets])
+                self.run_function = _compiled_run.pose_run
+                self.run_targets: tuple[Any, ...] = (chain.joints, chain.values, self.homogeneous)
+            else:
+                self.run_function = _compiled_run.vector_run
+                self.run_targets = (chain.joints, chain.values, self.vector_targets, self.vector_rates)
+            self.run_tables = (self.parameters, self.state, self.scratch, stage.run_work, stage.run_jacobian)
+            self.run_logs = (self.q_log, self.log, stage.travel_weights, stage.travel_slack, stage.travel_moved)
             stage.warm_run(self)
 
-    def targets_changed(self) -> None:
-        if self.has_run and self.pose:
-            homogeneous, poses = self.homogeneous, self.pose_targets
-            if homogeneous.shape[0] != len(poses):
-                self.homogeneous = np.array([target.homogeneous for target in poses])
-                return
-            for index, target in enumerate(poses):
-                homogeneous[index] = target.homogeneous
+    def write_targets(self, index: int, now: Any, following: Any) -> None:
+        super().write_targets(index, now, following)
+        if index == 0 and self.has_run and self.pose:
+            homogeneous = self.homogeneous
+            homogeneous[0] = now.homogeneous
+            homogeneous[1] = following.homogeneous
 
     def step(self, q: FloatArray, k: int) -> FloatArray:
         run = self.run
@@ -942,20 +954,7 @@ class _CompiledTaskStep(_FrameStageStep):
 
     def run_steps(self, q: FloatArray, first: int, last: int, piece: FloatArray) -> int:
         """Steps ``first .. last - 1`` in the compiled run, under the law's ``piece``."""
-        stage = self.stage
-        chain = stage.chain
-        assert chain is not None
-        if self.pose:
-            return _compiled_run.pose_run(
-                chain.joints, chain.values, self.homogeneous, first, last, not self.sliding, piece, self.parameters,
-                self.state, self.scratch, stage.run_work, stage.run_jacobian, q, self.q_log, self.log,
-                stage.travel_weights, stage.travel_slack, stage.travel_moved,
-            )  # fmt: skip
-        return _compiled_run.vector_run(
-            chain.joints, chain.values, self.vector_targets, self.vector_rates, first, last, not self.sliding, piece,
-            self.parameters, self.state, self.scratch, stage.run_work, stage.run_jacobian, q, self.q_log, self.log,
-            stage.travel_weights, stage.travel_slack, stage.travel_moved,
-        )  # fmt: skip
+        return self.run_function(*self.run_targets, first, last, self.dls, piece, *self.run_tables, q, *self.run_logs)
 
     def advance(self, q: FloatArray, first: int, last: int) -> int:
         run = self.run

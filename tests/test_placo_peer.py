@@ -12,7 +12,7 @@ from feedback_ik.bench import PLACO_ENVIRONMENT
 def test_bench_placo_measures_both_solvers_on_the_same_path() -> None:
     """The bench makes (once) or reuses placo's environment, runs both solvers there and
     reports, for the UR5 and the Panda, every method's time per step and by wall clock and its
-    largest position error measured by our forward kinematics. ``.ci/run`` makes the
+    largest position error measured by our forward kinematics, and the same for online ticks. ``.ci/run`` makes the
     environment before the tests, so that this test does not time pip."""
     command = [sys.executable, "-m", "feedback_ik.cli", "bench", "--placo", "--quick", "--repeats", "1", "--json"]
     completed = subprocess.run(command, capture_output=True, text=True, timeout=900, check=False)
@@ -30,3 +30,12 @@ def test_bench_placo_measures_both_solvers_on_the_same_path() -> None:
         assert placo["max_position_error"] < 1e-4 and dls["max_position_error"] < 1e-4
         assert smc["max_position_error"] < 1e-4
         assert placo["speed_vs_placo"] == 1.0
+    # The online ticks: each method's wall clock around its tick, on the same targets.
+    ticks = {(row["robot"], row["method"]): row for row in figures["ticks"]["rows"]}
+    assert figures["ticks"]["ticks"] == 2_000
+    for robot in ("ur5", "panda"):
+        for method in ("feedback-ik pd-smc + jt", "feedback-ik p + dls", "placo 0.10.2"):
+            row = ticks[(robot, method)]
+            assert 0.0 < row["median_us"] <= row["p99_us"]
+            assert row["max_position_error"] < 1e-4
+        assert ticks[(robot, "placo 0.10.2")]["vs_placo"] == 1.0

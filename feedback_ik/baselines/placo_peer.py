@@ -163,18 +163,12 @@ def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
     return {"pinocchio": pin.__version__, "duration": duration, "repeats": repeats, "rows": rows}
 
 
-def run_placo_tracking(robot: Any, targets: list[Any], dt: float) -> tuple[np.ndarray, float, float]:
-    """placo tracking the end effector's sampled poses: a frame task (soft, weight 1) and the
-    joint limits, the base fixed, one ``solve(True)`` and ``update_kinematics()`` per step.
-
-    Returns:
-        feedback-ik's configurations ``(N, nq)``, the wall time of the whole run, set-up
-        included [s], and the wall time of the steps alone [s] (each step: the target, the
-        solve, the kinematics and placo's state copied to a preallocated log).
-    """
+def _placo_tracker(robot: Any, target: Any, dt: float) -> tuple[Any, Any, Any, list[str]]:
+    """placo set up to track the end effector: a frame task (soft, weight 1) at ``target`` and
+    the joint limits, the base fixed, from the robot's home; returns its robot wrapper, its
+    solver, the frame task and the joint names."""
     import placo
 
-    start = time.perf_counter()
     xml = re.sub(r"<(collision|visual)>.*?</\1>", "", robot.urdf_xml, flags=re.S)
     with tempfile.TemporaryDirectory(prefix="feedback-ik-placo-") as folder:  # placo reads it once
         (Path(folder) / "robot.urdf").write_text(xml)
@@ -187,8 +181,30 @@ def run_placo_tracking(robot: Any, targets: list[Any], dt: float) -> tuple[np.nd
     solver.mask_fbase(True)
     solver.enable_joint_limits(True)
     solver.dt = dt
-    task = solver.add_frame_task(robot.end_effector, targets[0].homogeneous)
+    task = solver.add_frame_task(robot.end_effector, target.homogeneous)
     task.configure("frame", "soft", 1.0, 1.0)
+    return wrapper, solver, task, names
+
+
+def _placo_configuration(robot: Any, wrapper: Any, names: list[str], states: np.ndarray) -> np.ndarray:
+    """placo's states ``(N, n)`` as feedback-ik's configurations ``(N, nq)``."""
+    q = np.empty((len(states), robot.nq))
+    for name in names:
+        q[:, robot.model.joints[robot.model.getJointId(name)].idx_q] = states[:, wrapper.get_joint_offset(name)]
+    return q
+
+
+def run_placo_tracking(robot: Any, targets: list[Any], dt: float) -> tuple[np.ndarray, float, float]:
+    """placo tracking the end effector's sampled poses (:func:`_placo_tracker`), one
+    ``solve(True)`` and ``update_kinematics()`` per step.
+
+    Returns:
+        feedback-ik's configurations ``(N, nq)``, the wall time of the whole run, set-up
+        included [s], and the wall time of the steps alone [s] (each step: the target, the
+        solve, the kinematics and placo's state copied to a preallocated log).
+    """
+    start = time.perf_counter()
+    wrapper, solver, task, names = _placo_tracker(robot, targets[0], dt)
     matrices = [target.homogeneous for target in targets]
     states = np.empty((len(targets), len(wrapper.state.q)))
     loop = time.perf_counter()
@@ -199,10 +215,80 @@ def run_placo_tracking(robot: Any, targets: list[Any], dt: float) -> tuple[np.nd
         wrapper.update_kinematics()
     states[-1] = wrapper.state.q
     end = time.perf_counter()
-    q = np.empty((len(targets), robot.nq))
+    return _placo_configuration(robot, wrapper, names, states), time.perf_counter() - start, end - loop
+
+
+def compare_ticks(names: tuple[str, ...] = ("ur5", "panda"), ticks: int = 10_000, blocks: int = 10) -> dict[str, Any]:
+    """One control tick at a time on each arm's 5 cm SE3 circle at 1 kHz: the wall clock around
+    :meth:`feedback_ik.FeedbackController.step` (PD+SMC + J^T and P + DLS) and around placo's
+    tick (the target set, ``solve(True)`` and ``update_kinematics()``), in this process.
+
+    The ``ticks`` of each method are taken in ``blocks`` interleaved blocks, so that a slow
+    spell of the machine falls on every method alike. Each method's configurations are checked
+    by feedback-ik's forward kinematics against the targets (largest position error).
+    """
+    import pinocchio as pin
+
+    import feedback_ik as fik
+
+    dt = 1e-3
+    rows = []
     for name in names:
-        q[:, robot.model.joints[robot.model.getJointId(name)].idx_q] = states[:, wrapper.get_joint_offset(name)]
-    return q, time.perf_counter() - start, end - loop
+        robot = fik.load_robot(name)
+        path = fik.se3_test_path(robot, duration=ticks * dt)
+        targets = path.poses(path.sample_times(dt))[: ticks + 1]
+        matrices = [target.homogeneous for target in targets]
+        controllers = {
+            "feedback-ik pd-smc + jt": fik.FeedbackController(
+                fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), dt=dt)
+            ),
+            "feedback-ik p + dls": fik.FeedbackController(
+                fik.FeedbackIK(
+                    robot, fik.PoseTask(robot.end_effector), fik.ProportionalLaw(), fik.DampedLeastSquares(), dt=dt
+                )
+            ),
+        }
+        wrapper, solver, task, joint_names = _placo_tracker(robot, targets[0], dt)
+        placo_method = f"placo {PLACO_VERSION}"
+        seconds = {method: np.empty(ticks) for method in [*controllers, placo_method]}
+        configurations = {method: np.empty((ticks, robot.nq)) for method in controllers}
+        states = np.empty((ticks, len(wrapper.state.q)))
+        clock = time.perf_counter
+        size = -(-ticks // blocks)
+        for first in range(0, ticks, size):
+            last = min(first + size, ticks)
+            for method, controller in controllers.items():
+                spent, log = seconds[method], configurations[method]
+                for k in range(first, last):
+                    start = clock()
+                    log[k] = controller.step(targets[k], targets[k + 1])
+                    spent[k] = clock() - start
+            spent = seconds[placo_method]
+            for k in range(first, last):
+                start = clock()
+                task.T_world_frame = matrices[k + 1]
+                solver.solve(True)
+                wrapper.update_kinematics()
+                spent[k] = clock() - start
+                states[k] = wrapper.state.q
+        configurations[placo_method] = _placo_configuration(robot, wrapper, joint_names, states)
+        placo_median = float(np.median(seconds[placo_method]))
+        for method, spent in seconds.items():
+            errors = [
+                np.linalg.norm(pin.log6(robot.transform_frame_to_world(configuration).actInv(target)).vector[:3])
+                for configuration, target in zip(configurations[method], targets[1:], strict=True)
+            ]
+            rows.append(
+                {
+                    "robot": name,
+                    "method": method,
+                    "median_us": 1e6 * float(np.median(spent)),
+                    "p99_us": 1e6 * float(np.percentile(spent, 99)),
+                    "vs_placo": float(np.median(spent)) / placo_median,
+                    "max_position_error": float(max(errors)),
+                }
+            )
+    return {"pinocchio": pin.__version__, "ticks": ticks, "blocks": blocks, "rows": rows}
 
 
 def compare_tracking(
@@ -276,17 +362,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--tracking", action="store_true", help="the UR5 and Panda 5 cm SE3 circle at 1 kHz instead of Talos's stack"
     )
+    parser.add_argument(
+        "--ticks", type=int, default=0, help="with --tracking: also this many online ticks of each (compare_ticks)"
+    )
     args = parser.parse_args(argv)
     if args.env is not None:
         python = make_environment(args.env.expanduser())
         command = [str(python), "-m", "feedback_ik.baselines.placo_peer", "--duration", str(args.duration)]
         command += ["--repeats", str(args.repeats), *(["--tracking"] if args.tracking else [])]
+        command += ["--ticks", str(args.ticks)]
         return subprocess.run(command, check=False).returncode
     figures = (
         compare_tracking(duration=args.duration, repeats=args.repeats)
         if args.tracking
         else compare(args.duration, args.repeats)
     )
+    if args.tracking and args.ticks > 0:
+        figures["ticks"] = compare_ticks(ticks=args.ticks)
     print(json.dumps(figures, indent=2))
     return 0
 
