@@ -48,9 +48,17 @@ except ImportError:  # pragma: no cover - exercised only where numba is absent
     numba = None
 
 AVAILABLE = numba is not None
+
+
+def compiled_sources() -> list[Path]:
+    """The sources of numba's cached code: the compiled modules, and :mod:`feedback_ik.checks`,
+    whose ``rotation_entries_error`` :mod:`feedback_ik._compiled_checks` compiles as is."""
+    here = Path(__file__).parent
+    return [*sorted(here.glob("_compiled*.py")), here / "checks.py"]
+
+
 if AVAILABLE:  # before any function is compiled or loaded from the cache
-    _here = Path(__file__).parent
-    drop_stale_cache(_here / "__pycache__", sorted(_here.glob("_compiled*.py")))
+    drop_stale_cache(Path(__file__).parent / "__pycache__", compiled_sources())
 
 
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:

@@ -279,9 +279,22 @@ def rigid_motion_error(rotations: NDArray[np.float64]) -> tuple[float, float]:
     stack of them."""
     if isinstance(rotations, np.ndarray) and rotations.shape == (3, 3) and rotations.dtype == np.float64:
         return rotation_entries_error(*rotations.ravel().tolist())  # one rotation: in Python floats
-    stack = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
-    gram = np.einsum("nji,njk->nik", stack, stack)
-    return float(np.abs(gram - np.eye(3)).max()), float(np.abs(np.linalg.det(stack) - 1.0).max())
+    stack = np.asarray(rotations, dtype=float).reshape(-1, 9)
+    if not stack.shape[0]:
+        return 0.0, 0.0
+    a, b, c, d, e, f, g, h, i = stack.T  # rotation_entries_error's sums, on every rotation at once
+    gram = np.maximum.reduce(
+        [
+            np.abs(a * a + d * d + g * g - 1.0),
+            np.abs(b * b + e * e + h * h - 1.0),
+            np.abs(c * c + f * f + i * i - 1.0),
+            np.abs(a * b + d * e + g * h),
+            np.abs(a * c + d * f + g * i),
+            np.abs(b * c + e * f + h * i),
+        ]
+    )
+    determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    return float(gram.max()), float(np.abs(determinant - 1.0).max())
 
 
 def check_rotation(rotations: NDArray[np.float64], what: str) -> None:

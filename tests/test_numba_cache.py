@@ -56,5 +56,7 @@ def test_the_installed_cache_carries_the_stamp_of_its_sources() -> None:
     import feedback_ik._compiled as compiled
 
     package = Path(compiled.__file__).parent
-    sources = sorted(package.glob("_compiled*.py"))
+    sources = compiled.compiled_sources()
+    names = {source.name for source in sources}
+    assert names >= {"_compiled.py", "_compiled_run.py", "_compiled_poses.py", "checks.py"}
     assert not drop_stale_cache(package / "__pycache__", sources)
