@@ -22,7 +22,6 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_instance
@@ -41,12 +40,13 @@ from .laws import FeedbackLaw, PDSMCLaw, ProportionalLaw
 from .limits import clamp_bounds, limits_by_velocity, within_velocity_limits
 from .maps import JacobianTranspose, JointMap
 from .memory import MAX_MEMORY_SHARE, physical_memory
+from .poses import log3, xyzquat
 from .posture import Posture
 from .progress import ProgressBar
 from .results import TrackingResult
 from .robot import Robot
 from .stepper import Stepper
-from .tasks.base import FrameTask, Task, VectorTask
+from .tasks.base import FrameTask, Task, VectorTask, pose_matrices
 from .tasks.joint import JointTask
 from .trajectories import Trajectory
 
@@ -425,7 +425,21 @@ class FeedbackIK:
         rows = stepper.rows[0]
         e = np.ascontiguousarray(e_log[:, rows])
         primary_targets = targets[0]
-        if task.rate_depends_on_state or not isinstance(task, VectorTask) or isinstance(task, JointTask):
+        orientation_error = None
+        if task.kind == "pose":  # every sample's pose at once: x, and log3(R^T R_d)
+            target_matrices = pose_matrices(primary_targets)
+            if task.compiled_twin() == "pose":  # PoseTask's own error, e = log6(T^-1 T_d), which inverts
+                x = xyzquat(task.poses_from_errors(target_matrices, e))  # type: ignore[attr-defined]
+                orientation_error = e[:, 3:].copy()  # log6's angular part is log3 of T^-1 T_d's rotation
+            else:
+                context = stepper.context
+                actual = np.empty((t.size, 4, 4))
+                for index, configuration in enumerate(q_log):
+                    context.update(configuration, jacobians=False)
+                    actual[index] = context.transform_frame_to_world(task.frame).homogeneous  # type: ignore[attr-defined]
+                x = xyzquat(actual)
+                orientation_error = log3(np.matmul(actual[:, :3, :3].transpose(0, 2, 1), target_matrices[:, :3, :3]))
+        elif task.rate_depends_on_state or not isinstance(task, VectorTask) or isinstance(task, JointTask):
             context = stepper.context
             x = np.empty((t.size, task.coordinate_dim))
             for index, configuration in enumerate(q_log):
@@ -433,15 +447,7 @@ class FeedbackIK:
                 x[index] = task.coordinates(context)
         else:
             x = task.coordinates_from_errors(np.asarray(primary_targets), e)
-        x_d = np.array([task.target_coordinates(target) for target in primary_targets])
-        orientation_error = None
-        if task.kind == "pose":
-            orientation_error = np.array(
-                [
-                    pin.log3(pin.XYZQUATToSE3(row).rotation.T @ target.rotation)
-                    for row, target in zip(x, primary_targets, strict=True)
-                ]
-            )
+        x_d = task.targets_coordinates(primary_targets)
         if task.position_in_coordinates:
             position, position_d = x[:, :3], x_d[:, :3]
         else:

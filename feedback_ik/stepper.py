@@ -58,7 +58,7 @@ from .limits import within_velocity_limits
 from .maps import JacobianTranspose, JointMap
 from .robot import Robot
 from .stack import StackSolver, build_levels
-from .tasks.base import Task
+from .tasks.base import Task, pose_matrices
 from .tasks.joint import JointTask
 
 FloatArray = NDArray[np.float64]
@@ -897,7 +897,7 @@ class _CompiledTaskStep(_FrameStageStep):
             assert chain is not None
             self.dls = not self.sliding
             if self.pose:
-                self.homogeneous = np.array([target.homogeneous for target in self.pose_targets])
+                self.homogeneous = pose_matrices(self.pose_targets)
                 self.run_function = _compiled_run.pose_run
                 self.run_targets: tuple[Any, ...] = (chain.joints, chain.values, self.homogeneous)
             else:

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_real, check_text, check_translation, real_array
 from .exceptions import InvalidParameterError, ShapeMismatchError
+from .poses import exp3, homogeneous
 
 FloatArray = NDArray[np.float64]
 
@@ -115,6 +116,12 @@ class PoseTrajectory(Trajectory):
     @abstractmethod
     def poses(self, t: FloatArray) -> list[pin.SE3]:
         """``T_d`` at each time."""
+
+    def matrices(self, t: FloatArray) -> FloatArray:
+        """``T_d`` at each time as ``(N, 4, 4)`` homogeneous matrices: :meth:`poses`, stacked.
+        A trajectory that computes its poses in batches gives them here without making an
+        SE3 of each (a run samples its references through this)."""
+        return np.array([pose.homogeneous for pose in self.poses(t)], dtype=float).reshape(-1, 4, 4)
 
     @abstractmethod
     def twists(self, t: FloatArray) -> FloatArray:
@@ -410,22 +417,6 @@ class WaypointTrajectory(VectorTrajectory):
         return self._spline(t, derivative=1)
 
 
-def _exp3_batch(rotation_vectors: FloatArray) -> FloatArray:
-    """``exp3`` of each row of an ``(N, 3)`` array of rotation vectors [rad], by Rodrigues'
-    formula ``I + sin(a)/a K + (1 - cos(a))/a^2 K^2`` (its Taylor series below 1e-4 rad)."""
-    angle = np.linalg.norm(rotation_vectors, axis=1)
-    small = angle < 1e-4
-    safe = np.where(small, 1.0, angle)
-    angle_squared = angle * angle
-    first = np.where(small, 1.0 - angle_squared / 6.0, np.sin(safe) / safe)
-    second = np.where(small, 0.5 - angle_squared / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
-    x, y, z = rotation_vectors.T
-    skew = np.zeros((rotation_vectors.shape[0], 3, 3))
-    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -z, y, -x
-    skew[:, 1, 0], skew[:, 2, 0], skew[:, 2, 1] = z, -y, x
-    return np.eye(3) + first[:, None, None] * skew + second[:, None, None] * (skew @ skew)
-
-
 class CirclePoseTrajectory(PoseTrajectory):
     """A circle in a plane of the start pose's frame, with a small orientation wobble.
 
@@ -486,7 +477,7 @@ class CirclePoseTrajectory(PoseTrajectory):
         drot = self.wobble * np.array([w * math.cos(w * t), 2.0 * w * math.cos(2.0 * w * t), 0.0])
         return p, dp, rot, drot
 
-    def poses(self, t: FloatArray) -> list[pin.SE3]:
+    def matrices(self, t: FloatArray) -> FloatArray:
         # All samples at once: the local offsets, their rotations by Rodrigues' formula
         # (exp3), then T_0 * (R, p) = (R_0 R, p_0 + R_0 p).
         times = np.atleast_1d(np.asarray(t, dtype=float))
@@ -495,14 +486,14 @@ class CirclePoseTrajectory(PoseTrajectory):
         p[:, u], p[:, v] = self.radius * (np.cos(w * times) - 1.0), self.radius * np.sin(w * times)
         rot = np.zeros((times.size, 3))
         rot[:, 0], rot[:, 1] = self.wobble * np.sin(w * times), self.wobble * np.sin(2.0 * w * times)
-        rotations = _exp3_batch(rot)
+        rotations = exp3(rot)
         start_rotation, start_translation = self.start.rotation, self.start.translation
-        world_rotations = np.einsum("ij,njk->nik", start_rotation, rotations)
+        world_rotations = np.matmul(start_rotation, rotations)
         world_translations = start_translation + p @ start_rotation.T
-        return [
-            pin.SE3(rotation, translation)
-            for rotation, translation in zip(world_rotations, world_translations, strict=True)
-        ]
+        return homogeneous(world_rotations, world_translations)
+
+    def poses(self, t: FloatArray) -> list[pin.SE3]:
+        return [pin.SE3(matrix) for matrix in self.matrices(t)]
 
     def twists(self, t: FloatArray) -> FloatArray:
         rows = []

@@ -49,6 +49,7 @@ from ..checks import (
 from ..exceptions import InvalidParameterError, ShapeMismatchError
 from ..laws import FeedbackLaw
 from ..maps import JointMap
+from ..poses import PoseSamples, xyzquat
 from ..trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 
 if TYPE_CHECKING:
@@ -208,6 +209,10 @@ class Task(ABC):
         """The task coordinates of a target, for results (``x_d``)."""
         return np.asarray(target, dtype=float)
 
+    def targets_coordinates(self, targets: Sequence[Any]) -> FloatArray:
+        """The task coordinates of a run's sampled targets, one row each (``x_d``)."""
+        return np.array([self.target_coordinates(target) for target in targets])
+
     def reference_rate(self, context: KinematicsContext, target: Any, target_next: Any, dt: float) -> FloatArray:
         """Secant rate of the error due to the target alone over one step ``dt`` [s].
 
@@ -327,17 +332,20 @@ class PoseTargetTask(Task):
             return target  # what check_pose passes (the same sums, compiled)
         return check_pose(target, what, self.kind)
 
-    def sample(self, trajectory: Trajectory, t: FloatArray) -> list[pin.SE3]:
+    def sample(self, trajectory: Trajectory, t: FloatArray) -> PoseSamples:
         if not isinstance(trajectory, PoseTrajectory):
             raise ShapeMismatchError(
                 f"a {self.kind} task needs a PoseTrajectory (SE3 targets), got {type(trajectory).__name__}"
             )
-        poses = trajectory.poses(t)
-        rotations = np.array([pose.rotation for pose in poses])
+        matrices = trajectory.matrices(t)
+        if matrices.shape != (t.size, 4, 4):
+            raise ShapeMismatchError(
+                f"reference {trajectory.name!r} gave {matrices.shape[0]} poses at {t.size} sample times"
+            )
+        rotations, translations = matrices[:, :3, :3], matrices[:, :3, 3]
         if not np.isfinite(rotations).all():
-            index = int(np.argmax(~np.isfinite(rotations).reshape(len(poses), -1).all(axis=1)))
+            index = int(np.argmax(~np.isfinite(rotations).reshape(len(matrices), -1).all(axis=1)))
             raise InvalidParameterError(f"reference {trajectory.name!r} is not finite at t = {t[index]:.6g} s")
-        translations = np.array([pose.translation for pose in poses])
         if not np.isfinite(translations).all() or float(np.abs(translations).max()) > LARGEST:
             index = int(np.argmax(~(np.abs(translations) <= LARGEST).all(axis=1)))
             check_translation(translations[index], f"reference {trajectory.name!r} at t = {t[index]:.6g} s")
@@ -347,4 +355,15 @@ class PoseTargetTask(Task):
             errors = [max(rigid_motion_error(rotation)) for rotation in rotations]
             index = int(np.argmax(errors))
             check_rotation(rotations[index], f"reference {trajectory.name!r} at t = {t[index]:.6g} s")
-        return poses
+        return PoseSamples(matrices)
+
+    def targets_coordinates(self, targets: Sequence[Any]) -> FloatArray:
+        return xyzquat(pose_matrices(targets))
+
+
+def pose_matrices(targets: Sequence[pin.SE3]) -> FloatArray:
+    """Sampled pose targets as ``(N, 4, 4)`` homogeneous matrices: a :class:`PoseSamples`'
+    own array, else one matrix per SE3."""
+    if isinstance(targets, PoseSamples):
+        return targets.matrices
+    return np.array([target.homogeneous for target in targets], dtype=float).reshape(-1, 4, 4)

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from .. import _compiled, _compiled_poses
+from ..poses import exp6, homogeneous
 from .base import FloatArray, FrameTask, PoseTargetTask, world_to_local
 
 if TYPE_CHECKING:
@@ -38,6 +40,28 @@ class PoseTask(FrameTask, PoseTargetTask):
 
     def coordinates(self, context: KinematicsContext) -> FloatArray:
         return pin.SE3ToXYZQUAT(context.transform_frame_to_world(self.frame))
+
+    def poses_from_errors(self, target_matrices: FloatArray, errors: FloatArray) -> FloatArray:
+        """The frame's poses ``T`` of a run, ``(N, 4, 4)``, from its targets ``T_d`` and errors:
+        ``e = log6(T^-1 T_d)`` gives ``T = T_d exp6(-e)`` (to round-off: ``exp6`` inverts
+        ``log6`` on its principal range). Compiled where numba is installed
+        (:func:`feedback_ik._compiled_poses.poses_from_errors_into`); :meth:`poses_from_errors_reference`
+        is its numpy twin."""
+        if not _compiled.AVAILABLE:
+            return self.poses_from_errors_reference(target_matrices, errors)
+        out = np.empty((target_matrices.shape[0], 4, 4))
+        _compiled_poses.poses_from_errors_into(
+            np.ascontiguousarray(target_matrices, dtype=float), np.ascontiguousarray(errors, dtype=float), out
+        )
+        return out
+
+    def poses_from_errors_reference(self, target_matrices: FloatArray, errors: FloatArray) -> FloatArray:
+        """:meth:`poses_from_errors` in numpy."""
+        rotations, translations = exp6(-errors)
+        target_rotations, target_translations = target_matrices[:, :3, :3], target_matrices[:, :3, 3]
+        world_rotations = np.matmul(target_rotations, rotations)
+        world_translations = target_translations + np.matmul(target_rotations, translations[:, :, None])[:, :, 0]
+        return homogeneous(world_rotations, world_translations)
 
     def current_target(self, context: KinematicsContext) -> pin.SE3:
         return context.transform_frame_to_world(self.frame).copy()
