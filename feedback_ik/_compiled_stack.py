@@ -8,10 +8,10 @@ level's law and the Gauss-Seidel sweeps over (S5), and the velocity limits. The 
 rows are written by their own numpy code before the call.
 
 It declines a step (the numpy step, its oracle, then takes it) whenever it cannot take it
-exactly as numpy would: a PD+SMC level whose solution leaves its current linear piece (the
-numpy law then moves to the new piece), a joint that newly stops on a position limit (numpy
-then re-takes the Jacobians at the step's midpoint; a joint that stays held is handled here),
-or sweeps that do not settle.
+exactly as numpy would: a joint that newly stops on a position limit (numpy then re-takes the
+Jacobians at the step's midpoint; a joint that stays held is handled here), sweeps that do not
+settle, or a PD+SMC level's Newton that does not converge. A PD+SMC level whose solution leaves
+its current linear piece moves to the new piece by the law's own globalised Newton, compiled.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ._compiled import cholesky_factor_into, cholesky_solve, numba, pose_jacobian_into
+from ._compiled import PIECE_ROWS, cholesky_factor_into, cholesky_solve, numba, pose_jacobian_into, sliding_newton
 
 
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -110,15 +110,22 @@ def _solve_level(
     c: np.ndarray,
     loop: np.ndarray,
     laws: np.ndarray,
+    pieces: np.ndarray,
     u: np.ndarray,
-) -> bool:
+) -> int:
     """One level's law on its loop ``de/dt = c - A u`` (:meth:`~feedback_ik.laws.BoundLaw.resolve`):
-    writes ``u``; false when a sliding law's solution leaves its piece."""
+    writes ``u``; returns the iterations as the law counts them (1 for a solve on the current
+    piece), or 0 when a sliding law's Newton did not converge.
+
+    A sliding law whose solution leaves its piece moves to another by its globalised Newton
+    (:func:`feedback_ik._compiled.sliding_newton`, step for step the numpy law's), and the new
+    piece is written to ``pieces`` (the law's ``(PIECE_ROWS, M)`` table, rows 0-2) and to the
+    piece rows of ``laws``, where the next solve of the step starts from it as the numpy law does."""
     m = rows.shape[0]
     if code == RATE_FREE:
         for i in range(m):
             u[i] = laws[GAIN, rows[i]] * e[i] + laws[FEEDFORWARD, rows[i]] * c[i]
-        return True
+        return 1
     system = np.empty((m, m))
     if code == LINEAR:
         # (K_d^-1 + A) u = (kp e + kd c + ff c) / kd, as LinearResolver.
@@ -129,27 +136,44 @@ def _solve_level(
             system[i, i] += 1.0 / laws[KD, r]
             u[i] = (laws[GAIN, r] * e[i] + laws[KD, r] * c[i] + laws[FEEDFORWARD, r] * c[i]) / laws[KD, r]
         cholesky_solve(system, u)
-        return True
+        return 1
     # Sliding: u = r + y, r = r_gain e + ff c, (P + A) y = beta e + c - A r + o on the piece.
     offset = np.empty(m)
+    b = np.empty(m)
     for i in range(m):
         offset[i] = laws[GAIN, rows[i]] * e[i] + laws[FEEDFORWARD, rows[i]] * c[i]
     for i in range(m):
         r = rows[i]
-        total = laws[BETA, r] * e[i] + c[i] + laws[PIECE_O, r]
+        total = laws[BETA, r] * e[i] + c[i]
         for j in range(m):
             total -= loop[i, j] * offset[j]
             system[i, j] = loop[i, j]
         system[i, i] += laws[PIECE_P, r]
-        u[i] = total
+        b[i] = total
+        u[i] = total + laws[PIECE_O, r]
     cholesky_solve(system, u)
+    iterations = 1
     for i in range(m):
         r = rows[i]
         scaled, region = u[i] * laws[PIECE_INVERSE_EDGE, r], laws[PIECE_REGION, r]
         if (region == 0.0 and abs(scaled) > 1.0) or (region > 0.0 and scaled < 1.0) or (region < 0.0 and scaled > -1.0):
-            return False
+            iterations = 0
+    if iterations == 0:
+        table = np.empty((PIECE_ROWS, m))
+        for i in range(m):
+            for row in range(PIECE_ROWS):
+                table[row, i] = pieces[row, rows[i]]
+        iterations = sliding_newton(loop.copy(), b, u, table, system, np.empty((3, m)))
+        if iterations == 0:
+            return 0
+        for i in range(m):
+            r = rows[i]
+            for row in range(3):
+                pieces[row, r] = table[row, i]
+            laws[PIECE_P, r], laws[PIECE_O, r], laws[PIECE_REGION, r] = table[0, i], table[1, i], table[2, i]
+    for i in range(m):
         u[i] += offset[i]
-    return True
+    return iterations
 
 
 @_jit
@@ -164,12 +188,15 @@ def _stack_velocity(
     level_codes: np.ndarray,
     order: np.ndarray,
     laws: np.ndarray,
+    pieces: np.ndarray,
+    counts: np.ndarray,
     eps: float,
     total_move: np.ndarray,
 ) -> int:
     """:meth:`feedback_ik.stack.StackSolver.velocity`: ``dq`` into ``total_move`` for the levels'
     scaled ``J``, ``e`` and ``c`` (rows in task order), with the joints where ``free`` is 0 held
-    (when ``masked``). The matrix products go to BLAS; the small solves are plain loops."""
+    (when ``masked``), each level's law solves counted in ``counts`` (see :func:`_solve_level`
+    for ``pieces``). The matrix products go to BLAS; the small solves are plain loops."""
     nv = work.shape[1]
     levels = level_codes.shape[0]
     jacobian = work[level_rows]  # rows in level order: each level is one block
@@ -229,8 +256,12 @@ def _stack_velocity(
                     level_rate -= np.dot(leaks[start:stop], moves[level])
             u = np.empty(stop - start)
             loop = loops[start:stop, start:stop]
-            if not _solve_level(code, level_rows[start:stop], errors[start:stop], level_rate, loop, laws, u):
+            iterations = _solve_level(
+                code, level_rows[start:stop], errors[start:stop], level_rate, loop, laws, pieces, u
+            )
+            if iterations == 0:
                 return DECLINED
+            counts[level] += iterations
             solved[level] = True
             move = np.dot(jh.T, u)
             total_move += move - moves[level]
@@ -272,6 +303,8 @@ def stack_step(
     step_limit: np.ndarray,
     held: np.ndarray,
     increment: np.ndarray,
+    pieces: np.ndarray,
+    counts: np.ndarray,
 ) -> int:
     """One step of the stack (see the module docstring).
 
@@ -300,9 +333,13 @@ def stack_step(
             step's. A joint that newly stops on a limit declines the step (the numpy step then
             takes the Jacobians at the step's true midpoint).
         increment: ``(nv,)`` output: the step ``dq dt``.
+        pieces: ``(PIECE_ROWS, M)``: each sliding level's law's piece table at its rows
+            (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`); rows 0-2 receive the pieces
+            that the levels' Newton moved to, for the caller to hand the laws when the step is taken.
+        counts: ``(levels,)`` integers; each level's law solves are added, counted as the law counts them.
 
     Returns:
-        ``TAKEN``, or why it declined: ``DECLINED`` (a PD+SMC level left its piece),
+        ``TAKEN``, or why it declined: ``DECLINED`` (a PD+SMC level's Newton did not converge),
         ``DECLINED_SWEEPS`` or ``DECLINED_LIMIT``.
     """
     dt, eps, midpoint = scalars[0], scalars[1], scalars[2] != 0.0
@@ -335,8 +372,9 @@ def stack_step(
                     total -= work[i, n] * (fixed[n] / dt)
                 rate_now[i] = total
         status = _stack_velocity(
-            work, error, rate_now, free, any_fixed, level_rows, level_offsets, level_codes, order, laws, eps, total_move
-        )
+            work, error, rate_now, free, any_fixed, level_rows, level_offsets, level_codes, order, laws, pieces, counts,
+            eps, total_move,
+        )  # fmt: skip
         if status != TAKEN:
             return status
         crossed = False

@@ -32,7 +32,8 @@ NEAR_PI = 1e-3
 class PoseSamples(Sequence[pin.SE3]):
     """Poses sampled along a run, held as one ``(N, 4, 4)`` array of homogeneous matrices.
 
-    Indexing gives a ``pinocchio.SE3`` (made when read), slicing gives :class:`PoseSamples`,
+    Indexing gives a ``pinocchio.SE3`` (made when first read, and kept: do not change it),
+    slicing gives :class:`PoseSamples`,
     and :attr:`matrices` gives the array itself to whatever works on many poses at once.
 
     Args:
@@ -40,10 +41,11 @@ class PoseSamples(Sequence[pin.SE3]):
             to be rigid motions.
     """
 
-    __slots__ = ("matrices",)
+    __slots__ = ("_made", "matrices")
 
     def __init__(self, matrices: FloatArray) -> None:
         self.matrices = np.ascontiguousarray(matrices, dtype=float)
+        self._made: list[pin.SE3 | None] | None = None  # the SE3 of each pose read so far
 
     def __len__(self) -> int:
         return self.matrices.shape[0]
@@ -57,7 +59,13 @@ class PoseSamples(Sequence[pin.SE3]):
     def __getitem__(self, index: int | slice) -> pin.SE3 | PoseSamples:
         if isinstance(index, slice):
             return PoseSamples(self.matrices[index])
-        return pin.SE3(self.matrices[index])
+        made = self._made
+        if made is None:
+            made = self._made = [None] * self.matrices.shape[0]
+        pose = made[index]
+        if pose is None:  # a step reads poses k and k + 1: each is made once
+            pose = made[index] = pin.SE3(self.matrices[index])
+        return pose
 
     def __iter__(self) -> Iterator[pin.SE3]:
         for matrix in self.matrices:

@@ -205,7 +205,12 @@ class Stepper:
         if compiled and _compiled.AVAILABLE:
             stage = _CompiledStage.build(self) or _CompiledStack.build(self)
             if isinstance(stage, _CompiledStage):
-                self._previous[0] = stage.tables.previous_jacobian
+                # The steps with a joint held on a limit, which the one-task stage declines, go to
+                # the stack's compiled step where it can take them; it shares the numpy step's
+                # midpoint memory, and the one-task stage's own is copied across on each switch.
+                stage.limit_stage = _CompiledStack.build(self) if self.hold_limits else None
+                if stage.limit_stage is None:
+                    self._previous[0] = stage.tables.previous_jacobian
         set_(self, "compiled_stage", stage)
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -529,6 +534,7 @@ class BoundStep:
         targets: Each task's sampled targets, held (not copied).
         rates: Each task's secant rates ``(N - 1, dim)``, or ``None`` where they depend on the state.
         q_log, e_log: Row ``k`` of each receives ``q_k`` and the stacked errors ``e_k``.
+        stage: The compiled stage whose step this is; the stepper's by default.
     """
 
     def __init__(
@@ -538,8 +544,10 @@ class BoundStep:
         rates: Sequence[FloatArray | None],
         q_log: FloatArray,
         e_log: FloatArray,
+        stage: Any = None,
     ) -> None:
         self.stepper, self.targets, self.rates, self.q_log, self.e_log = stepper, targets, rates, q_log, e_log
+        self.stage = stepper.compiled_stage if stage is None else stage
         self.run = stepper._run
         self._bind()
 
@@ -708,6 +716,10 @@ class _CompiledStage:
         # How the compiled solve integrates q (vector and continuous joints), or None.
         self.integration = _compiled_kinematics.integration_table(model)
         self.advance_warmed = False
+        #: The compiled stack's stage for the steps with a joint held on a limit (Stepper sets it).
+        self.limit_stage: _CompiledStack | None = None
+        #: Whether this stage's own table holds the latest midpoint memory (else the numpy step's does).
+        self.memory_on_stage = True
         self._seed_runner: Callable[..., tuple[int, bool]] | None = None
         if self.chain is not None:
             self.run_jacobian = np.zeros((6, model.nv))
@@ -777,8 +789,8 @@ class _CompiledStage:
             # the posture follows a trajectory: the table holds a constant one
             return BoundStep(self.stepper, targets, rates, q_log, e_log)
         if self.kind == "pose-lm":
-            return _LevenbergMarquardtStep(self.stepper, targets, rates, q_log, e_log)
-        return _CompiledTaskStep(self.stepper, targets, rates, q_log, e_log)
+            return _LevenbergMarquardtStep(self.stepper, targets, rates, q_log, e_log, stage=self)
+        return _CompiledTaskStep(self.stepper, targets, rates, q_log, e_log, stage=self)
 
     def warm_run(self, bound: _CompiledTaskStep) -> None:
         """Compile (or load from numba's cache) the compiled run before a run is timed."""
@@ -789,8 +801,10 @@ class _CompiledStage:
 
     def reset(self) -> None:
         """Start a run: no Newton iterations or piece change left over from a run that stopped
-        on an error."""
+        on an error, and no midpoint memory."""
         self.tables.scratch[_compiled.NEWTON] = 0.0
+        self.tables.previous_jacobian[:] = np.nan
+        self.memory_on_stage = True
 
     def adopt_newton(self) -> None:
         """After compiled steps in which the PD+SMC law moved to another piece (the Newton of
@@ -855,9 +869,8 @@ class _FrameStageStep(BoundStep):
     """A bound step of :class:`_CompiledStage`, whose task drives one frame."""
 
     def _bind(self) -> None:
-        stage = self.stepper.compiled_stage
+        stage = self.stage
         assert isinstance(stage, _CompiledStage)
-        self.stage = stage
         model = self.stepper.robot.model
         self.model, self.data, self.frame_id = model, self.stepper.context.data, stage.frame_id
         self.frame_jacobian = frame_jacobian_calls(model)[0]
@@ -906,6 +919,9 @@ class _CompiledTaskStep(_FrameStageStep):
             self.run_tables = (self.parameters, self.state, self.scratch, stage.run_work, stage.run_jacobian)
             self.run_logs = (self.q_log, self.log, stage.travel_weights, stage.travel_slack, stage.travel_moved)
             stage.warm_run(self)
+        limit = stage.limit_stage
+        self.limit_step = None if limit is None else limit.bind(self.targets, self.rates, self.q_log, self.e_log)
+        self.held_joints = self.stepper._held_joints
 
     def write_targets(self, index: int, now: Any, following: Any) -> None:
         super().write_targets(index, now, following)
@@ -914,10 +930,39 @@ class _CompiledTaskStep(_FrameStageStep):
             homogeneous[0] = now.homogeneous
             homogeneous[1] = following.homogeneous
 
+    def declined(self, q: FloatArray, k: int) -> FloatArray:
+        """A step this stage does not take (a joint held on a limit, or just stopped on one):
+        the compiled stack's step where there is one (it hands numpy the steps it declines
+        in turn), else the numpy step, each with the midpoint memory handed over."""
+        stage = self.stage
+        if stage.limit_stage is None:
+            return super().step(q, k)
+        if stage.memory_on_stage:
+            stepper = self.stepper
+            stepper._previous[0][:] = stage.tables.previous_jacobian
+            if stage.posture is not None:  # its Jacobian is constant: the midpoint rule's memory is it
+                stepper._previous[1][:] = stage.limit_stage.jacobian[stepper.rows[1]]
+            stage.memory_on_stage = False
+        return self.limit_step.step(q, k)
+
+    def _memory_to_stage(self) -> None:
+        """Take the midpoint memory back from the numpy and stack steps, after they took steps."""
+        stage = self.stage
+        stage.tables.previous_jacobian[:] = self.stepper._previous[0]
+        stage.memory_on_stage = True
+
+    def holding(self) -> bool:
+        """Whether the last step held a joint on a limit and the compiled stack takes such steps
+        (this stage would decline: it goes there directly)."""
+        run = self.run
+        return self.stage.limit_stage is not None and run.held_at == run.step - 1 and self.held_joints.any()
+
     def step(self, q: FloatArray, k: int) -> FloatArray:
         run = self.run
-        if run.event_at == run.step - 1:
-            return super().step(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
+        if run.event_at == run.step - 1 or self.holding():
+            return self.declined(q, k)  # a joint on a limit, or just stopped on one: the stack's or numpy's step
+        if not self.stage.memory_on_stage:
+            self._memory_to_stage()
         model, data = self.model, self.data
         jacobian_frame = self.frame_jacobian(model, data, q, self.frame_id, FRAME_JACOBIAN_REFERENCE)
         placement = pin.updateFramePlacement(model, data, self.frame_id)
@@ -942,7 +987,7 @@ class _CompiledTaskStep(_FrameStageStep):
                 k, current, self.parameters, pull, self.state, self.scratch, q, self.q_log, self.log,
             )  # fmt: skip
         if taken == _DECLINED:
-            return super().step(q, k)
+            return self.declined(q, k)
         if sliding:
             law.total_iterations += 1
             if self.newton[1] != 0.0:
@@ -958,8 +1003,10 @@ class _CompiledTaskStep(_FrameStageStep):
 
     def advance(self, q: FloatArray, first: int, last: int) -> int:
         run = self.run
-        if not self.has_run or run.event_at == run.step - 1:
-            return first  # just after a joint stopped on a limit: the numpy midpoint rule
+        if not self.has_run or run.event_at == run.step - 1 or self.holding():
+            return first  # a joint on a limit, or just stopped on one: step() hands the step on
+        if not self.stage.memory_on_stage:
+            self._memory_to_stage()
         law, sliding = self.law, self.sliding
         reached = self.run_steps(q, first, last, law.piece if sliding else self.stage.no_piece)
         if sliding:
@@ -1038,6 +1085,7 @@ class _CompiledStack:
         rows, offsets, codes = [], [0], []
         self.laws = np.zeros((cs.LAW_ROWS, total))
         self.sliding: list[tuple[Any, NDArray[np.intp]]] = []
+        self.sliding_levels: list[int] = []  # the level of each PD+SMC law in `sliding`
         for level, members in zip(stepper.levels, stepper._level_members, strict=True):
             level_rows = np.concatenate([np.arange(stepper.rows[i].start, stepper.rows[i].stop) for i in members])
             rows.append(level_rows)
@@ -1055,6 +1103,7 @@ class _CompiledStack:
             else:
                 codes.append(cs.SLIDING)
                 self.sliding.append((law, level_rows))
+                self.sliding_levels.append(len(codes) - 1)
         self.level_rows = np.concatenate(rows).astype(np.int64)
         self.level_offsets = np.array(offsets, dtype=np.int64)
         self.level_codes = np.array(codes, dtype=np.int64)
@@ -1071,6 +1120,10 @@ class _CompiledStack:
         self.step_limit = np.full(nv, np.inf) if stepper.velocity_limit is None else stepper.velocity_limit * stepper.dt
         self.increment = np.zeros(nv)
         self.function = cs.stack_step
+        # The PD+SMC laws' piece tables at their rows, which the compiled Newton moves on, and
+        # each level's law solves in a step, both handed to the laws when the step is taken.
+        self.pieces = np.zeros((_compiled.PIECE_ROWS, total))
+        self.counts = np.zeros(len(stepper.levels), dtype=np.int64)
         self._pieces: list[Any] = [None] * len(self.sliding)
         self._warm_up()
 
@@ -1104,6 +1157,8 @@ class _CompiledStack:
                 self.step_limit,
                 np.zeros(stepper.robot.nv, dtype=bool),
                 np.zeros(stepper.robot.nv),
+                self.pieces,
+                self.counts,
             )
         ]
         self.function(*copies)
@@ -1135,6 +1190,22 @@ class _CompiledStack:
                 self.laws[cs.PIECE_O, rows] = piece[1]
                 self.laws[cs.PIECE_REGION, rows] = piece[2]
                 self.laws[cs.PIECE_INVERSE_EDGE, rows] = piece[3]
+                self.pieces[:, rows] = piece
+
+    def settle(self, taken: bool) -> None:
+        """After a compiled step: a step taken hands each PD+SMC law its solves' count and the
+        piece its Newton moved to; a step declined leaves the laws as they were (the numpy
+        step takes it from there), and the tables are copied from them again."""
+        if not taken:
+            self._pieces = [None] * len(self.sliding)
+            return
+        regions = self.pieces[2].tolist()
+        for (law, rows), level in zip(self.sliding, self.sliding_levels, strict=True):
+            law.total_iterations += int(self.counts[level])
+            piece = law.piece
+            if [regions[row] for row in rows.tolist()] != piece[2].tolist():  # the Newton moved to another piece
+                piece[:3] = self.pieces[:3, rows]
+                law.adopt_piece()
 
     def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
         """Nothing is left out of the compiled call's logs."""
@@ -1147,7 +1218,7 @@ class _CompiledStack:
         e_log: FloatArray,
     ) -> BoundStep:
         """The compiled step for one run (:class:`_CompiledStackStep`)."""
-        return _CompiledStackStep(self.stepper, targets, rates, q_log, e_log)
+        return _CompiledStackStep(self.stepper, targets, rates, q_log, e_log, stage=self)
 
 
 class _CompiledStackStep(BoundStep):
@@ -1155,10 +1226,9 @@ class _CompiledStackStep(BoundStep):
     every other task's rows in numpy, then one compiled call for the whole stack."""
 
     def _bind(self) -> None:
-        stage = self.stepper.compiled_stage
+        stage = self.stage
         assert isinstance(stage, _CompiledStack)
         stepper, targets, rates = self.stepper, self.targets, self.rates
-        self.stage = stage
         context, model = stepper.context, stepper.robot.model
         self.context, self.model = context, model
         held = stepper._run.held_tasks
@@ -1184,7 +1254,6 @@ class _CompiledStackStep(BoundStep):
             stage.previous,
             stage.scalars,
         )
-        self.sliding_laws = [law for law, _ in stage.sliding]
         self.held_poses = [stage.pose_rows[slot, 1] != 0 for slot in range(len(self.pose))]
         self.whole_model_pass = context.whole_model_pass
         self.frame_ids = {frame: context.frame_id(frame) for _, frame, _ in self.pose}
@@ -1226,13 +1295,14 @@ class _CompiledStackStep(BoundStep):
             e[rows] = task.error(context, target)
             c[rows] = task.reference_rate(context, target, sampled[k + 1], dt) if rate is None else rate[k]
         stepper = self.stepper
+        stage.counts[:] = 0
         taken = stage.function(
-            jacobian, e, c, *self.arguments, q, stepper.limits_table, stage.step_limit, held_joints, stage.increment
-        )
+            jacobian, e, c, *self.arguments, q, stepper.limits_table, stage.step_limit, held_joints, stage.increment,
+            stage.pieces, stage.counts,
+        )  # fmt: skip
+        stage.settle(taken == _compiled_stack.TAKEN)
         if taken != _compiled_stack.TAKEN:
             return super().step(q, k)
         run.held_at = now
-        for law in self.sliding_laws:
-            law.total_iterations += 1
         self.q_log[k] = q
         return run.integrate(q, stage.increment)

@@ -438,3 +438,67 @@ def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> No
     # (3.563e-5 and 3.471e-5 rad s measured here with numpy 2.4 and pin 4.1, where the
     # numpy step's eigh and the compiled step's Cholesky round apart from step 1).
     np.testing.assert_allclose(runs[0].iae[:3], runs[1].iae[:3], rtol=2e-2)
+
+
+@pytest.mark.parametrize("posture", [None, "auto"], ids=["alone", "with-posture"])
+def test_a_joint_held_on_its_limit_stays_in_compiled_code(
+    panda: fik.Robot, monkeypatch: pytest.MonkeyPatch, posture: str | None
+) -> None:
+    """The Panda (PD+SMC + J^T, with and without its null-space posture) with its elbow limited
+    to 0.1 rad above home and a pose target that needs it 0.3 rad above: the elbow sits on
+    its limit for most of the run. The one-task stage declines those steps; the compiled
+    stack's step takes them, so that only the step where the joint stops and the one after go
+    to numpy, and the run is the numpy run, with its Newton iteration count."""
+    pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
+    elbow = panda.joint_names.index("panda_joint4")
+    upper = float(panda.home[elbow] + 0.1)
+    xml = re.sub(
+        r'(<joint name="panda_joint4".*?<limit [^>]*upper=")[^"]*(")',
+        rf"\g<1>{upper!r}\g<2>",
+        panda.urdf_xml,
+        flags=re.S,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fik.FeedbackIKWarning)  # meshes are not needed here
+        fingers = ["panda_finger_joint1", "panda_finger_joint2"]
+        robot = fik.load_urdf(xml, end_effector=panda.end_effector, home=panda.home, locked_joints=fingers)
+    q_target = panda.home.copy()
+    q_target[elbow] += 0.3
+    pose = robot.transform_frame_to_world(q_target)
+    target = fik.PoseFunctionTrajectory(lambda _t: pose, duration=0.5, name="beyond-the-elbow-limit")
+    solvers = [
+        fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), posture=posture, compiled=c) for c in (True, False)
+    ]
+    generic = solvers[1].track(target, progress=False)
+    numpy_steps = []
+    increment = fik.stepper.Stepper.increment
+
+    def counted(self, q, k, *args):  # type: ignore[no-untyped-def]
+        numpy_steps.append(k)
+        return increment(self, q, k, *args)
+
+    monkeypatch.setattr(fik.stepper.Stepper, "increment", counted)
+    compiled = solvers[0].track(target, progress=False)
+    held = compiled.q[:, elbow] == upper
+    assert held.mean() > 0.3 and compiled.q[:, elbow].max() <= upper
+    stops = int((held[1:] & ~held[:-1]).sum())
+    assert stops >= 1 and len(numpy_steps) <= 2 * stops, (stops, numpy_steps)
+    np.testing.assert_allclose(compiled.q, generic.q, rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(compiled.e, generic.e, rtol=0.0, atol=1e-11)
+    assert compiled.solver_iterations == generic.solver_iterations
+
+
+def test_bench_limits_holds_a_joint_for_about_half_the_run() -> None:
+    """``feedback-ik bench --limits``: the Panda's circle free and with its wrist's upper
+    limit at the wrist's median, timed by wall clock around ``track()``; the held run sits on
+    the limit for over 30 % of the run and still tracks the circle (the other six joints make
+    up for the seventh)."""
+    from feedback_ik.bench import bench_limits, format_limits
+
+    figures = bench_limits("panda", duration=10.0, repeats=1)
+    held, free = figures["rows"]["joint held"], figures["rows"]["free"]
+    assert figures["joint"] == "panda_joint7"
+    assert 0.3 <= held["held_share"] <= 0.8 and free["held_share"] == 0.0
+    assert held["max_position_error"] < 1e-5 and free["max_position_error"] < 1e-5
+    assert figures["ratio"] == held["wall_us_per_step"] / free["wall_us_per_step"] > 0.0
+    assert "held / free" in format_limits(figures)
