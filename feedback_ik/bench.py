@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .exceptions import InvalidParameterError
 from .integrator import FeedbackIK
 from .laws import PDSMCLaw, ProportionalLaw
 from .maps import DampedLeastSquares, JacobianTranspose
@@ -493,6 +494,78 @@ def format_solve(figures: dict[str, Any]) -> str:
     return line
 
 
+def bench_limits(
+    name: str = "panda", duration: float = 10.0, repeats: int = 5, joint_name: str | None = None
+) -> dict[str, Any]:
+    """What a joint held on its position limit costs a run: the arm's 5 cm SE3 circle at 1 kHz
+    (PD+SMC + J^T), free, and with the upper limit of one joint (``joint_name``; by default the
+    last one, the wrist, whose hold the other joints of a 7-DOF arm make up for) lowered to the
+    median of that joint's free run, so that it sits on its limit for a good part of the run.
+    Wall clock around ``track()``, divided by its steps, the two runs taken in turn, median of
+    ``repeats``; each run's largest position error by our forward kinematics."""
+    import re
+    import warnings
+
+    from .robot import load_urdf
+
+    robot = load_robot(name)
+    path = se3_test_path(robot, duration=duration)
+    free_solver = FeedbackIK(robot, PoseTask(robot.end_effector))
+    free = free_solver.track(path, progress=False)
+    joint_name = robot.joint_names[-1] if joint_name is None else joint_name
+    if joint_name not in robot.joint_names:
+        raise InvalidParameterError(f"{name} has no joint {joint_name!r}; its joints: {', '.join(robot.joint_names)}")
+    joint = robot.joint_names.index(joint_name)
+    upper = float(np.median(free.q[:, joint]))
+    pattern = rf'(<joint name="{re.escape(joint_name)}".*?<limit [^>]*upper=")[^"]*(")'
+    xml = re.sub(pattern, rf"\g<1>{upper!r}\g<2>", robot.urdf_xml, flags=re.S)
+    home = robot.home.copy()
+    home[joint] = min(home[joint], upper)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # meshes and reach: the same arm as above
+        held_robot = load_urdf(xml, end_effector=robot.end_effector, home=home, locked_joints=robot.locked_joints)
+    held_solver = FeedbackIK(held_robot, PoseTask(robot.end_effector))
+    solvers = {"free": free_solver, "joint held": held_solver}
+    walls: dict[str, list[float]] = {key: [] for key in solvers}
+    runs: dict[str, TrackingResult] = {}
+    for _ in range(repeats):
+        for key, solver in solvers.items():
+            start = time.perf_counter()
+            runs[key] = solver.track(path, progress=False)
+            walls[key].append(time.perf_counter() - start)
+    rows = {}
+    for key, run in runs.items():
+        rows[key] = {
+            "wall_us_per_step": 1e6 * statistics.median(walls[key]) / run.loop_steps,
+            "held_share": float(np.mean(run.q[:, joint] >= upper)) if key == "joint held" else 0.0,
+            "max_position_error": float(np.linalg.norm(run.position_d - run.position, axis=1).max()),
+        }
+    return {
+        "robot": name,
+        "joint": joint_name,
+        "upper": upper,
+        "duration": duration,
+        "repeats": repeats,
+        "rows": rows,
+        "ratio": rows["joint held"]["wall_us_per_step"] / rows["free"]["wall_us_per_step"],
+    }
+
+
+def format_limits(figures: dict[str, Any]) -> str:
+    """The :func:`bench_limits` lines."""
+    lines = [
+        f"{figures['robot']} SE3 circle, {figures['duration']:g} s at 1 kHz, PD+SMC + J^T, median of "
+        f"{figures['repeats']}; {figures['joint']}'s upper limit at {figures['upper']:.4f}"
+    ]
+    for key, row in figures["rows"].items():
+        lines.append(
+            f"  {key:11} {row['wall_us_per_step']:8.2f} us a step (wall clock around track), on its limit "
+            f"{100 * row['held_share']:5.1f} % of the run, max |dp| {row['max_position_error']:.2e} m"
+        )
+    lines.append(f"  held / free: {figures['ratio']:.2f}")
+    return "\n".join(lines)
+
+
 def format_step(figures: dict[str, Any]) -> str:
     """One line for a :func:`bench_step` result."""
     path = "compiled" if figures["compiled"] else "numpy"
@@ -529,7 +602,8 @@ def bench_methods(
     Args:
         quick: 2 s trajectories, one repeat and a small NN budget (about 15 s in all).
         repeats: Runs of each method, taken in turn with the other methods; the median
-            time per step is kept.
+            time per step is kept, by wall clock around the whole call (each method's set-up,
+            sampling and result included).
         with_pink: Include pink (needs the ``pink`` extra).
         with_nn: Include the NN baseline on the SCARA (needs the ``nn`` extra).
     """
@@ -576,8 +650,9 @@ def bench_methods(
         results: dict[str, TrackingResult] = {}
         for _ in range(repeats):
             for method, run in methods.items():
+                start = time.perf_counter()  # wall clock around the whole call, set-up included, on every side
                 results[method] = run()
-                timings[method].append(results[method].loop_seconds / max(results[method].steps - 1, 1))
+                timings[method].append((time.perf_counter() - start) / max(results[method].steps - 1, 1))
         case_rows = [_row(results[method], method, timings[method]) for method in methods]
         pink_us = next((row["us_per_step"] for row in case_rows if row["method"].startswith("pink")), None)
         for row in case_rows:

@@ -28,6 +28,7 @@ import pinocchio as pin
 from .bench import (
     SOLVE_PEERS,
     bench_collisions,
+    bench_limits,
     bench_many,
     bench_methods,
     bench_placo,
@@ -37,6 +38,7 @@ from .bench import (
     bench_urdf_scale,
     bench_whole_body,
     format_collisions,
+    format_limits,
     format_many,
     format_methods,
     format_placo,
@@ -264,6 +266,11 @@ def _parser() -> argparse.ArgumentParser:
         "--placo",
         action="store_true",
         help="the UR5 and Panda SE3 circles against placo, per step and by wall clock (placo in its own environment)",
+    )
+    mode.add_argument(
+        "--limits",
+        action="store_true",
+        help="what a joint held on its position limit costs a run, against the same arm free (--robot, a 7-DOF arm)",
     )
     mode.add_argument(
         "--many",
@@ -932,6 +939,9 @@ def _main(args: argparse.Namespace) -> int:
                     ticks=2_000 if args.quick else 10_000,
                 )
                 print(strict_json(figures) if args.json else format_placo(figures))
+            elif args.limits:
+                figures = bench_limits(args.robot[0] if args.robot else "panda", repeats=args.repeats or 5)
+                print(strict_json(figures) if args.json else format_limits(figures))
             elif args.reach:
                 figures = bench_reach(args.robot[0] if args.robot else "panda")
                 print(strict_json(figures) if args.json else format_reach_bench(figures))
