@@ -23,6 +23,19 @@ def context_at(robot: fik.Robot, q: np.ndarray, frame: str) -> KinematicsContext
     return context
 
 
+def count_numpy_steps(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """From now on, the steps ``k`` that the numpy step takes, in a list."""
+    numpy_steps: list[int] = []
+    increment = fik.stepper.Stepper.increment
+
+    def counted(self, q, k, *args):  # type: ignore[no-untyped-def]
+        numpy_steps.append(k)
+        return increment(self, q, k, *args)
+
+    monkeypatch.setattr(fik.stepper.Stepper, "increment", counted)
+    return numpy_steps
+
+
 @pytest.fixture(scope="module")
 def paper_runs(scara: fik.Robot) -> dict[str, fik.TrackingResult]:
     """The paper's experiment (gains, J^T map, dt = 1 ms, 10 s), on both trajectories."""
@@ -221,14 +234,7 @@ def test_the_compiled_run_changes_the_laws_piece_itself(scara: fik.Robot, monkey
     trajectory = fik.PaperTrajectory(reachable=False, duration=8.0)
     solvers = [fik.FeedbackIK(scara, fik.PositionYawTask("tool"), compiled=compiled) for compiled in (True, False)]
     generic = solvers[1].track(trajectory, progress=False)
-    numpy_steps = []
-    increment = fik.stepper.Stepper.increment
-
-    def counted(self, q, k, *args):  # type: ignore[no-untyped-def]
-        numpy_steps.append(k)
-        return increment(self, q, k, *args)
-
-    monkeypatch.setattr(fik.stepper.Stepper, "increment", counted)
+    numpy_steps = count_numpy_steps(monkeypatch)
     compiled = solvers[0].track(trajectory, progress=False)
     assert numpy_steps == []
     assert compiled.solver_iterations == generic.solver_iterations >= compiled.steps - 1 + 8  # 8 piece changes
@@ -470,14 +476,7 @@ def test_a_joint_held_on_its_limit_stays_in_compiled_code(
         fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), posture=posture, compiled=c) for c in (True, False)
     ]
     generic = solvers[1].track(target, progress=False)
-    numpy_steps = []
-    increment = fik.stepper.Stepper.increment
-
-    def counted(self, q, k, *args):  # type: ignore[no-untyped-def]
-        numpy_steps.append(k)
-        return increment(self, q, k, *args)
-
-    monkeypatch.setattr(fik.stepper.Stepper, "increment", counted)
+    numpy_steps = count_numpy_steps(monkeypatch)
     compiled = solvers[0].track(target, progress=False)
     held = compiled.q[:, elbow] == upper
     assert held.mean() > 0.3 and compiled.q[:, elbow].max() <= upper
