@@ -650,9 +650,9 @@ def bench_methods(
         results: dict[str, TrackingResult] = {}
         for _ in range(repeats):
             for method, run in methods.items():
-                start = time.perf_counter()  # wall clock around the whole call, set-up included, on every side
+                called = time.perf_counter()  # wall clock around the whole call, set-up included, on every side
                 results[method] = run()
-                timings[method].append((time.perf_counter() - start) / max(results[method].steps - 1, 1))
+                timings[method].append((time.perf_counter() - called) / max(results[method].steps - 1, 1))
         case_rows = [_row(results[method], method, timings[method]) for method in methods]
         pink_us = next((row["us_per_step"] for row in case_rows if row["method"].startswith("pink")), None)
         for row in case_rows:

@@ -1125,6 +1125,7 @@ class _CompiledStack:
         self.pieces = np.zeros((_compiled.PIECE_ROWS, total))
         self.counts = np.zeros(len(stepper.levels), dtype=np.int64)
         self._pieces: list[Any] = [None] * len(self.sliding)
+        self._regions: list[float] = []
         self._warm_up()
 
     def _warm_up(self) -> None:
@@ -1191,6 +1192,7 @@ class _CompiledStack:
                 self.laws[cs.PIECE_REGION, rows] = piece[2]
                 self.laws[cs.PIECE_INVERSE_EDGE, rows] = piece[3]
                 self.pieces[:, rows] = piece
+                self._regions = self.pieces[2].tolist()  # the regions the laws hold
 
     def settle(self, taken: bool) -> None:
         """After a compiled step: a step taken hands each PD+SMC law its solves' count and the
@@ -1199,13 +1201,18 @@ class _CompiledStack:
         if not taken:
             self._pieces = [None] * len(self.sliding)
             return
+        counts = self.counts.tolist()
+        for (law, _), level in zip(self.sliding, self.sliding_levels, strict=True):
+            law.total_iterations += counts[level]
         regions = self.pieces[2].tolist()
-        for (law, rows), level in zip(self.sliding, self.sliding_levels, strict=True):
-            law.total_iterations += int(self.counts[level])
+        if regions == self._regions:
+            return
+        for law, rows in self.sliding:  # a Newton moved a law to another piece
             piece = law.piece
-            if [regions[row] for row in rows.tolist()] != piece[2].tolist():  # the Newton moved to another piece
+            if [regions[row] for row in rows.tolist()] != piece[2].tolist():
                 piece[:3] = self.pieces[:3, rows]
                 law.adopt_piece()
+        self._regions = regions
 
     def finish(self, q_log: FloatArray, e_log: FloatArray) -> None:
         """Nothing is left out of the compiled call's logs."""

@@ -221,7 +221,8 @@ def run_placo_tracking(robot: Any, targets: list[Any], dt: float) -> tuple[np.nd
 def compare_ticks(names: tuple[str, ...] = ("ur5", "panda"), ticks: int = 10_000, blocks: int = 10) -> dict[str, Any]:
     """One control tick at a time on each arm's 5 cm SE3 circle at 1 kHz: the wall clock around
     :meth:`feedback_ik.FeedbackController.step` (PD+SMC + J^T and P + DLS) and around placo's
-    tick (the target set, ``solve(True)`` and ``update_kinematics()``), in this process.
+    tick (the target set, ``solve(True)``, ``update_kinematics()`` and its configuration read,
+    as ``step`` returns ours), in this process.
 
     The ``ticks`` of each method are taken in ``blocks`` interleaved blocks, so that a slow
     spell of the machine falls on every method alike. Each method's configurations are checked
@@ -269,8 +270,8 @@ def compare_ticks(names: tuple[str, ...] = ("ur5", "panda"), ticks: int = 10_000
                 task.T_world_frame = matrices[k + 1]
                 solver.solve(True)
                 wrapper.update_kinematics()
+                states[k] = wrapper.state.q  # the configuration to send, as ours returns it
                 spent[k] = clock() - start
-                states[k] = wrapper.state.q
         configurations[placo_method] = _placo_configuration(robot, wrapper, joint_names, states)
         placo_median = float(np.median(seconds[placo_method]))
         for method, spent in seconds.items():
