@@ -22,6 +22,7 @@ nav:
       - Trajectories: guide/trajectories.md
       - The online controller: guide/controller.md
       - The pose solve: guide/solve.md
+      - Constraints: guide/constraints.md
       - Collisions: guide/collisions.md
       - Reach maps and base placement: guide/reach.md
       - Seeing a run: guide/viewer.md

@@ -22,6 +22,7 @@ or solve for one pose in one call::
 from .analytic import AnalyticIK
 from .batch import BatchSolveResult, solve_many
 from .collision import CollisionAvoidance, CollisionModel
+from .constraints import Constraint, JointAccelerationLimits
 from .exceptions import (
     FeedbackIKError,
     FeedbackIKWarning,
@@ -83,6 +84,7 @@ __all__ = [
     "CirclePoseTrajectory",
     "CollisionAvoidance",
     "CollisionModel",
+    "Constraint",
     "CylindricalShell",
     "DampedLeastSquares",
     "FeedbackController",
@@ -94,6 +96,7 @@ __all__ = [
     "FunctionTrajectory",
     "InvalidParameterError",
     "JacobianTranspose",
+    "JointAccelerationLimits",
     "JointLimitError",
     "JointMap",
     "JointTask",

@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from .checks import check_flag, check_instance
 from .collision import CollisionAvoidance, CollisionConstraint, DistanceRecord
 from .conditioning import warn_if_singular
+from .constraints.base import Constraint
 from .exceptions import (
     FeedbackIKError,
     FeedbackIKWarning,
@@ -84,6 +85,9 @@ class FeedbackIK:
         collisions: Keep the robot clear of itself and of a scene's obstacles, as a hard
             constraint above every task (:class:`~feedback_ik.collision.CollisionAvoidance`);
             ``None`` for none. A run's result then has ``min_distance`` at every sample.
+        constraints: Hard constraints above every task (:mod:`feedback_ik.constraints`), such
+            as :class:`~feedback_ik.constraints.JointAccelerationLimits` or your own
+            :class:`~feedback_ik.constraints.Constraint`: a step never breaks their rows.
 
     Setting any of these after construction rebuilds the stepper, so nothing stays bound to
     an old value.
@@ -102,6 +106,7 @@ class FeedbackIK:
     posture: Posture | str | None = "auto"
     velocity_limits: bool = False
     collisions: CollisionAvoidance | None = None
+    constraints: Sequence[Constraint] = ()
 
     def __post_init__(self) -> None:
         self._bind()
@@ -177,6 +182,7 @@ class FeedbackIK:
             compiled=self.compiled,
             regularization=regularization,
             collisions=self.collisions,
+            constraints=self.constraints,
         )
 
     @property

@@ -29,6 +29,7 @@ import threading
 import time
 import warnings
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -52,6 +53,7 @@ from .checks import (
     float_array,
 )
 from .collision import CollisionAvoidance, CollisionConstraint
+from .constraints.base import Constraint
 from .exceptions import FeedbackIKWarning, InvalidParameterError, ShapeMismatchError
 from .laws import ProportionalLaw
 from .limits import clamp_bounds
@@ -146,6 +148,7 @@ def solve(
     objective: str = "speed",
     all_solutions: bool = False,
     analytic: bool = False,
+    constraints: Sequence[Constraint] = (),
 ) -> SolveResult:
     """Solve for a configuration whose ``frame`` reaches ``target`` (or that meets ``task``'s
     target).
@@ -185,6 +188,12 @@ def solve(
         analytic: Solve 6R arms in closed form first, every branch at once
             (:class:`~feedback_ik.analytic.AnalyticIK`, the ``analytic`` extra); the
             numerical solve runs only when no branch fits the limits.
+        constraints: Hard constraints every iteration keeps (:mod:`feedback_ik.constraints`);
+            an iteration is one step of the loop with ``dt = 1`` (a constraint's rates are
+            per iteration), and each holds its rows to first order in the iteration's step,
+            which is long: a curved constraint may be passed by ``O(|dq|^2)`` (1e-4 m or less
+            in the tests). With constraints the iterations run in numpy. Not with
+            ``objective``, ``all_solutions`` or ``analytic`` yet.
 
     Returns:
         The best configuration and how it was found. ``success`` is false, with the best
@@ -193,6 +202,12 @@ def solve(
         then says): a failure is never reported as a success.
     """
     check_instance(robot, Robot, "solve's robot")
+    constraints = tuple(constraints) if isinstance(constraints, Sequence) else (constraints,)
+    if constraints and (objective != "speed" or all_solutions or analytic):
+        raise InvalidParameterError(
+            "solve's constraints work with objective='speed' and neither all_solutions nor analytic, for now; got "
+            f"objective={objective!r}, all_solutions={all_solutions!r}, analytic={analytic!r}"
+        )
     if objective != "speed" or all_solutions or analytic:
         return _solve_for_objective(
             robot, target, q0, frame, tolerance, iterations_per_seed, max_seeds, timeout, damping, rng, compiled,
@@ -231,7 +246,7 @@ def solve(
         stepper = _solve_stepper(robot, task, damping, False, custom=custom, collisions=per_iteration)
         constraint = stepper.collisions
     else:
-        stepper = _solve_stepper(robot, task, damping, compiled, custom=custom)
+        stepper = _solve_stepper(robot, task, damping, compiled, custom=custom, constraints=constraints)
     task = stepper.tasks[0]
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
     deadline = None if timeout is None else time.perf_counter() + timeout
@@ -527,6 +542,7 @@ def _solve_stepper(
     compiled: bool,
     custom: bool,
     collisions: CollisionAvoidance | None = None,
+    constraints: Sequence[Constraint] = (),
 ) -> Stepper:
     """The solve's stepper: the rate-free P law at ``kp dt = 1`` with the Levenberg-Marquardt map,
     the midpoint rule off, and the joint limits held inside the step; with collision rows, the
@@ -543,6 +559,7 @@ def _solve_stepper(
         bool(compiled),
         None if collisions is None else _collision_key(collisions),
     )
+    custom = custom or bool(constraints)  # a stepper of its own: constraints are bound per stepper
     cached = None if custom else _STEPPERS.get(key)
     if cached is not None and cached[0]() is robot:
         return cached[1]
@@ -558,6 +575,7 @@ def _solve_stepper(
         midpoint=False,
         hold_limits=collisions is None,
         collisions=collisions,
+        constraints=constraints,
     )
     if not custom:
         if len(_STEPPERS) >= _MAX_STEPPERS:

@@ -51,6 +51,7 @@ from numpy.typing import NDArray
 from . import _compiled, _compiled_kinematics, _compiled_run, _compiled_stack
 from .checks import check_instance, check_real
 from .collision import CollisionAvoidance
+from .constraints.base import Constraint
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacobian_calls
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
@@ -120,6 +121,8 @@ class Stepper:
             fixed-point iteration a projected Newton method (the pose solve's).
         collisions: Keep the robot clear of itself and of a scene's obstacles, as a hard
             constraint above every task (:mod:`feedback_ik.collision`); ``None`` for none.
+        constraints: Hard constraints above every task (:mod:`feedback_ik.constraints`), each
+            bound here for this stepper.
 
     The configuration is frozen: a stepper's attributes cannot be set after it is built
     (build a new one; :class:`~feedback_ik.integrator.FeedbackIK` does so when one of its
@@ -144,6 +147,7 @@ class Stepper:
         midpoint: bool = True,
         hold_limits: bool = True,
         collisions: CollisionAvoidance | None = None,
+        constraints: Sequence[Constraint] = (),
     ) -> None:
         dt = check_real(dt, "dt", positive=True, expected="a positive number of seconds")
         tasks = tuple(tasks)
@@ -168,6 +172,15 @@ class Stepper:
         if collisions is not None:
             check_instance(collisions, CollisionAvoidance, "collisions")
         set_(self, "collisions", None if collisions is None else collisions.bind(robot))
+        if isinstance(constraints, Constraint) or not isinstance(constraints, Sequence | tuple):
+            constraints = [constraints]  # type: ignore[list-item]
+        for constraint in constraints:
+            if not isinstance(constraint, Constraint):
+                raise InvalidParameterError(
+                    f"constraints must be feedback_ik Constraint objects, got {type(constraint).__name__}: "
+                    f"{constraint!r:.80}"
+                )
+        set_(self, "constraints", tuple(constraint.bind(robot, float(dt)) for constraint in constraints))
         set_(self, "levels", build_levels(tasks, law or PDSMCLaw(), joint_map or JacobianTranspose(), float(dt)))
         set_(self, "stack", StackSolver(self.levels, regularization))
         set_(self, "dim", sum(task.dim for task in tasks))
@@ -202,7 +215,7 @@ class Stepper:
         set_(self, "_run", _RunState(model, self.lower, self.upper))
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
-        if compiled and _compiled.AVAILABLE:
+        if compiled and _compiled.AVAILABLE and not self.constraints:  # the compiled stages have no rows of theirs
             stage = _CompiledStage.build(self) or _CompiledStack.build(self)
             if isinstance(stage, _CompiledStage):
                 # The steps with a joint held on a limit, which the one-task stage declines, go to
@@ -240,6 +253,8 @@ class Stepper:
         self._run.step = 0
         if self.collisions is not None:
             self.collisions.start_run()
+        for constraint in self.constraints:
+            constraint.start_run()
         self.reset_held(held)
 
     def reset_held(self, held: frozenset[int]) -> None:
@@ -400,9 +415,7 @@ class Stepper:
         # A joint whose step would cross a position limit is moved exactly onto it and held
         # there: it leaves every Jacobian, and every level's rate sees its fixed motion, so the
         # priorities hold through the limit (clamping after the fact would break them).
-        constraint = None
-        if self.collisions is not None:
-            constraint = self.collisions.rows(q, self._run.step * dt)
+        constraint = self._constraint_rows(q, self._run.step * dt)
         step, stopped = self._limited_velocity(q, jacobians, errors, level_rates, constraint)
         if not np.isfinite(step).all():
             return step  # the loop stops on it and names the step
@@ -448,7 +461,29 @@ class Stepper:
                 share = float(np.linalg.norm(scaled)) / float(np.linalg.norm(step))
                 scaled = scaled + (1.0 - share) * self._demanded
             step = self.collisions.safe_step(q, scaled, run.step * dt, dt)
+        for bound in self.constraints:
+            bound.step_taken(q, step)
         return step
+
+    def _constraint_rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray] | None:
+        """The collision rows and every constraint's rows at ``q`` and ``t``, stacked as
+        ``(A, b)`` with ``A dq >= b dt`` (the collision rows' form), or ``None`` for none."""
+        parts = []
+        if self.collisions is not None:
+            rows = self.collisions.rows(q, t)
+            if rows is not None:
+                parts.append(rows)
+        dt = self.dt
+        for bound in self.constraints:
+            rows = bound.rows(q, t)
+            if rows is not None:
+                matrix, lower = rows
+                parts.append((np.asarray(matrix, dtype=float), np.asarray(lower, dtype=float) / dt))
+        if not parts:
+            return None
+        if len(parts) == 1:
+            return parts[0]
+        return np.vstack([rows for rows, _ in parts]), np.concatenate([lower for _, lower in parts])
 
     def _limited_velocity(
         self,

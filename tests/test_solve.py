@@ -255,9 +255,15 @@ def test_cli_bench_solve_runs_the_peers_on_the_same_targets(capsys: pytest.Captu
     (row,) = json.loads(capsys.readouterr().out)
     peers = {peer["peer"]: peer for peer in row["peers"]}
     assert set(peers) == {"trac-ik", "rtb-lm", "eaik"}
-    for peer in peers.values():
+    for name, peer in peers.items():
         assert peer["samples"] == 20 and peer["settings"]
-        assert peer["success_rate"] >= 90.0  # each answer re-checked by our FK at 1e-5
+        # each answer re-checked by our FK at 1e-5; TRAC-IK stops at a wall-clock timeout, so
+        # how many it solves depends on the machine's load: that it solves some, and that what
+        # it claims holds, is what does not
+        if name == "trac-ik":
+            assert 0.0 < peer["success_rate"] <= peer["claimed_rate"]
+        else:
+            assert peer["success_rate"] >= 90.0
         assert peer["our_mean_over_theirs"] > 0.0 and math.isfinite(peer["our_mean_over_theirs"])
     assert peers["eaik"]["all_branches_us"] > 0.0
     batch = row["analytic"]["batch"]  # every branch of every target in one call, against EAIK's raw batch

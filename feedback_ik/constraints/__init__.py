@@ -1,0 +1,6 @@
+"""Hard constraints of the loop, one module each (see :mod:`feedback_ik.constraints.base`)."""
+
+from .acceleration import JointAccelerationLimits
+from .base import BoundConstraint, Constraint
+
+__all__ = ["BoundConstraint", "Constraint", "JointAccelerationLimits"]

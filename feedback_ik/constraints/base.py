@@ -1,0 +1,65 @@
+"""The interface of a constraint: rows of linear inequalities on a step's joint increment.
+
+A task asks the loop for a motion; a constraint bounds the motion the loop may take. At step
+``k``, from ``q_k``, a bound constraint gives rows ``A dq >= b`` on the step's joint increment
+``dq = q_{k+1} (-) q_k`` (``nv`` columns, in the tangent space). The step holds every row above
+every task: it solves the stack, and where a row is broken it holds that row as an equality
+and solves the stack again in what the held rows leave free (the active set of
+:meth:`feedback_ik.stepper.Stepper.increment`, shared with the joint limits and the collision
+rows), so that the tasks give way exactly and the priorities hold among them.
+
+A constraint object is a specification (its limits, its frames): :meth:`Constraint.bind` makes
+the :class:`BoundConstraint` that a stepper owns, with whatever it carries from step to step,
+so that one constraint may serve several solvers and controllers at once.
+
+Compiled stages do not carry constraint rows yet: a stepper with constraints takes the numpy
+step, with the same results.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from ..robot import Robot
+
+FloatArray = NDArray[np.float64]
+
+
+class BoundConstraint(ABC):
+    """A constraint bound to one robot and one control period, owned by one stepper."""
+
+    def start_run(self) -> None:  # noqa: B027 - a constraint with no state has nothing to do
+        """A run (or a controller) starts, at rest."""
+
+    @abstractmethod
+    def rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray] | None:
+        """The rows ``A dq >= b`` at ``q_k`` and time ``t`` [s], or ``None`` where none applies.
+
+        Returns:
+            ``A`` of shape ``(r, nv)`` and ``b`` of shape ``(r,)``, on the step's joint
+            increment ``dq`` (not its rate).
+        """
+
+    def step_taken(self, q: FloatArray, dq: FloatArray) -> None:  # noqa: B027 - as start_run
+        """The step from ``q`` took the increment ``dq``: a constraint with memory keeps it."""
+
+
+class Constraint(ABC):
+    """A hard constraint of the loop (see the module docstring): one module each under
+    :mod:`feedback_ik.constraints`, given to :class:`~feedback_ik.FeedbackIK`,
+    :class:`~feedback_ik.FeedbackController` (through its solver) and :func:`~feedback_ik.solve`
+    as ``constraints=[...]``."""
+
+    @abstractmethod
+    def bind(self, robot: Robot, dt: float) -> BoundConstraint:
+        """This constraint for ``robot`` at the control period ``dt`` [s].
+
+        Raises:
+            FeedbackIKError: if the constraint does not fit the robot (a frame it lacks, a
+                limit per joint of another length).
+        """

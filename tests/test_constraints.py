@@ -1,0 +1,127 @@
+"""Constraints (feedback_ik.constraints): joint acceleration limits give a jerk-free start from
+rest, and a constraint defined here, in the test file alone, runs through ``track``, the
+online controller and ``solve`` with no edit to the package."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import feedback_ik as fik
+from feedback_ik.constraints import BoundConstraint, Constraint
+
+DT = 1e-3  # [s]
+
+
+class ToolAbovePlane(Constraint):
+    """A frame's origin may not go below a horizontal plane at ``height`` [m]: the row
+    ``J_z dq >= height - z(q)``, the frame's height after the step to first order."""
+
+    def __init__(self, frame: str, height: float) -> None:
+        self.frame, self.height = frame, height
+
+    def bind(self, robot: fik.Robot, dt: float) -> BoundConstraint:
+        return _BoundPlane(robot, robot.frame_id(self.frame), self.height)
+
+
+class _BoundPlane(BoundConstraint):
+    def __init__(self, robot: fik.Robot, frame_id: int, height: float) -> None:
+        self.model, self.data, self.frame_id, self.height = robot.model, robot.model.createData(), frame_id, height
+
+    def rows(self, q: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        jacobian = pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        height = self.data.oMf[self.frame_id].translation[2]
+        return jacobian[2:3], np.array([self.height - height])
+
+
+def _rates(q: np.ndarray) -> np.ndarray:
+    """The joint velocities of each step of a logged run, from rest: ``v_k = (q_{k+1} - q_k) / dt``."""
+    return np.vstack([np.zeros((1, q.shape[1])), np.diff(q, axis=0) / DT])
+
+
+@pytest.fixture(scope="module")
+def dip(ur5: fik.Robot) -> tuple[fik.PoseFunctionTrajectory, float]:
+    """The UR5's tool lowered 5 cm from home and raised back over 2 s, and a plane 2 cm below
+    home: the last 3 cm of the way down lie below it."""
+    start = ur5.transform_frame_to_world(ur5.home)
+
+    def pose(t: float) -> pin.SE3:
+        return pin.SE3(start.rotation, start.translation - np.array([0.0, 0.0, 0.05 * np.sin(np.pi * t / 2.0)]))
+
+    return fik.PoseFunctionTrajectory(pose, duration=2.0, name="dip"), float(start.translation[2] - 0.02)
+
+
+def test_acceleration_limits_start_from_rest_without_a_jump(ur5: fik.Robot) -> None:
+    """Without the limits the first step jumps to the circle's speed (the feed-forward); with
+    them every joint's velocity changes by at most ``a_max dt`` a step, the first included, and
+    the run catches up with the circle."""
+    limit = 5.0  # [rad/s^2]
+    path = fik.se3_test_path(ur5, duration=2.0)
+    free = fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), dt=DT).track(path, progress=False)
+    assert np.abs(np.diff(_rates(free.q), axis=0)).max() / DT > 10 * limit
+    solver = fik.FeedbackIK(
+        ur5, fik.PoseTask(ur5.end_effector), dt=DT, constraints=[fik.JointAccelerationLimits(limit)]
+    )
+    run = solver.track(path, progress=False)
+    accelerations = np.abs(np.diff(_rates(run.q), axis=0)) / DT
+    assert accelerations.max() <= limit * (1.0 + 1e-9), accelerations.max()
+    assert np.linalg.norm(run.position_d[-1] - run.position[-1]) < 1e-6
+    # The controller runs the same step: its ticks from rest keep the same bound.
+    controller = fik.FeedbackController(solver)
+    poses = path.poses(path.sample_times(DT))
+    ticks = np.array([controller.q] + [controller.step(a, b) for a, b in itertools.pairwise(poses[:300])])
+    np.testing.assert_allclose(ticks, run.q[:300], rtol=0.0, atol=1e-12)
+
+
+def test_a_constraint_of_the_users_own_holds_in_track(ur5: fik.Robot, dip) -> None:
+    circle, height = dip
+    free = fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), fik.ProportionalLaw(), fik.DampedLeastSquares())
+    assert free.track(circle, progress=False).position[:, 2].min() < height - 0.02  # the circle dips below
+    solver = fik.FeedbackIK(
+        ur5,
+        fik.PoseTask(ur5.end_effector),
+        fik.ProportionalLaw(),
+        fik.DampedLeastSquares(),
+        constraints=[ToolAbovePlane(ur5.end_effector, height)],
+    )
+    assert not solver.uses_compiled_step  # the compiled stages carry no constraint rows yet
+    run = solver.track(circle, progress=False)
+    assert run.position[:, 2].min() >= height - 1e-6  # the row is linear: second-order slack
+    above = run.position_d[:, 2] > height + 1e-3
+    assert np.abs(run.position_d[above] - run.position[above]).max() < 2e-3  # on the circle where it can be
+
+
+def test_a_constraint_of_the_users_own_holds_online_and_in_solve(ur5: fik.Robot, dip) -> None:
+    circle, height = dip
+    plane = ToolAbovePlane(ur5.end_effector, height)
+    solver = fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), constraints=[plane])
+    controller = fik.FeedbackController(solver)
+    poses = circle.poses(circle.sample_times(DT))
+    heights = [ur5.transform_frame_to_world(controller.step(a, b)).translation[2] for a, b in itertools.pairwise(poses)]
+    assert min(heights) >= height - 1e-6
+    below = poses[int(np.argmin([pose.translation[2] for pose in poses]))]
+    free = fik.solve(ur5, below)
+    assert free.success and ur5.transform_frame_to_world(free.q).translation[2] < height - 0.02
+    held = fik.solve(ur5, below, constraints=[plane], max_seeds=3)
+    assert not held.success  # no configuration above the plane reaches the target
+    # The row holds to first order in each iteration's step, and a solve's steps are long:
+    # measured 4.2e-5 m past the plane here (the tracking loop's 1 ms steps: < 1e-6).
+    assert ur5.transform_frame_to_world(held.q).translation[2] >= height - 1e-4
+    reachable = fik.solve(ur5, poses[0], constraints=[plane])
+    assert reachable.success and ur5.transform_frame_to_world(reachable.q).translation[2] >= height - 1e-6
+
+
+def test_bad_constraints_are_refused_by_name(ur5: fik.Robot) -> None:
+    with pytest.raises(fik.InvalidParameterError, match="constraints must be feedback_ik Constraint objects"):
+        fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), constraints=["below the table"])
+    for limits, error in ((0.0, fik.InvalidParameterError), (np.inf, fik.InvalidParameterError), ([], Exception)):
+        with pytest.raises(error):
+            fik.JointAccelerationLimits(limits)
+    with pytest.raises(fik.ShapeMismatchError, match="nv = 6"):
+        fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), constraints=[fik.JointAccelerationLimits([1.0, 2.0])])
+    with pytest.raises(fik.InvalidParameterError, match="objective='speed'"):
+        fik.solve(ur5, ur5.transform_frame_to_world(ur5.home), constraints=[fik.JointAccelerationLimits(1.0)],
+                  objective="distance")  # fmt: skip
