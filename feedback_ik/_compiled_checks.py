@@ -1,7 +1,7 @@
 """Compiled predicates for the checks a solve makes of its inputs (the ``fast`` extra).
 
 Each says only "valid": :func:`pose_is_valid` whether a pose passes
-:func:`feedback_ik.solve._target_pose` (finite, at most ``LARGEST`` in size, a rotation
+:func:`feedback_ik.poses.target_pose` (finite, at most ``LARGEST`` in size, a rotation
 orthonormal with determinant +1 to ``RIGID_TOLERANCE``), and :func:`configuration_is_valid`
 whether a configuration of the right size and type passes
 :meth:`feedback_ik.robot.Robot.check_configuration` (finite, at most ``LARGEST`` in size,

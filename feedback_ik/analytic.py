@@ -35,7 +35,8 @@ from numpy.typing import NDArray
 from . import _compiled, _compiled_kinematics, _compiled_run
 from .checks import check_flag, check_integer, check_pose_array, check_real
 from .exceptions import InvalidParameterError, SolverError
-from .robot import Robot
+from .poses import target_pose
+from .robot import Robot, nominal_configuration
 
 FloatArray = NDArray[np.float64]
 
@@ -139,10 +140,8 @@ class AnalyticIK:
             compiled: Whether to wrap and check the branches in compiled code (numba), when
                 installed; the same rows either way.
         """
-        from .solve import _target_pose, nominal_configuration
-
         robot = self.robot
-        pose = _target_pose(target)
+        pose = target_pose(target)
         tolerance = check_real(tolerance, "AnalyticIK tolerance", positive=True)
         compiled = check_flag(compiled, "AnalyticIK compiled")
         q0 = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
@@ -182,8 +181,6 @@ class AnalyticIK:
             One ``(k_n, nq)`` array per target, in the order given: row for row what
             :meth:`solutions` returns for it.
         """
-        from .solve import nominal_configuration
-
         robot = self.robot
         matrices = check_pose_array(targets, "AnalyticIK targets")
         tolerance = check_real(tolerance, "AnalyticIK tolerance", positive=True)

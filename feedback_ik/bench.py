@@ -29,9 +29,9 @@ from .integrator import FeedbackIK
 from .laws import PDSMCLaw, ProportionalLaw
 from .maps import DampedLeastSquares, JacobianTranspose
 from .results import TrackingResult
-from .robot import Robot
+from .robot import Robot, nominal_configuration
 from .robots import load_robot, se3_test_path
-from .solve import nominal_configuration, solve
+from .solve import solve
 from .tasks import PoseTask, PositionYawTask
 from .trajectories import PaperTrajectory, Trajectory
 

@@ -31,7 +31,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .exceptions import FeedbackIKWarning
-from .robot import Robot
+from .robot import Robot, nominal_configuration
 
 __all__ = ["SINGULAR", "TASK_ROWS", "conditioning", "warn_if_singular", "well_conditioned_configuration"]
 
@@ -118,8 +118,6 @@ def well_conditioned_configuration(robot: Robot, frame: str | None = None, seed:
     Returns:
         A configuration within the joint limits.
     """
-    from .solve import nominal_configuration
-
     frame = robot.end_effector if frame is None else frame
     if robot.nv == 0:
         return np.array(robot.home)

@@ -16,9 +16,12 @@ from typing import overload
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from . import _compiled, _compiled_poses
+from ._compiled_checks import pose_is_valid
+from .checks import LARGEST, RIGID_TOLERANCE, check_rotation, check_translation, float_array
+from .exceptions import InvalidParameterError, ShapeMismatchError
 
 FloatArray = NDArray[np.float64]
 
@@ -212,3 +215,33 @@ def homogeneous(rotations: FloatArray, translations: FloatArray) -> FloatArray:
     out[:, :3, 3] = translations
     out[:, 3, 3] = 1.0
     return out
+
+
+def target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
+    """A pose target of the solve, checked: a ``pinocchio.SE3`` or a ``4 x 4`` homogeneous
+    matrix, finite, at most ``LARGEST`` in size and rigid, or an error that names what is
+    wrong (a valid SE3 passes the compiled check, :func:`feedback_ik._compiled_checks.pose_is_valid`)."""
+    if isinstance(target, pin.SE3):
+        if _compiled.AVAILABLE and pose_is_valid(target.homogeneous, LARGEST, RIGID_TOLERANCE):
+            return target  # what the checks below pass
+        pose = target
+    else:
+        matrix = float_array(target, "target", "a pinocchio.SE3 or a 4x4 homogeneous matrix")
+        if matrix.shape != (4, 4):
+            raise ShapeMismatchError(
+                f"target must be a pinocchio.SE3 or a 4x4 homogeneous matrix, got shape {matrix.shape}"
+            )
+        if not np.all(np.isfinite(matrix)):
+            raise InvalidParameterError(f"target pose is not finite: {matrix.tolist()}")
+        if not np.array_equal(matrix[3], [0.0, 0.0, 0.0, 1.0]):
+            raise InvalidParameterError(
+                f"target's bottom row is {matrix[3].tolist()}; a homogeneous transform has [0, 0, 0, 1]"
+            )
+        pose = pin.SE3(matrix)
+    homogeneous = pose.homogeneous
+    if not all(abs(value) <= LARGEST for row in homogeneous.tolist()[:3] for value in row):  # NaN fails <=
+        if not np.all(np.isfinite(homogeneous)):
+            raise InvalidParameterError(f"target pose is not finite: {pose}")
+        check_translation(pose.translation, "target pose")
+    check_rotation(homogeneous[:3, :3], "target pose")
+    return pose

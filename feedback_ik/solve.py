@@ -37,28 +37,21 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from . import _compiled
-from ._compiled_checks import pose_is_valid
 from ._compiled_kinematics import plain_vector
 from .checks import (
-    LARGEST,
-    RIGID_TOLERANCE,
     check_flag,
     check_generator,
     check_instance,
     check_integer,
     check_real,
-    check_rotation,
-    check_translation,
-    float_array,
 )
 from .collision import CollisionAvoidance, CollisionConstraint
 from .constraints.base import Constraint
-from .exceptions import FeedbackIKWarning, InvalidParameterError, ShapeMismatchError
+from .exceptions import FeedbackIKWarning, InvalidParameterError
 from .laws import ProportionalLaw
-from .limits import clamp_bounds
 from .maps import LevenbergMarquardt
-from .robot import Robot
+from .poses import target_pose
+from .robot import Robot, nominal_configuration
 from .stepper import Stepper
 from .tasks.base import Task
 from .tasks.pose import PoseTask
@@ -104,33 +97,6 @@ class SolveResult:
         )
 
 
-def _target_pose(target: pin.SE3 | ArrayLike) -> pin.SE3:
-    if isinstance(target, pin.SE3):
-        if _compiled.AVAILABLE and pose_is_valid(target.homogeneous, LARGEST, RIGID_TOLERANCE):
-            return target  # what the checks below pass
-        pose = target
-    else:
-        matrix = float_array(target, "target", "a pinocchio.SE3 or a 4x4 homogeneous matrix")
-        if matrix.shape != (4, 4):
-            raise ShapeMismatchError(
-                f"target must be a pinocchio.SE3 or a 4x4 homogeneous matrix, got shape {matrix.shape}"
-            )
-        if not np.all(np.isfinite(matrix)):
-            raise InvalidParameterError(f"target pose is not finite: {matrix.tolist()}")
-        if not np.array_equal(matrix[3], [0.0, 0.0, 0.0, 1.0]):
-            raise InvalidParameterError(
-                f"target's bottom row is {matrix[3].tolist()}; a homogeneous transform has [0, 0, 0, 1]"
-            )
-        pose = pin.SE3(matrix)
-    homogeneous = pose.homogeneous
-    if not all(abs(value) <= LARGEST for row in homogeneous.tolist()[:3] for value in row):  # NaN fails <=
-        if not np.all(np.isfinite(homogeneous)):
-            raise InvalidParameterError(f"target pose is not finite: {pose}")
-        check_translation(pose.translation, "target pose")
-    check_rotation(homogeneous[:3, :3], "target pose")
-    return pose
-
-
 def solve(
     robot: Robot,
     target: pin.SE3 | ArrayLike,
@@ -160,7 +126,8 @@ def solve(
         q0: The first seed; the middle of the joint limits by default.
         frame: The frame to place; the robot's end effector by default.
         tolerance: Success threshold on ``|log6(T^-1 T_d)|``.
-        iterations_per_seed: Iterations before a seed counts as stalled.
+        iterations_per_seed: Iterations before a seed counts as stalled (at most
+            :data:`MOST_ITERATIONS`; more is taken as that many).
         max_seeds: Seeds to try at most (the first is ``q0``, the rest random).
         timeout: Wall-time budget [s], checked between iterations (between seeds where a
             seed's iterations run in one compiled call, 30 at most); ``None`` for none.
@@ -218,6 +185,7 @@ def solve(
     tolerance = check_real(tolerance, "solve tolerance", positive=True)
     damping = check_real(damping, "solve damping", positive=True)
     iterations_per_seed = check_integer(iterations_per_seed, "solve iterations_per_seed", minimum=1)
+    iterations_per_seed = min(iterations_per_seed, MOST_ITERATIONS)  # the compiled seed counts in int64
     max_seeds = check_integer(max_seeds, "solve max_seeds", minimum=1)
     if timeout is not None:
         timeout = check_real(timeout, "solve timeout", positive=True)
@@ -226,13 +194,13 @@ def solve(
     custom = task is not None
     if task is None:
         task = robot.end_effector if frame is None else frame  # the frame's pose task, made with its stepper
-        target = _target_pose(target)
+        target = target_pose(target)
     elif frame is not None:
         raise InvalidParameterError(f"solve takes a frame or a task, not both (frame={frame!r}, task={task!r})")
     elif not isinstance(task, Task):
         raise InvalidParameterError(f"solve's task must be a feedback_ik Task, got {type(task).__name__}")
     else:
-        target = task.check_target(_target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
+        target = task.check_target(target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
         task = copy.copy(task)  # the solve's own law and map: one Levenberg-Marquardt step per iteration
         task.law = task.joint_map = None
     constraint = None
@@ -324,6 +292,9 @@ def solve(
     )
 
 
+#: ``iterations_per_seed`` beyond this is this: a seed then runs until it converges or stalls
+#: (the compiled seed loop counts its iterations in 64-bit integers).
+MOST_ITERATIONS = 2**62
 #: A converged configuration counts as free when no pair is more than this inside its margin [m].
 CLEARANCE_ROUND_OFF = 1e-9
 #: :func:`solve`'s objectives.
@@ -374,6 +345,7 @@ def _solve_for_objective(
         )
     max_seeds = check_integer(max_seeds, "solve max_seeds", minimum=1)
     iterations_per_seed = check_integer(iterations_per_seed, "solve iterations_per_seed", minimum=1)
+    iterations_per_seed = min(iterations_per_seed, MOST_ITERATIONS)  # the compiled seed counts in int64
     tolerance = check_real(tolerance, "solve tolerance", positive=True)
     damping = check_real(damping, "solve damping", positive=True)
     if timeout is not None:
@@ -390,7 +362,7 @@ def _solve_for_objective(
     found_errors: list[float] = []
     iterations = seeds = 0
     if analytic:
-        pose = _target_pose(target)
+        pose = target_pose(target)
         solver = _analytic_solver(robot, frame_name)
         rows, errors = solver.checked_solutions(pose, seed_q, tolerance, compiled)
         constraint = None
@@ -434,7 +406,7 @@ def _solve_for_objective(
         if last is None:
             return SolveResult(seed_q, math.inf, iterations, seeds, False, seconds)
         if task is None:
-            _warn_if_out_of_reach(robot, frame_name, _target_pose(target))
+            _warn_if_out_of_reach(robot, frame_name, target_pose(target))
         return SolveResult(last.q, last.error, iterations, seeds, False, seconds, last.clearance)
     rows = np.array(found)
     order = _order(robot, frame_name, rows, seed_q, objective)
@@ -582,16 +554,3 @@ def _solve_stepper(
             _STEPPERS.pop(next(iter(_STEPPERS)))
         _STEPPERS[key] = (weakref.ref(robot), stepper)
     return stepper
-
-
-def nominal_configuration(robot: Robot) -> FloatArray:
-    """The middle of the joint limits (TRAC-IK's nominal seed); continuous joints at 0."""
-    return robot._cached_for_limits("nominal configuration", lambda: _nominal(robot.model)).copy()
-
-
-def _nominal(model: pin.Model) -> FloatArray:
-    lower, upper = clamp_bounds(model)
-    bounded = np.isfinite(lower) & np.isfinite(upper)
-    nominal = np.array(pin.neutral(model))
-    nominal[bounded] = 0.5 * (lower[bounded] + upper[bounded])
-    return nominal

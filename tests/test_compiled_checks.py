@@ -5,25 +5,22 @@ tolerance."""
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
 from feedback_ik.checks import LARGEST, RIGID_TOLERANCE
+from feedback_ik.poses import target_pose
 from feedback_ik.robot import LIMIT_MARGIN, UNIT_NORM_TOLERANCE
 
 pytest.importorskip("numba", reason="the compiled checks need numba (the 'fast' extra)")
 from feedback_ik._compiled_checks import configuration_is_valid, pose_is_valid
 
-solve_module = sys.modules["feedback_ik.solve"]
-
 
 def numpy_accepts_pose(matrix: np.ndarray) -> bool:
     try:
-        solve_module._target_pose(matrix)  # an array takes the numpy path
+        target_pose(matrix)  # an array takes the numpy path
     except fik.FeedbackIKError:
         return False
     return True
