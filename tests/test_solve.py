@@ -303,3 +303,12 @@ def test_the_limits_are_held_inside_the_step_compiled_as_numpy() -> None:
         assert within_limits(robot, compiled.q)
         first_seed += compiled.seeds == 1
     assert first_seed >= 25
+
+
+def test_an_iteration_budget_beyond_int64_is_taken_as_the_largest(ur5) -> None:
+    """``iterations_per_seed = 2**70`` (the fuzz's draw) solves as ``2**62`` would: the
+    compiled seed loop counts in 64-bit integers, and a seed stops on convergence or a stall."""
+    target = ur5.transform_frame_to_world(ur5.random_configuration(np.random.default_rng(5)))
+    huge, largest = (solve(ur5, target, iterations_per_seed=n) for n in (2**70, 2**62))
+    assert huge.success and huge.iterations == largest.iterations
+    np.testing.assert_array_equal(huge.q, largest.q)
