@@ -167,10 +167,7 @@ class FeedbackController:
         elif target is None:
             checked, held = (), self._every_task
         else:  # the common tick: a target for the primary task
-            task = self._primary
-            now = task.check_target(target, "target")
-            following = now if target_next is None else task.check_target(target_next, "target_next")
-            checked, held = ((0, now, following),), self._all_but_primary
+            checked, held = (self._checked(0, target, target_next),), self._all_but_primary
         bound = self._bound if held == self._bound_held else self._bind(held)
         rates = self._given_rates
         for index, now, following in checked:
@@ -211,14 +208,15 @@ class FeedbackController:
                     f"the target of {key!r} is a tuple of {len(value)}; expected a target or (target, target_next)"
                 )
             given[index] = value if isinstance(value, tuple) else (value, None)
-        checked = []
-        tasks = self._stepper.tasks
-        for index, (now, following) in given.items():
-            task = tasks[index]
-            now = task.check_target(now, "target")
-            following = now if following is None else task.check_target(following, "target_next")
-            checked.append((index, now, following))
+        checked = [self._checked(index, now, following) for index, (now, following) in given.items()]
         return checked, self._every_task.difference(given)
+
+    def _checked(self, index: int, target: Any, target_next: Any | None) -> tuple[int, Any, Any]:
+        """``(index, target, target_next)`` checked by task ``index``; no ``target_next`` holds
+        ``target`` for the tick."""
+        task = self._stepper.tasks[index]
+        now = task.check_target(target, "target")
+        return index, now, now if target_next is None else task.check_target(target_next, "target_next")
 
     def _task_index(self, key: Any) -> int:
         """The index of the task given as a task object or by its name."""

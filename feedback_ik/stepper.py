@@ -172,7 +172,7 @@ class Stepper:
         if collisions is not None:
             check_instance(collisions, CollisionAvoidance, "collisions")
         set_(self, "collisions", None if collisions is None else collisions.bind(robot))
-        if isinstance(constraints, Constraint) or not isinstance(constraints, Sequence | tuple):
+        if isinstance(constraints, Constraint) or not isinstance(constraints, Sequence):
             constraints = [constraints]  # type: ignore[list-item]
         for constraint in constraints:
             if not isinstance(constraint, Constraint):
@@ -221,7 +221,8 @@ class Stepper:
                 # The steps with a joint held on a limit, which the one-task stage declines, go to
                 # the stack's compiled step where it can take them; it shares the numpy step's
                 # midpoint memory, and the one-task stage's own is copied across on each switch.
-                stage.limit_stage = _CompiledStack.build(self) if self.hold_limits else None
+                holds = self.hold_limits and self.limited_joints.velocity_index.size > 0
+                stage.limit_stage = _CompiledStack.build(self) if holds else None
                 if stage.limit_stage is None:
                     self._previous[0] = stage.tables.previous_jacobian
         set_(self, "compiled_stage", stage)
@@ -640,7 +641,7 @@ class _GuardedStep(BoundStep):
     run is bounded by the travel that (C3) proves free, and proved again where it runs out."""
 
     def _bind(self) -> None:
-        stepper, stage = self.stepper, self.stepper.compiled_stage
+        stepper, stage = self.stepper, self.stage
         assert stage is not None
         compiled = stage.bind(self.targets, self.rates, self.q_log, self.e_log)
         self.compiled = compiled
