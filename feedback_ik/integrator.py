@@ -41,13 +41,13 @@ from .laws import FeedbackLaw, PDSMCLaw, ProportionalLaw
 from .limits import clamp_bounds, limits_by_velocity, within_velocity_limits
 from .maps import JacobianTranspose, JointMap
 from .memory import MAX_MEMORY_SHARE, physical_memory
-from .poses import log3, xyzquat
+from .poses import log3, pose_matrices, xyzquat
 from .posture import Posture
 from .progress import ProgressBar
 from .results import TrackingResult
 from .robot import Robot
 from .stepper import Stepper
-from .tasks.base import FrameTask, Task, VectorTask, pose_matrices
+from .tasks.base import FrameTask, Task, VectorTask
 from .tasks.joint import JointTask
 from .trajectories import Trajectory
 

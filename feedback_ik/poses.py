@@ -78,6 +78,14 @@ class PoseSamples(Sequence[pin.SE3]):
         return f"PoseSamples({len(self)} poses)"
 
 
+def pose_matrices(targets: Sequence[pin.SE3]) -> FloatArray:
+    """Sampled pose targets as ``(N, 4, 4)`` homogeneous matrices: a :class:`PoseSamples`'
+    own array, else one matrix per SE3."""
+    if isinstance(targets, PoseSamples):
+        return targets.matrices
+    return np.array([target.homogeneous for target in targets], dtype=float).reshape(-1, 4, 4)
+
+
 def _half_sinc_squared(angle: FloatArray) -> FloatArray:
     """``(1 - cos a) / a^2`` as ``(sin(a/2) / (a/2))^2 / 2``, with no cancellation at small ``a``."""
     half = 0.5 * angle

@@ -57,9 +57,10 @@ from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacob
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
 from .limits import within_velocity_limits
 from .maps import JacobianTranspose, JointMap
+from .poses import pose_matrices
 from .robot import Robot
 from .stack import StackSolver, build_levels
-from .tasks.base import Task, pose_matrices
+from .tasks.base import Task
 from .tasks.joint import JointTask
 
 FloatArray = NDArray[np.float64]

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_real, check_text, check_translation, real_array
 from .exceptions import InvalidParameterError, ShapeMismatchError
-from .poses import exp3, homogeneous
+from .poses import exp3, homogeneous, pose_matrices
 
 FloatArray = NDArray[np.float64]
 
@@ -121,7 +121,7 @@ class PoseTrajectory(Trajectory):
         """``T_d`` at each time as ``(N, 4, 4)`` homogeneous matrices: :meth:`poses`, stacked.
         A trajectory that computes its poses in batches gives them here without making an
         SE3 of each (a run samples its references through this)."""
-        return np.array([pose.homogeneous for pose in self.poses(t)], dtype=float).reshape(-1, 4, 4)
+        return pose_matrices(self.poses(t))
 
     @abstractmethod
     def twists(self, t: FloatArray) -> FloatArray:

@@ -49,7 +49,7 @@ from ..checks import (
 from ..exceptions import InvalidParameterError, ShapeMismatchError
 from ..laws import FeedbackLaw
 from ..maps import JointMap
-from ..poses import PoseSamples, xyzquat
+from ..poses import PoseSamples, pose_matrices, xyzquat
 from ..trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 
 if TYPE_CHECKING:
@@ -359,11 +359,3 @@ class PoseTargetTask(Task):
 
     def targets_coordinates(self, targets: Sequence[Any]) -> FloatArray:
         return xyzquat(pose_matrices(targets))
-
-
-def pose_matrices(targets: Sequence[pin.SE3]) -> FloatArray:
-    """Sampled pose targets as ``(N, 4, 4)`` homogeneous matrices: a :class:`PoseSamples`'
-    own array, else one matrix per SE3."""
-    if isinstance(targets, PoseSamples):
-        return targets.matrices
-    return np.array([target.homogeneous for target in targets], dtype=float).reshape(-1, 4, 4)
