@@ -19,6 +19,11 @@ import math
 import numpy as np
 
 from ._compiled import (
+    DT,
+    NEWTON,
+    PARAMETERS,
+    SCRATCH_ROWS,
+    STATE_ROWS,
     TAKEN,
     _jit,
     _jit_inline,
@@ -29,7 +34,8 @@ from ._compiled import (
     vector_linear_dls_step,
     vector_task_step,
 )
-from ._compiled_kinematics import frame_kinematics, integrate_into, jlog6, log6
+from ._compiled_checks import pose_is_valid
+from ._compiled_kinematics import FLOAT_COLUMNS, frame_kinematics, integrate_into, jlog6, log6
 
 #: Rows of the ``(WORK_ROWS, 6)`` work table of a run.
 ROTATION, TRANSLATION, ERROR_ROTATION, ERROR_TRANSLATION, NORMED, AXIS = 0, 3, 4, 7, 8, 11
@@ -162,6 +168,223 @@ def vector_run(
         if bounded:
             _add_travel(q, q_log[k], moved)
     return last
+
+
+#: The outcomes of :func:`pose_tick` and :func:`vector_tick`: the step taken (and the law's
+#: piece moved: the caller adopts it), declined (a joint pushed on a limit: the generic step
+#: takes it), a target the check does not pass (the numpy check names what is wrong), or a
+#: non-finite state (``q_log[0]`` holds ``q_k``).
+TICK_TAKEN, TICK_MOVED, TICK_DECLINED, TICK_BAD_TARGET, TICK_NON_FINITE = 1, 2, 0, -1, -2
+
+#: Entries of a tick's integer table (:class:`TickTables`): sizes, then where each table
+#: starts in the float table, then the chain's joints table.
+(
+    T_DLS, T_NQ, T_NV, T_TASK_DIM, T_CHAIN, T_VALUES, T_TARGETS, T_RATES, T_PARAMETERS, T_STATE, T_SCRATCH,
+    T_WORK, T_JACOBIAN, T_Q, T_Q_LOG, T_E_LOG, T_ERRORS, T_ERRORS_Q, T_WEIGHTS, T_SLACK, T_MOVED, T_LARGEST,
+    T_TOLERANCE,
+) = range(23)  # fmt: skip
+T_HEADER = 23
+
+
+class TickTables:
+    """Every table of one online tick in two arrays, a float table and an integer table, so
+    that the compiled tick is one call of few arguments (numba's dispatch costs about 0.2 us
+    an array). Each named table is a numpy view of the float table, made here once: the
+    stage's tables are these views, so the tick and the other steps share them.
+
+    Args:
+        joints, values: The frame's :class:`~feedback_ik._compiled_kinematics.KinematicChain` tables.
+        arrays: The tables by name (``parameters``, ``state``, ``scratch``, ``work``,
+            ``jacobian``, ``weights``, ``slack``, ``moved``), copied in.
+        nq, task_dim: The configuration's size and the task's dimension.
+        pose: Whether the task is a pose (``targets`` ``(2, 4, 4)``) or a vector task
+            (``targets`` ``(2, m)`` and ``rates`` ``(1, m)``).
+        dls: Whether the step is the linear law's DLS step (else PD+SMC with J^T).
+        largest, tolerance: The pose check's bounds (:func:`~feedback_ik._compiled_checks.pose_is_valid`).
+
+    Attributes:
+        floats, integers: The two tables.
+        views: Each table by name, a view of ``floats``: the above, and ``targets``,
+            ``rates``, ``q``, ``q_log`` ``(1, nq)``, ``e_log`` ``(1, task_dim)``, ``errors``
+            (the task's error of the last step taken) and ``errors_q`` (its ``q_k``).
+    """
+
+    def __init__(
+        self,
+        joints: np.ndarray,
+        values: np.ndarray,
+        arrays: dict[str, np.ndarray],
+        nq: int,
+        task_dim: int,
+        pose: bool,
+        dls: bool,
+        largest: float,
+        tolerance: float,
+    ) -> None:
+        shapes: dict[str, tuple[int, ...]] = {
+            "values": values.shape,
+            "targets": (2, 4, 4) if pose else (2, task_dim),
+            "rates": (1, task_dim),
+            "q": (nq,),
+            "q_log": (1, nq),
+            "e_log": (1, task_dim),
+            "errors": (task_dim,),
+            "errors_q": (nq,),
+        }
+        shapes.update({name: array.shape for name, array in arrays.items()})
+        slots = {
+            "values": T_VALUES, "targets": T_TARGETS, "rates": T_RATES, "parameters": T_PARAMETERS,
+            "state": T_STATE, "scratch": T_SCRATCH, "work": T_WORK, "jacobian": T_JACOBIAN, "q": T_Q,
+            "q_log": T_Q_LOG, "e_log": T_E_LOG, "errors": T_ERRORS, "errors_q": T_ERRORS_Q,
+            "weights": T_WEIGHTS, "slack": T_SLACK, "moved": T_MOVED,
+        }  # fmt: skip
+        sizes = {name: int(np.prod(shape)) for name, shape in shapes.items()}
+        self.floats = np.zeros(sum(sizes.values()) + 2)
+        self.integers = np.zeros(T_HEADER + joints.size, dtype=np.int64)
+        integers = self.integers
+        integers[T_DLS], integers[T_NQ], integers[T_NV] = int(dls), nq, arrays["state"].shape[1]
+        integers[T_TASK_DIM], integers[T_CHAIN] = task_dim, joints.shape[0]
+        integers[T_HEADER:] = joints.reshape(-1)
+        self.views: dict[str, np.ndarray] = {}
+        start = 0
+        for name, slot in slots.items():
+            integers[slot] = start
+            view = self.floats[start : start + sizes[name]].reshape(shapes[name])
+            if name in arrays:
+                view[...] = arrays[name]
+            self.views[name] = view
+            start += sizes[name]
+        integers[T_LARGEST], integers[T_TOLERANCE] = start, start + 1
+        self.floats[start], self.floats[start + 1] = largest, tolerance
+        self.views["values"][...] = values
+
+
+@_jit
+def pose_tick(
+    floats: np.ndarray, integers: np.ndarray, now: np.ndarray, following: np.ndarray, piece: np.ndarray
+) -> int:
+    """One online tick of a pose task in one call: the targets ``T_d(k)`` and ``T_d(k + 1)``
+    (``4 x 4``) checked as :func:`~feedback_ik._compiled_checks.pose_is_valid` checks them
+    and written to the tables, the step :func:`pose_run` takes from ``q``, and the new state
+    checked finite (a sum, as the controller's numpy check): on a step taken, ``errors`` and
+    ``errors_q`` receive ``e_k`` and ``q_k``.
+
+    Args:
+        floats, integers: :class:`TickTables`' tables.
+        now, following: The two targets.
+        piece: The law's piece (as for the step).
+
+    Returns:
+        A ``TICK_*`` outcome.
+    """
+    largest, tolerance = floats[integers[T_LARGEST]], floats[integers[T_TOLERANCE]]
+    if not (pose_is_valid(now, largest, tolerance) and pose_is_valid(following, largest, tolerance)):
+        return TICK_BAD_TARGET
+    targets = _view3(floats, integers[T_TARGETS], 2, 4, 4)
+    for i in range(3):
+        for j in range(4):
+            targets[0, i, j] = now[i, j]
+            targets[1, i, j] = following[i, j]
+    joints, values, parameters, state, scratch, work, jacobian, q, q_log, e_log, weights, slack, moved = _tables(
+        floats, integers
+    )
+    reached = pose_run(
+        joints, values, targets, 0, 1, integers[T_DLS] == 1, piece, parameters, state, scratch, work, jacobian,
+        q, q_log, e_log, weights, slack, moved,
+    )  # fmt: skip
+    return _tick_outcome(reached, floats, integers, q, q_log, e_log, scratch)
+
+
+@_jit
+def vector_tick(
+    floats: np.ndarray, integers: np.ndarray, now: np.ndarray, following: np.ndarray, piece: np.ndarray
+) -> int:
+    """:func:`pose_tick` for a position or position + yaw task: the targets are the task's
+    ``(m,)`` coordinates, checked finite and at most ``largest`` in size, and the feed-forward
+    is their secant rate ``(x_d(k + 1) - x_d(k)) / dt``, the yaw's wrapped to ``(-pi, pi]``."""
+    m = integers[T_TASK_DIM]
+    largest = floats[integers[T_LARGEST]]
+    for i in range(m):
+        if not (abs(now[i]) <= largest and abs(following[i]) <= largest):  # NaN fails <=
+            return TICK_BAD_TARGET
+    targets = _view2(floats, integers[T_TARGETS], 2, m)
+    rates = _view2(floats, integers[T_RATES], 1, m)
+    joints, values, parameters, state, scratch, work, jacobian, q, q_log, e_log, weights, slack, moved = _tables(
+        floats, integers
+    )
+    dt = parameters[DT]
+    for i in range(m):
+        targets[0, i] = now[i]
+        targets[1, i] = following[i]
+        rates[0, i] = (following[i] - now[i]) / dt
+    if m == 4:  # the yaw's rate, wrapped as PositionYawTask.target_rates wraps it
+        wrapped = (following[3] - now[3] + math.pi) % (2.0 * math.pi) - math.pi
+        rates[0, 3] = (math.pi if wrapped <= -math.pi else wrapped) / dt
+    reached = vector_run(
+        joints, values, targets, rates, 0, 1, integers[T_DLS] == 1, piece, parameters, state, scratch, work,
+        jacobian, q, q_log, e_log, weights, slack, moved,
+    )  # fmt: skip
+    return _tick_outcome(reached, floats, integers, q, q_log, e_log, scratch)
+
+
+@_jit_inline
+def _view2(floats: np.ndarray, start: int, rows: int, columns: int) -> np.ndarray:
+    return floats[start : start + rows * columns].reshape((rows, columns))
+
+
+@_jit_inline
+def _view3(floats: np.ndarray, start: int, a: int, b: int, c: int) -> np.ndarray:
+    return floats[start : start + a * b * c].reshape((a, b, c))
+
+
+@_jit_inline
+def _tables(floats: np.ndarray, integers: np.ndarray) -> tuple:
+    """The views of :class:`TickTables`' tables that a run reads."""
+    nq, nv, m, chain = integers[T_NQ], integers[T_NV], integers[T_TASK_DIM], integers[T_CHAIN]
+    joints = integers[T_HEADER : T_HEADER + 4 * chain].reshape((chain, 4))
+    values = _view2(floats, integers[T_VALUES], chain + 1, FLOAT_COLUMNS)
+    parameters = floats[integers[T_PARAMETERS] : integers[T_PARAMETERS] + PARAMETERS]
+    state = _view2(floats, integers[T_STATE], STATE_ROWS, nv)
+    scratch = _view2(floats, integers[T_SCRATCH], SCRATCH_ROWS, 6)
+    work = _view2(floats, integers[T_WORK], WORK_ROWS, 6)
+    jacobian = _view2(floats, integers[T_JACOBIAN], 6, nv)
+    q = floats[integers[T_Q] : integers[T_Q] + nq]
+    q_log = _view2(floats, integers[T_Q_LOG], 1, nq)
+    e_log = _view2(floats, integers[T_E_LOG], 1, m)
+    weights = _view2(floats, integers[T_WEIGHTS], 1, nv)
+    slack = floats[integers[T_SLACK] : integers[T_SLACK] + 1]
+    moved = floats[integers[T_MOVED] : integers[T_MOVED] + nv]
+    return joints, values, parameters, state, scratch, work, jacobian, q, q_log, e_log, weights, slack, moved
+
+
+@_jit_inline
+def _tick_outcome(
+    reached: int,
+    floats: np.ndarray,
+    integers: np.ndarray,
+    q: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+    scratch: np.ndarray,
+) -> int:
+    """A tick's outcome after its run reached step ``reached``; unless the state is not
+    finite, ``e_k`` and ``q_k`` are kept as the last step's (``q_log`` keeps ``q_k`` either way)."""
+    if reached == 0:
+        return TICK_DECLINED
+    nq, m = q.shape[0], e_log.shape[1]
+    total = 0.0
+    for n in range(nq):
+        total += q[n]
+    for i in range(m):
+        total += e_log[0, i]
+    if not math.isfinite(total):  # NaN or infinite if any entry is (and for a state beyond 1e308)
+        return TICK_NON_FINITE
+    errors, errors_q = integers[T_ERRORS], integers[T_ERRORS_Q]
+    for i in range(m):
+        floats[errors + i] = e_log[0, i]
+    for n in range(nq):
+        floats[errors_q + n] = q_log[0, n]
+    return TICK_MOVED if scratch[NEWTON, 1] != 0.0 else TICK_TAKEN
 
 
 @_jit_inline

@@ -19,17 +19,28 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from ._compiled_run import TICK_NON_FINITE
 from .exceptions import InvalidParameterError, NonFiniteStateError, ShapeMismatchError, SolverError
 from .integrator import FeedbackIK
 from .stepper import BoundStep
+from .tasks.base import PoseTargetTask
 
 FloatArray = NDArray[np.float64]
+
+_SE3, _FLOAT = pin.SE3, np.dtype(np.float64)
+
+
+def _is_vector(value: Any, shape: tuple[int]) -> bool:
+    """Whether ``value`` is a contiguous float array of ``shape``, as the compiled vector tick
+    reads it (another layout would compile the tick again, mid-run)."""
+    return type(value) is np.ndarray and value.dtype == _FLOAT and value.shape == shape and value.flags.c_contiguous
 
 
 class FeedbackController:
@@ -61,13 +72,20 @@ class FeedbackController:
             raise InvalidParameterError(f"FeedbackController needs a FeedbackIK solver, got {type(solver).__name__}")
         robot = solver.robot
         self.solver = solver
-        self.q = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
+        start = robot.check_configuration(robot.home if q0 is None else q0, what="start configuration q0")
         self.steps = 0
         self._stopped: str | None = None
         stepper = solver.make_stepper()
         self._stepper = stepper
         self._stepping = threading.Lock()
-        stepper.context.update(self.q)
+        # q_k, held in place: in the compiled tick's tables where the tick is one compiled call
+        tick_tables = stepper.tick_tables
+        self._tick_views = None if tick_tables is None else tick_tables.views
+        self._q: FloatArray = np.empty(robot.nq) if self._tick_views is None else self._tick_views["q"]
+        self._q[:] = start
+        self._errors_pending = False  # the compiled tick left the last errors in its tables
+        self._tick: Callable[[FloatArray, FloatArray], int] | None = None  # the bound step's compiled tick
+        stepper.context.update(start)
         tasks = stepper.tasks
         self._held = [task.check_target(task.current_target(stepper.context)) for task in tasks]
         stepper.reset(held=frozenset(range(1, len(tasks))))  # as track: the run does not depend on earlier ones
@@ -75,6 +93,8 @@ class FeedbackController:
         self._e_log = np.zeros((1, stepper.dim))
         self._errors_row = self._e_log[0]
         self._primary = tasks[0]
+        self._pose_tick = isinstance(tasks[0], PoseTargetTask)  # the compiled tick's targets: SE3 or (m,) floats
+        self._vector_shape = (tasks[0].dim,)
         self._last_errors: FloatArray | None = None  # the stacked errors of the last step taken
         # One two-sample target sequence per task, bound once and written in place each tick:
         # (target_k, target_k+1), with its secant rate where that does not depend on the state.
@@ -97,15 +117,39 @@ class FeedbackController:
         self._bound = self._bind(self._all_but_primary)  # the common tick: a target for the primary task
 
     @property
+    def q(self) -> FloatArray:
+        """The current configuration ``q_k``, a copy; setting it moves the controller there
+        (checked as ``q0`` is)."""
+        return self._q.copy()
+
+    @q.setter
+    def q(self, value: ArrayLike) -> None:
+        robot = self.solver.robot
+        self._q[:] = robot.check_configuration(value, what="configuration q")
+
+    def _recorded_errors(self) -> FloatArray | None:
+        """The stacked errors of the last step taken; after compiled ticks, taken from the
+        tick's tables, the posture's rows written as the stepper's ``finish`` writes them."""
+        if self._errors_pending:
+            views = self._tick_views
+            assert views is not None and self._last_errors is not None
+            errors = self._last_errors
+            task_errors = views["errors"]
+            errors[: task_errors.size] = task_errors
+            self._stepper.finish(views["errors_q"].reshape(1, -1), errors.reshape(1, -1))
+            self._errors_pending = False
+        return self._last_errors
+
+    @property
     def error(self) -> FloatArray | None:
         """The primary task's error ``e_k`` of the last step, ``None`` before the first."""
-        errors = self._last_errors
+        errors = self._recorded_errors()
         return None if errors is None else errors[self._stepper.rows[0]].copy()
 
     @property
     def errors(self) -> dict[str, FloatArray]:
         """Every task's error of the last step, by task name (empty before the first)."""
-        errors = self._last_errors
+        errors = self._recorded_errors()
         if errors is None:
             return {}
         stepper = self._stepper
@@ -123,6 +167,10 @@ class FeedbackController:
         stepper.reset_held(held)
         self._bound = stepper.bind(self._sequences, rates, self._q_log, self._e_log)
         self._bound_held = held
+        self._tick = None
+        if self._bound.can_tick and held == self._all_but_primary:
+            self._bound.warm_tick()
+            self._tick = self._bound.tick
         return self._bound
 
     def step(
@@ -149,15 +197,57 @@ class FeedbackController:
                 :attr:`error` stay those of step ``k``, and the controller is stopped:
                 every later call raises too (make a new controller to go on).
         """
-        if not self._stepping.acquire(blocking=False):
+        if not self._stepping.acquire(False):  # no wait
             raise SolverError(
                 "this FeedbackController is taking a step in another thread: a controller holds one run's "
                 "state, so give each thread its own controller (they may share the solver)"
             )
         try:
+            # The common tick, a target for the primary task, in one compiled call where the
+            # targets are of the types it reads (BoundStep.tick); else the generic tick.
+            tick = self._tick
+            if tick is not None and targets is None and self._stopped is None:
+                if self._pose_tick:
+                    if type(target) is _SE3 and (target_next is None or type(target_next) is _SE3):
+                        now = target.homogeneous
+                        outcome = tick(now, now if target_next is None else target_next.homogeneous)
+                        if outcome > 0:
+                            return self._ticked()
+                        self._tick_left(outcome)
+                else:
+                    following = target if target_next is None else target_next
+                    if _is_vector(target, self._vector_shape) and _is_vector(following, self._vector_shape):
+                        outcome = tick(target, following)
+                        if outcome > 0:
+                            return self._ticked()
+                        self._tick_left(outcome)
             return self._step(target, target_next, targets)
         finally:
             self._stepping.release()
+
+    def _ticked(self) -> FloatArray:
+        """After a compiled tick took its step: count it; its errors are in the tick's tables."""
+        self.steps += 1
+        if self._last_errors is None:
+            self._last_errors = np.zeros(self._stepper.dim)
+        self._errors_pending = True
+        return self._q.copy()
+
+    def _tick_left(self, outcome: int) -> None:
+        """After a compiled tick that did not take its step: stop on a non-finite state (the
+        configuration back to ``q_k``); the generic tick takes any other."""
+        if outcome == TICK_NON_FINITE:
+            left = self._q.copy()
+            self._q[:] = self._tick_views["q_log"][0]  # type: ignore[index]
+            self._stop(left)
+
+    def _stop(self, q_next: FloatArray) -> None:
+        """Stop the controller after a step that left a non-finite state."""
+        self._stopped = (
+            f"step {self.steps} left a non-finite state (q = {q_next}); the controller stopped at the "
+            "configuration before it. Check the gains, dt and the targets, and make a new controller."
+        )
+        raise NonFiniteStateError(self._stopped)
 
     def _step(self, target: Any, target_next: Any | None, targets: Mapping[Any, Any] | None) -> FloatArray:
         if self._stopped is not None:
@@ -175,19 +265,16 @@ class FeedbackController:
             rate = rates[index]
             if rate is not None:
                 rate[:] = self._stepper.tasks[index].target_rates(self._sequences[index], self._stepper.dt)
-        q_next = bound.take(self.q.copy(), 0)
+        q_next = bound.take(self._q.copy(), 0)
         # A sum of Python floats: NaN or infinite if any entry is (and for a state beyond 1e308)
         if not math.isfinite(sum(q_next.tolist()) + sum(self._errors_row.tolist())):
-            self._stopped = (
-                f"step {self.steps} left a non-finite state (q = {q_next}); the controller stopped at the "
-                "configuration before it. Check the gains, dt and the targets, and make a new controller."
-            )
-            raise NonFiniteStateError(self._stopped)
+            self._stop(q_next)
         self._stepper.finish(self._q_log, self._e_log)
         self._last_errors = self._errors_row.copy()
-        self.q = q_next
+        self._errors_pending = False
+        self._q[:] = q_next
         self.steps += 1
-        return q_next.copy()
+        return q_next
 
     def _given(
         self, target: Any, target_next: Any | None, targets: Mapping[Any, Any]

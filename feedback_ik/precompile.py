@@ -90,7 +90,15 @@ def _small_circle(robot: Robot, frame: str, yaw: bool) -> FunctionTrajectory:
 
 
 def _vector_tasks() -> None:
-    from . import DampedLeastSquares, FeedbackIK, PositionTask, PositionYawTask, ProportionalLaw, load_robot
+    from . import (
+        DampedLeastSquares,
+        FeedbackController,
+        FeedbackIK,
+        PositionTask,
+        PositionYawTask,
+        ProportionalLaw,
+        load_robot,
+    )
 
     for name, task_type in (("scara", PositionYawTask), ("ur5", PositionTask), ("kinova", PositionTask)):
         robot = load_robot(name)
@@ -100,6 +108,9 @@ def _vector_tasks() -> None:
             FeedbackIK(
                 robot, task_type(robot.end_effector), ProportionalLaw(), DampedLeastSquares(), posture=posture
             ).track(path, progress=False)
+    ur5 = load_robot("ur5")  # the online tick of a vector task, in one compiled call
+    controller = FeedbackController(FeedbackIK(ur5, PositionTask(ur5.end_effector)))
+    controller.step(ur5.transform_frame_to_world(ur5.home).translation.copy())
 
 
 def _solve() -> None:

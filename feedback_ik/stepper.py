@@ -49,7 +49,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from . import _compiled, _compiled_kinematics, _compiled_run, _compiled_stack
-from .checks import check_instance, check_real
+from .checks import LARGEST, RIGID_TOLERANCE, check_instance, check_real
 from .collision import CollisionAvoidance
 from .constraints.base import Constraint
 from .exceptions import InvalidParameterError
@@ -230,6 +230,11 @@ class Stepper:
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"a Stepper is frozen: build a new one to change {name!r}")
+
+    @property
+    def tick_tables(self) -> _compiled_run.TickTables | None:
+        """The compiled stage's online-tick tables, where a tick can be one compiled call."""
+        return getattr(self.compiled_stage, "tick_tables", None)
 
     @property
     def uses_compiled_stage(self) -> bool:
@@ -618,6 +623,20 @@ class BoundStep:
     #: Whether :meth:`advance` can take steps (a compiled run); dispatch on it, not on the class.
     has_run = False
 
+    #: Whether :meth:`tick` can take an online tick in one compiled call.
+    can_tick = False
+
+    def tick(self, now: FloatArray, following: FloatArray) -> int:
+        """An online tick of the primary task in one compiled call, where :attr:`can_tick`:
+        its targets of steps 0 and 1 (``4 x 4`` poses or ``(m,)`` coordinates), checked,
+        and step 0 from the tick's configuration (:class:`~feedback_ik._compiled_run.TickTables`).
+
+        Returns:
+            A ``TICK_*`` outcome of :mod:`feedback_ik._compiled_run`; on any but a step
+            taken, the caller takes the tick by :meth:`write_targets` and :meth:`take`.
+        """
+        return _compiled_run.TICK_DECLINED
+
     def take(self, q: FloatArray, k: int) -> FloatArray:
         """Take step ``k`` by the fastest way that can: :meth:`advance` over one step, else
         :meth:`step`. Returns ``q_{k+1}`` (``q`` itself when it was updated in place)."""
@@ -768,9 +787,33 @@ class _CompiledStage:
             self.travel_weights = np.zeros((1, model.nv)) if weights is None else weights
             self.travel_slack = np.full(self.travel_weights.shape[0], np.inf)
             self.travel_moved = np.zeros(model.nv)
+        #: The online tick's tables (:class:`~feedback_ik._compiled_run.TickTables`), where the
+        #: tick can be one compiled call: a compiled run with no travel bound. The stage's own
+        #: tables are views of them.
+        self.tick_tables: _compiled_run.TickTables | None = None
+        if self.chain is not None and self.owns_configuration and kind != "pose-lm" and weights is None:
+            self._share_tick_tables(robot.nq)
         _compiled.warm_up(
             "solve" if kind == "pose-lm" else kind, model.nv, task.dim, self.owns_configuration, posture is not None
         )
+
+    def _share_tick_tables(self, nq: int) -> None:
+        """Make the tick's tables and point the stage's at their views."""
+        tables, chain = self.tables, self.chain
+        assert chain is not None
+        shared = {
+            "parameters": tables.parameters, "state": tables.state, "scratch": tables.scratch,
+            "work": self.run_work, "jacobian": self.run_jacobian, "weights": self.travel_weights,
+            "slack": self.travel_slack, "moved": self.travel_moved,
+        }  # fmt: skip
+        tick = _compiled_run.TickTables(
+            chain.joints, chain.values, shared, nq, self.task_dim, self.pose, not self.sliding, LARGEST, RIGID_TOLERANCE
+        )
+        views = tick.views
+        tables.parameters, tables.state, tables.scratch = views["parameters"], views["state"], views["scratch"]
+        self.run_work, self.run_jacobian = views["work"], views["jacobian"]
+        self.travel_weights, self.travel_slack, self.travel_moved = views["weights"], views["slack"], views["moved"]
+        self.tick_tables = tick
 
     @classmethod
     def build(cls, stepper: Stepper) -> _CompiledStage | None:
@@ -959,6 +1002,40 @@ class _CompiledTaskStep(_FrameStageStep):
         limit = stage.limit_stage
         self.limit_step = None if limit is None else limit.bind(self.targets, self.rates, self.q_log, self.e_log)
         self.held_joints = self.stepper._held_joints
+        tick = stage.tick_tables
+        self.can_tick = self.has_run and tick is not None
+        if tick is not None:
+            self.tick_floats, self.tick_integers = tick.floats, tick.integers
+            self.tick_function = _compiled_run.pose_tick if self.pose else _compiled_run.vector_tick
+
+    def warm_tick(self) -> None:
+        """Compile (or load from numba's cache) the compiled tick before the first tick, on a
+        copy of its tables: the targets' types are those the controller passes (Pinocchio's
+        ``4 x 4`` poses, contiguous ``(m,)`` coordinates)."""
+        if self.can_tick:
+            target = pin.SE3.Identity().homogeneous if self.pose else np.zeros(self.task_dim)
+            piece = self.law.piece if self.sliding else self.stage.no_piece
+            self.tick_function(self.tick_floats.copy(), self.tick_integers, target, target, piece.copy())
+
+    def tick(self, now: FloatArray, following: FloatArray) -> int:
+        run = self.run
+        last = run.step - 1
+        if run.event_at == last or (run.held_at == last and self.limit_step is not None and self.held_joints.any()):
+            return _compiled_run.TICK_DECLINED  # a joint on a limit, or just stopped on one: the generic tick
+        stage = self.stage
+        if not stage.memory_on_stage:
+            self._memory_to_stage()
+        law, sliding = self.law, self.sliding
+        outcome = self.tick_function(
+            self.tick_floats, self.tick_integers, now, following, law.piece if sliding else stage.no_piece
+        )
+        if outcome > 0:
+            run.step += 1
+            if sliding:
+                law.total_iterations += 1
+                if outcome == _compiled_run.TICK_MOVED:
+                    stage.adopt_newton()
+        return outcome
 
     def write_targets(self, index: int, now: Any, following: Any) -> None:
         super().write_targets(index, now, following)

@@ -3,6 +3,7 @@ satisfied task stays put, a held target is reached, and bad targets get clear er
 
 from __future__ import annotations
 
+import collections
 import itertools
 import re
 import runpy
@@ -13,6 +14,7 @@ import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
+from feedback_ik import _compiled, _compiled_run
 from feedback_ik.kinematics import KinematicsContext
 
 CASES = {
@@ -23,6 +25,8 @@ CASES = {
     "kinova-position": ("kinova", "position", fik.PDSMCLaw, fik.JacobianTranspose),
     "panda-position-pd": ("panda", "position", fik.PDLaw, fik.JacobianTranspose),
 }
+#: More cases, with a compiled tick (the Kinova's continuous joints have none).
+TICK_CASES = {"ur5-position": ("ur5", "position", fik.PDSMCLaw, fik.JacobianTranspose)}
 TASKS = {"position": fik.PositionTask, "position_yaw": fik.PositionYawTask, "pose": fik.PoseTask}
 
 
@@ -185,3 +189,87 @@ def test_the_controller_binds_its_step_once(panda: fik.Robot, monkeypatch: pytes
         controller.step(poses[k], poses[k + 1])
     assert len(binds) == 3
     np.testing.assert_array_equal(controller._sequences[1], [held, held])
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="the compiled tick needs numba (the fast extra)")
+@pytest.mark.parametrize("case", ["scara-paper", "scara-dls", "ur5-pose-dls", "panda-pose", "ur5-position"])
+def test_the_compiled_tick_is_the_generic_tick(case: str, request: pytest.FixtureRequest, monkeypatch) -> None:
+    """The common tick in one compiled call (``BoundStep.tick``: the targets checked and
+    written, the step, the state checked; the yaw's rate wrapped, the posture's rows written
+    after) against the generic tick (the targets written, then ``BoundStep.take``) and the
+    numpy controller, tick by tick: the generic tick's configurations and errors exactly, the
+    numpy ones to 1e-11 (but on the SCARA, whose singular out-of-reach stretch amplifies
+    round-off: there the compiled and numpy runs part, in ``track`` too), and the compiled
+    call takes the ticks, all of them off the SCARA's stretch."""
+    outcomes: collections.Counter[int] = collections.Counter()
+
+    def counting(original):
+        def counted(*args):
+            outcome = original(*args)
+            outcomes[outcome] += 1
+            return outcome
+
+        return counted
+
+    for name in ("pose_tick", "vector_tick"):
+        monkeypatch.setattr(_compiled_run, name, counting(getattr(_compiled_run, name)))
+    name, task_kind, law, joint_map = TICK_CASES.get(case) or CASES[case]
+    robot: fik.Robot = request.getfixturevalue(name)
+    controllers = [
+        fik.FeedbackController(
+            fik.FeedbackIK(robot, TASKS[task_kind](robot.end_effector), law(), joint_map(), compiled=compiled)
+        )
+        for compiled in (True, True, False)
+    ]
+    controllers[1]._tick = None  # the generic tick
+    trajectory = reference(robot, task_kind, duration=1.0)
+    targets = samples(controllers[0].solver, trajectory)
+    largest = 0.0
+    for target, target_next in itertools.pairwise(targets):
+        ticked, generic, numpy_q = (controller.step(target, target_next) for controller in controllers)
+        np.testing.assert_array_equal(ticked, generic)
+        largest = max(largest, float(np.abs(ticked - numpy_q).max()))
+        errors, generic_errors, numpy_errors = (controller.errors for controller in controllers)
+        for task_name, error in errors.items():
+            np.testing.assert_array_equal(error, generic_errors[task_name])
+            largest = max(largest, float(np.abs(error - numpy_errors[task_name]).max()))
+    ticks = len(targets) - 1
+    taken = outcomes[_compiled_run.TICK_TAKEN] + outcomes[_compiled_run.TICK_MOVED]
+    if name != "scara":
+        assert largest <= 1e-11
+    assert taken >= (0.9 if name == "scara" else 1.0) * ticks, outcomes
+    assert controllers[0].steps == controllers[1].steps == ticks
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="the compiled tick needs numba (the fast extra)")
+def test_a_compiled_tick_that_leaves_a_non_finite_state_stops_the_controller(ur5: fik.Robot) -> None:
+    """A compiled tick whose state turns non-finite (here a configuration poisoned inside the
+    controller, as a bad model could) stops the controller on the configuration before it,
+    as the numpy tick does."""
+    path = fik.se3_test_path(ur5, duration=0.01)
+    poses = path.poses(path.sample_times(1e-3))
+    solver = fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), fik.ProportionalLaw(), fik.DampedLeastSquares())
+    controller = fik.FeedbackController(solver)
+    controller.step(poses[0], poses[1])
+    controller._q[2] = np.nan
+    with pytest.raises(fik.NonFiniteStateError, match=r"step 1 left a non-finite state \(q = \[nan"):
+        controller.step(poses[1], poses[2])
+    assert controller.steps == 1 and np.isnan(controller.q[2])
+    with pytest.raises(fik.NonFiniteStateError, match=r"the controller stopped"):
+        controller.step(poses[2], poses[3])
+
+
+def test_setting_q_moves_the_controller(ur5: fik.Robot) -> None:
+    """``controller.q = q`` is checked as ``q0`` is and moves the next tick's start; reading
+    ``q`` gives a copy."""
+    solver = fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector))
+    controller = fik.FeedbackController(solver)
+    start = ur5.home + 0.1
+    controller.q = start
+    held = ur5.transform_frame_to_world(start)
+    moved = controller.step(held)
+    np.testing.assert_allclose(moved, start, atol=1e-9)
+    controller.q[0] = 5.0  # a copy: the controller is not changed
+    np.testing.assert_array_equal(controller.q, moved)
+    with pytest.raises(fik.JointLimitError, match="configuration q"):
+        controller.q = np.full(ur5.nq, 100.0)

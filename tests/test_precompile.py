@@ -32,6 +32,17 @@ from feedback_ik.cli import main
 for robot in sys.argv[1:]:
     with contextlib.redirect_stdout(io.StringIO()):
         assert main(["track", "--robot", robot, "--duration", "0.1"]) == 0, robot
+import feedback_ik as fik  # the online ticks: a pose task under both laws, and a position task
+
+panda = fik.load_robot("panda")
+path = fik.se3_test_path(panda, duration=0.01)
+poses = path.poses(path.sample_times(1e-3))
+for law, joint_map in ((fik.PDSMCLaw(), fik.JacobianTranspose()), (fik.ProportionalLaw(), fik.DampedLeastSquares())):
+    controller = fik.FeedbackController(fik.FeedbackIK(panda, fik.PoseTask(panda.end_effector), law, joint_map))
+    for now, following in zip(poses, poses[1:]):
+        controller.step(now, following)
+controller = fik.FeedbackController(fik.FeedbackIK(panda, fik.PositionTask(panda.end_effector)))
+controller.step(panda.transform_frame_to_world(panda.home).translation.copy())
 for module in (_compiled, _compiled_checks, _compiled_kinematics, _compiled_run, _compiled_stack):
     for name, value in vars(module).items():
         if isinstance(value, CPUDispatcher) and sum(value.stats.cache_misses.values()):
@@ -43,7 +54,8 @@ for module in (_compiled, _compiled_checks, _compiled_kinematics, _compiled_run,
 def test_a_first_run_after_precompile_compiles_nothing(tmp_path) -> None:
     """After ``feedback-ik precompile``, the first ``feedback-ik track`` in a new process on
     the Panda (posture on, nv = 7), Talos (its whole-body stack) and a 7-DOF URDF given by
-    path finds every signature it calls in numba's cache: numba compiles nothing."""
+    path, and the Panda's first online ticks (pose and position tasks, each law), find every
+    signature they call in numba's cache: numba compiles nothing."""
     import subprocess
     import sys
 
