@@ -22,7 +22,7 @@ or solve for one pose in one call::
 from .analytic import AnalyticIK
 from .batch import BatchSolveResult, solve_many
 from .collision import CollisionAvoidance, CollisionModel
-from .constraints import Constraint, JointAccelerationLimits
+from .constraints import Constraint, JointAccelerationLimits, JointVelocityLimits
 from .exceptions import (
     FeedbackIKError,
     FeedbackIKWarning,
@@ -100,6 +100,7 @@ __all__ = [
     "JointLimitError",
     "JointMap",
     "JointTask",
+    "JointVelocityLimits",
     "KinematicsContext",
     "LevenbergMarquardt",
     "MemoryBudgetError",

@@ -81,12 +81,15 @@ class FeedbackIK:
             turns it on, toward the robot's home, when the robot has more DOF than the tasks
             have dimensions, and ``None`` turns it off.
         velocity_limits: Whether to honour the URDF's joint velocity limits: a step whose
-            joint velocity exceeds one is scaled down as a whole, keeping its direction.
+            joint velocity exceeds one is scaled down as a whole, keeping its direction. The
+            shorthand of ``constraints=[JointVelocityLimits()]``, whose limits may also be
+            given per joint or scaled.
         collisions: Keep the robot clear of itself and of a scene's obstacles, as a hard
             constraint above every task (:class:`~feedback_ik.collision.CollisionAvoidance`);
             ``None`` for none. A run's result then has ``min_distance`` at every sample.
         constraints: Hard constraints above every task (:mod:`feedback_ik.constraints`), such
-            as :class:`~feedback_ik.constraints.JointAccelerationLimits` or your own
+            as :class:`~feedback_ik.constraints.JointAccelerationLimits`,
+            :class:`~feedback_ik.constraints.JointVelocityLimits` or your own
             :class:`~feedback_ik.constraints.Constraint`: a step never breaks their rows.
 
     Setting any of these after construction rebuilds the stepper, so nothing stays bound to

@@ -52,6 +52,7 @@ from . import _compiled, _compiled_kinematics, _compiled_run, _compiled_stack
 from .checks import LARGEST, RIGID_TOLERANCE, check_instance, check_real
 from .collision import CollisionAvoidance
 from .constraints.base import Constraint
+from .constraints.velocity import JointVelocityLimits
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacobian_calls
 from .laws import FeedbackLaw, LinearResolver, PDSMCLaw, RateFreeProportional, SlidingModeResolver
@@ -110,7 +111,8 @@ class Stepper:
         law: The law of the tasks that have none; the paper's PD+SMC by default.
         joint_map: The map of the tasks that have none; the Jacobian transpose by default.
         dt: Control period [s].
-        velocity_limits: Whether to scale each step to the URDF's joint velocity limits.
+        velocity_limits: Whether to scale each step to the URDF's joint velocity limits: the
+            shorthand of ``constraints=[JointVelocityLimits()]``.
         compiled: Whether to use the compiled stage where one applies.
         regularization: ``eps`` of the stack's projectors, > 0.
         midpoint: Whether task Jacobians are extrapolated to the step's midpoint (step 2 of
@@ -181,7 +183,12 @@ class Stepper:
                     f"constraints must be feedback_ik Constraint objects, got {type(constraint).__name__}: "
                     f"{constraint!r:.80}"
                 )
-        set_(self, "constraints", tuple(constraint.bind(robot, float(dt)) for constraint in constraints))
+        if velocity_limits:  # the shorthand of JointVelocityLimits()
+            constraints = [*constraints, JointVelocityLimits()]
+        bound = tuple(constraint.bind(robot, float(dt)) for constraint in constraints)
+        # the constraints of rows; those that bound each joint's speed go to every stage's step limit
+        set_(self, "constraints", tuple(constraint for constraint in bound if constraint.has_rows))
+        speeds = [constraint.velocity_limit for constraint in bound if constraint.velocity_limit is not None]
         set_(self, "levels", build_levels(tasks, law or PDSMCLaw(), joint_map or JacobianTranspose(), float(dt)))
         set_(self, "stack", StackSolver(self.levels, regularization))
         set_(self, "dim", sum(task.dim for task in tasks))
@@ -193,15 +200,7 @@ class Stepper:
         set_(self, "upper", limits.upper)
         set_(self, "limits_table", limits.by_velocity)
         set_(self, "limited_joints", limits.limited)
-        velocity_limit = None
-        if velocity_limits:
-            velocity_limit = np.array(model.velocityLimit, dtype=float)
-            if not np.all(np.isfinite(velocity_limit) & (velocity_limit > 0.0)):
-                raise InvalidParameterError(
-                    f"velocity_limits=True needs a positive, finite velocity limit on every joint of "
-                    f"{robot.name!r}; the URDF gives {velocity_limit}"
-                )
-        set_(self, "velocity_limit", velocity_limit)
+        set_(self, "velocity_limit", np.minimum.reduce(speeds) if speeds else None)
         # Rows of each task in the stacked error log, in the order of `tasks`.
         rows, row = [], 0
         for task in tasks:

@@ -5,6 +5,7 @@ online controller and ``solve`` with no edit to the package."""
 from __future__ import annotations
 
 import itertools
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -125,3 +126,56 @@ def test_bad_constraints_are_refused_by_name(ur5: fik.Robot) -> None:
     with pytest.raises(fik.InvalidParameterError, match="objective='speed'"):
         fik.solve(ur5, ur5.transform_frame_to_world(ur5.home), constraints=[fik.JointAccelerationLimits(1.0)],
                   objective="distance")  # fmt: skip
+
+
+def _fast_circle(robot: fik.Robot) -> fik.CirclePoseTrajectory:
+    """A 5 cm circle in half a second: faster than 0.5 rad/s on some joint of a 6-DOF arm."""
+    return fik.CirclePoseTrajectory(robot.transform_frame_to_world(robot.home), radius=0.05, period=0.5, duration=0.5)
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_joint_velocity_limits_slow_every_step_and_keep_the_run_compiled(ur5: fik.Robot, compiled: bool) -> None:
+    """``JointVelocityLimits(0.5)``: no joint moves faster than 0.5 rad/s in ``track`` or the
+    controller, where the free run moves one 6x faster; a bound per joint keeps the compiled
+    stage; ``velocity_limits=True`` is ``JointVelocityLimits()`` to the last bit, and
+    ``scale`` scales the URDF's limits."""
+    circle = _fast_circle(ur5)
+    task = fik.PoseTask(ur5.end_effector)
+    free = fik.FeedbackIK(ur5, task, compiled=compiled).track(circle, progress=False)
+    solver = fik.FeedbackIK(ur5, task, constraints=[fik.JointVelocityLimits(0.5)], compiled=compiled)
+    assert solver.uses_compiled_step == (compiled and fik.stepper._compiled.AVAILABLE)
+    run = solver.track(circle, progress=False)
+    speed = np.abs(np.diff(run.q, axis=0)).max() / DT
+    assert np.abs(np.diff(free.q, axis=0)).max() / DT > 3.0
+    assert 0.5 - 1e-9 <= speed <= 0.5 + 1e-12
+    controller = fik.FeedbackController(solver)
+    poses = circle.poses(circle.sample_times(DT))
+    ticks = np.array([controller.q] + [controller.step(a, b) for a, b in itertools.pairwise(poses)])
+    np.testing.assert_array_equal(ticks, run.q)
+    shorthand = fik.FeedbackIK(ur5, task, velocity_limits=True, compiled=compiled).track(circle, progress=False)
+    spelled = fik.FeedbackIK(ur5, task, constraints=[fik.JointVelocityLimits()], compiled=compiled)
+    np.testing.assert_array_equal(spelled.track(circle, progress=False).q, shorthand.q)
+    half = fik.FeedbackIK(ur5, task, constraints=[fik.JointVelocityLimits(scale=0.5)], compiled=compiled)
+    rates = np.abs(np.diff(half.track(circle, progress=False).q, axis=0)) / DT
+    assert np.all(rates <= 0.5 * np.array(ur5.model.velocityLimit) + 1e-12)
+
+
+def test_bad_joint_velocity_limits_are_refused_by_name(ur5: fik.Robot, tmp_path) -> None:
+    for limits, scale, error, message in (
+        (-1.0, 1.0, fik.InvalidParameterError, "positive and finite"),
+        ([[1.0]], 1.0, fik.ShapeMismatchError, "one number or one per joint"),
+        (None, 0.0, fik.InvalidParameterError, r"scale must be a number in \(0, 1\]"),
+        (None, 2.0, fik.InvalidParameterError, r"scale must be in \(0, 1\], got 2.0"),
+    ):
+        with pytest.raises(error, match=message):
+            fik.JointVelocityLimits(limits, scale)
+    with pytest.raises(fik.ShapeMismatchError, match="2 values; 'ur5' has nv = 6"):
+        fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), constraints=[fik.JointVelocityLimits([1.0, 2.0])])
+    urdf = tmp_path / "ur5_no_elbow_speed.urdf"  # a URDF whose elbow has no velocity limit
+    urdf.write_text(re.sub(r'(<joint name="elbow_joint".*?velocity=")[^"]*', r"\g<1>0", ur5.urdf_xml, flags=re.S))
+    robot = fik.load_urdf(urdf, end_effector=ur5.end_effector)
+    with pytest.raises(
+        fik.InvalidParameterError, match=r"gives none for elbow_joint \(0\).*JointVelocityLimits\(limits="
+    ):
+        fik.FeedbackIK(robot, fik.PoseTask(ur5.end_effector), velocity_limits=True)
+    fik.FeedbackIK(robot, fik.PoseTask(ur5.end_effector), constraints=[fik.JointVelocityLimits(3.0)])

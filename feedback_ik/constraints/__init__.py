@@ -2,5 +2,6 @@
 
 from .acceleration import JointAccelerationLimits
 from .base import BoundConstraint, Constraint
+from .velocity import JointVelocityLimits
 
-__all__ = ["BoundConstraint", "Constraint", "JointAccelerationLimits"]
+__all__ = ["BoundConstraint", "Constraint", "JointAccelerationLimits", "JointVelocityLimits"]

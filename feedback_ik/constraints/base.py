@@ -12,8 +12,9 @@ A constraint object is a specification (its limits, its frames): :meth:`Constrai
 the :class:`BoundConstraint` that a stepper owns, with whatever it carries from step to step,
 so that one constraint may serve several solvers and controllers at once.
 
-Compiled stages do not carry constraint rows yet: a stepper with constraints takes the numpy
-step, with the same results.
+Compiled stages do not carry constraint rows yet: a stepper with a constraint of rows takes
+the numpy step, with the same results. A constraint that bounds each joint's speed instead
+(:class:`~feedback_ik.constraints.JointVelocityLimits`) is carried by every stage.
 """
 
 from __future__ import annotations
@@ -31,7 +32,17 @@ FloatArray = NDArray[np.float64]
 
 
 class BoundConstraint(ABC):
-    """A constraint bound to one robot and one control period, owned by one stepper."""
+    """A constraint bound to one robot and one control period, owned by one stepper.
+
+    Attributes:
+        has_rows: Whether :meth:`rows` may give rows (the compiled stages take no rows: a
+            stepper with such a constraint takes the numpy step).
+        velocity_limit: A bound per joint on the step's speed [rad/s or m/s] (``nv``), that
+            every stage carries (the step scaled down as a whole), or ``None``.
+    """
+
+    has_rows: bool = True
+    velocity_limit: FloatArray | None = None
 
     def start_run(self) -> None:  # noqa: B027 - a constraint with no state has nothing to do
         """A run (or a controller) starts, at rest."""
