@@ -7,9 +7,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import real_array
-from ..exceptions import InvalidParameterError, ShapeMismatchError
-from .base import BoundConstraint, Constraint, FloatArray
+from ..exceptions import ShapeMismatchError
+from .base import BoundConstraint, Constraint, FloatArray, joint_limits
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -35,16 +34,7 @@ class JointAccelerationLimits(Constraint):
     """
 
     def __init__(self, limits: float | ArrayLike) -> None:
-        values = real_array(limits, "joint acceleration limits")
-        if values.ndim > 1 or values.size == 0:
-            raise ShapeMismatchError(
-                f"joint acceleration limits must be one number or one per joint, got shape {values.shape}"
-            )
-        if not np.all(np.isfinite(values) & (values > 0.0)):
-            raise InvalidParameterError(
-                f"joint acceleration limits must be positive and finite [rad/s^2 or m/s^2], got {values.tolist()}"
-            )
-        self.limits = values
+        self.limits = joint_limits(limits, "joint acceleration limits", "rad/s^2 or m/s^2")
 
     def __repr__(self) -> str:
         shown = float(self.limits[0]) if self.limits.ndim == 0 or self.limits.size == 1 else self.limits.tolist()

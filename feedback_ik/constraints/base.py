@@ -23,7 +23,10 @@ from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+from ..checks import real_array
+from ..exceptions import InvalidParameterError, ShapeMismatchError
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -74,3 +77,14 @@ class Constraint(ABC):
             FeedbackIKError: if the constraint does not fit the robot (a frame it lacks, a
                 limit per joint of another length).
         """
+
+
+def joint_limits(limits: float | ArrayLike, what: str, units: str) -> FloatArray:
+    """Limits given as one positive finite number for every joint or one per joint, as an
+    array, or a clear error naming ``what`` and its ``units``."""
+    values = real_array(limits, what)
+    if values.ndim > 1 or values.size == 0:
+        raise ShapeMismatchError(f"{what} must be one number or one per joint, got shape {values.shape}")
+    if not np.all(np.isfinite(values) & (values > 0.0)):
+        raise InvalidParameterError(f"{what} must be positive and finite [{units}], got {values.tolist()}")
+    return values

@@ -7,9 +7,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..checks import check_real, real_array
+from ..checks import check_real
 from ..exceptions import InvalidParameterError, ShapeMismatchError
-from .base import BoundConstraint, Constraint, FloatArray
+from .base import BoundConstraint, Constraint, FloatArray, joint_limits
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -38,16 +38,7 @@ class JointVelocityLimits(Constraint):
     """
 
     def __init__(self, limits: float | ArrayLike | None = None, scale: float = 1.0) -> None:
-        values = None if limits is None else real_array(limits, "joint velocity limits")
-        if values is not None:
-            if values.ndim > 1 or values.size == 0:
-                raise ShapeMismatchError(
-                    f"joint velocity limits must be one number or one per joint, got shape {values.shape}"
-                )
-            if not np.all(np.isfinite(values) & (values > 0.0)):
-                raise InvalidParameterError(
-                    f"joint velocity limits must be positive and finite [rad/s or m/s], got {values.tolist()}"
-                )
+        values = None if limits is None else joint_limits(limits, "joint velocity limits", "rad/s or m/s")
         factor = check_real(scale, "the velocity limits' scale", positive=True, expected="a number in (0, 1]")
         if not factor <= 1.0:
             raise InvalidParameterError(f"the velocity limits' scale must be in (0, 1], got {factor!r}")
