@@ -39,11 +39,12 @@ from .exceptions import (
 from .integrator import FeedbackIK, track
 from .kinematics import KinematicsContext
 from .laws import FeedbackLaw, PDLaw, PDSMCLaw, ProportionalLaw
+from .loading import load_urdf
 from .maps import DampedLeastSquares, JacobianTranspose, JointMap, LevenbergMarquardt
 from .online import FeedbackController
 from .posture import Posture
 from .results import TrackingResult
-from .robot import Robot, load_urdf
+from .robot import Robot
 from .robots import RobotDescriptor, list_robots, load_robot, se3_test_path
 from .scene import Obstacle, Scene, load_scene
 from .solve import SolveResult, solve

@@ -507,13 +507,20 @@ INCREMENT = 22  # the joint increment (M u + N w) dt
 EXTRA = 23  # the posture's null-space velocity N w [rad/s or m/s]
 PULL = 24  # the posture's pull w = gain (q_ref - q), when the step owns q
 POSTURE_REFERENCE = 25  # q_ref, when the step owns q
-STATE_ROWS = 26
+HELD = 26  # 1 where a joint was held on a limit in the last step taken, else 0 (see _held_resolve)
+FIXED = 27  # the increment that moves a joint held in the step onto its limit, 0 elsewhere
+FREE = 28  # 0 where a joint is held in the step, else 1
+MASKED_PULL = 29  # the posture's pull with the held joints' entries zeroed
+MASKED = 30  # rows 30-35: the midpoint J_x with the held joints' columns zeroed
+STATE_ROWS = 36
 # ``scratch`` is ``(SCRATCH_ROWS, 6)``, for the m x m systems and the m-vectors:
 GRAM, SYSTEM, INVERSE = 0, 6, 12  # 6-row blocks
 ERROR, RATE, RHS = 18, 19, 20  # e_k, its rate c_k, a right-hand side
 NEWTON = 21  # [0]: Newton iterations beyond one per step taken, [1]: 1 once the law's piece moved,
 # [2], [3]: the same for the step in progress, until it is taken or declined (_settle_piece)
-SCRATCH_ROWS = 22
+RATE_GIVEN = 22  # c_k as the task gives it, before the posture's share is taken out of it
+SAVED_REGIONS = 23  # the law's regions before a step's solves, for a held step that is declined
+SCRATCH_ROWS = 24
 # The PD+SMC law's piece table (:attr:`~feedback_ik.laws.SlidingModeResolver.piece`), ``(PIECE_ROWS, m)``:
 # rows 0-4 the current piece (diagonal of P, offset o, region, 1 / f(phi), beta), then the
 # law's constants that the Newton of :func:`sliding_newton` needs to change pieces.
@@ -531,8 +538,9 @@ PIECE_ROWS = 10
     DT,
     POSTURE_GAIN,
     OWNS_CONFIGURATION,
-) = range(10)
-PARAMETERS = 10
+    HOLD_LIMITS,  # 1: a PD+SMC step holds a joint that was held in the step before (_held_resolve)
+) = range(11)
+PARAMETERS = 11
 # A step returns DECLINED (the generic step must take it), TAKEN (q_{k+1} is written to q)
 # or TAKEN_INCREMENT (the increment is in the state; the caller integrates it).
 DECLINED, TAKEN, TAKEN_INCREMENT = 0, 1, 2
@@ -607,6 +615,8 @@ def _shared_prologue(
             mid[i, n] = now[i, n] if first else 1.5 * now[i, n] - 0.5 * previous[i, n]
     gram_matrix = scratch[GRAM : GRAM + m, :m]
     gram_into(mid, gram_matrix)
+    for i in range(m):
+        scratch[RATE_GIVEN, i] = scratch[RATE, i]
     pull = posture_pull
     if parameters[OWNS_CONFIGURATION] != 0.0 and parameters[POSTURE_GAIN] != 0.0:
         pull = state[PULL]
@@ -717,6 +727,130 @@ def _settle_piece(m: int, taken: int, piece: np.ndarray, scratch: np.ndarray) ->
 
 
 @_jit_inline
+def _sliding_epilogue(
+    m: int,
+    k: int,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    posture_pull: np.ndarray,
+    q: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+) -> int:
+    """The end of a PD+SMC step: :func:`_epilogue`, or, where the step would push a joint
+    past a limit and ``parameters[HOLD_LIMITS]`` is on, :func:`_held_resolve` and the end of
+    the held step."""
+    if parameters[HOLD_LIMITS] != 0.0 and pushes_a_joint_past_its_limit(
+        q, state[LIMITS : LIMITS + 3], state[INCREMENT]
+    ):
+        if not _held_resolve(m, piece, parameters, posture_pull, q, state, scratch):
+            return DECLINED
+        return _finish(m, k, parameters, q, state, scratch, q_log, e_log, True)
+    return _settle_piece(m, _epilogue(m, k, parameters, q, state, scratch, q_log, e_log), piece, scratch)
+
+
+@_jit
+def _held_resolve(
+    m: int,
+    piece: np.ndarray,
+    parameters: np.ndarray,
+    posture_pull: np.ndarray,
+    q: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+) -> bool:
+    """A PD+SMC step whose increment would push joints past their limits, each of them held
+    on its limit in the step before: move each exactly onto its limit and hold it, and solve
+    the loop again in what the held joints leave free, as the numpy step does
+    (:meth:`feedback_ik.stepper.Stepper.increment`; a call, not inlined: it runs only while a
+    joint is held).
+
+    With ``F`` the free joints' mask and ``dq_f`` the held joints' increments onto their
+    limits: the task's Jacobian is ``J F``, its rate ``c - J dq_f / dt``, the posture's pull
+    ``F w`` (so its null-space velocity is ``F w - (J F)^T (J F F J^T + eps I)^-1 J F w``), and
+    the increment ``F (J F)^T u dt + F N w dt + dq_f``. A joint that would cross a limit as well
+    is held in turn, and the loop solved again, until none does.
+
+    Returns:
+        Whether the step is taken: its increment is in ``state[INCREMENT]``, the held joints
+        in ``state[FREE]``, and the law's iterations beyond one in ``scratch[NEWTON]``, flagged
+        for the caller to hand the law with its piece. False (the law as it was before the step) when a joint that
+        was not held in the step before would cross a limit (it newly stops there: the numpy
+        step takes it, with its midpoint rule), or the law's Newton does not converge.
+    """
+    nv = state.shape[1]
+    limits = state[LIMITS : LIMITS + 3]
+    held_before, fixed, free, masked_pull = state[HELD], state[FIXED], state[FREE], state[MASKED_PULL]
+    increment, extra = state[INCREMENT], state[EXTRA]
+    mid, masked = state[MID : MID + m], state[MASKED : MASKED + m]
+    e, c, given = scratch[ERROR, :m], scratch[RATE, :m], scratch[RATE_GIVEN, :m]
+    dt, eps = parameters[DT], parameters[REGULARIZATION]
+    newton, saved = scratch[NEWTON], scratch[SAVED_REGIONS, :m]
+    moved = newton[3] != 0.0  # the first solve moved the law to another piece: its regions before are kept
+    for i in range(m):
+        saved[i] = scratch[INVERSE + 4, i] if moved else piece[2, i]
+    iterations = newton[2]  # beyond the one counted per step taken
+    newton[2] = newton[3] = 0.0
+    pull = posture_pull
+    if parameters[OWNS_CONFIGURATION] != 0.0 and parameters[POSTURE_GAIN] != 0.0:
+        pull = state[PULL]
+    for n in range(nv):
+        free[n] = 1.0
+        fixed[n] = 0.0
+    while True:
+        crossed = False
+        for n in range(nv):
+            index = int(limits[0, n])
+            if index < 0 or free[n] == 0.0:
+                continue
+            reached = q[index] + increment[n]
+            if reached < limits[1, n] or reached > limits[2, n]:
+                if held_before[n] == 0.0:  # it newly stops on its limit
+                    for i in range(m):
+                        _set_region(piece, i, saved[i])
+                    for n2 in range(nv):
+                        free[n2] = 1.0
+                    return False
+                fixed[n] = (limits[1, n] if reached < limits[1, n] else limits[2, n]) - q[index]
+                free[n] = 0.0
+                crossed = True
+        if not crossed:
+            break
+        for i in range(m):
+            total = given[i]
+            for n in range(nv):
+                masked[i, n] = mid[i, n] * free[n]
+                total -= mid[i, n] * (fixed[n] / dt)
+            c[i] = total
+        gram_matrix = scratch[GRAM : GRAM + m, :m]
+        gram_into(masked, gram_matrix)
+        extra[:] = 0.0
+        if pull.shape[0] == nv:
+            for n in range(nv):
+                masked_pull[n] = pull[n] * free[n]
+            _posture_velocity(masked, gram_matrix, masked_pull, eps, c, extra, scratch)
+        if solve_piece(masked, e, c, piece, extra, dt, increment, gram_matrix, scratch[RHS, :m]):
+            iterations += 1.0  # one more solve, on the current piece
+        else:
+            if not _change_piece(m, masked, piece, parameters, state, scratch):
+                for i in range(m):
+                    _set_region(piece, i, saved[i])
+                for n in range(nv):
+                    free[n] = 1.0
+                newton[2] = newton[3] = 0.0
+                return False
+            iterations += newton[2] + 1.0
+            newton[2] = newton[3] = 0.0
+        for n in range(nv):
+            increment[n] = increment[n] * free[n] + fixed[n]
+    newton[0] += iterations
+    newton[1] = 1.0  # the caller hands the law its iterations (and the piece, if it moved)
+    return True
+
+
+@_jit_inline
 def _linear_dls_body(m: int, parameters: np.ndarray, state: np.ndarray, scratch: np.ndarray) -> None:
     """A linear law (P or PD, uniform gains) with the damped least-squares map.
 
@@ -785,10 +919,30 @@ def _epilogue(
     """Decline a step that pushes a joint sitting on a limit, scale it to the velocity
     limits, log ``q_k`` and ``e_k``, and, when the step owns the configuration, write
     ``q_{k+1}`` to ``q``."""
+    if pushes_a_joint_past_its_limit(q, state[LIMITS : LIMITS + 3], state[INCREMENT]):
+        return DECLINED
+    return _finish(m, k, parameters, q, state, scratch, q_log, e_log, False)
+
+
+@_jit_inline
+def _finish(
+    m: int,
+    k: int,
+    parameters: np.ndarray,
+    q: np.ndarray,
+    state: np.ndarray,
+    scratch: np.ndarray,
+    q_log: np.ndarray,
+    e_log: np.ndarray,
+    held: bool,
+) -> int:
+    """The end of a step taken: the increment scaled to the velocity limits, the logs, the
+    joints held in it recorded (``held``: those :func:`_held_resolve` held, else none), and
+    ``q_{k+1}`` written to ``q`` when the step owns the configuration."""
     nv = state.shape[1]
     increment = state[INCREMENT]
-    if pushes_a_joint_past_its_limit(q, state[LIMITS : LIMITS + 3], increment):
-        return DECLINED
+    for n in range(nv):
+        state[HELD, n] = 1.0 - state[FREE, n] if held else 0.0
     step_limit = state[STEP_LIMIT]
     ratio = 0.0
     for n in range(nv):
@@ -856,7 +1010,7 @@ def vector_task_step(
     _shared_prologue(m, parameters, posture_pull, q, state, scratch)
     if not _sliding_body(m, piece, parameters, state, scratch):
         return DECLINED
-    return _settle_piece(m, _epilogue(m, k, parameters, q, state, scratch, q_log, e_log), piece, scratch)
+    return _sliding_epilogue(m, k, piece, parameters, posture_pull, q, state, scratch, q_log, e_log)
 
 
 @_jit_inline
@@ -925,7 +1079,7 @@ def pose_task_step(
     _shared_prologue(6, parameters, posture_pull, q, state, scratch)
     if not _sliding_body(6, piece, parameters, state, scratch):
         return DECLINED
-    return _settle_piece(6, _epilogue(6, k, parameters, q, state, scratch, q_log, e_log), piece, scratch)
+    return _sliding_epilogue(6, k, piece, parameters, posture_pull, q, state, scratch, q_log, e_log)
 
 
 @_jit_inline

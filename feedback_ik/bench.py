@@ -506,7 +506,7 @@ def bench_limits(
     import re
     import warnings
 
-    from .robot import load_urdf
+    from .loading import load_urdf
 
     robot = load_robot(name)
     path = se3_test_path(robot, duration=duration)
@@ -885,8 +885,8 @@ def bench_urdf_scale(
     from pathlib import Path
 
     from .exceptions import MemoryBudgetError
+    from .loading import load_urdf
     from .memory import DATA_BYTES_PER_NV_CUBED, largest_nv
-    from .robot import load_urdf
 
     rows = []
     with tempfile.TemporaryDirectory() as folder:

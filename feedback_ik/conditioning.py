@@ -15,7 +15,7 @@ fewer. It is 0 at a singularity and of order 0.1 to 1 for a well-conditioned arm
 the UR5 at its descriptor's home 0.18, pybullet's iiwa at its all-zero pose, stretched straight
 up, 9e-17, and at the home chosen below 0.22).
 
-The default home of :func:`~feedback_ik.robot.load_urdf` maximises ``sigma`` over a
+The default home of :func:`~feedback_ik.loading.load_urdf` maximises ``sigma`` over a
 deterministic sample set: the middle of the joint limits and 256 configurations drawn from a
 fixed-seed generator within them (a floating base kept at its neutral pose), each scored
 ``sigma(q)`` times a margin factor that falls from 1 to 0 over the last 10 % of any joint's

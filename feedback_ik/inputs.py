@@ -26,7 +26,8 @@ import pinocchio as pin
 from .checks import check_rotation, real_array
 from .conditioning import well_conditioned_configuration
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
-from .robot import Robot, load_urdf
+from .loading import load_urdf
+from .robot import Robot
 from .robots import list_robots, load_robot
 from .trajectories import SampledPoseTrajectory, Trajectory, WaypointTrajectory
 
@@ -72,7 +73,7 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
             :func:`suggest_end_effector` picks.
         home: The start configuration as text, ``"q1,q2,..."`` (``nq`` values); by default
             the descriptor's home, or for a URDF a well-conditioned one
-            (:func:`~feedback_ik.robot.load_urdf`).
+            (:func:`~feedback_ik.loading.load_urdf`).
         mimic: For a URDF, build its mimic joints as Pinocchio mimic joints; ``False`` (the
             command line's ``--no-mimic``) makes them independent joints. A stock robot's
             descriptor decides for it, so ``False`` is refused there.

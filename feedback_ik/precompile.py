@@ -147,13 +147,14 @@ def _stack() -> None:
 
 
 def _whole_body() -> None:
-    import contextlib
-    import io
+    from . import FeedbackIK, load_robot
+    from .robots import default_stack
 
-    from .cli import main
-
-    with contextlib.redirect_stdout(io.StringIO()):  # Talos's stock stack, as `feedback-ik track --robot talos`
-        main(["track", "--robot", "talos", "--duration", "0.01", "--json"])
+    robot = load_robot("talos")  # its stock stack, as `feedback-ik track --robot talos` runs it
+    tasks, paths = default_stack(robot, duration=0.01)
+    result = FeedbackIK(robot, tasks, dt=1e-3).track(paths, progress=False)
+    result.summary()
+    result.task_report()
 
 
 def _collisions() -> None:

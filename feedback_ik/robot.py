@@ -11,7 +11,7 @@ import math
 import threading
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -37,15 +37,12 @@ from .memory import check_model_memory
 from .urdf import (
     MimicJoint,
     UrdfDocument,
-    UrdfSource,
     build_model,
     build_visual_model,
     default_package_dirs,
     floating_base_kind,
     read_mimic_joints,
-    read_urdf,
     reference_configuration,
-    warn_missing_meshes,
 )
 from .workspace import Ball, Workspace
 
@@ -1001,82 +998,6 @@ def build_robot(
         mimic=mimic,
         **fields,  # type: ignore[arg-type]
     )
-
-
-def load_urdf(
-    source: UrdfSource,
-    end_effector: str | None = None,
-    home: ArrayLike | None = None,
-    name: str | None = None,
-    *,
-    floating_base: bool | str | None = False,
-    locked_joints: Sequence[str] = (),
-    locked_configuration: ArrayLike | None = None,
-    mimic: bool = True,
-    collision_srdf: str | Path | None = None,
-) -> Robot:
-    """Load any URDF, from a file path or an XML string, as a :class:`Robot`.
-
-    Args:
-        source: A path to a ``.urdf`` file, or the URDF text itself.
-        end_effector: The end-effector frame; by default the model's last frame, which for a
-            serial chain is the tip link.
-        home: The start configuration; by default a well-conditioned one for the end effector,
-            the best of the middle of the joint limits and 256 fixed-seed samples within them
-            (:mod:`feedback_ik.conditioning`), or with ``locked_joints`` Pinocchio's neutral
-            configuration moved inside the limits. A configuration of the URDF's model or of
-            the model without its locked joints (see :func:`build_robot` for the sizes accepted).
-        name: A short name; by default the URDF's ``<robot name>``.
-        floating_base: ``False`` for a fixed base; ``True`` or ``"free-flyer"`` for a 6-DOF
-            free-flyer root joint (``pin.JointModelFreeFlyer``: nq 7, nv 6, configuration
-            ``(x, y, z, qx, qy, qz, qw)``); ``"planar"`` for a mobile base (``pin.JointModelPlanar``:
-            nq 4, nv 3, ``(x, y, cos, sin)``). The root joint is named ``root_joint``.
-        locked_joints: Joints to remove from the model (``pin.buildReducedModel``), fixed at
-            their value in ``locked_configuration``. With ``mimic``, locking a joint locks its
-            mimic joints too.
-        locked_configuration: A configuration of the URDF's model (before locking) that the
-            locked joints are fixed at; by default the home (or neutral, moved inside the limits).
-        mimic: ``True`` builds the URDF's mimic joints as Pinocchio mimic joints
-            (``JointModelMimic``, with nq = nv = 0), so that ``q_mimic = multiplier * q_primary
-            + offset`` holds by construction; ``False`` treats them as independent joints, as
-            before, and warns (:class:`~feedback_ik.exceptions.FeedbackIKWarning`).
-        collision_srdf: An SRDF whose ``<disable_collisions>`` pairs the self-collision check
-            leaves out (:class:`~feedback_ik.collision.CollisionModel`); without one, the check
-            leaves out adjacent links and the pairs in contact at home, and says so.
-
-    Returns:
-        The robot.
-
-    Raises:
-        URDFError: if the URDF cannot be read or built.
-        MemoryBudgetError: if Pinocchio's data for the model would not fit in memory (a
-            model with more than about 500 DOF on 24 GiB; see :mod:`feedback_ik.memory`).
-        InvalidParameterError: for a ``floating_base`` that is not one of those above, or an
-            unknown locked joint (the message lists the joints that exist).
-        FrameNotFoundError: if ``end_effector`` is not a frame of the model.
-    """
-    document = read_urdf(source)
-    robot = build_robot(
-        document,
-        end_effector=end_effector,
-        home=home,
-        name=name,
-        floating_base=floating_base,
-        locked_joints=locked_joints,
-        locked_configuration=locked_configuration,
-        mimic=mimic,
-    )
-    if collision_srdf is not None:
-        srdf = Path(collision_srdf).expanduser()
-        if not srdf.is_file():
-            raise InvalidParameterError(f"collision_srdf {str(srdf)!r}: no such file (expected an SRDF)")
-        robot = replace(robot, collision_srdf=srdf)
-    warn_missing_meshes(document, default_package_dirs(document))
-    if home is None and not robot.locked_joints:
-        from .conditioning import well_conditioned_configuration
-
-        robot = replace(robot, home=well_conditioned_configuration(robot))
-    return robot
 
 
 def nominal_configuration(robot: Robot) -> FloatArray:

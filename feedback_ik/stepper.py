@@ -34,8 +34,9 @@ error has a compiled twin (:meth:`~feedback_ik.tasks.base.Task.compiled_twin`), 
 pair that :mod:`feedback_ik._compiled` computes, and optionally the null-space posture below
 it, is stepped by one compiled call. It is chosen when the stepper is built, from what each
 stage declares it can do. It computes the same step as the numpy path here, which is its
-test oracle, and hands a step back to it whenever it cannot take it (a joint sits on a
-limit; the PD+SMC law changes its linear piece in compiled code too).
+test oracle, and hands a step back to it whenever it cannot take it (a joint newly stops on
+a limit, and the step after; a joint that stays on its limit the PD+SMC stage holds itself,
+and the law changes its linear piece in compiled code too).
 """
 
 from __future__ import annotations
@@ -743,6 +744,10 @@ class _CompiledStage:
         if posture is not None:
             scalars[c.POSTURE_GAIN] = posture_gain
             scalars[c.REGULARIZATION] = stepper.stack.regularization
+        #: Whether the compiled PD+SMC step holds a joint that was held on its limit in the step
+        #: before (``_compiled._held_resolve``), rather than declining the step.
+        self.holds_joints = self.sliding and kind != "pose-lm" and stepper.hold_limits
+        scalars[c.HOLD_LIMITS] = 1.0 if self.holds_joints else 0.0
         if kind == "pose-lm":
             self.step_gain = level.law.uniform_gain * stepper.dt
             self.lm = level.joint_map
@@ -1019,7 +1024,7 @@ class _CompiledTaskStep(_FrameStageStep):
     def tick(self, now: FloatArray, following: FloatArray) -> int:
         run = self.run
         last = run.step - 1
-        if run.event_at == last or (run.held_at == last and self.limit_step is not None and self.held_joints.any()):
+        if run.event_at == last or (run.held_at == last and self.held_joints.any()):
             return _compiled_run.TICK_DECLINED  # a joint on a limit, or just stopped on one: the generic tick
         stage = self.stage
         if not stage.memory_on_stage:
@@ -1049,14 +1054,27 @@ class _CompiledTaskStep(_FrameStageStep):
         in turn), else the numpy step, each with the midpoint memory handed over."""
         stage = self.stage
         if stage.limit_stage is None:
-            return super().step(q, k)
-        if stage.memory_on_stage:
-            stepper = self.stepper
-            stepper._previous[0][:] = stage.tables.previous_jacobian
-            if stage.posture is not None:  # its Jacobian is constant: the midpoint rule's memory is it
-                stepper._previous[1][:] = stage.limit_stage.jacobian[stepper.rows[1]]
-            stage.memory_on_stage = False
-        return self.limit_step.step(q, k)
+            q_next = super().step(q, k)
+        else:
+            if stage.memory_on_stage:
+                stepper = self.stepper
+                stepper._previous[0][:] = stage.tables.previous_jacobian
+                if stage.posture is not None:  # its Jacobian is constant: the midpoint rule's memory is it
+                    stepper._previous[1][:] = stage.limit_stage.jacobian[stepper.rows[1]]
+                stage.memory_on_stage = False
+            q_next = self.limit_step.step(q, k)
+        self.state[_compiled.HELD] = self.held_joints  # the joints that step held, for the compiled step's next
+        return q_next
+
+    def _held_to_stage(self) -> None:
+        """Before compiled steps: the joints held in the step before, as the stepper records them."""
+        run = self.run
+        self.state[_compiled.HELD] = self.held_joints if run.held_at == run.step - 1 else False
+
+    def _held_from_stage(self) -> None:
+        """After compiled steps: the joints held in the last of them, for the numpy step's rule."""
+        self.held_joints[:] = self.state[_compiled.HELD] != 0.0
+        self.run.held_at = self.run.step - 1
 
     def _memory_to_stage(self) -> None:
         """Take the midpoint memory back from the numpy and stack steps, after they took steps."""
@@ -1065,10 +1083,15 @@ class _CompiledTaskStep(_FrameStageStep):
         stage.memory_on_stage = True
 
     def holding(self) -> bool:
-        """Whether the last step held a joint on a limit and the compiled stack takes such steps
-        (this stage would decline: it goes there directly)."""
-        run = self.run
-        return self.stage.limit_stage is not None and run.held_at == run.step - 1 and self.held_joints.any()
+        """Whether the last step held a joint on a limit, this stage does not hold joints itself
+        and the compiled stack takes such steps (this stage would decline: it goes there directly)."""
+        run, stage = self.run, self.stage
+        return (
+            not stage.holds_joints
+            and stage.limit_stage is not None
+            and run.held_at == run.step - 1
+            and self.held_joints.any()
+        )
 
     def step(self, q: FloatArray, k: int) -> FloatArray:
         run = self.run
@@ -1076,6 +1099,7 @@ class _CompiledTaskStep(_FrameStageStep):
             return self.declined(q, k)  # a joint on a limit, or just stopped on one: the stack's or numpy's step
         if not self.stage.memory_on_stage:
             self._memory_to_stage()
+        self._held_to_stage()
         model, data = self.model, self.data
         jacobian_frame = self.frame_jacobian(model, data, q, self.frame_id, FRAME_JACOBIAN_REFERENCE)
         placement = pin.updateFramePlacement(model, data, self.frame_id)
@@ -1107,8 +1131,11 @@ class _CompiledTaskStep(_FrameStageStep):
                 self.stage.adopt_newton()
         if taken == _TAKEN:
             run.step += 1
-            return q
-        return run.integrate(q, self.increment)
+            q_next = q
+        else:
+            q_next = run.integrate(q, self.increment)
+        self._held_from_stage()
+        return q_next
 
     def run_steps(self, q: FloatArray, first: int, last: int, piece: FloatArray) -> int:
         """Steps ``first .. last - 1`` in the compiled run, under the law's ``piece``."""
@@ -1120,13 +1147,16 @@ class _CompiledTaskStep(_FrameStageStep):
             return first  # a joint on a limit, or just stopped on one: step() hands the step on
         if not self.stage.memory_on_stage:
             self._memory_to_stage()
+        self._held_to_stage()
         law, sliding = self.law, self.sliding
         reached = self.run_steps(q, first, last, law.piece if sliding else self.stage.no_piece)
         if sliding:
             law.total_iterations += reached - first
             if self.newton[1] != 0.0:
                 self.stage.adopt_newton()
-        run.step += reached - first
+        if reached > first:
+            run.step += reached - first
+            self._held_from_stage()
         return reached
 
 

@@ -446,15 +446,17 @@ def test_compiled_dls_step_through_the_scara_singularity(scara: fik.Robot) -> No
     np.testing.assert_allclose(runs[0].iae[:3], runs[1].iae[:3], rtol=2e-2)
 
 
+@pytest.mark.parametrize("task_kind", ["pose", "position"])
 @pytest.mark.parametrize("posture", [None, "auto"], ids=["alone", "with-posture"])
 def test_a_joint_held_on_its_limit_stays_in_compiled_code(
-    panda: fik.Robot, monkeypatch: pytest.MonkeyPatch, posture: str | None
+    panda: fik.Robot, monkeypatch: pytest.MonkeyPatch, posture: str | None, task_kind: str
 ) -> None:
-    """The Panda (PD+SMC + J^T, with and without its null-space posture) with its elbow limited
-    to 0.1 rad above home and a pose target that needs it 0.3 rad above: the elbow sits on
-    its limit for most of the run. The one-task stage declines those steps; the compiled
-    stack's step takes them, so that only the step where the joint stops and the one after go
-    to numpy, and the run is the numpy run, with its Newton iteration count."""
+    """The Panda (PD+SMC + J^T, a pose or a position task, with and without its null-space
+    posture) with its elbow limited to 0.1 rad above home and a target that needs it 0.3 rad
+    above: the elbow sits on its limit for most of the run. The one-task stage's compiled run
+    holds it there itself (``_compiled._held_resolve``), so that only the step where the joint
+    stops and the one after go to numpy, the compiled stack's step is not needed, and the run
+    is the numpy run, with its Newton iteration count."""
     pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
     elbow = panda.joint_names.index("panda_joint4")
     upper = float(panda.home[elbow] + 0.1)
@@ -471,17 +473,26 @@ def test_a_joint_held_on_its_limit_stays_in_compiled_code(
     q_target = panda.home.copy()
     q_target[elbow] += 0.3
     pose = robot.transform_frame_to_world(q_target)
-    target = fik.PoseFunctionTrajectory(lambda _t: pose, duration=0.5, name="beyond-the-elbow-limit")
-    solvers = [
-        fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), posture=posture, compiled=c) for c in (True, False)
-    ]
+    if task_kind == "pose":
+        task: fik.Task = fik.PoseTask(robot.end_effector)
+        target: fik.Trajectory = fik.PoseFunctionTrajectory(lambda _t: pose, duration=0.5, name="beyond-the-limit")
+    else:
+        task = fik.PositionTask(robot.end_effector)
+        target = fik.FunctionTrajectory(lambda _t: pose.translation, duration=0.5, name="beyond-the-limit")
+    solvers = [fik.FeedbackIK(robot, task, posture=posture, compiled=c) for c in (True, False)]
     generic = solvers[1].track(target, progress=False)
     numpy_steps = count_numpy_steps(monkeypatch)
+    stack_steps: list[int] = []
+    stack_step = fik.stepper._CompiledStackStep.step
+    monkeypatch.setattr(
+        fik.stepper._CompiledStackStep, "step", lambda self, q, k: stack_steps.append(k) or stack_step(self, q, k)
+    )
     compiled = solvers[0].track(target, progress=False)
     held = compiled.q[:, elbow] == upper
     assert held.mean() > 0.3 and compiled.q[:, elbow].max() <= upper
     stops = int((held[1:] & ~held[:-1]).sum())
     assert stops >= 1 and len(numpy_steps) <= 2 * stops, (stops, numpy_steps)
+    assert len(stack_steps) <= 2 * stops, (stops, stack_steps)
     np.testing.assert_allclose(compiled.q, generic.q, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(compiled.e, generic.e, rtol=0.0, atol=1e-11)
     assert compiled.solver_iterations == generic.solver_iterations
