@@ -256,6 +256,39 @@ def pushes_a_joint_past_its_limit(q: np.ndarray, limits: np.ndarray, increment: 
 
 
 @_jit_inline
+def hold_crossing_joints(
+    q: np.ndarray,
+    limits: np.ndarray,
+    increment: np.ndarray,
+    free: np.ndarray,
+    fixed: np.ndarray,
+    held_before: np.ndarray,
+) -> int:
+    """Hold each joint still free (``free[n] != 0``) whose increment would cross a position
+    limit (``limits``: :func:`~feedback_ik.limits.limits_by_velocity`'s table): ``free[n] = 0``
+    and ``fixed[n]``, the increment that moves it exactly onto the limit, where the joint was
+    held in the step before (``held_before[n]``).
+
+    Returns:
+        1 if a joint was held, 0 if none would cross, -1 as soon as one that was not held in
+        the step before would (it newly stops on its limit: the numpy step takes that step).
+    """
+    crossed = 0
+    for n in range(increment.shape[0]):
+        index = int(limits[0, n])
+        if index < 0 or free[n] == 0.0:
+            continue
+        reached = q[index] + increment[n]
+        if reached < limits[1, n] or reached > limits[2, n]:
+            if not held_before[n]:
+                return -1
+            fixed[n] = (limits[1, n] if reached < limits[1, n] else limits[2, n]) - q[index]
+            free[n] = 0.0
+            crossed = 1
+    return crossed
+
+
+@_jit_inline
 def solve_piece(
     jacobian: np.ndarray,
     e: np.ndarray,
@@ -800,23 +833,14 @@ def _held_resolve(
         free[n] = 1.0
         fixed[n] = 0.0
     while True:
-        crossed = False
-        for n in range(nv):
-            index = int(limits[0, n])
-            if index < 0 or free[n] == 0.0:
-                continue
-            reached = q[index] + increment[n]
-            if reached < limits[1, n] or reached > limits[2, n]:
-                if held_before[n] == 0.0:  # it newly stops on its limit
-                    for i in range(m):
-                        _set_region(piece, i, saved[i])
-                    for n2 in range(nv):
-                        free[n2] = 1.0
-                    return False
-                fixed[n] = (limits[1, n] if reached < limits[1, n] else limits[2, n]) - q[index]
-                free[n] = 0.0
-                crossed = True
-        if not crossed:
+        crossed = hold_crossing_joints(q, limits, increment, free, fixed, held_before)
+        if crossed < 0:  # a joint newly stops on its limit
+            for i in range(m):
+                _set_region(piece, i, saved[i])
+            for n in range(nv):
+                free[n] = 1.0
+            return False
+        if crossed == 0:
             break
         for i in range(m):
             total = given[i]

@@ -22,7 +22,15 @@ from typing import Any
 
 import numpy as np
 
-from ._compiled import PIECE_ROWS, cholesky_factor_into, cholesky_solve, numba, pose_jacobian_into, sliding_newton
+from ._compiled import (
+    PIECE_ROWS,
+    cholesky_factor_into,
+    cholesky_solve,
+    hold_crossing_joints,
+    numba,
+    pose_jacobian_into,
+    sliding_newton,
+)
 
 
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -377,24 +385,14 @@ def stack_step(
         )  # fmt: skip
         if status != TAKEN:
             return status
-        crossed = False
         for n in range(nv):
             increment[n] = total_move[n] * dt
             if any_fixed:
                 increment[n] = increment[n] * free[n] + fixed[n]
-        for n in range(nv):
-            index = int(limits[0, n])
-            if index < 0 or free[n] == 0.0:
-                continue
-            reached = q[index] + increment[n]
-            if reached < limits[1, n] or reached > limits[2, n]:
-                if not held[n]:
-                    return DECLINED_LIMIT
-                bound = limits[1, n] if reached < limits[1, n] else limits[2, n]
-                fixed[n] = bound - q[index]
-                free[n] = 0.0
-                crossed = True
-        if not crossed:
+        crossed = hold_crossing_joints(q, limits, increment, free, fixed, held)
+        if crossed < 0:
+            return DECLINED_LIMIT
+        if crossed == 0:
             break
         any_fixed = True
     ratio = 0.0
