@@ -41,6 +41,15 @@ def pose_is_valid(homogeneous: np.ndarray, largest: float, tolerance: float) -> 
 
 
 @_jit
+def poses_are_valid(matrices: np.ndarray, largest: float, tolerance: float) -> bool:
+    """Whether every ``4 x 4`` matrix of an ``(N, 4, 4)`` array passes :func:`pose_is_valid`."""
+    for n in range(matrices.shape[0]):  # noqa: SIM110 (a loop numba compiles, not a generator)
+        if not pose_is_valid(matrices[n], largest, tolerance):
+            return False
+    return True
+
+
+@_jit
 def configuration_is_valid(
     q: np.ndarray,
     lower: np.ndarray,

@@ -101,6 +101,12 @@ class KinematicChain:
         values[-1, TRANSLATION:AXIS] = frame.placement.translation
         return cls(joints, values, model.nv)
 
+    def jacobians(self, configurations: np.ndarray) -> np.ndarray:
+        """The frame's ``6 x nv`` world-aligned Jacobian at each configuration (rows), ``(N, 6, nv)``."""
+        out = np.empty((configurations.shape[0], 6, self.nv))
+        frame_jacobians_into(self.joints, self.values, np.ascontiguousarray(configurations, dtype=float), out)
+        return out
+
     def placement_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The frame's rotation (frame to world), its position [m] and its ``6 x nv``
         world-aligned Jacobian at ``q``, as new arrays (for tests and one-off calls)."""
@@ -304,6 +310,16 @@ def frame_kinematics(
             jacobian[0, column] = dy * wz - dz * wy
             jacobian[1, column] = dz * wx - dx * wz
             jacobian[2, column] = dx * wy - dy * wx
+
+
+@_jit
+def frame_jacobians_into(joints: np.ndarray, values: np.ndarray, configurations: np.ndarray, out: np.ndarray) -> None:
+    """The frame's world-aligned Jacobian (:func:`frame_kinematics`) at each configuration
+    (rows of ``configurations``) into ``out[n]``, ``(N, 6, nv)``, zero outside the chain's columns."""
+    rotation, translation = np.empty((3, 3)), np.empty(3)
+    for n in range(configurations.shape[0]):
+        out[n] = 0.0
+        frame_kinematics(joints, values, configurations[n], rotation, translation, out[n])
 
 
 @_jit_inline

@@ -43,6 +43,22 @@ def exp3_into(rotation_vectors: np.ndarray, out: np.ndarray) -> None:
         _rodrigues(rotation_vectors[n, 0], rotation_vectors[n, 1], rotation_vectors[n, 2], out[n])
 
 
+@_jit
+def compose_into(start: np.ndarray, rotations: np.ndarray, translations: np.ndarray, out: np.ndarray) -> None:
+    """:func:`feedback_ik.poses.compose_reference`: ``T_0 (R_n, p_n)`` for each ``n`` into
+    ``out`` ``(N, 4, 4)``, ``start`` the ``4 x 4`` ``T_0``."""
+    for n in range(rotations.shape[0]):
+        rotation, translation, pose = rotations[n], translations[n], out[n]
+        for i in range(3):
+            for j in range(3):
+                pose[i, j] = start[i, 0] * rotation[0, j] + start[i, 1] * rotation[1, j] + start[i, 2] * rotation[2, j]
+            pose[i, 3] = start[i, 3] + (
+                start[i, 0] * translation[0] + start[i, 1] * translation[1] + start[i, 2] * translation[2]
+            )
+            pose[3, i] = 0.0
+        pose[3, 3] = 1.0
+
+
 @_jit_inline
 def _quaternion(m: np.ndarray, out: np.ndarray) -> None:
     """The quaternion ``(x, y, z, w)`` of the rotation block ``m`` by Eigen's rule, into ``out``."""

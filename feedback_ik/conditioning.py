@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from . import _compiled, _compiled_kinematics
 from .exceptions import FeedbackIKWarning
 from .robot import Robot, nominal_configuration
 
@@ -77,10 +78,24 @@ def _directions(robot: Robot, frame_id: int, rows: tuple[int, ...]) -> int:
     return max(1, min(len(rows), sum(model.joints[joint].nv for joint in chain)))
 
 
+def _chain(robot: Robot, frame_id: int) -> _compiled_kinematics.KinematicChain | None:
+    """The frame's compiled chain, built once per robot and frame (the robot's cache)."""
+    build = _compiled_kinematics.KinematicChain.build
+    return robot._cached_for_limits(f"kinematic chain {frame_id}", lambda: build(robot.model, frame_id))
+
+
 def _sigmas(robot: Robot, configurations: FloatArray, frame: str, task: str, data: pin.Data) -> FloatArray:
-    """``sigma(q)`` of each configuration (rows), in one batch of singular values."""
+    """``sigma(q)`` of each configuration (rows), in one batch of singular values; the
+    Jacobians in one compiled call where the frame's chain has a compiled twin
+    (:class:`~feedback_ik._compiled_kinematics.KinematicChain`, held to Pinocchio's)."""
     frame_id, length, rows = robot.frame_id(frame), _length(robot, frame), TASK_ROWS[task]
-    jacobians = np.array([_scaled_jacobian(robot, q, frame_id, length, data, rows) for q in configurations])
+    chain = _chain(robot, frame_id) if _compiled.AVAILABLE else None
+    if chain is not None and len(configurations) > 1:
+        jacobians = chain.jacobians(configurations)
+        jacobians[:, :3] /= length
+        jacobians = jacobians[:, list(rows)]
+    else:
+        jacobians = np.array([_scaled_jacobian(robot, q, frame_id, length, data, rows) for q in configurations])
     return np.linalg.svd(jacobians, compute_uv=False)[:, _directions(robot, frame_id, rows) - 1]
 
 

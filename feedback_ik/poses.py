@@ -216,6 +216,27 @@ def xyzquat(matrices: FloatArray) -> FloatArray:
     return out
 
 
+def compose_reference(start: FloatArray, rotations: FloatArray, translations: FloatArray) -> FloatArray:
+    """``T_0 (R_n, p_n) = (R_0 R_n, p_0 + R_0 p_n)`` for each of ``(N, 3, 3)`` rotations and
+    ``(N, 3)`` translations, ``start`` the ``4 x 4`` ``T_0``: ``(N, 4, 4)`` poses."""
+    rotation, translation = start[:3, :3], start[:3, 3]
+    return homogeneous(np.matmul(rotation, rotations), translation + translations @ rotation.T)
+
+
+def compose(start: FloatArray, rotations: FloatArray, translations: FloatArray) -> FloatArray:
+    """:func:`compose_reference`, compiled where numba is installed."""
+    if not _compiled.AVAILABLE:
+        return compose_reference(start, rotations, translations)
+    out = np.empty((rotations.shape[0], 4, 4))
+    _compiled_poses.compose_into(
+        np.ascontiguousarray(start, dtype=float),
+        np.ascontiguousarray(rotations, dtype=float),
+        np.ascontiguousarray(translations, dtype=float),
+        out,
+    )
+    return out
+
+
 def homogeneous(rotations: FloatArray, translations: FloatArray) -> FloatArray:
     """``(N, 4, 4)`` homogeneous matrices of ``(N, 3, 3)`` rotations and ``(N, 3)`` translations."""
     out = np.zeros((rotations.shape[0], 4, 4))

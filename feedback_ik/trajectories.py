@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_real, check_text, check_translation, real_array
 from .exceptions import InvalidParameterError, ShapeMismatchError
-from .poses import exp3, homogeneous, pose_matrices
+from .poses import compose, exp3, pose_matrices
 
 FloatArray = NDArray[np.float64]
 
@@ -479,18 +479,14 @@ class CirclePoseTrajectory(PoseTrajectory):
 
     def matrices(self, t: FloatArray) -> FloatArray:
         # All samples at once: the local offsets, their rotations by Rodrigues' formula
-        # (exp3), then T_0 * (R, p) = (R_0 R, p_0 + R_0 p).
+        # (exp3), then T_0 * (R, p) = (R_0 R, p_0 + R_0 p) (compose).
         times = np.atleast_1d(np.asarray(t, dtype=float))
         w, (u, v) = self.omega, self.plane_axes
         p = np.zeros((times.size, 3))
         p[:, u], p[:, v] = self.radius * (np.cos(w * times) - 1.0), self.radius * np.sin(w * times)
         rot = np.zeros((times.size, 3))
         rot[:, 0], rot[:, 1] = self.wobble * np.sin(w * times), self.wobble * np.sin(2.0 * w * times)
-        rotations = exp3(rot)
-        start_rotation, start_translation = self.start.rotation, self.start.translation
-        world_rotations = np.matmul(start_rotation, rotations)
-        world_translations = start_translation + p @ start_rotation.T
-        return homogeneous(world_rotations, world_translations)
+        return compose(self.start.homogeneous, exp3(rot), p)
 
     def poses(self, t: FloatArray) -> list[pin.SE3]:
         return [pin.SE3(matrix) for matrix in self.matrices(t)]

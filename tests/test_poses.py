@@ -96,3 +96,7 @@ def test_the_compiled_twins_are_their_numpy_references() -> None:
     errors = np.concatenate([rng.normal(size=(400, 3)), vectors], axis=1)
     compiled, reference = task.poses_from_errors(matrices, errors), task.poses_from_errors_reference(matrices, errors)
     np.testing.assert_allclose(compiled, reference, rtol=0.0, atol=1e-14)
+    start = pin.SE3.Random().homogeneous
+    composed = poses.compose(start, poses.exp3_reference(vectors), rng.normal(size=(len(vectors), 3)))
+    expected = poses.compose_reference(start, poses.exp3_reference(vectors), rng.normal(size=(len(vectors), 3)))
+    np.testing.assert_allclose(composed[:, 3], expected[:, 3], rtol=0.0, atol=0.0)

@@ -33,7 +33,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from .. import _compiled
-from .._compiled_checks import pose_is_valid
+from .._compiled_checks import pose_is_valid, poses_are_valid
 from ..checks import (
     LARGEST,
     RIGID_TOLERANCE,
@@ -342,6 +342,9 @@ class PoseTargetTask(Task):
             raise ShapeMismatchError(
                 f"reference {trajectory.name!r} gave {matrices.shape[0]} poses at {t.size} sample times"
             )
+        plain = matrices.dtype == np.float64 and matrices.flags.c_contiguous  # the one signature compiled
+        if _compiled.AVAILABLE and plain and poses_are_valid(matrices, LARGEST, RIGID_TOLERANCE):
+            return PoseSamples(matrices)  # what the checks below pass (the same sums, compiled)
         rotations, translations = matrices[:, :3, :3], matrices[:, :3, 3]
         if not np.isfinite(rotations).all():
             index = int(np.argmax(~np.isfinite(rotations).reshape(len(matrices), -1).all(axis=1)))
