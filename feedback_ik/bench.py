@@ -503,8 +503,8 @@ def bench_limits(
     median of that joint's free run, so that it sits on its limit for a good part of the run.
     Wall clock around ``track()``, divided by its steps, the two runs taken in turn, median of
     ``repeats``; each run's largest position error by our forward kinematics."""
-    import re
     import warnings
+    from xml.etree import ElementTree
 
     from .loading import load_urdf
 
@@ -517,8 +517,12 @@ def bench_limits(
         raise InvalidParameterError(f"{name} has no joint {joint_name!r}; its joints: {', '.join(robot.joint_names)}")
     joint = robot.joint_names.index(joint_name)
     upper = float(np.median(free.q[:, joint]))
-    pattern = rf'(<joint name="{re.escape(joint_name)}".*?<limit [^>]*upper=")[^"]*(")'
-    xml = re.sub(pattern, rf"\g<1>{upper!r}\g<2>", robot.urdf_xml, flags=re.S)
+    document = ElementTree.fromstring(robot.urdf_xml)  # the robot's own <joint> (not a ros2_control one)
+    limit = document.find(f"./joint[@name='{joint_name}']/limit")
+    if limit is None:
+        raise InvalidParameterError(f"{name}'s URDF gives joint {joint_name!r} no <limit> to lower")
+    limit.set("upper", repr(upper))
+    xml = ElementTree.tostring(document, encoding="unicode")
     home = robot.home.copy()
     home[joint] = min(home[joint], upper)
     with warnings.catch_warnings():
