@@ -170,7 +170,7 @@ def warn_if_singular(
     if robot.nv == 0 or task not in TASK_ROWS:
         return
     picks = np.unique(np.linspace(0, len(q_log) - 1, min(samples, len(q_log))).astype(int))
-    values = _sigmas(robot, q_log[picks], frame, task, robot.model.createData())  # picks[0] is the start
+    values = _sigmas(robot, q_log[picks], frame, task, robot.thread_data())  # picks[0] is the start
     start = float(values[0])
     if start < SINGULAR:
         warnings.warn(

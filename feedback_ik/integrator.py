@@ -560,6 +560,9 @@ _CONFIGURATION = frozenset(f.name for f in fields(FeedbackIK))
 def _check_finite(q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, t: FloatArray, j: int, first: int) -> None:
     """Stop with the first non-finite step of a window, rather than return NaN: its rows
     ``0 .. j`` are steps ``first .. first + j``, and ``q_last`` the state after them."""
+    # A sum is finite when every entry is (a finite sum that overflows goes to the check below)
+    if math.isfinite(float(np.sum(q_log[: j + 1])) + float(np.sum(e_log[: j + 1])) + float(np.sum(q_last))):
+        return
     finite = np.isfinite(q_log[: j + 1]).all(axis=1) & np.isfinite(e_log[: j + 1]).all(axis=1)
     if not finite.all() or not np.isfinite(q_last).all():
         bad = first + (int(np.argmin(finite)) if not finite.all() else j + 1)

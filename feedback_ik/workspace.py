@@ -98,6 +98,12 @@ class Ball(Workspace):
         scale = np.where(norm > self.radius, self.radius / np.maximum(norm, 1e-300), 1.0)
         return np.asarray(self.center) + offset * scale[:, None]
 
+    def distance(self, position_in_world: FloatArray) -> FloatArray:
+        """``max(|p - center| - radius, 0)`` for each row: the distance to the projection,
+        without making it."""
+        offset = np.atleast_2d(np.asarray(position_in_world, dtype=float)) - np.asarray(self.center)
+        return np.maximum(np.sqrt(np.einsum("ij,ij->i", offset, offset)) - self.radius, 0.0)
+
 
 def out_of_reach_intervals(t: FloatArray, outside: NDArray[np.bool_]) -> list[tuple[float, float]]:
     """Turn a per-sample "out of reach" mask into closed time intervals ``[(t_start, t_end)]``.
