@@ -66,6 +66,7 @@ from numpy.typing import NDArray
 
 from ._compiled_kinematics import joint_axis
 from .checks import check_instance, check_real
+from .constraints.base import Constraint
 from .exceptions import InvalidParameterError, URDFError
 from .robot import Robot
 from .scene import Obstacle, Scene, convex_hull
@@ -545,9 +546,12 @@ def _srdf_disabled_links(path: Path) -> set[frozenset[str]]:
 
 
 @dataclass(frozen=True)
-class CollisionAvoidance:
+class CollisionAvoidance(Constraint):
     """Keep the robot's bodies ``safety_distance`` apart from each other and from the scene's
     obstacles, as a hard constraint above every task (see the module docstring).
+
+    Given as ``collisions=`` (to :class:`~feedback_ik.FeedbackIK`) or ``avoid_collisions=``
+    (to :func:`~feedback_ik.solve`), or in ``constraints=[...]`` as any constraint: the same run.
 
     Attributes:
         scene: World obstacles, or ``None`` for self-collisions only.
@@ -586,8 +590,9 @@ class CollisionAvoidance:
         if self.scene is not None:
             check_instance(self.scene, Scene, "CollisionAvoidance scene")
 
-    def bind(self, robot: Robot) -> CollisionConstraint:
-        """The constraint for one robot, with its own collision model and Pinocchio data."""
+    def bind(self, robot: Robot, dt: float | None = None) -> CollisionConstraint:
+        """The constraint for one robot, with its own collision model and Pinocchio data (its
+        rows do not depend on the control period ``dt``)."""
         return CollisionConstraint(
             self, CollisionModel(robot, self.scene, self_collisions=self.self_collisions, srdf=self.srdf)
         )
@@ -596,11 +601,18 @@ class CollisionAvoidance:
 class CollisionConstraint:
     """:class:`CollisionAvoidance` bound to a robot: the rows (C2) at a configuration.
 
+    Its rows bound the joint velocity, not the increment, and a compiled run may go as far as
+    its travel bound (C3) proves free: a stepper gives it a place of its own, the one that
+    :attr:`guards_collisions` asks for.
+
     Attributes:
         settings: The :class:`CollisionAvoidance`.
         model: The :class:`CollisionModel`.
         active: The number of rows of the last :meth:`rows`.
     """
+
+    #: A stepper keeps this constraint as its collision guard (dispatch on it, not on the class).
+    guards_collisions = True
 
     def __init__(self, settings: CollisionAvoidance, model: CollisionModel) -> None:
         self.settings = settings

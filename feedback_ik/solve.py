@@ -170,6 +170,15 @@ def solve(
     """
     check_instance(robot, Robot, "solve's robot")
     constraints = tuple(constraints) if isinstance(constraints, Sequence) else (constraints,)
+    guards = [constraint for constraint in constraints if isinstance(constraint, CollisionAvoidance)]
+    if guards:  # collision avoidance in constraints is avoid_collisions
+        if len(guards) > 1 or avoid_collisions is not None:
+            raise InvalidParameterError(
+                "collision avoidance was given more than once (in avoid_collisions= and constraints=); "
+                "give one CollisionAvoidance, with every obstacle in its scene"
+            )
+        avoid_collisions = guards[0]
+        constraints = tuple(constraint for constraint in constraints if constraint is not avoid_collisions)
     if constraints and (objective != "speed" or all_solutions or analytic):
         raise InvalidParameterError(
             "solve's constraints work with objective='speed' and neither all_solutions nor analytic, for now; got "

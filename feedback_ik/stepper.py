@@ -175,7 +175,6 @@ class Stepper:
         set_(self, "hold_limits", bool(hold_limits))
         if collisions is not None:
             check_instance(collisions, CollisionAvoidance, "collisions")
-        set_(self, "collisions", None if collisions is None else collisions.bind(robot))
         if isinstance(constraints, Constraint) or not isinstance(constraints, Sequence):
             constraints = [constraints]  # type: ignore[list-item]
         for constraint in constraints:
@@ -186,7 +185,17 @@ class Stepper:
                 )
         if velocity_limits:  # the shorthand of JointVelocityLimits()
             constraints = [*constraints, JointVelocityLimits()]
+        if collisions is not None:  # the shorthand of constraints=[collisions]
+            constraints = [*constraints, collisions]
         bound = tuple(constraint.bind(robot, float(dt)) for constraint in constraints)
+        guards = [constraint for constraint in bound if getattr(constraint, "guards_collisions", False)]
+        if len(guards) > 1:
+            raise InvalidParameterError(
+                f"collision avoidance was given {len(guards)} times (in collisions= and constraints=); "
+                "give one CollisionAvoidance, with every obstacle in its scene"
+            )
+        set_(self, "collisions", guards[0] if guards else None)
+        bound = tuple(constraint for constraint in bound if not getattr(constraint, "guards_collisions", False))
         # the constraints of rows; those that bound each joint's speed go to every stage's step limit
         set_(self, "constraints", tuple(constraint for constraint in bound if constraint.has_rows))
         speeds = [constraint.velocity_limit for constraint in bound if constraint.velocity_limit is not None]

@@ -4,6 +4,7 @@ constraint's own hulls), free space left exactly as it was, and bad input refuse
 
 from __future__ import annotations
 
+import itertools
 import textwrap
 from pathlib import Path
 
@@ -579,3 +580,36 @@ def test_the_benchs_spheres_sit_where_it_says(panda: fik.Robot) -> None:
     scene = Scene()
     scene.add_sphere("probe", 0.01, centre)
     assert CollisionModel(panda, scene, self_collisions=False).min_distance(panda.home) == pytest.approx(0.04, abs=1e-6)
+
+
+def test_collision_avoidance_is_a_constraint() -> None:
+    """``CollisionAvoidance`` in ``constraints=[...]`` is ``collisions=`` (``track`` and the
+    controller, with its distance record) and ``avoid_collisions=`` (``solve``): the same runs,
+    bit for bit, beside another constraint; given twice, it is refused by name."""
+    robot, forearm, tool = ur5_forearm_and_pose()
+    scene = Scene()
+    scene.add_sphere("ball", 0.05, forearm + np.array([0.0, 0.15, 0.0]))  # within d_i of the forearm
+    avoidance, speed = CollisionAvoidance(scene), fik.JointVelocityLimits(2.0)
+    hold = fik.PoseFunctionTrajectory(lambda t: tool * pin.SE3(np.eye(3), np.array([0.0, 0.05 * t, 0.0])), 0.3)
+    task = fik.PoseTask("tool0")
+    shorthand = fik.FeedbackIK(robot, task, collisions=avoidance, constraints=[speed])
+    spelled = fik.FeedbackIK(robot, task, constraints=[avoidance, speed])
+    runs = [solver.track(hold, progress=False) for solver in (shorthand, spelled)]
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    np.testing.assert_array_equal(runs[0].min_distance, runs[1].min_distance)
+    assert SAFETY - 1e-3 <= runs[0].min_distance.min() < avoidance.influence_distance  # the rows were on
+    poses = hold.poses(hold.sample_times(spelled.dt))
+    controller = fik.FeedbackController(spelled)
+    ticks = np.array([controller.q] + [controller.step(a, b) for a, b in itertools.pairwise(poses)])
+    np.testing.assert_array_equal(ticks, runs[0].q)
+    target = robot.transform_frame_to_world(runs[0].q[-1])
+    answers = [
+        fik.solve(robot, target, avoid_collisions=avoidance, rng=np.random.default_rng(1)),
+        fik.solve(robot, target, constraints=[avoidance], rng=np.random.default_rng(1)),
+    ]
+    np.testing.assert_array_equal(answers[0].q, answers[1].q)
+    assert answers[0].success and answers[0].clearance is not None
+    with pytest.raises(fik.InvalidParameterError, match="collision avoidance was given 2 times"):
+        fik.FeedbackIK(robot, task, collisions=avoidance, constraints=[avoidance])
+    with pytest.raises(fik.InvalidParameterError, match="collision avoidance was given more than once"):
+        fik.solve(robot, target, avoid_collisions=avoidance, constraints=[avoidance])
