@@ -22,6 +22,7 @@ import importlib
 import importlib.util
 import io
 import re
+import runpy
 import shlex
 import traceback
 import warnings
@@ -29,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+import tomllib
 import yaml
 from markdown.extensions.toc import slugify
 
@@ -225,3 +227,24 @@ def test_links_reach_files_and_anchors(page: Path) -> None:
                 assert _api_anchor_exists(anchor), f"{where}: api.md has no entry {anchor}"
             else:
                 assert anchor in _headings(file), f"{where}: {file.name} has no heading #{anchor}"
+
+
+def test_ci_runs_the_readmes_test_command() -> None:
+    """``.ci/run`` runs the README's test line as the README writes it (read from the README
+    by ``.ci/readme_test_command.py``), and runs no other test command: CI and a new user
+    cannot diverge. The line installs every extra the project declares."""
+    root = ROOT
+    helper = runpy.run_path(str(root / ".ci" / "readme_test_command.py"))
+    command = helper["test_command"]((root / "README.md").read_text(encoding="utf-8"))
+    install, *rest = command.split(" && ")
+    assert rest == ["feedback-ik precompile", "pytest"], command
+    extras = re.fullmatch(r"pip install -e '\.\[([a-z,]+)\]'", install)
+    assert extras is not None, install
+    declared = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]
+    assert set(extras.group(1).split(",")) == set(declared)
+    ci = (root / ".ci" / "run").read_text(encoding="utf-8")
+    assert "readme_test=$(python .ci/readme_test_command.py)" in ci
+    assert 'eval "$readme_test"' in ci.splitlines()
+    commands = [line.strip() for line in ci.splitlines() if line.strip() and not line.strip().startswith("#")]
+    others = [line for line in commands if re.search(r"\bpytest\b|\bprecompile\b", line) and "readme_test" not in line]
+    assert not others, others
