@@ -228,13 +228,8 @@ class Stepper:
         if compiled and _compiled.AVAILABLE and not self.constraints:  # the compiled stages have no rows of theirs
             stage = _CompiledStage.build(self) or _CompiledStack.build(self)
             if isinstance(stage, _CompiledStage):
-                # The steps with a joint held on a limit, which the one-task stage declines, go to
-                # the stack's compiled step where it can take them; it shares the numpy step's
-                # midpoint memory, and the one-task stage's own is copied across on each switch.
-                holds = self.hold_limits and self.limited_joints.velocity_index.size > 0
-                stage.limit_stage = _CompiledStack.build(self) if holds else None
-                if stage.limit_stage is None:
-                    self._previous[0] = stage.tables.previous_jacobian
+                # The steps the one-task stage declines go to the numpy step: one midpoint memory
+                self._previous[0] = stage.tables.previous_jacobian
         set_(self, "compiled_stage", stage)
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -753,10 +748,9 @@ class _CompiledStage:
         if posture is not None:
             scalars[c.POSTURE_GAIN] = posture_gain
             scalars[c.REGULARIZATION] = stepper.stack.regularization
-        #: Whether the compiled PD+SMC step holds a joint that was held on its limit in the step
-        #: before (``_compiled._held_resolve``), rather than declining the step.
-        self.holds_joints = self.sliding and kind != "pose-lm" and stepper.hold_limits
-        scalars[c.HOLD_LIMITS] = 1.0 if self.holds_joints else 0.0
+        # The compiled PD+SMC step holds a joint that was held on its limit in the step before
+        # (_compiled._held_resolve), rather than declining the step.
+        scalars[c.HOLD_LIMITS] = 1.0 if self.sliding and kind != "pose-lm" and stepper.hold_limits else 0.0
         if kind == "pose-lm":
             self.step_gain = level.law.uniform_gain * stepper.dt
             self.lm = level.joint_map
@@ -785,10 +779,6 @@ class _CompiledStage:
         # How the compiled solve integrates q (vector and continuous joints), or None.
         self.integration = _compiled_kinematics.integration_table(model)
         self.advance_warmed = False
-        #: The compiled stack's stage for the steps with a joint held on a limit (Stepper sets it).
-        self.limit_stage: _CompiledStack | None = None
-        #: Whether this stage's own table holds the latest midpoint memory (else the numpy step's does).
-        self.memory_on_stage = True
         self._seed_runner: Callable[..., tuple[int, bool]] | None = None
         if self.chain is not None:
             self.run_jacobian = np.zeros((6, model.nv))
@@ -897,7 +887,6 @@ class _CompiledStage:
         on an error, and no midpoint memory."""
         self.tables.scratch[_compiled.NEWTON] = 0.0
         self.tables.previous_jacobian[:] = np.nan
-        self.memory_on_stage = True
 
     def adopt_newton(self) -> None:
         """After compiled steps in which the PD+SMC law moved to another piece (the Newton of
@@ -1012,8 +1001,6 @@ class _CompiledTaskStep(_FrameStageStep):
             self.run_tables = (self.parameters, self.state, self.scratch, stage.run_work, stage.run_jacobian)
             self.run_logs = (self.q_log, self.log, stage.travel_weights, stage.travel_slack, stage.travel_moved)
             stage.warm_run(self)
-        limit = stage.limit_stage
-        self.limit_step = None if limit is None else limit.bind(self.targets, self.rates, self.q_log, self.e_log)
         self.held_joints = self.stepper._held_joints
         tick = stage.tick_tables
         self.can_tick = self.has_run and tick is not None
@@ -1036,8 +1023,6 @@ class _CompiledTaskStep(_FrameStageStep):
         if run.event_at == last or (run.held_at == last and self.held_joints.any()):
             return _compiled_run.TICK_DECLINED  # a joint on a limit, or just stopped on one: the generic tick
         stage = self.stage
-        if not stage.memory_on_stage:
-            self._memory_to_stage()
         law, sliding = self.law, self.sliding
         outcome = self.tick_function(
             self.tick_floats, self.tick_integers, now, following, law.piece if sliding else stage.no_piece
@@ -1058,20 +1043,10 @@ class _CompiledTaskStep(_FrameStageStep):
             homogeneous[1] = following.homogeneous
 
     def declined(self, q: FloatArray, k: int) -> FloatArray:
-        """A step this stage does not take (a joint held on a limit, or just stopped on one):
-        the compiled stack's step where there is one (it hands numpy the steps it declines
-        in turn), else the numpy step, each with the midpoint memory handed over."""
-        stage = self.stage
-        if stage.limit_stage is None:
-            q_next = super().step(q, k)
-        else:
-            if stage.memory_on_stage:
-                stepper = self.stepper
-                stepper._previous[0][:] = stage.tables.previous_jacobian
-                if stage.posture is not None:  # its Jacobian is constant: the midpoint rule's memory is it
-                    stepper._previous[1][:] = stage.limit_stage.jacobian[stepper.rows[1]]
-                stage.memory_on_stage = False
-            q_next = self.limit_step.step(q, k)
+        """A step this stage does not take (a joint newly stopped on a limit, or just stopped
+        on one; a law's Newton that did not converge): the numpy step, which shares the
+        stage's midpoint memory."""
+        q_next = super().step(q, k)
         self.state[_compiled.HELD] = self.held_joints  # the joints that step held, for the compiled step's next
         return q_next
 
@@ -1085,29 +1060,10 @@ class _CompiledTaskStep(_FrameStageStep):
         self.held_joints[:] = self.state[_compiled.HELD] != 0.0
         self.run.held_at = self.run.step - 1
 
-    def _memory_to_stage(self) -> None:
-        """Take the midpoint memory back from the numpy and stack steps, after they took steps."""
-        stage = self.stage
-        stage.tables.previous_jacobian[:] = self.stepper._previous[0]
-        stage.memory_on_stage = True
-
-    def holding(self) -> bool:
-        """Whether the last step held a joint on a limit, this stage does not hold joints itself
-        and the compiled stack takes such steps (this stage would decline: it goes there directly)."""
-        run, stage = self.run, self.stage
-        return (
-            not stage.holds_joints
-            and stage.limit_stage is not None
-            and run.held_at == run.step - 1
-            and self.held_joints.any()
-        )
-
     def step(self, q: FloatArray, k: int) -> FloatArray:
         run = self.run
-        if run.event_at == run.step - 1 or self.holding():
-            return self.declined(q, k)  # a joint on a limit, or just stopped on one: the stack's or numpy's step
-        if not self.stage.memory_on_stage:
-            self._memory_to_stage()
+        if run.event_at == run.step - 1:
+            return self.declined(q, k)  # just after a joint stopped on a limit: the numpy midpoint rule
         self._held_to_stage()
         model, data = self.model, self.data
         jacobian_frame = self.frame_jacobian(model, data, q, self.frame_id, FRAME_JACOBIAN_REFERENCE)
@@ -1152,10 +1108,8 @@ class _CompiledTaskStep(_FrameStageStep):
 
     def advance(self, q: FloatArray, first: int, last: int) -> int:
         run = self.run
-        if not self.has_run or run.event_at == run.step - 1 or self.holding():
-            return first  # a joint on a limit, or just stopped on one: step() hands the step on
-        if not self.stage.memory_on_stage:
-            self._memory_to_stage()
+        if not self.has_run or run.event_at == run.step - 1:
+            return first  # just after a joint stopped on a limit: step() hands the step on
         self._held_to_stage()
         law, sliding = self.law, self.sliding
         reached = self.run_steps(q, first, last, law.piece if sliding else self.stage.no_piece)
