@@ -14,6 +14,9 @@ import argparse
 import numpy as np
 
 import feedback_ik as fik
+from feedback_ik.collision import CollisionModel
+from feedback_ik.plots import plot_result
+from feedback_ik.viewer import save_html
 
 
 def main(duration: float = 10.0, html: str | None = None, plot: str | None = None) -> dict[str, float]:
@@ -28,13 +31,13 @@ def main(duration: float = 10.0, html: str | None = None, plot: str | None = Non
     result = solver.track(circle)
 
     if html:
-        result.to_html(html)  # the box, the closest pair's points and the run, offline
+        save_html(result, html)  # the box, the closest pair's points and the run, offline
     if plot:
-        result.plot(plot)  # with the minimum distance against d_s
+        plot_result(result, plot)  # with the minimum distance against d_s
     pose_error = np.linalg.norm(result.e, axis=1)
     # When does the arm at the target clear the box? The unguarded run is at the target.
     free = fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector)).track(circle, progress=False)
-    box_only = fik.CollisionModel(robot, scene, self_collisions=False)
+    box_only = CollisionModel(robot, scene, self_collisions=False)
     clear = np.array([box_only.min_distance(q) >= avoid.safety_distance for q in free.q])
     cleared = np.flatnonzero(~clear[:-1] & clear[1:]) + 1  # the free arm leaves the margin
     caught_up = [np.flatnonzero(pose_error[k:] < 1e-4) for k in cleared]

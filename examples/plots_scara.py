@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import feedback_ik as fik
+from feedback_ik.plots import plot_result
 
 
 def main() -> None:
@@ -21,7 +22,7 @@ def main() -> None:
     solver = fik.FeedbackIK(robot, fik.PositionYawTask("tool"), fik.PDSMCLaw(), fik.JacobianTranspose(), dt=1e-3)
     for name, reachable in (("scara_paper", False), ("scara_reachable", True)):
         result = solver.track(fik.PaperTrajectory(reachable=reachable))
-        print(result.plot(folder / f"{name}.png"))
+        print(plot_result(result, folder / f"{name}.png"))
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ import argparse
 import numpy as np
 
 import feedback_ik as fik
+from feedback_ik.collision import CollisionModel
 
 
 def main(duration: float = 4.0) -> dict[str, float]:
@@ -30,7 +31,7 @@ def main(duration: float = 4.0) -> dict[str, float]:
     ]
     avoid = fik.CollisionAvoidance(safety_distance=0.02)  # no scene: the robot against itself
     guarded = fik.FeedbackIK(robot, tasks, collisions=avoid).track(paths)
-    model = fik.CollisionModel(robot)  # the same pairs, to measure the unguarded run
+    model = CollisionModel(robot)  # the same pairs, to measure the unguarded run
     unguarded = fik.FeedbackIK(robot, tasks).track(paths)
     figures = {
         "guarded_min_distance_m": float(guarded.min_distance.min()),

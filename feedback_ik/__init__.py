@@ -20,35 +20,20 @@ or solve for one pose in one call::
 """
 
 from .analytic import AnalyticIK
-from .batch import BatchSolveResult, solve_many
-from .collision import CollisionAvoidance, CollisionModel
-from .constraints import Constraint, JointAccelerationLimits, JointVelocityLimits
-from .exceptions import (
-    FeedbackIKError,
-    FeedbackIKWarning,
-    FrameNotFoundError,
-    InvalidParameterError,
-    JointLimitError,
-    MemoryBudgetError,
-    NonFiniteStateError,
-    RobotNotFoundError,
-    ShapeMismatchError,
-    SolverError,
-    URDFError,
-)
+from .batch import solve_many
+from .collision import CollisionAvoidance
+from .constraints import JointAccelerationLimits, JointVelocityLimits
+from .exceptions import FeedbackIKError, FeedbackIKWarning
 from .integrator import FeedbackIK, track
-from .kinematics import KinematicsContext
-from .laws import FeedbackLaw, PDLaw, PDSMCLaw, ProportionalLaw
+from .laws import PDLaw, PDSMCLaw, ProportionalLaw
 from .loading import load_urdf
-from .maps import DampedLeastSquares, JacobianTranspose, JointMap, LevenbergMarquardt
+from .maps import DampedLeastSquares, JacobianTranspose, LevenbergMarquardt
 from .online import FeedbackController
 from .posture import Posture
-from .results import TrackingResult
 from .robot import Robot
-from .robots import RobotDescriptor, list_robots, load_robot, se3_test_path
-from .scene import Obstacle, Scene, load_scene
-from .solve import SolveResult, solve
-from .stepper import Stepper
+from .robots import list_robots, load_robot, se3_test_path
+from .scene import Scene, load_scene
+from .solve import solve
 from .tasks import (
     AxisTask,
     CenterOfMassTask,
@@ -58,84 +43,50 @@ from .tasks import (
     PositionTask,
     PositionYawTask,
     RelativePoseTask,
-    Task,
 )
 from .trajectories import (
     CirclePoseTrajectory,
     FunctionTrajectory,
     PaperTrajectory,
-    PoseCoordinatesTrajectory,
     PoseFunctionTrajectory,
-    PoseTrajectory,
     SampledPoseTrajectory,
-    Trajectory,
-    VectorTrajectory,
     WaypointTrajectory,
 )
-from .workspace import Ball, CylindricalShell, Workspace
 
 __version__ = "0.1.0"
 
 __all__ = [
     "AnalyticIK",
     "AxisTask",
-    "Ball",
-    "BatchSolveResult",
     "CenterOfMassTask",
     "CirclePoseTrajectory",
     "CollisionAvoidance",
-    "CollisionModel",
-    "Constraint",
-    "CylindricalShell",
     "DampedLeastSquares",
     "FeedbackController",
     "FeedbackIK",
     "FeedbackIKError",
     "FeedbackIKWarning",
-    "FeedbackLaw",
-    "FrameNotFoundError",
     "FunctionTrajectory",
-    "InvalidParameterError",
     "JacobianTranspose",
     "JointAccelerationLimits",
-    "JointLimitError",
-    "JointMap",
     "JointTask",
     "JointVelocityLimits",
-    "KinematicsContext",
     "LevenbergMarquardt",
-    "MemoryBudgetError",
-    "NonFiniteStateError",
-    "Obstacle",
     "OrientationTask",
     "PDLaw",
     "PDSMCLaw",
     "PaperTrajectory",
-    "PoseCoordinatesTrajectory",
     "PoseFunctionTrajectory",
     "PoseTask",
-    "PoseTrajectory",
     "PositionTask",
     "PositionYawTask",
     "Posture",
     "ProportionalLaw",
     "RelativePoseTask",
     "Robot",
-    "RobotDescriptor",
-    "RobotNotFoundError",
     "SampledPoseTrajectory",
     "Scene",
-    "ShapeMismatchError",
-    "SolveResult",
-    "SolverError",
-    "Stepper",
-    "Task",
-    "TrackingResult",
-    "Trajectory",
-    "URDFError",
-    "VectorTrajectory",
     "WaypointTrajectory",
-    "Workspace",
     "list_robots",
     "load_robot",
     "load_scene",
@@ -145,3 +96,45 @@ __all__ = [
     "solve_many",
     "track",
 ]
+
+#: Where each name that is not exported at the top level lives: ``feedback_ik.<module>``.
+_HOMES = {
+    "Ball": "workspace",
+    "BatchSolveResult": "batch",
+    "CollisionModel": "collision",
+    "Constraint": "constraints",
+    "CylindricalShell": "workspace",
+    "FeedbackLaw": "laws",
+    "FrameNotFoundError": "exceptions",
+    "InvalidParameterError": "exceptions",
+    "JointLimitError": "exceptions",
+    "JointMap": "maps",
+    "KinematicsContext": "kinematics",
+    "MemoryBudgetError": "exceptions",
+    "NonFiniteStateError": "exceptions",
+    "Obstacle": "scene",
+    "PoseCoordinatesTrajectory": "trajectories",
+    "PoseTrajectory": "trajectories",
+    "RobotDescriptor": "robots",
+    "RobotNotFoundError": "exceptions",
+    "ShapeMismatchError": "exceptions",
+    "SolveResult": "solve",
+    "SolverError": "exceptions",
+    "Stepper": "stepper",
+    "Task": "tasks",
+    "TrackingResult": "results",
+    "Trajectory": "trajectories",
+    "URDFError": "exceptions",
+    "VectorTrajectory": "trajectories",
+    "Workspace": "workspace",
+}
+
+
+def __getattr__(name: str) -> object:
+    """Name the home of a class that lives in a subpackage rather than at the top level."""
+    home = _HOMES.get(name)
+    if home is not None:
+        raise AttributeError(
+            f"feedback_ik.{name} is not exported at the top level: use `from feedback_ik.{home} import {name}`"
+        )
+    raise AttributeError(f"module 'feedback_ik' has no attribute {name!r}")

@@ -35,8 +35,9 @@ from numpy.typing import NDArray
 from . import _compiled, _compiled_kinematics, _compiled_run
 from .checks import check_flag, check_integer, check_pose_array, check_real
 from .exceptions import InvalidParameterError, SolverError
+from .limits import nominal_configuration
 from .poses import target_pose
-from .robot import Robot, nominal_configuration
+from .robot import Robot
 
 FloatArray = NDArray[np.float64]
 

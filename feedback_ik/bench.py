@@ -27,9 +27,10 @@ import pinocchio as pin
 from .exceptions import InvalidParameterError
 from .integrator import FeedbackIK
 from .laws import PDSMCLaw, ProportionalLaw
+from .limits import nominal_configuration
 from .maps import DampedLeastSquares, JacobianTranspose
 from .results import TrackingResult
-from .robot import Robot, nominal_configuration
+from .robot import Robot
 from .robots import load_robot, se3_test_path
 from .solve import solve
 from .tasks import PoseTask, PositionYawTask

@@ -637,9 +637,13 @@ def _outputs(args: argparse.Namespace, result: TrackingResult, summary: dict[str
         result.save(args.save)
         summary["saved"] = args.save
     if args.html:
-        summary["html"] = {"file": args.html, "bytes": result.to_html(args.html).stat().st_size}
+        from .viewer import save_html
+
+        summary["html"] = {"file": args.html, "bytes": save_html(result, args.html).stat().st_size}
     if args.plot:
-        summary["plot"] = str(result.plot(args.plot))
+        from .plots import plot_result
+
+        summary["plot"] = str(plot_result(result, args.plot))
     if args.view:
         _view(result, loop=args.loop)
 
@@ -648,7 +652,9 @@ def _view(result: TrackingResult, loop: bool) -> None:
     """Play a run live until it ends (or, with ``loop``, until Ctrl-C); always stop the server."""
     # On Ctrl-C, show() stops the server before passing the interrupt on.
     with contextlib.suppress(KeyboardInterrupt):
-        result.show(loop=loop).close()
+        from .viewer import show
+
+        show(result, loop=loop).close()
 
 
 def _format_figure(value: float) -> str:

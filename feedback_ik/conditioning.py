@@ -32,7 +32,8 @@ from numpy.typing import NDArray
 
 from . import _compiled, _compiled_kinematics
 from .exceptions import FeedbackIKWarning
-from .robot import Robot, nominal_configuration
+from .limits import nominal_configuration
+from .robot import Robot
 
 __all__ = ["SINGULAR", "TASK_ROWS", "conditioning", "warn_if_singular", "well_conditioned_configuration"]
 

@@ -3,7 +3,9 @@ the velocity limits a step is scaled to."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -88,3 +90,27 @@ class JointLimits:
         lower, upper = clamp_bounds(model)
         table = limits_by_velocity(model)
         return cls(lower, upper, table, LimitedJoints.of(table))
+
+
+class _LimitedRobot(Protocol):
+    """What :func:`nominal_configuration` needs of a :class:`~feedback_ik.robot.Robot`."""
+
+    model: pin.Model
+
+    def _cached_for_limits(self, key: str, make: Callable[[], FloatArray]) -> FloatArray: ...
+
+
+def nominal_configuration(robot: _LimitedRobot) -> FloatArray:
+    """The middle of the joint limits (TRAC-IK's nominal seed); continuous joints at 0.
+
+    ``q_nominal = (q_lower + q_upper) / 2`` for each bounded coordinate, Pinocchio's neutral
+    configuration elsewhere; cached on the robot, a copy returned."""
+    return robot._cached_for_limits("nominal configuration", lambda: _nominal(robot.model)).copy()
+
+
+def _nominal(model: pin.Model) -> FloatArray:
+    lower, upper = clamp_bounds(model)
+    bounded = np.isfinite(lower) & np.isfinite(upper)
+    nominal = np.array(pin.neutral(model))
+    nominal[bounded] = 0.5 * (lower[bounded] + upper[bounded])
+    return nominal

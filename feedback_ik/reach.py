@@ -51,8 +51,9 @@ from .checks import check_flag, check_instance, check_integer, check_real
 from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError, MemoryBudgetError
 from .files import write_atomically
+from .limits import nominal_configuration
 from .robot import Robot
-from .solve import nominal_configuration, solve
+from .solve import solve
 
 FloatArray = NDArray[np.float64]
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -21,7 +20,6 @@ if TYPE_CHECKING:
     from .collision import DistanceRecord
     from .robot import Robot
     from .scene import Scene
-    from .viewer import Viewer
 
 FloatArray = NDArray[np.float64]
 
@@ -240,40 +238,6 @@ class TrackingResult:
             "solver_iterations_per_step": self.solver_iterations / self._loop_steps,
             "tasks": self.task_report() if len(self.task_errors) > 1 else None,
         }
-
-    def _robot(self) -> Robot:
-        if self.source_robot is None:
-            raise InvalidParameterError("this result has no robot attached; it cannot be played back")
-        return self.source_robot
-
-    def show(self, loop: bool = False, speed: float = 1.0) -> Viewer:
-        """Play the run in a meshcat viewer (server on loopback) and return the open viewer.
-
-        The desired path and the actual trace are drawn as lines. Close the viewer (or use
-        it in a ``with`` block) to stop its server.
-        """
-        from .viewer import Viewer
-
-        viewer = Viewer(self._robot())
-        try:
-            print(f"meshcat viewer: {viewer.url()}", file=sys.stderr, flush=True)
-            viewer.play(self, loop=loop, speed=speed)
-        except BaseException:
-            viewer.close()
-            raise
-        return viewer
-
-    def to_html(self, path: str | Path, fps: float = 30.0) -> Path:
-        """Write one self-contained HTML page that plays the run offline, with no server."""
-        from .viewer import save_html
-
-        return save_html(self._robot(), self, path, fps)
-
-    def plot(self, path: str | Path) -> Path:
-        """Draw the paper's Fig. 5-7 for this run (needs the ``plot`` extra, matplotlib)."""
-        from .plots import plot_result
-
-        return plot_result(self, path)
 
     def save(self, path: str | Path) -> Path:
         """Write the arrays ``t, q, x, x_d, e`` to ``.npz`` (with the summary as JSON in

@@ -32,7 +32,7 @@ from .exceptions import (
     ShapeMismatchError,
     unknown_name_message,
 )
-from .limits import JointLimits, clamp_bounds
+from .limits import JointLimits
 from .memory import check_model_memory
 from .urdf import (
     MimicJoint,
@@ -998,16 +998,3 @@ def build_robot(
         mimic=mimic,
         **fields,  # type: ignore[arg-type]
     )
-
-
-def nominal_configuration(robot: Robot) -> FloatArray:
-    """The middle of the joint limits (TRAC-IK's nominal seed); continuous joints at 0."""
-    return robot._cached_for_limits("nominal configuration", lambda: _nominal(robot.model)).copy()
-
-
-def _nominal(model: pin.Model) -> FloatArray:
-    lower, upper = clamp_bounds(model)
-    bounded = np.isfinite(lower) & np.isfinite(upper)
-    nominal = np.array(pin.neutral(model))
-    nominal[bounded] = 0.5 * (lower[bounded] + upper[bounded])
-    return nominal

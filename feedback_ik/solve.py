@@ -49,9 +49,10 @@ from .collision import CollisionAvoidance, CollisionConstraint
 from .constraints.base import Constraint
 from .exceptions import FeedbackIKWarning, InvalidParameterError
 from .laws import ProportionalLaw
+from .limits import nominal_configuration
 from .maps import LevenbergMarquardt
 from .poses import target_pose
-from .robot import Robot, nominal_configuration
+from .robot import Robot
 from .stepper import Stepper
 from .tasks.base import Task
 from .tasks.pose import PoseTask

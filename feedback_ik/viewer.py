@@ -388,7 +388,46 @@ def _frame_indices(t: FloatArray, fps: float) -> list[int]:
     return [int(i) for i in np.clip(np.searchsorted(t, times), 0, t.size - 1)]
 
 
-def save_html(robot: Robot, result: TrackingResult, path: str | Path, fps: float = 30.0) -> Path:
-    """Export a run as a self-contained HTML animation (starts and stops its own server)."""
-    with Viewer(robot) as viewer:
+def _robot_of(result: TrackingResult) -> Robot:
+    """The robot that produced ``result`` (``TrackingResult.source_robot``)."""
+    if result.source_robot is None:
+        raise InvalidParameterError("this result has no robot attached (source_robot is None): it cannot be played")
+    return result.source_robot
+
+
+def show(result: TrackingResult, loop: bool = False, speed: float = 1.0) -> Viewer:
+    """Play a run in a meshcat viewer (server on loopback) and return the open viewer.
+
+    The viewer's URL is printed on standard error; the desired path and the actual trace are
+    drawn as lines. Close the viewer (or use it in a ``with`` block) to stop its server.
+
+    Args:
+        result: A run of :meth:`~feedback_ik.FeedbackIK.track`, with its robot attached.
+        loop: Replay the run until interrupted (Ctrl-C), then stop the server.
+        speed: Playback speed, 1 for real time.
+    """
+    viewer = Viewer(_robot_of(result))
+    try:
+        print(f"meshcat viewer: {viewer.url()}", file=sys.stderr, flush=True)
+        viewer.play(result, loop=loop, speed=speed)
+    except BaseException:
+        viewer.close()
+        raise
+    return viewer
+
+
+def save_html(result: TrackingResult, path: str | Path, fps: float = 30.0) -> Path:
+    """Export a run as one self-contained HTML page that plays offline, with no server (the
+    viewer's JavaScript and the animation are inside; a server is started and stopped for the
+    export).
+
+    Args:
+        result: A run of :meth:`~feedback_ik.FeedbackIK.track`, with its robot attached.
+        path: The page to write (``.html``).
+        fps: Frames per second of run time.
+
+    Returns:
+        The page's path.
+    """
+    with Viewer(_robot_of(result)) as viewer:
         return viewer.save_html(result, path, fps)

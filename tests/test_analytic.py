@@ -11,6 +11,7 @@ import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
+from feedback_ik.exceptions import InvalidParameterError, ShapeMismatchError, SolverError
 from feedback_ik.solve import DISTINCT_SOLUTIONS
 
 eaik = pytest.importorskip("eaik", reason="the analytic stage needs EAIK (the analytic extra)")
@@ -62,7 +63,7 @@ def test_solve_analytic_returns_every_branch_best_first() -> None:
 
 def test_the_analytic_stage_refuses_a_chain_that_is_not_6r() -> None:
     panda = fik.load_robot("panda")
-    with pytest.raises(fik.SolverError, match=r"6 revolute joints.*has 7"):
+    with pytest.raises(SolverError, match=r"6 revolute joints.*has 7"):
         fik.solve(panda, panda.transform_frame_to_world(panda.home), analytic=True)
 
 
@@ -103,7 +104,7 @@ def test_manipulability_picks_the_best_conditioned_solution() -> None:
 
 def test_a_bad_objective_is_refused_by_name() -> None:
     robot = fik.load_robot("ur5")
-    with pytest.raises(fik.InvalidParameterError, match="objective must be one of speed, distance, manipulability"):
+    with pytest.raises(InvalidParameterError, match="objective must be one of speed, distance, manipulability"):
         fik.solve(robot, robot.transform_frame_to_world(robot.home), objective="fastest")
 
 
@@ -144,12 +145,12 @@ def test_a_singular_pose_keeps_its_exact_branches() -> None:
 def test_solutions_many_refuses_bad_input_by_name() -> None:
     robot = fik.load_robot("ur5")
     analytic = AnalyticIK(robot)
-    with pytest.raises(fik.ShapeMismatchError, match=r"AnalyticIK targets must be an \(N, 4, 4\)"):
+    with pytest.raises(ShapeMismatchError, match=r"AnalyticIK targets must be an \(N, 4, 4\)"):
         analytic.solutions_many(np.zeros((3, 3, 3)))
     bad = np.tile(np.eye(4), (2, 1, 1))
     bad[1, 0, 3] = np.inf
-    with pytest.raises(fik.InvalidParameterError, match=r"AnalyticIK targets\[1\] is not a finite"):
+    with pytest.raises(InvalidParameterError, match=r"AnalyticIK targets\[1\] is not a finite"):
         analytic.solutions_many(bad)
-    with pytest.raises(fik.InvalidParameterError, match="AnalyticIK threads"):
+    with pytest.raises(InvalidParameterError, match="AnalyticIK threads"):
         analytic.solutions_many(bad[:1], threads=0)
     assert analytic.solutions_many([]) == []

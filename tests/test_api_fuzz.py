@@ -89,16 +89,13 @@ from feedback_ik import (
     FunctionTrajectory,
     JacobianTranspose,
     JointTask,
-    KinematicsContext,
     LevenbergMarquardt,
     OrientationTask,
     PaperTrajectory,
     PDLaw,
     PDSMCLaw,
-    PoseCoordinatesTrajectory,
     PoseFunctionTrajectory,
     PoseTask,
-    PoseTrajectory,
     PositionTask,
     PositionYawTask,
     Posture,
@@ -106,13 +103,13 @@ from feedback_ik import (
     RelativePoseTask,
     Robot,
     SampledPoseTrajectory,
-    SolveResult,
-    Task,
-    TrackingResult,
-    Trajectory,
-    VectorTrajectory,
     WaypointTrajectory,
 )
+from feedback_ik.kinematics import KinematicsContext
+from feedback_ik.results import TrackingResult
+from feedback_ik.solve import SolveResult
+from feedback_ik.tasks import Task
+from feedback_ik.trajectories import PoseCoordinatesTrajectory, PoseTrajectory, Trajectory, VectorTrajectory
 
 LONG_TESTS = os.environ.get("FEEDBACK_IK_LONG_TESTS") == "1"
 

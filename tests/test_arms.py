@@ -18,6 +18,8 @@ import yourdfpy
 import feedback_ik as fik
 import feedback_ik.cli
 import feedback_ik.robots
+from feedback_ik.exceptions import InvalidParameterError, JointLimitError
+from feedback_ik.results import TrackingResult
 
 #: (nv, nq) each descriptor means its arm to have, once grippers and fingers are locked.
 EXPECTED_SIZES = {
@@ -43,7 +45,7 @@ def within_limits(robot: fik.Robot, q: np.ndarray) -> bool:
     return bool(np.all(q >= robot.lower_limits - 1e-12) and np.all(q <= robot.upper_limits + 1e-12))
 
 
-def joint_speeds(robot: fik.Robot, result: fik.TrackingResult) -> np.ndarray:
+def joint_speeds(robot: fik.Robot, result: TrackingResult) -> np.ndarray:
     """``|dq/dt|`` of each step of a run, ``(N - 1, nv)``, on the configuration manifold."""
     steps = [pin.difference(robot.model, a, b) for a, b in itertools.pairwise(result.q)]
     return np.abs(np.array(steps)) / result.dt
@@ -206,25 +208,25 @@ def test_every_link_fk_matches_yourdfpy(scene: UrdfScene) -> None:
 
 
 @pytest.fixture(scope="module")
-def circle_run(arm: fik.Robot) -> fik.TrackingResult:
+def circle_run(arm: fik.Robot) -> TrackingResult:
     """The arm's SE3 test path, 2 s, with the default law and map."""
     trajectory = feedback_ik.robots.se3_test_path(arm, duration=2.0)
     return fik.FeedbackIK(arm, fik.PoseTask(arm.end_effector), dt=1e-3).track(trajectory)
 
 
-def test_test_path_run_is_finite(circle_run: fik.TrackingResult) -> None:
+def test_test_path_run_is_finite(circle_run: TrackingResult) -> None:
     assert circle_run.steps == 2001
     assert np.all(np.isfinite(circle_run.e))
     assert np.all(np.isfinite(circle_run.q))
 
 
-def test_test_path_is_tracked(circle_run: fik.TrackingResult) -> None:
+def test_test_path_is_tracked(circle_run: TrackingResult) -> None:
     assert np.all(circle_run.position_iae < 1e-5), circle_run.position_iae
     assert circle_run.orientation_iae is not None
     assert np.all(circle_run.orientation_iae < 1e-4), circle_run.orientation_iae
 
 
-def test_test_path_keeps_joint_limits(arm: fik.Robot, circle_run: fik.TrackingResult) -> None:
+def test_test_path_keeps_joint_limits(arm: fik.Robot, circle_run: TrackingResult) -> None:
     assert within_limits(arm, circle_run.q)
 
 
@@ -238,7 +240,7 @@ LAW_MAPS = list(
 
 
 @pytest.fixture(scope="module", params=LAW_MAPS, ids=[f"{law.name}-{m.name}" for law, m in LAW_MAPS])
-def unreachable_run(arm: fik.Robot, request: pytest.FixtureRequest) -> fik.TrackingResult:
+def unreachable_run(arm: fik.Robot, request: pytest.FixtureRequest) -> TrackingResult:
     """The home pose translated 2 m along world x, held for 0.5 s.
 
     The damped least-squares map amplifies a command by up to 1 / min(threshold, damping)
@@ -255,18 +257,18 @@ def unreachable_run(arm: fik.Robot, request: pytest.FixtureRequest) -> fik.Track
     ).track(trajectory)
 
 
-def test_unreachable_target_stays_finite(unreachable_run: fik.TrackingResult) -> None:
+def test_unreachable_target_stays_finite(unreachable_run: TrackingResult) -> None:
     assert np.all(np.isfinite(unreachable_run.q))
     assert np.all(np.isfinite(unreachable_run.e))
     # The premise: the target really is out of reach.
     assert np.linalg.norm(unreachable_run.position_d[-1] - unreachable_run.position[-1]) > 0.5
 
 
-def test_unreachable_target_keeps_joint_limits(arm: fik.Robot, unreachable_run: fik.TrackingResult) -> None:
+def test_unreachable_target_keeps_joint_limits(arm: fik.Robot, unreachable_run: TrackingResult) -> None:
     assert within_limits(arm, unreachable_run.q)
 
 
-def test_unreachable_target_keeps_joint_speeds_bounded(arm: fik.Robot, unreachable_run: fik.TrackingResult) -> None:
+def test_unreachable_target_keeps_joint_speeds_bounded(arm: fik.Robot, unreachable_run: TrackingResult) -> None:
     speeds = joint_speeds(arm, unreachable_run)
     assert np.all(np.isfinite(speeds))
     worst = int(np.argmax(speeds.max(axis=1)))
@@ -282,7 +284,7 @@ def test_posture_auto_is_on_only_for_redundant_arms(arm: fik.Robot) -> None:
 
 
 @pytest.fixture(scope="module", params=["panda", "xarm7"])
-def posture_runs(request: pytest.FixtureRequest) -> tuple[fik.Robot, dict[str, fik.TrackingResult]]:
+def posture_runs(request: pytest.FixtureRequest) -> tuple[fik.Robot, dict[str, TrackingResult]]:
     """The 10 s test path with the default posture and without one."""
     robot: fik.Robot = request.getfixturevalue(request.param)
     trajectory = feedback_ik.robots.se3_test_path(robot, duration=10.0)
@@ -311,7 +313,7 @@ def test_posture_leaves_tracking_unchanged(posture_runs) -> None:
 
 
 @pytest.fixture(scope="module")
-def so101_infeasible_run(so101: fik.Robot) -> fik.TrackingResult:
+def so101_infeasible_run(so101: fik.Robot) -> TrackingResult:
     """A 6-D circle with a wobbling orientation: not reachable by a 5-DOF arm."""
     start = so101.transform_frame_to_world(so101.home)
     trajectory = fik.CirclePoseTrajectory(start, radius=0.05, wobble=0.1, duration=3.0)
@@ -342,12 +344,12 @@ def test_so101_feasible_test_path_is_tracked(so101: fik.Robot, so101_infeasible_
 # --- velocity limits --------------------------------------------------------------------------
 
 
-def max_speed_ratio(robot: fik.Robot, result: fik.TrackingResult) -> float:
+def max_speed_ratio(robot: fik.Robot, result: TrackingResult) -> float:
     """Largest ``|dq/dt| / limit`` over the run (plain differences: no continuous joints)."""
     return float((np.abs(np.diff(result.q, axis=0)) / result.dt / robot.model.velocityLimit).max())
 
 
-def assert_within_velocity_limits(robot: fik.Robot, result: fik.TrackingResult) -> None:
+def assert_within_velocity_limits(robot: fik.Robot, result: TrackingResult) -> None:
     speeds = np.abs(np.diff(result.q, axis=0)) / result.dt
     excess = speeds - np.asarray(robot.model.velocityLimit)
     assert excess.max() <= 1e-9, f"{excess.max():.3g} rad/s over the limit"
@@ -407,7 +409,7 @@ def test_velocity_limits_need_finite_positive_limits(xml: str, frame: str) -> No
     limits = np.asarray(robot.model.velocityLimit)
     assert not np.all(np.isfinite(limits) & (limits > 0.0))  # the premise
     fik.FeedbackIK(robot, fik.PositionTask(frame))  # fine without velocity limits
-    with pytest.raises(fik.InvalidParameterError, match="velocity"):
+    with pytest.raises(InvalidParameterError, match="velocity"):
         fik.FeedbackIK(robot, fik.PositionTask(frame), velocity_limits=True)
 
 
@@ -422,7 +424,7 @@ def test_start_outside_limits_names_joint_and_limits(arm: fik.Robot, side: str) 
     q0[index] = low - 0.1 if side == "below" else high + 0.1
     solver = fik.FeedbackIK(arm, fik.PoseTask(arm.end_effector))
     trajectory = home_pose_trajectory(arm, np.zeros(3), duration=0.01)
-    with pytest.raises(fik.JointLimitError) as raised:
+    with pytest.raises(JointLimitError) as raised:
         solver.track(trajectory, q0)
     message = str(raised.value)
     assert f"q[{index}]" in message

@@ -13,17 +13,14 @@ from feedback_ik import (
     CirclePoseTrajectory,
     FeedbackIK,
     FeedbackIKError,
-    FrameNotFoundError,
     FunctionTrajectory,
-    InvalidParameterError,
-    JointLimitError,
     PaperTrajectory,
     PDSMCLaw,
     PoseTask,
     PositionTask,
     PositionYawTask,
-    ShapeMismatchError,
 )
+from feedback_ik.exceptions import FrameNotFoundError, InvalidParameterError, JointLimitError, ShapeMismatchError
 
 ERROR_CLASSES = (
     "FrameNotFoundError",
@@ -47,19 +44,29 @@ def raised(excinfo: pytest.ExceptionInfo, cls: type[Exception]) -> str:
 
 @pytest.mark.parametrize("name", ERROR_CLASSES)
 def test_every_error_is_a_feedback_ik_error(name):
-    assert issubclass(getattr(feedback_ik, name), FeedbackIKError)
+    assert issubclass(getattr(feedback_ik.exceptions, name), FeedbackIKError)
 
 
-def test_every_exported_exception_is_in_the_family():
+def test_the_family_lives_in_exceptions_and_its_root_at_the_top():
+    exceptions = {
+        name
+        for name, obj in vars(feedback_ik.exceptions).items()
+        if isinstance(obj, type) and issubclass(obj, FeedbackIKError)
+    }
+    assert exceptions == {*ERROR_CLASSES, "FeedbackIKError"}
     exported = [getattr(feedback_ik, n) for n in feedback_ik.__all__]
-    exceptions = [
-        obj
-        for obj in exported
-        if isinstance(obj, type) and issubclass(obj, BaseException) and not issubclass(obj, Warning)
+    assert [obj for obj in exported if isinstance(obj, type) and issubclass(obj, BaseException)] == [
+        FeedbackIKError,
+        feedback_ik.FeedbackIKWarning,
     ]
-    assert {cls.__name__ for cls in exceptions} == {*ERROR_CLASSES, "FeedbackIKError"}
     # The one warning class: usable but incomplete input (missing meshes).
     assert issubclass(feedback_ik.FeedbackIKWarning, UserWarning)
+
+
+@pytest.mark.parametrize("name", ERROR_CLASSES)
+def test_a_class_that_moved_names_its_home(name):
+    with pytest.raises(AttributeError, match=rf"use `from feedback_ik\.exceptions import {name}`"):
+        getattr(feedback_ik, name)
 
 
 @pytest.mark.parametrize("dt", [0.0, -1.0, math.nan, math.inf, "0.001"])

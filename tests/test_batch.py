@@ -10,7 +10,8 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik.batch import solve_many
-from feedback_ik.solve import nominal_configuration
+from feedback_ik.exceptions import InvalidParameterError, ShapeMismatchError
+from feedback_ik.limits import nominal_configuration
 
 
 def targets_of(robot: fik.Robot, count: int, seed: int = 0) -> list[pin.SE3]:
@@ -68,21 +69,21 @@ def test_an_array_of_matrices_is_accepted_and_options_pass_on() -> None:
 def test_bad_inputs_are_refused_with_the_reason() -> None:
     robot = fik.load_robot("ur5")
     targets = targets_of(robot, 3)
-    with pytest.raises(fik.InvalidParameterError, match=r"timeout.*machine's load"):
+    with pytest.raises(InvalidParameterError, match=r"timeout.*machine's load"):
         solve_many(robot, targets, timeout=1e-3)
-    with pytest.raises(fik.InvalidParameterError, match="workers"):
+    with pytest.raises(InvalidParameterError, match="workers"):
         solve_many(robot, targets, workers=-1)
     sheared = np.array([target.homogeneous for target in targets])
     sheared[2, 0, 1] += 0.1
-    with pytest.raises(fik.InvalidParameterError, match=r"targets\[2\] is not a rigid motion"):
+    with pytest.raises(InvalidParameterError, match=r"targets\[2\] is not a rigid motion"):
         solve_many(robot, sheared)
     nan = np.array([target.homogeneous for target in targets])
     nan[1, 0, 3] = np.nan
-    with pytest.raises(fik.InvalidParameterError, match=r"targets\[1\] is not a finite"):
+    with pytest.raises(InvalidParameterError, match=r"targets\[1\] is not a finite"):
         solve_many(robot, nan)
-    with pytest.raises(fik.ShapeMismatchError, match=r"\(N, 4, 4\)"):
+    with pytest.raises(ShapeMismatchError, match=r"\(N, 4, 4\)"):
         solve_many(robot, np.zeros((3, 3, 3)))
-    with pytest.raises(fik.ShapeMismatchError, match=r"pinocchio\.SE3"):
+    with pytest.raises(ShapeMismatchError, match=r"pinocchio\.SE3"):
         solve_many(robot, [1, 2])
     empty = solve_many(robot, np.zeros((0, 4, 4)))
     assert empty.q.shape == (0, robot.nq) and empty.success_rate == 1.0

@@ -16,6 +16,7 @@ import pytest
 import feedback_ik as fik
 from feedback_ik.bench import shelf_scene, shelf_targets
 from feedback_ik.collision import CollisionAvoidance, CollisionModel
+from feedback_ik.exceptions import InvalidParameterError
 from feedback_ik.robots import robot_descriptor
 from feedback_ik.scene import Scene, load_scene
 
@@ -308,7 +309,7 @@ def test_bad_collision_input_is_refused_by_name(build, message) -> None:
 def test_two_obstacles_of_one_name_are_refused() -> None:
     scene = Scene()
     scene.add_sphere("ball", 0.1, (0, 0, 0))
-    with pytest.raises(fik.InvalidParameterError, match="already has an obstacle named 'ball'"):
+    with pytest.raises(InvalidParameterError, match="already has an obstacle named 'ball'"):
         scene.add_box("ball", (0.1, 0.1, 0.1), (1, 0, 0))
 
 
@@ -533,9 +534,9 @@ def test_the_solve_refuses_moving_obstacles_and_a_pose_with_a_quaternion() -> No
     scene = Scene()
     scene.add_sphere("ball", 0.05, lambda t: (0.5, 0.0, 0.4 + t))
     robot = fik.load_robot("ur5")
-    with pytest.raises(fik.InvalidParameterError, match="moving obstacles \\(ball\\)"):
+    with pytest.raises(InvalidParameterError, match="moving obstacles \\(ball\\)"):
         fik.solve(robot, robot.transform_frame_to_world(robot.home), avoid_collisions=CollisionAvoidance(scene))
-    with pytest.raises(fik.InvalidParameterError, match="a pose and a quaternion"):
+    with pytest.raises(InvalidParameterError, match="a pose and a quaternion"):
         Scene().add_box("b", (0.1, 0.1, 0.1), pin.SE3.Identity(), quaternion=(0, 0, 0, 1))
 
 
@@ -609,7 +610,7 @@ def test_collision_avoidance_is_a_constraint() -> None:
     ]
     np.testing.assert_array_equal(answers[0].q, answers[1].q)
     assert answers[0].success and answers[0].clearance is not None
-    with pytest.raises(fik.InvalidParameterError, match="collision avoidance was given 2 times"):
+    with pytest.raises(InvalidParameterError, match="collision avoidance was given 2 times"):
         fik.FeedbackIK(robot, task, collisions=avoidance, constraints=[avoidance])
-    with pytest.raises(fik.InvalidParameterError, match="collision avoidance was given more than once"):
+    with pytest.raises(InvalidParameterError, match="collision avoidance was given more than once"):
         fik.solve(robot, target, avoid_collisions=avoidance, constraints=[avoidance])

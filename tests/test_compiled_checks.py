@@ -11,6 +11,7 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik.checks import LARGEST, RIGID_TOLERANCE
+from feedback_ik.exceptions import InvalidParameterError, JointLimitError
 from feedback_ik.poses import target_pose
 from feedback_ik.robot import LIMIT_MARGIN, UNIT_NORM_TOLERANCE
 
@@ -90,11 +91,11 @@ def test_a_bad_seed_or_target_still_gets_its_named_error() -> None:
     robot = fik.load_robot("ur5")
     q = robot.home.copy()
     q[2] = robot.upper_limits[2] + 0.1
-    with pytest.raises(fik.JointLimitError, match=r"seed q0 is outside the joint limits.*q\[2\]"):
+    with pytest.raises(JointLimitError, match=r"seed q0 is outside the joint limits.*q\[2\]"):
         fik.solve(robot, robot.transform_frame_to_world(robot.home), q0=q)
     sheared = robot.transform_frame_to_world(robot.home)
     rotation = sheared.rotation
     rotation[0, 1] += 1e-3
     sheared.rotation = rotation
-    with pytest.raises(fik.InvalidParameterError, match="not a rigid motion"):
+    with pytest.raises(InvalidParameterError, match="not a rigid motion"):
         fik.solve(robot, sheared)

@@ -9,7 +9,9 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik._compiled_kinematics import KinematicChain, jlog6, log6
+from feedback_ik.results import TrackingResult
 from feedback_ik.robots import list_robots
+from feedback_ik.tasks import Task
 
 pytest.importorskip("numba", reason="the compiled kinematics need numba (the 'fast' extra)")
 
@@ -143,7 +145,7 @@ def test_log6_and_jlog6_match_pinocchio(angle: float) -> None:
         assert np.abs(jacobian - pin.Jlog6(placement)).max() <= bound
 
 
-def _runs(robot: fik.Robot, task: fik.Task, *parts: object, **options: object) -> list[fik.TrackingResult]:
+def _runs(robot: fik.Robot, task: Task, *parts: object, **options: object) -> list[TrackingResult]:
     trajectory = options.pop("trajectory")
     solvers = [fik.FeedbackIK(robot, task, *parts, compiled=compiled, **options) for compiled in (True, False)]
     stage = solvers[0].make_stepper().compiled_stage

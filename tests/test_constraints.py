@@ -13,6 +13,7 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik.constraints import BoundConstraint, Constraint
+from feedback_ik.exceptions import InvalidParameterError, ShapeMismatchError
 
 DT = 1e-3  # [s]
 
@@ -116,14 +117,14 @@ def test_a_constraint_of_the_users_own_holds_online_and_in_solve(ur5: fik.Robot,
 
 
 def test_bad_constraints_are_refused_by_name(ur5: fik.Robot) -> None:
-    with pytest.raises(fik.InvalidParameterError, match="constraints must be feedback_ik Constraint objects"):
+    with pytest.raises(InvalidParameterError, match="constraints must be feedback_ik Constraint objects"):
         fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), constraints=["below the table"])
-    for limits, error in ((0.0, fik.InvalidParameterError), (np.inf, fik.InvalidParameterError), ([], Exception)):
+    for limits, error in ((0.0, InvalidParameterError), (np.inf, InvalidParameterError), ([], Exception)):
         with pytest.raises(error):
             fik.JointAccelerationLimits(limits)
-    with pytest.raises(fik.ShapeMismatchError, match="nv = 6"):
+    with pytest.raises(ShapeMismatchError, match="nv = 6"):
         fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), constraints=[fik.JointAccelerationLimits([1.0, 2.0])])
-    with pytest.raises(fik.InvalidParameterError, match="objective='speed'"):
+    with pytest.raises(InvalidParameterError, match="objective='speed'"):
         fik.solve(ur5, ur5.transform_frame_to_world(ur5.home), constraints=[fik.JointAccelerationLimits(1.0)],
                   objective="distance")  # fmt: skip
 
@@ -162,20 +163,18 @@ def test_joint_velocity_limits_slow_every_step_and_keep_the_run_compiled(ur5: fi
 
 def test_bad_joint_velocity_limits_are_refused_by_name(ur5: fik.Robot, tmp_path) -> None:
     for limits, scale, error, message in (
-        (-1.0, 1.0, fik.InvalidParameterError, "positive and finite"),
-        ([[1.0]], 1.0, fik.ShapeMismatchError, "one number or one per joint"),
-        (None, 0.0, fik.InvalidParameterError, r"scale must be a number in \(0, 1\]"),
-        (None, 2.0, fik.InvalidParameterError, r"scale must be in \(0, 1\], got 2.0"),
+        (-1.0, 1.0, InvalidParameterError, "positive and finite"),
+        ([[1.0]], 1.0, ShapeMismatchError, "one number or one per joint"),
+        (None, 0.0, InvalidParameterError, r"scale must be a number in \(0, 1\]"),
+        (None, 2.0, InvalidParameterError, r"scale must be in \(0, 1\], got 2.0"),
     ):
         with pytest.raises(error, match=message):
             fik.JointVelocityLimits(limits, scale)
-    with pytest.raises(fik.ShapeMismatchError, match="2 values; 'ur5' has nv = 6"):
+    with pytest.raises(ShapeMismatchError, match="2 values; 'ur5' has nv = 6"):
         fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), constraints=[fik.JointVelocityLimits([1.0, 2.0])])
     urdf = tmp_path / "ur5_no_elbow_speed.urdf"  # a URDF whose elbow has no velocity limit
     urdf.write_text(re.sub(r'(<joint name="elbow_joint".*?velocity=")[^"]*', r"\g<1>0", ur5.urdf_xml, flags=re.S))
     robot = fik.load_urdf(urdf, end_effector=ur5.end_effector)
-    with pytest.raises(
-        fik.InvalidParameterError, match=r"gives none for elbow_joint \(0\).*JointVelocityLimits\(limits="
-    ):
+    with pytest.raises(InvalidParameterError, match=r"gives none for elbow_joint \(0\).*JointVelocityLimits\(limits="):
         fik.FeedbackIK(robot, fik.PoseTask(ur5.end_effector), velocity_limits=True)
     fik.FeedbackIK(robot, fik.PoseTask(ur5.end_effector), constraints=[fik.JointVelocityLimits(3.0)])

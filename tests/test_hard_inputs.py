@@ -14,6 +14,8 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik.cli import main
+from feedback_ik.exceptions import InvalidParameterError
+from feedback_ik.plots import plot_result
 
 
 @pytest.mark.parametrize(
@@ -75,7 +77,7 @@ def test_a_failed_save_raises_a_project_error_and_leaves_no_partial_file(tmp_pat
     good = tmp_path / "run.npz"
     result.save(good)
     before = good.read_bytes()
-    with pytest.raises(fik.InvalidParameterError, match=r"cannot write the run to /proc/self/run\.npz"):
+    with pytest.raises(InvalidParameterError, match=r"cannot write the run to /proc/self/run\.npz"):
         result.save("/proc/self/run.npz")
     result.save(good)  # rewriting goes through a temporary file, renamed over the old one
     assert good.read_bytes() == before
@@ -85,21 +87,21 @@ def test_a_failed_save_raises_a_project_error_and_leaves_no_partial_file(tmp_pat
 def test_dt_takes_any_real_number_but_not_a_boolean(ur5: fik.Robot) -> None:
     solver = fik.FeedbackIK(ur5, fik.PoseTask("tool0"), dt=np.float32(1e-3))
     assert solver.dt == pytest.approx(1e-3)
-    with pytest.raises(fik.InvalidParameterError, match=r"dt must be a positive number of seconds, got True"):
+    with pytest.raises(InvalidParameterError, match=r"dt must be a positive number of seconds, got True"):
         fik.FeedbackIK(ur5, fik.PoseTask("tool0"), dt=True)
 
 
 def test_complex_targets_are_refused(ur5: fik.Robot) -> None:
     controller = fik.FeedbackController(fik.FeedbackIK(ur5, fik.PositionTask("tool0")))
-    with pytest.raises(fik.InvalidParameterError, match="complex values"):
+    with pytest.raises(InvalidParameterError, match="complex values"):
         controller.step(np.array([0.1 + 1j, 0.2, 0.3]))
     pose = ur5.transform_frame_to_world(ur5.home).homogeneous.astype(complex)
-    with pytest.raises(fik.InvalidParameterError, match="complex values"):
+    with pytest.raises(InvalidParameterError, match="complex values"):
         fik.solve(ur5, pose)
 
 
 def test_waypoints_nearly_on_top_of_each_other_are_refused() -> None:
-    with pytest.raises(fik.InvalidParameterError, match=r"waypoints 1 and 2 are [\d.e-]+ s apart"):
+    with pytest.raises(InvalidParameterError, match=r"waypoints 1 and 2 are [\d.e-]+ s apart"):
         fik.WaypointTrajectory([0.0, 0.5, 0.5 + 1e-15, 1.0], np.zeros((4, 3)))
     spline = fik.WaypointTrajectory([0.0, 0.5, 0.5 + 1e-6, 1.0], np.array([[0.0], [1.0], [1.0], [0.0]]))
     assert np.abs(spline.positions(np.linspace(0.0, 1.0, 101))).max() < 10.0
@@ -117,7 +119,7 @@ def test_module_entry_point_runs(tmp_path) -> None:
 def test_a_run_too_large_for_memory_is_refused_up_front(dt: float) -> None:
     solver = fik.FeedbackIK(fik.load_robot("scara"), fik.PositionYawTask("tool"), dt=dt)
     start = time.perf_counter()
-    with pytest.raises(fik.InvalidParameterError, match=r"logs need about .* GiB, more than 50% of this machine"):
+    with pytest.raises(InvalidParameterError, match=r"logs need about .* GiB, more than 50% of this machine"):
         solver.track(fik.PaperTrajectory(), progress=False)
     assert time.perf_counter() - start < 1.0
 
@@ -145,11 +147,11 @@ def test_plots_and_pages_are_written_whole_and_a_bad_image_suffix_is_refused(tmp
         fik.PaperTrajectory(reachable=True, duration=0.05), progress=False
     )
     figure = tmp_path / "run.png"
-    result.plot(figure)
+    plot_result(result, figure)
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     before = figure.read_bytes()
     with pytest.raises(fik.FeedbackIKError, match=r"the suffix '\.txt' is not an image format; expected one of"):
-        result.plot(tmp_path / "run.txt")
+        plot_result(result, tmp_path / "run.txt")
     assert figure.read_bytes() == before
     assert sorted(path.name for path in tmp_path.iterdir()) == ["run.png"]
     code = main(["track", "--duration", "0.05", "--plot", str(tmp_path / "run.txt")])

@@ -14,6 +14,11 @@ import pytest
 import feedback_ik as fik
 from feedback_ik.continuous import continuous_loop
 from feedback_ik.kinematics import KinematicsContext
+from feedback_ik.laws import FeedbackLaw
+from feedback_ik.maps import JointMap
+from feedback_ik.results import TrackingResult
+from feedback_ik.tasks import Task
+from feedback_ik.trajectories import PoseCoordinatesTrajectory, Trajectory
 
 
 def context_at(robot: fik.Robot, q: np.ndarray, frame: str) -> KinematicsContext:
@@ -37,7 +42,7 @@ def count_numpy_steps(monkeypatch: pytest.MonkeyPatch) -> list[int]:
 
 
 @pytest.fixture(scope="module")
-def paper_runs(scara: fik.Robot) -> dict[str, fik.TrackingResult]:
+def paper_runs(scara: fik.Robot) -> dict[str, TrackingResult]:
     """The paper's experiment (gains, J^T map, dt = 1 ms, 10 s), on both trajectories."""
     solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), fik.PDSMCLaw(), fik.JacobianTranspose(), dt=1e-3)
     return {
@@ -46,13 +51,13 @@ def paper_runs(scara: fik.Robot) -> dict[str, fik.TrackingResult]:
     }
 
 
-def test_paper_run_has_10001_samples(paper_runs: dict[str, fik.TrackingResult]) -> None:
+def test_paper_run_has_10001_samples(paper_runs: dict[str, TrackingResult]) -> None:
     result = paper_runs["reachable"]
     assert result.steps == 10001
     assert result.t[-1] == pytest.approx(10.0)
 
 
-def test_table2_reachable_variant_beats_bounds(paper_runs: dict[str, fik.TrackingResult]) -> None:
+def test_table2_reachable_variant_beats_bounds(paper_runs: dict[str, TrackingResult]) -> None:
     """Issue bounds: IAE x, y <= 1e-4 and z <= 1e-5 (the paper reports 0.0014, 0.0020, ~0)."""
     iae = paper_runs["reachable"].iae
     assert iae[0] <= 1e-4
@@ -61,7 +66,7 @@ def test_table2_reachable_variant_beats_bounds(paper_runs: dict[str, fik.Trackin
     assert np.all(np.isfinite(paper_runs["reachable"].q))
 
 
-def test_literal_trajectory_out_of_reach_intervals(paper_runs: dict[str, fik.TrackingResult]) -> None:
+def test_literal_trajectory_out_of_reach_intervals(paper_runs: dict[str, TrackingResult]) -> None:
     intervals = paper_runs["literal"].out_of_reach
     assert len(intervals) == 2
     (a0, b0), (a1, b1) = intervals
@@ -71,7 +76,7 @@ def test_literal_trajectory_out_of_reach_intervals(paper_runs: dict[str, fik.Tra
     assert paper_runs["literal"].reach_lower_bound == pytest.approx(0.106, abs=2e-3)
 
 
-def test_literal_trajectory_stays_near_reach_and_recovers(paper_runs: dict[str, fik.TrackingResult]) -> None:
+def test_literal_trajectory_stays_near_reach_and_recovers(paper_runs: dict[str, TrackingResult]) -> None:
     """No NaN; the error against the reference projected onto the workspace stays <= 0.1,
     and within 0.2 s of re-entering the workspace it is back below 1e-4."""
     result = paper_runs["literal"]
@@ -88,7 +93,7 @@ def test_literal_trajectory_stays_near_reach_and_recovers(paper_runs: dict[str, 
         assert projected[window].max() < 1e-4
 
 
-def test_joint_limits_hold_on_literal_trajectory(scara: fik.Robot, paper_runs: dict[str, fik.TrackingResult]) -> None:
+def test_joint_limits_hold_on_literal_trajectory(scara: fik.Robot, paper_runs: dict[str, TrackingResult]) -> None:
     q = paper_runs["literal"].q
     assert np.all(q >= scara.lower_limits - 1e-12)
     assert np.all(q <= scara.upper_limits + 1e-12)
@@ -163,7 +168,7 @@ def test_stable_at_paper_gains_and_larger_steps(scara: fik.Robot, dt: float) -> 
     ],
     ids=lambda value: value.name,
 )
-def test_every_law_with_every_map_converges(scara: fik.Robot, law: fik.FeedbackLaw, joint_map: fik.JointMap) -> None:
+def test_every_law_with_every_map_converges(scara: fik.Robot, law: FeedbackLaw, joint_map: JointMap) -> None:
     """Regulation to a fixed target: the error shrinks from a 5 cm / 0.1 rad offset, never
     grows, and is down by 1e3 within 1 s."""
     task = fik.PositionYawTask("tool")
@@ -345,7 +350,7 @@ def test_compiled_dls_pose_step_holds_a_joint_on_its_limit(ur5: fik.Robot) -> No
     ids=["ur5-jt", "panda-yaw-jt", "ur5-dls", "panda-yaw-pd-dls", "kinova-yaw-dls", "scara-dls"],
 )
 def test_compiled_vector_steps_match_generic_step(
-    name: str, task_type: type, law: fik.FeedbackLaw, joint_map: fik.JointMap, kind: str, request: pytest.FixtureRequest
+    name: str, task_type: type, law: FeedbackLaw, joint_map: JointMap, kind: str, request: pytest.FixtureRequest
 ) -> None:
     """The compiled position and position + yaw steps, with the null-space posture on the
     redundant arms (every arm here but the SCARA), give the generic run from a start 0.05 rad
@@ -354,9 +359,9 @@ def test_compiled_vector_steps_match_generic_step(
     robot: fik.Robot = request.getfixturevalue(name)
     task = task_type(robot.end_effector)
     if name == "scara":
-        trajectory: fik.Trajectory = fik.PaperTrajectory(reachable=True, duration=2.0)
+        trajectory: Trajectory = fik.PaperTrajectory(reachable=True, duration=2.0)
     else:
-        trajectory = fik.PoseCoordinatesTrajectory(
+        trajectory = PoseCoordinatesTrajectory(
             fik.se3_test_path(robot, duration=1.0), yaw=task_type is fik.PositionYawTask
         )
     q0 = pin.integrate(robot.model, robot.home, np.full(robot.nv, 0.05))
@@ -377,7 +382,7 @@ def test_compiled_vector_steps_with_limits_and_a_given_posture(name: str, reques
     are scaled down): the compiled steps give the generic run."""
     pytest.importorskip("numba", reason="the compiled step needs numba (the 'fast' extra)")
     robot: fik.Robot = request.getfixturevalue(name)
-    trajectory = fik.PoseCoordinatesTrajectory(fik.se3_test_path(robot, duration=1.0))
+    trajectory = PoseCoordinatesTrajectory(fik.se3_test_path(robot, duration=1.0))
     q0 = pin.integrate(robot.model, robot.home, np.full(robot.nv, 0.3))
     posture = fik.Posture(gain=2.0, configuration=pin.integrate(robot.model, robot.home, np.full(robot.nv, -0.1)))
     for law, joint_map in (
@@ -474,8 +479,8 @@ def test_a_joint_held_on_its_limit_stays_in_compiled_code(
     q_target[elbow] += 0.3
     pose = robot.transform_frame_to_world(q_target)
     if task_kind == "pose":
-        task: fik.Task = fik.PoseTask(robot.end_effector)
-        target: fik.Trajectory = fik.PoseFunctionTrajectory(lambda _t: pose, duration=0.5, name="beyond-the-limit")
+        task: Task = fik.PoseTask(robot.end_effector)
+        target: Trajectory = fik.PoseFunctionTrajectory(lambda _t: pose, duration=0.5, name="beyond-the-limit")
     else:
         task = fik.PositionTask(robot.end_effector)
         target = fik.FunctionTrajectory(lambda _t: pose.translation, duration=0.5, name="beyond-the-limit")

@@ -13,7 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from feedback_ik import InvalidParameterError, PDLaw, PDSMCLaw, ProportionalLaw, ShapeMismatchError
+from feedback_ik import PDLaw, PDSMCLaw, ProportionalLaw
+from feedback_ik.exceptions import InvalidParameterError, ShapeMismatchError
 from feedback_ik.laws import SlidingModeResolver, per_axis, saturation
 
 DIMENSIONS = (1, 2, 3, 4, 6)

@@ -7,15 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from feedback_ik import (
-    FeedbackIKError,
-    FrameNotFoundError,
-    RobotNotFoundError,
-    URDFError,
-    list_robots,
-    load_robot,
-    load_urdf,
-)
+from feedback_ik import FeedbackIKError, list_robots, load_robot, load_urdf
+from feedback_ik.exceptions import FrameNotFoundError, RobotNotFoundError, URDFError
 
 SCARA_URDF = Path(__file__).resolve().parents[1] / "urdf" / "scara.urdf"
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from feedback_ik import DampedLeastSquares, InvalidParameterError, JacobianTranspose
+from feedback_ik import DampedLeastSquares, JacobianTranspose
+from feedback_ik.exceptions import InvalidParameterError
 
 SHAPES = ((3, 4), (4, 4), (3, 7), (6, 6), (6, 7), (4, 2))
 MAPS = (

@@ -15,7 +15,9 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik import _compiled, _compiled_run
+from feedback_ik.exceptions import InvalidParameterError, JointLimitError, NonFiniteStateError, ShapeMismatchError
 from feedback_ik.kinematics import KinematicsContext
+from feedback_ik.trajectories import PoseCoordinatesTrajectory, PoseTrajectory, Trajectory
 
 CASES = {
     "scara-paper": ("scara", "position_yaw", fik.PDSMCLaw, fik.JacobianTranspose),
@@ -30,16 +32,16 @@ TICK_CASES = {"ur5-position": ("ur5", "position", fik.PDSMCLaw, fik.JacobianTran
 TASKS = {"position": fik.PositionTask, "position_yaw": fik.PositionYawTask, "pose": fik.PoseTask}
 
 
-def reference(robot: fik.Robot, task_kind: str, duration: float) -> fik.Trajectory:
+def reference(robot: fik.Robot, task_kind: str, duration: float) -> Trajectory:
     if robot.name == "scara":
         return fik.PaperTrajectory(reachable=False, duration=duration)
     path = fik.se3_test_path(robot, duration=duration)
-    return path if task_kind == "pose" else fik.PoseCoordinatesTrajectory(path, yaw=task_kind == "position_yaw")
+    return path if task_kind == "pose" else PoseCoordinatesTrajectory(path, yaw=task_kind == "position_yaw")
 
 
-def samples(solver: fik.FeedbackIK, trajectory: fik.Trajectory) -> list:
+def samples(solver: fik.FeedbackIK, trajectory: Trajectory) -> list:
     t = trajectory.sample_times(solver.dt)
-    return trajectory.poses(t) if isinstance(trajectory, fik.PoseTrajectory) else list(trajectory.positions(t))
+    return trajectory.poses(t) if isinstance(trajectory, PoseTrajectory) else list(trajectory.positions(t))
 
 
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
@@ -110,7 +112,7 @@ def test_the_controller_takes_a_start_and_checks_it(scara: fik.Robot) -> None:
     np.testing.assert_array_equal(controller.q, q0)
     assert controller.error is None and controller.steps == 0
     outside = scara.upper_limits + 1.0
-    with pytest.raises(fik.JointLimitError, match="start configuration q0 is outside the joint limits"):
+    with pytest.raises(JointLimitError, match="start configuration q0 is outside the joint limits"):
         fik.FeedbackController(solver, outside)
 
 
@@ -119,12 +121,12 @@ def test_the_controller_takes_a_start_and_checks_it(scara: fik.Robot) -> None:
     [
         (
             np.zeros(3),
-            fik.ShapeMismatchError,
+            ShapeMismatchError,
             re.escape("target of a position_yaw task must have shape (4,) (x [m], y [m], z [m], yaw [rad]), got (3,)"),
         ),
-        ("nope", fik.ShapeMismatchError, r"target of a position_yaw task must be 4 numbers"),
-        (np.array([0.5, 0.5, 0.1, np.nan]), fik.InvalidParameterError, r"target is not finite"),
-        (pin.SE3.Identity(), fik.ShapeMismatchError, r"must have shape \(4,\)"),
+        ("nope", ShapeMismatchError, r"target of a position_yaw task must be 4 numbers"),
+        (np.array([0.5, 0.5, 0.1, np.nan]), InvalidParameterError, r"target is not finite"),
+        (pin.SE3.Identity(), ShapeMismatchError, r"must have shape \(4,\)"),
     ],
 )
 def test_bad_targets_of_a_vector_task(scara: fik.Robot, target, error, message) -> None:
@@ -138,16 +140,16 @@ def test_bad_targets_of_a_vector_task(scara: fik.Robot, target, error, message) 
 
 def test_bad_targets_of_a_pose_task(ur5: fik.Robot) -> None:
     controller = fik.FeedbackController(fik.FeedbackIK(ur5, fik.PoseTask("tool0")))
-    with pytest.raises(fik.ShapeMismatchError, match=r"target of a pose task must be a pinocchio\.SE3, got ndarray"):
+    with pytest.raises(ShapeMismatchError, match=r"target of a pose task must be a pinocchio\.SE3, got ndarray"):
         controller.step(np.eye(4))
     bad = pin.SE3.Identity()
     bad.translation = np.array([np.inf, 0.0, 0.0])
-    with pytest.raises(fik.InvalidParameterError, match="target_next is not finite"):
+    with pytest.raises(InvalidParameterError, match="target_next is not finite"):
         controller.step(pin.SE3.Identity(), bad)
 
 
 def test_the_controller_needs_a_solver() -> None:
-    with pytest.raises(fik.InvalidParameterError, match="needs a FeedbackIK solver, got str"):
+    with pytest.raises(InvalidParameterError, match="needs a FeedbackIK solver, got str"):
         fik.FeedbackController("ur5")
 
 
@@ -252,10 +254,10 @@ def test_a_compiled_tick_that_leaves_a_non_finite_state_stops_the_controller(ur5
     controller = fik.FeedbackController(solver)
     controller.step(poses[0], poses[1])
     controller._q[2] = np.nan
-    with pytest.raises(fik.NonFiniteStateError, match=r"step 1 left a non-finite state \(q = \[nan"):
+    with pytest.raises(NonFiniteStateError, match=r"step 1 left a non-finite state \(q = \[nan"):
         controller.step(poses[1], poses[2])
     assert controller.steps == 1 and np.isnan(controller.q[2])
-    with pytest.raises(fik.NonFiniteStateError, match=r"the controller stopped"):
+    with pytest.raises(NonFiniteStateError, match=r"the controller stopped"):
         controller.step(poses[2], poses[3])
 
 
@@ -271,5 +273,5 @@ def test_setting_q_moves_the_controller(ur5: fik.Robot) -> None:
     np.testing.assert_allclose(moved, start, atol=1e-9)
     controller.q[0] = 5.0  # a copy: the controller is not changed
     np.testing.assert_array_equal(controller.q, moved)
-    with pytest.raises(fik.JointLimitError, match="configuration q"):
+    with pytest.raises(JointLimitError, match="configuration q"):
         controller.q = np.full(ur5.nq, 100.0)

@@ -10,8 +10,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from feedback_ik import FeedbackIK, InvalidParameterError, PaperTrajectory, PositionYawTask, TrackingResult
+from feedback_ik import FeedbackIK, PaperTrajectory, PositionYawTask
 from feedback_ik.cli import main
+from feedback_ik.exceptions import InvalidParameterError
+from feedback_ik.results import TrackingResult
 
 ARRAYS = ("t", "q", "x", "x_d", "e")
 SUMMARY_KEYS = {"robot", "trajectory", "law", "map", "dt", "steps", "iae", "rms", "max", "out_of_reach", "us_per_step"}

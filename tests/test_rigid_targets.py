@@ -8,6 +8,7 @@ import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
+from feedback_ik.exceptions import InvalidParameterError, ShapeMismatchError
 
 SHEAR = np.array([[1.0, 0.3, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 
@@ -22,26 +23,24 @@ def sheared(pose: pin.SE3) -> pin.SE3:
 
 
 def test_solve_refuses_a_sheared_or_scaled_rotation(ur5: fik.Robot, home_pose: pin.SE3) -> None:
-    with pytest.raises(
-        fik.InvalidParameterError, match=r"not a rigid motion: its rotation is 0\.3\d* from orthonormal"
-    ):
+    with pytest.raises(InvalidParameterError, match=r"not a rigid motion: its rotation is 0\.3\d* from orthonormal"):
         fik.solve(ur5, sheared(home_pose))
     scaled = home_pose.homogeneous.copy()
     scaled[:3, :3] *= 1.001
-    with pytest.raises(fik.InvalidParameterError, match=r"not a rigid motion"):
+    with pytest.raises(InvalidParameterError, match=r"not a rigid motion"):
         fik.solve(ur5, scaled)
 
 
 def test_solve_refuses_a_wrong_bottom_row_or_a_nan(ur5: fik.Robot, home_pose: pin.SE3) -> None:
     matrix = home_pose.homogeneous.copy()
     matrix[3] = [5.0, 5.0, 5.0, 7.0]
-    with pytest.raises(fik.InvalidParameterError, match=r"bottom row is \[5\.0, 5\.0, 5\.0, 7\.0\]"):
+    with pytest.raises(InvalidParameterError, match=r"bottom row is \[5\.0, 5\.0, 5\.0, 7\.0\]"):
         fik.solve(ur5, matrix)
     matrix = home_pose.homogeneous.copy()
     matrix[3, 0] = np.nan
-    with pytest.raises(fik.InvalidParameterError, match="not finite"):
+    with pytest.raises(InvalidParameterError, match="not finite"):
         fik.solve(ur5, matrix)
-    with pytest.raises(fik.ShapeMismatchError, match="4x4 homogeneous matrix"):
+    with pytest.raises(ShapeMismatchError, match="4x4 homogeneous matrix"):
         fik.solve(ur5, "abc")
 
 
@@ -57,12 +56,12 @@ def test_tracking_a_sheared_trajectory_is_refused_with_its_time(ur5: fik.Robot, 
     times = np.linspace(0.0, 1.0, 11)
     poses = [home_pose] * 5 + [sheared(home_pose)] + [home_pose] * 5
     trajectory = fik.SampledPoseTrajectory(times, poses)
-    with pytest.raises(fik.InvalidParameterError, match=r"not a rigid motion"):
+    with pytest.raises(InvalidParameterError, match=r"not a rigid motion"):
         fik.FeedbackIK(ur5, fik.PoseTask("tool0")).track(trajectory, progress=False)
 
 
 def test_the_controller_refuses_a_sheared_target(ur5: fik.Robot, home_pose: pin.SE3) -> None:
     controller = fik.FeedbackController(fik.FeedbackIK(ur5, fik.PoseTask("tool0")))
-    with pytest.raises(fik.InvalidParameterError, match=r"target is not a rigid motion"):
+    with pytest.raises(InvalidParameterError, match=r"target is not a rigid motion"):
         controller.step(sheared(home_pose))
     assert controller.steps == 0

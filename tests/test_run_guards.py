@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 import feedback_ik as fik
-from feedback_ik.laws import BoundLaw
+from feedback_ik.exceptions import InvalidParameterError, NonFiniteStateError
+from feedback_ik.laws import BoundLaw, FeedbackLaw
+from feedback_ik.maps import JointMap
 
 
-class _ExplodingLaw(fik.FeedbackLaw):
+class _ExplodingLaw(FeedbackLaw):
     """The paper's law, until it returns NaN from the given step on (a user's broken law)."""
 
     name = "exploding"
@@ -36,7 +38,7 @@ class _ExplodingLaw(fik.FeedbackLaw):
 
 def test_a_non_finite_state_stops_the_run_and_names_the_step(scara: fik.Robot) -> None:
     solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), _ExplodingLaw(from_step=100), fik.JacobianTranspose())
-    with pytest.raises(fik.NonFiniteStateError, match=r"non-finite state at step 101 \(t = 0\.101 s\)") as raised:
+    with pytest.raises(NonFiniteStateError, match=r"non-finite state at step 101 \(t = 0\.101 s\)") as raised:
         solver.track(fik.PaperTrajectory(reachable=True, duration=2.0))
     assert isinstance(raised.value, fik.FeedbackIKError)
 
@@ -46,7 +48,7 @@ def test_a_non_finite_state_stops_the_run_and_names_the_step(scara: fik.Robot) -
     [(fik.JacobianTranspose(), 100.0), (fik.DampedLeastSquares(), 1000.0)],
     ids=["jt", "dls"],
 )
-def test_singular_stretch_keeps_joint_rates_bounded(scara: fik.Robot, joint_map: fik.JointMap, bound: float) -> None:
+def test_singular_stretch_keeps_joint_rates_bounded(scara: fik.Robot, joint_map: JointMap, bound: float) -> None:
     """The literal paper trajectory drives the SCARA's elbow into its stretched singularity
     twice; joint rates stay bounded there (J^T: about 32 rad/s at worst, in the start
     transient; DLS: about 180 rad/s, at the singularity) and nothing is NaN."""
@@ -60,7 +62,7 @@ def test_singular_stretch_keeps_joint_rates_bounded(scara: fik.Robot, joint_map:
 
 def test_a_gain_that_would_overflow_the_loop_is_refused_up_front(panda: fik.Robot) -> None:
     """A posture gain of 1e308 overflowed the first step; gains are now refused beyond 1e12."""
-    with pytest.raises(fik.InvalidParameterError, match=r"gain kp has a value of 1e\+308, larger than the 1e\+12"):
+    with pytest.raises(InvalidParameterError, match=r"gain kp has a value of 1e\+308, larger than the 1e\+12"):
         fik.FeedbackIK(panda, fik.PositionTask(panda.end_effector), posture=fik.Posture(gain=1e308))
 
 
@@ -83,26 +85,24 @@ class _Overflowing(fik.PositionTask):
     [(fik.ProportionalLaw(), fik.DampedLeastSquares()), (fik.PDSMCLaw(), fik.JacobianTranspose())],
     ids=["p-dls", "pd-smc-jt"],
 )
-def test_an_overflowing_task_stops_with_a_clear_error(
-    panda: fik.Robot, law: fik.FeedbackLaw, joint_map: fik.JointMap
-) -> None:
+def test_an_overflowing_task_stops_with_a_clear_error(panda: fik.Robot, law: FeedbackLaw, joint_map: JointMap) -> None:
     """A task whose error overflows mid-run: the run stops with NonFiniteStateError, never a
     raw linear-algebra error from the next step's map, in ``track`` and in the online
     controller, which then stays stopped."""
     target = panda.transform_frame_to_world(panda.home).translation + 0.01
     solver = fik.FeedbackIK(panda, _Overflowing(panda.end_effector), law, joint_map)
     with pytest.raises(
-        fik.NonFiniteStateError, match=r"^the loop produced a non-finite state at step \d \(t = 0\.00\d s\)"
+        NonFiniteStateError, match=r"^the loop produced a non-finite state at step \d \(t = 0\.00\d s\)"
     ):
         solver.track(fik.FunctionTrajectory(lambda _t: target, duration=0.05), progress=False)
     solver.task.calls = 0
     controller = fik.FeedbackController(solver)
-    with pytest.raises(fik.NonFiniteStateError, match=r"left a non-finite state"):
+    with pytest.raises(NonFiniteStateError, match=r"left a non-finite state"):
         for _ in range(3):
             controller.step(target)
     q, error, steps = controller.q.copy(), controller.error, controller.steps
     assert np.all(np.isfinite(q)) and (error is None or np.all(np.isfinite(error)))
-    with pytest.raises(fik.NonFiniteStateError, match=r"the controller stopped"):
+    with pytest.raises(NonFiniteStateError, match=r"the controller stopped"):
         controller.step(target)
     np.testing.assert_array_equal(controller.q, q)
     assert controller.steps == steps

@@ -12,6 +12,7 @@ import pytest
 import feedback_ik as fik
 from feedback_ik import integrator
 from feedback_ik.bench import chain_urdf, pinocchio_data_bytes_measured, tree_urdf
+from feedback_ik.exceptions import InvalidParameterError, MemoryBudgetError, URDFError
 from feedback_ik.memory import DATA_BYTES_PER_NV_CUBED, largest_nv, pinocchio_data_bytes
 from feedback_ik.validation import validate_urdf
 
@@ -24,7 +25,7 @@ def test_a_deep_chain_validates_and_a_cycle_at_its_end_is_named() -> None:
     looped = xml.replace(
         '<parent link="link_0"/><child link="link_1"/>', '<parent link="link_5000"/><child link="link_1"/>'
     )
-    with pytest.raises(fik.URDFError, match=r"the joints form a cycle: link_1 -> link_5000 -> .* -> link_1"):
+    with pytest.raises(URDFError, match=r"the joints form a cycle: link_1 -> link_5000 -> .* -> link_1"):
         validate_urdf(ET.fromstring(looped), "looped")
 
 
@@ -32,7 +33,7 @@ def test_a_tree_of_many_leaves_validates_and_lists_roots_briefly() -> None:
     xml = tree_urdf(20_000)
     validate_urdf(ET.fromstring(xml), "tree")
     orphans = "\n".join(line for line in xml.splitlines() if 'name="leaf_joint_' not in line)
-    with pytest.raises(fik.URDFError, match=r"the links form 20001 separate trees \(roots: .*\(19981 more\)\)"):
+    with pytest.raises(URDFError, match=r"the links form 20001 separate trees \(roots: .*\(19981 more\)\)"):
         validate_urdf(ET.fromstring(orphans), "orphans")
 
 
@@ -50,7 +51,7 @@ def test_a_chain_past_the_memory_limit_is_refused_before_pinocchio_allocates(tmp
     assert pinocchio_data_bytes(limit) * 3 <= 0.5 * fik.memory.physical_memory() < pinocchio_data_bytes(limit + 1) * 3
     path = tmp_path / "long.urdf"
     path.write_text(chain_urdf(limit + 1), encoding="utf-8")
-    with pytest.raises(fik.MemoryBudgetError, match=rf"nv = {limit + 1}.*four nv x nv x nv tensors.*nv <= {limit}"):
+    with pytest.raises(MemoryBudgetError, match=rf"nv = {limit + 1}.*four nv x nv x nv tensors.*nv <= {limit}"):
         fik.load_urdf(path)
 
 
@@ -105,13 +106,13 @@ def test_log_every_on_a_stack_with_held_tasks(monkeypatch) -> None:
 @pytest.mark.parametrize("bad", [0, -2, 1.5, True, "3", None])
 def test_log_every_must_be_a_positive_integer(scara, bad) -> None:
     solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"))
-    with pytest.raises(fik.InvalidParameterError, match=r"log_every must be a positive integer number of steps"):
+    with pytest.raises(InvalidParameterError, match=r"log_every must be a positive integer number of steps"):
         solver.track(fik.PaperTrajectory(), progress=False, log_every=bad)
 
 
 def test_the_memory_refusal_suggests_a_log_every_that_fits(scara) -> None:
     solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), dt=1e-7)
-    with pytest.raises(fik.MemoryBudgetError, match=r"log_every = (\d+) or more") as refused:
+    with pytest.raises(MemoryBudgetError, match=r"log_every = (\d+) or more") as refused:
         solver.track(fik.PaperTrajectory(), progress=False)
     suggested = int(refused.value.args[0].rsplit("log_every = ", 1)[1].split()[0])
     solver._check_memory(fik.PaperTrajectory().duration, log_every=suggested)  # fits: no error

@@ -9,7 +9,11 @@ import numpy as np
 import pytest
 
 import feedback_ik as fik
+from feedback_ik.exceptions import InvalidParameterError
+from feedback_ik.laws import FeedbackLaw
+from feedback_ik.maps import JointMap
 from feedback_ik.tasks import make_task
+from feedback_ik.trajectories import PoseCoordinatesTrajectory
 
 DATA = Path(__file__).parent / "data"
 LAWS = [(fik.PDSMCLaw(), fik.JacobianTranspose()), (fik.ProportionalLaw(), fik.DampedLeastSquares())]
@@ -24,14 +28,14 @@ def one_joint() -> fik.Robot:
 @pytest.mark.parametrize(("law", "joint_map"), LAWS, ids=["pd-smc-jt", "p-dls"])
 @pytest.mark.parametrize("kind", ["pose", "position", "position_yaw"])
 def test_one_joint_tracks_with_every_task_law_and_map(
-    one_joint: fik.Robot, law: fik.FeedbackLaw, joint_map: fik.JointMap, kind: str, compiled: bool
+    one_joint: fik.Robot, law: FeedbackLaw, joint_map: JointMap, kind: str, compiled: bool
 ) -> None:
     """A target the single joint can reach, from 0.1 rad away: every task, law and map, compiled
     or not, gets there (the tip turns on a circle about the joint's z axis)."""
     assert one_joint.nq == one_joint.nv == 1
     start = one_joint.transform_frame_to_world(np.array([0.3]))
     path = fik.CirclePoseTrajectory(start, radius=0.0, wobble=0.0, duration=0.3)
-    trajectory = path if kind == "pose" else fik.PoseCoordinatesTrajectory(path, yaw=kind == "position_yaw")
+    trajectory = path if kind == "pose" else PoseCoordinatesTrajectory(path, yaw=kind == "position_yaw")
     solver = fik.FeedbackIK(one_joint, make_task(kind, "tip"), law, joint_map, compiled=compiled)
     result = solver.track(trajectory, q0=[0.2], progress=False)
     assert np.isfinite(result.q).all()
@@ -54,7 +58,7 @@ def test_a_robot_without_a_movable_joint_is_refused_clearly() -> None:
     robot = fik.load_urdf(DATA / "no_joint.urdf")
     assert robot.nv == 0
     assert robot.workspace.radius <= 1e-9  # it reaches only where its frame is
-    with pytest.raises(fik.InvalidParameterError, match=r"no movable joint \(nv = 0\)"):
+    with pytest.raises(InvalidParameterError, match=r"no movable joint \(nv = 0\)"):
         fik.FeedbackIK(robot, fik.PositionTask("tip"))
-    with pytest.raises(fik.InvalidParameterError, match=r"no movable joint"):
+    with pytest.raises(InvalidParameterError, match=r"no movable joint"):
         fik.solve(robot, robot.transform_frame_to_world(np.zeros(0)))

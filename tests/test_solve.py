@@ -12,7 +12,9 @@ import pytest
 
 import feedback_ik as fik
 import feedback_ik.cli
-from feedback_ik.solve import SolveResult, nominal_configuration, solve
+from feedback_ik.exceptions import InvalidParameterError, JointLimitError, ShapeMismatchError
+from feedback_ik.limits import nominal_configuration
+from feedback_ik.solve import SolveResult, solve
 
 
 def pose_error(robot: fik.Robot, q: np.ndarray, target: pin.SE3) -> float:
@@ -139,7 +141,7 @@ def test_target_as_4x4_matrix(ur5: fik.Robot) -> None:
 
 
 def test_target_as_3x3_matrix_raises(ur5: fik.Robot) -> None:
-    with pytest.raises(fik.ShapeMismatchError, match="4x4"):
+    with pytest.raises(ShapeMismatchError, match="4x4"):
         solve(ur5, np.eye(3))
 
 
@@ -147,27 +149,27 @@ def test_target_as_3x3_matrix_raises(ur5: fik.Robot) -> None:
 def test_nan_target_raises(ur5: fik.Robot, entry: tuple[int, int]) -> None:
     matrix = ur5.transform_frame_to_world(ur5.home).homogeneous.copy()
     matrix[entry] = np.nan
-    with pytest.raises(fik.InvalidParameterError, match="not finite"):
+    with pytest.raises(InvalidParameterError, match="not finite"):
         solve(ur5, matrix)
 
 
 def test_nan_se3_target_raises(ur5: fik.Robot) -> None:
     target = ur5.transform_frame_to_world(ur5.home)
     target.translation = np.array([np.nan, 0.0, 0.0])
-    with pytest.raises(fik.InvalidParameterError):
+    with pytest.raises(InvalidParameterError):
         solve(ur5, target)
 
 
 @pytest.mark.parametrize("tolerance", [0.0, -1e-5, math.nan])
 def test_non_positive_tolerance_raises(ur5: fik.Robot, tolerance: float) -> None:
-    with pytest.raises(fik.InvalidParameterError, match="tolerance"):
+    with pytest.raises(InvalidParameterError, match="tolerance"):
         solve(ur5, ur5.transform_frame_to_world(ur5.home), tolerance=tolerance)
 
 
 def test_seed_outside_limits_raises(ur5: fik.Robot) -> None:
     q0 = ur5.home.copy()
     q0[2] = ur5.upper_limits[2] + 0.5
-    with pytest.raises(fik.JointLimitError, match=r"q\[2\]"):
+    with pytest.raises(JointLimitError, match=r"q\[2\]"):
         solve(ur5, ur5.transform_frame_to_world(ur5.home), q0=q0)
 
 

@@ -11,6 +11,8 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik.kinematics import KinematicsContext
+from feedback_ik.tasks import Task
+from feedback_ik.trajectories import PoseCoordinatesTrajectory
 
 STEP = 1e-6
 DATA = Path(__file__).parent / "data"
@@ -26,7 +28,7 @@ def baxter() -> fik.Robot:
     return fik.load_robot("baxter")
 
 
-def finite_difference_jacobian(robot: fik.Robot, task: fik.Task, q: np.ndarray, target) -> np.ndarray:
+def finite_difference_jacobian(robot: fik.Robot, task: Task, q: np.ndarray, target) -> np.ndarray:
     """``-(de/dq)`` column by column, by central differences on the manifold."""
     context = KinematicsContext(robot, task.frames, task.needs_center_of_mass)
     columns = []
@@ -41,7 +43,7 @@ def finite_difference_jacobian(robot: fik.Robot, task: fik.Task, q: np.ndarray, 
     return np.array(columns).T
 
 
-def random_target(task: fik.Task, context: KinematicsContext, rng: np.random.Generator):
+def random_target(task: Task, context: KinematicsContext, rng: np.random.Generator):
     held = task.current_target(context)
     if isinstance(held, pin.SE3):
         return held * pin.exp6(rng.normal(scale=0.2, size=6))
@@ -94,7 +96,7 @@ def test_axis_task_error_is_zero_when_aligned_and_free_about_the_axis(ur5: fik.R
     assert np.abs(task.error(context, direction)).max() < 1e-10  # round-off through six rotations
 
 
-def whole_body_tasks(robot: fik.Robot, hand_priority: int = 1) -> list[fik.Task]:
+def whole_body_tasks(robot: fik.Robot, hand_priority: int = 1) -> list[Task]:
     return [
         fik.PoseTask("left_sole_link"),
         fik.PoseTask("right_sole_link"),
@@ -203,7 +205,7 @@ def test_allegro_four_fingertips_track_their_circles() -> None:
         start = pin.SE3(plane, context.transform_frame_to_world(tip).translation.copy())
         task = fik.PositionTask(tip)
         tasks.append(task)
-        paths[task] = fik.PoseCoordinatesTrajectory(fik.CirclePoseTrajectory(start, radius=0.005, duration=3.0))
+        paths[task] = PoseCoordinatesTrajectory(fik.CirclePoseTrajectory(start, radius=0.005, duration=3.0))
     result = fik.FeedbackIK(hand, tasks).track(paths, progress=False)
     for task in tasks:
         iae = np.trapezoid(np.abs(result.task_errors[task.name]), result.t, axis=0)
@@ -234,7 +236,7 @@ def test_quadruped_body_follows_its_path_with_the_feet_planted() -> None:
     assert np.abs(result.q[:, :3] - result.q[0, :3]).max() > 0.01  # the base did move
 
 
-class ElbowHeightTask(fik.Task):
+class ElbowHeightTask(Task):
     """A task written in a user's own file: the height of one frame [m]."""
 
     kind = "elbow_height"
@@ -309,7 +311,7 @@ def test_mimic_rules_hold_through_track_and_solve() -> None:
     tip = robot.end_effector
     start = robot.transform_frame_to_world(robot.home, tip)
     path = fik.CirclePoseTrajectory(start, radius=0.02, duration=1.0)
-    run = fik.FeedbackIK(robot, fik.PositionTask(tip)).track(fik.PoseCoordinatesTrajectory(path), progress=False)
+    run = fik.FeedbackIK(robot, fik.PositionTask(tip)).track(PoseCoordinatesTrajectory(path), progress=False)
     solution = fik.solve(robot, start * pin.exp6(np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0])))
     model = yourdfpy_model(robot)
     for q in [*run.q[::100], solution.q]:
@@ -394,7 +396,7 @@ def test_compiled_stack_with_weights_mixed_laws_and_a_joint_on_its_limit(panda: 
     start = panda.transform_frame_to_world(q0, panda.end_effector)
     lowered = pin.SE3(start.rotation, start.translation + np.array([0.0, 0.0, -0.05]))
 
-    def tasks() -> list[fik.Task]:
+    def tasks() -> list[Task]:
         return [
             fik.PositionTask(panda.end_effector, weight=4.0),
             fik.OrientationTask(panda.end_effector, weight=0.25, law=fik.ProportionalLaw(kp=50.0)),
@@ -404,7 +406,7 @@ def test_compiled_stack_with_weights_mixed_laws_and_a_joint_on_its_limit(panda: 
     results = []
     for compiled in (True, False):
         stack = tasks()
-        path = fik.PoseCoordinatesTrajectory(fik.PoseFunctionTrajectory(lambda t: lowered, duration=0.5))
+        path = PoseCoordinatesTrajectory(fik.PoseFunctionTrajectory(lambda t: lowered, duration=0.5))
         solver = fik.FeedbackIK(panda, stack, compiled=compiled)
         assert (solver.compiled_kind == "stack") == compiled
         results.append(solver.track({stack[0]: path}, q0=q0, progress=False))
@@ -457,7 +459,7 @@ def test_a_locked_joint_never_moves() -> None:
     tip = robot.end_effector
     q0 = robot.random_configuration(np.random.default_rng(0))  # the all-zero home is a stretched singularity
     start = robot.transform_frame_to_world(q0, tip)
-    circle = fik.PoseCoordinatesTrajectory(fik.CirclePoseTrajectory(start, radius=0.01, duration=0.5))
+    circle = PoseCoordinatesTrajectory(fik.CirclePoseTrajectory(start, radius=0.01, duration=0.5))
     run = fik.FeedbackIK(robot, fik.PositionTask(tip)).track(circle, q0=q0, progress=False)
     reachable = robot.transform_frame_to_world(robot.random_configuration(np.random.default_rng(1)), tip)
     solution = fik.solve(robot, reachable.translation, task=fik.PositionTask(tip))

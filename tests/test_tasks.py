@@ -12,8 +12,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from feedback_ik import InvalidParameterError, PoseTask, PositionTask, PositionYawTask, Robot, Task
-from feedback_ik.tasks import FRAME_JACOBIAN_REFERENCE, make_task, wrap_angle, wrap_angles, yaw_of
+from feedback_ik import PoseTask, PositionTask, PositionYawTask, Robot
+from feedback_ik.exceptions import InvalidParameterError
+from feedback_ik.tasks import FRAME_JACOBIAN_REFERENCE, Task, make_task, wrap_angle, wrap_angles, yaw_of
 
 ROBOTS = ("scara", "ur5", "panda")
 TASK_TYPES = (PositionTask, PositionYawTask, PoseTask)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import feedback_ik as fik
+from feedback_ik.exceptions import SolverError
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda"])
@@ -56,7 +57,7 @@ def test_one_solver_in_two_threads_refuses_the_second_run(ur5: fik.Robot) -> Non
             try:
                 q = solver.track(path, progress=False).q
                 outcomes.append("equal" if np.array_equal(q, expected) else "different")
-            except fik.SolverError as error:
+            except SolverError as error:
                 assert "already running" in str(error)
                 outcomes.append("refused")
 
@@ -126,7 +127,7 @@ def test_one_controller_stepped_from_two_threads_refuses_the_second_step(ur5: fi
     first = threading.Thread(target=controller.step, args=(target,))
     first.start()
     assert entered.wait(10.0)
-    with pytest.raises(fik.SolverError, match=r"this FeedbackController is taking a step in another thread"):
+    with pytest.raises(SolverError, match=r"this FeedbackController is taking a step in another thread"):
         controller.step(target)
     release.set()
     first.join()

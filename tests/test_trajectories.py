@@ -11,14 +11,12 @@ import pytest
 from feedback_ik import (
     CirclePoseTrajectory,
     FunctionTrajectory,
-    InvalidParameterError,
     PaperTrajectory,
-    PoseCoordinatesTrajectory,
     PoseFunctionTrajectory,
-    ShapeMismatchError,
     WaypointTrajectory,
 )
-from feedback_ik.trajectories import CubicSpline
+from feedback_ik.exceptions import InvalidParameterError, ShapeMismatchError
+from feedback_ik.trajectories import CubicSpline, PoseCoordinatesTrajectory
 
 STEP = 1e-6
 

@@ -7,7 +7,7 @@ import warnings
 import pytest
 
 import feedback_ik as fik
-from feedback_ik import URDFError
+from feedback_ik.exceptions import URDFError
 
 LINKS = '<link name="base"/><link name="arm"/><link name="tip"/>'
 

@@ -14,8 +14,11 @@ from browser import CHROMIUM, colour_mask, screenshot_file, screenshot_live
 
 import feedback_ik as fik
 from feedback_ik.cli import main
+from feedback_ik.exceptions import ShapeMismatchError
+from feedback_ik.plots import plot_result
 from feedback_ik.progress import ProgressBar
-from feedback_ik.viewer import Viewer
+from feedback_ik.results import TrackingResult
+from feedback_ik.viewer import Viewer, save_html
 
 LINK1_ORANGE = (242, 115, 25)  # urdf/scara.urdf, material link_orange
 QUILL_GREEN = (51, 178, 77)  # urdf/scara.urdf, material quill_green
@@ -27,7 +30,7 @@ needs_chromium = pytest.mark.skipif(
 
 
 @pytest.fixture(scope="module")
-def scara_run(scara: fik.Robot) -> fik.TrackingResult:
+def scara_run(scara: fik.Robot) -> TrackingResult:
     return fik.FeedbackIK(scara, fik.PositionYawTask("tool")).track(fik.PaperTrajectory(reachable=True, duration=2.0))
 
 
@@ -46,8 +49,8 @@ def assert_scara_visible(image: np.ndarray) -> None:
 
 
 @needs_chromium
-def test_exported_html_shows_the_robot_in_chromium(scara_run: fik.TrackingResult, tmp_path: Path) -> None:
-    page = scara_run.to_html(tmp_path / "scara.html")
+def test_exported_html_shows_the_robot_in_chromium(scara_run: TrackingResult, tmp_path: Path) -> None:
+    page = save_html(scara_run, tmp_path / "scara.html")
     html = page.read_text(encoding="utf-8")
     # Self-contained: no script or stylesheet is fetched from anywhere.
     assert not re.search(r"<script[^>]+src=", html)
@@ -56,7 +59,7 @@ def test_exported_html_shows_the_robot_in_chromium(scara_run: fik.TrackingResult
 
 
 @needs_chromium
-def test_live_server_page_shows_the_robot_in_chromium(scara: fik.Robot, scara_run: fik.TrackingResult) -> None:
+def test_live_server_page_shows_the_robot_in_chromium(scara: fik.Robot, scara_run: TrackingResult) -> None:
     viewer = Viewer(scara)
     try:
         viewer.show_result(scara_run)
@@ -75,7 +78,7 @@ def test_viewer_close_stops_its_server(scara: fik.Robot) -> None:
     assert process.poll() is not None
 
 
-def test_play_runs_in_real_time(scara: fik.Robot, scara_run: fik.TrackingResult) -> None:
+def test_play_runs_in_real_time(scara: fik.Robot, scara_run: TrackingResult) -> None:
     """Playback at 10x speed of a 2 s run lasts about 0.2 s of wall time."""
     import time
 
@@ -85,15 +88,15 @@ def test_play_runs_in_real_time(scara: fik.Robot, scara_run: fik.TrackingResult)
         assert time.perf_counter() - start >= 0.19
 
 
-def test_viewer_rejects_a_result_of_another_robot(ur5: fik.Robot, scara_run: fik.TrackingResult) -> None:
-    with Viewer(ur5) as viewer, pytest.raises(fik.ShapeMismatchError, match="nq = 6"):
+def test_viewer_rejects_a_result_of_another_robot(ur5: fik.Robot, scara_run: TrackingResult) -> None:
+    with Viewer(ur5) as viewer, pytest.raises(ShapeMismatchError, match="nq = 6"):
         viewer.show_result(scara_run)
 
 
-def test_plot_draws_the_three_figures(scara_run: fik.TrackingResult, tmp_path: Path) -> None:
+def test_plot_draws_the_three_figures(scara_run: TrackingResult, tmp_path: Path) -> None:
     from PIL import Image
 
-    path = scara_run.plot(tmp_path / "figures.png")
+    path = plot_result(scara_run, tmp_path / "figures.png")
     image = np.array(Image.open(path).convert("RGB"))
     assert image.shape[1] > 2 * image.shape[0]  # three panels side by side
     assert image.std() > 10.0

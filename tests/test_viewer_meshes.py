@@ -20,6 +20,7 @@ from browser import CHROMIUM, screenshot_file
 
 import feedback_ik as fik
 from feedback_ik.meshes import browser_mesh, mesh_triangles
+from feedback_ik.results import TrackingResult
 from feedback_ik.viewer import CAMERA_FIELD_OF_VIEW, Viewer
 
 needs_chromium = pytest.mark.skipif(
@@ -60,7 +61,7 @@ def is_robot(image: np.ndarray, column: float, row: float) -> bool:
     return bool(drawn.mean() > 0.6)
 
 
-def standing_run(robot: fik.Robot, frame: str) -> fik.TrackingResult:
+def standing_run(robot: fik.Robot, frame: str) -> TrackingResult:
     """A short run that holds the home pose of ``frame``, so every frame of the animation
     shows the robot at home."""
     data = robot.model.createData()

@@ -16,7 +16,8 @@ import pytest
 from conftest import SESSION_MARKER
 
 import feedback_ik as fik
-from feedback_ik.viewer import Viewer
+from feedback_ik.exceptions import InvalidParameterError
+from feedback_ik.viewer import Viewer, save_html
 
 
 def local_addresses() -> list[str]:
@@ -125,12 +126,12 @@ def test_a_failed_export_leaves_no_server_and_an_export_prints_nothing(scara: fi
     )
     before = set(children_running("feedback_ik._meshcat_server"))
     capfd.readouterr()
-    run.to_html(tmp_path / "run.html")
+    save_html(run, tmp_path / "run.html")
     out, err = capfd.readouterr()
     assert out == "" and err == ""
     assert (tmp_path / "run.html").stat().st_size > 10_000
     with pytest.raises(fik.FeedbackIKError, match=r"cannot write the HTML page to /proc/self/run\.html"):
-        run.to_html("/proc/self/run.html")
+        save_html(run, "/proc/self/run.html")
     assert set(children_running("feedback_ik._meshcat_server")) <= before
     assert os.getpid()  # this process is still the one that asked
 
@@ -140,5 +141,5 @@ def test_the_viewer_renders_inline_in_jupyter(scara: fik.Robot) -> None:
         cell = viewer.jupyter_cell(height=300)
         page = cell._repr_html_() if hasattr(cell, "_repr_html_") else cell.data
         assert viewer.url() in page and "<iframe" in page and "300px" in page
-        with pytest.raises(fik.InvalidParameterError, match=r"height must be a positive number of pixels"):
+        with pytest.raises(InvalidParameterError, match=r"height must be a positive number of pixels"):
             viewer.jupyter_cell(height=0)

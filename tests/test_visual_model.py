@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 import feedback_ik as fik
+from feedback_ik.exceptions import URDFError
 from feedback_ik.urdf import resolve_mesh_uri
 
 
@@ -33,7 +34,7 @@ def test_missing_mesh_names_the_uri(scara: fik.Robot) -> None:
     )
     with pytest.warns(fik.FeedbackIKWarning, match=r"mesh 'package://nowhere/meshes/tool\.stl' not found"):
         robot = fik.load_urdf(xml, end_effector="tool", home=scara.home)
-    with pytest.raises(fik.URDFError, match=r"mesh 'package://nowhere/meshes/tool.stl' not found"):
+    with pytest.raises(URDFError, match=r"mesh 'package://nowhere/meshes/tool.stl' not found"):
         robot.visual_model()
 
 

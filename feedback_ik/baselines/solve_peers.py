@@ -672,7 +672,7 @@ def load_benchmark_robot(name: str) -> Any:
 
 def main(argv: list[str] | None = None) -> int:
     """Every available peer on each robot's random reachable targets: one JSON line each."""
-    from ..robot import nominal_configuration
+    from ..limits import nominal_configuration
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("robots", nargs="*", default=["ur5", "panda"], help="robot names; default: ur5 panda")
