@@ -4,14 +4,14 @@ Runs the paper's experiment (PD+SMC, J^T map, dt = 1 ms, 10 s, 10,001 samples) s
 times and, in the same process and between those runs, times a bare loop of one
 ``framesForwardKinematics`` + ``computeFrameJacobian`` pair per step on the same model.
 It prints the median of each and their ratio for the compiled step and for plain numpy.
-Same as ``feedback-ik bench`` (and ``feedback-ik bench --numpy``).
+Same as ``feedback-ik-bench`` (and ``feedback-ik-bench --numpy``).
 
     python examples/bench_step_scara.py
 """
 
 from __future__ import annotations
 
-from feedback_ik.bench import bench_step, format_step
+from feedback_ik_bench.tables import bench_step, format_step
 
 
 def main() -> None:

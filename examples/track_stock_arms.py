@@ -14,7 +14,7 @@ import argparse
 import json
 
 import feedback_ik as fik
-from feedback_ik.robots import se3_test_path
+from feedback_ik.standard_paths import se3_test_path
 
 METHODS = {
     "pd-smc + jt (paper)": (fik.PDSMCLaw, fik.JacobianTranspose),

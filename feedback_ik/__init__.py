@@ -31,9 +31,10 @@ from .maps import DampedLeastSquares, JacobianTranspose, LevenbergMarquardt
 from .online import FeedbackController
 from .posture import Posture
 from .robot import Robot
-from .robots import list_robots, load_robot, se3_test_path
+from .robots import list_robots, load_robot
 from .scene import Scene, load_scene
 from .solve import solve
+from .standard_paths import se3_test_path
 from .tasks import (
     AxisTask,
     CenterOfMassTask,

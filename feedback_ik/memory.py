@@ -9,7 +9,7 @@ Pinocchio's ``Data``:
     ``pinocchio::DataTpl`` allocates, whatever is later computed, four ``nv x nv x nv``
     tensors of doubles for the second-order derivatives of the inverse dynamics
     (``d2tau_dqdq``, ``d2tau_dvdv``, ``d2tau_dqdv``, ``d2tau_dadq``), so one ``Data`` takes
-    about :data:`DATA_BYTES_PER_NV_CUBED` ``* nv^3`` bytes (``feedback-ik bench --urdf-scale``
+    about :data:`DATA_BYTES_PER_NV_CUBED` ``* nv^3`` bytes (``feedback-ik-bench --urdf-scale``
     measures it): 0.86 GB at ``nv = 300``, 6.9 GB at 600, 32 GB at 1000. These tensors are
     not exposed to Python, so they cannot be freed or skipped from here. A robot holds one
     ``Data`` and a run's stepper another, and each thread that asks for forward kinematics one

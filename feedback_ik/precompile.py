@@ -148,7 +148,7 @@ def _stack() -> None:
 
 def _whole_body() -> None:
     from . import FeedbackIK, load_robot
-    from .robots import default_stack
+    from .standard_paths import default_stack
 
     robot = load_robot("talos")  # its stock stack, as `feedback-ik track --robot talos` runs it
     tasks, paths = default_stack(robot, duration=0.01)

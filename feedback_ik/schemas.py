@@ -10,14 +10,13 @@ Every output is strict JSON (RFC 8259): an undefined number is ``null``, never `
 * :data:`SOLVE`: ``feedback-ik solve --json``, one solution per target.
 * :data:`ROBOTS`: ``feedback-ik robots --json``, the stock robots.
 * :data:`INSPECT`: ``feedback-ik inspect --json``, a robot's joints and frames.
-* :data:`BENCH_STEP`: ``feedback-ik bench --step --json``, the step's time against bare Pinocchio.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["BENCH_STEP", "INSPECT", "ROBOTS", "SOLVE", "TRACK"]
+__all__ = ["INSPECT", "ROBOTS", "SOLVE", "TRACK"]
 
 _NUMBER = {"type": "number"}
 _MAYBE_NUMBER = {"type": ["number", "null"]}
@@ -171,22 +170,5 @@ INSPECT: dict[str, Any] = {
         "frames": {"type": "array", "items": {"type": "string"}},
         "end_effector": {"type": "string"},
         "home": {"type": "array", "items": _NUMBER},
-    },
-}
-
-BENCH_STEP: dict[str, Any] = {
-    "$schema": "https://json-schema.org/draft/2020-12/schema",
-    "title": "feedback-ik bench --step --json",
-    "type": "object",
-    "required": ["robot", "trajectory", "steps", "compiled", "us_per_step", "us_per_bare_pair", "ratio", "repeats"],
-    "properties": {
-        "robot": {"type": "string"},
-        "trajectory": {"type": "string"},
-        "steps": {"type": "integer"},
-        "compiled": {"type": "boolean"},
-        "us_per_step": _NUMBER,
-        "us_per_bare_pair": _NUMBER,
-        "ratio": _NUMBER,
-        "repeats": {"type": "integer"},
     },
 }

@@ -210,7 +210,7 @@ def test_every_link_fk_matches_yourdfpy(scene: UrdfScene) -> None:
 @pytest.fixture(scope="module")
 def circle_run(arm: fik.Robot) -> TrackingResult:
     """The arm's SE3 test path, 2 s, with the default law and map."""
-    trajectory = feedback_ik.robots.se3_test_path(arm, duration=2.0)
+    trajectory = feedback_ik.standard_paths.se3_test_path(arm, duration=2.0)
     return fik.FeedbackIK(arm, fik.PoseTask(arm.end_effector), dt=1e-3).track(trajectory)
 
 
@@ -287,7 +287,7 @@ def test_posture_auto_is_on_only_for_redundant_arms(arm: fik.Robot) -> None:
 def posture_runs(request: pytest.FixtureRequest) -> tuple[fik.Robot, dict[str, TrackingResult]]:
     """The 10 s test path with the default posture and without one."""
     robot: fik.Robot = request.getfixturevalue(request.param)
-    trajectory = feedback_ik.robots.se3_test_path(robot, duration=10.0)
+    trajectory = feedback_ik.standard_paths.se3_test_path(robot, duration=10.0)
     runs = {
         label: fik.FeedbackIK(robot, fik.PoseTask(robot.end_effector), dt=1e-3, posture=posture).track(trajectory)
         for label, posture in (("auto", "auto"), ("none", None))
@@ -335,7 +335,7 @@ def test_so101_infeasible_circle_reports_its_error(so101_infeasible_run) -> None
 
 
 def test_so101_feasible_test_path_is_tracked(so101: fik.Robot, so101_infeasible_run) -> None:
-    trajectory = feedback_ik.robots.se3_test_path(so101, duration=3.0)
+    trajectory = feedback_ik.standard_paths.se3_test_path(so101, duration=3.0)
     result = fik.FeedbackIK(so101, fik.PoseTask(so101.end_effector), dt=1e-3).track(trajectory)
     assert np.all(result.position_iae < 1e-5), result.position_iae
     assert np.all(so101_infeasible_run.position_iae.max() > 100.0 * result.position_iae)
@@ -367,7 +367,7 @@ def test_velocity_limits_hold_on_scara_literal_path(scara: fik.Robot) -> None:
 
 
 def test_velocity_limits_hold_on_ur5_test_path(ur5: fik.Robot) -> None:
-    trajectory = feedback_ik.robots.se3_test_path(ur5, duration=2.0)
+    trajectory = feedback_ik.standard_paths.se3_test_path(ur5, duration=2.0)
     result = fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), dt=1e-3, velocity_limits=True).track(trajectory)
     assert_within_velocity_limits(ur5, result)
     assert np.all(result.position_iae < 1e-5)

@@ -1,4 +1,4 @@
-"""The baselines of `feedback-ik bench`: Pinocchio's CLIK, pink and the paper's NN."""
+"""The baselines of `feedback-ik-bench`: Pinocchio's CLIK, pink and the paper's NN."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import feedback_ik as fik
-from feedback_ik.baselines.clik import run_clik
-from feedback_ik.baselines.neural import SCARA_TRAINING_BOX, run_neural, train_neural_ik
-from feedback_ik.cli import main
+from feedback_ik_bench.baselines.clik import run_clik
+from feedback_ik_bench.baselines.neural import SCARA_TRAINING_BOX, run_neural, train_neural_ik
+from feedback_ik_bench.cli import main as bench_main
 
 
 def test_clik_tracks_the_reachable_scara_path(scara: fik.Robot) -> None:
@@ -27,7 +27,7 @@ def test_clik_tracks_a_pose_path(ur5: fik.Robot) -> None:
 
 def test_pink_tracks_a_pose_path(ur5: fik.Robot) -> None:
     pytest.importorskip("pink", reason="pink is the optional 'pink' extra")
-    from feedback_ik.baselines.pink_peer import run_pink
+    from feedback_ik_bench.baselines.pink_peer import run_pink
 
     result = run_pink(ur5, fik.PoseTask("tool0"), fik.se3_test_path(ur5, duration=1.0))
     assert result.position_iae.max() < 1e-5
@@ -57,8 +57,8 @@ def test_pd_smc_beats_the_nn_baseline_on_every_axis(scara: fik.Robot) -> None:
 
 
 def test_bench_quick_prints_one_table(capsys: pytest.CaptureFixture[str]) -> None:
-    """`feedback-ik bench --quick --json`: every method on every default case."""
-    assert main(["bench", "--quick", "--json"]) == 0
+    """`feedback-ik-bench --quick --json`: every method on every default case."""
+    assert bench_main(["--quick", "--json"]) == 0
     table = json.loads(capsys.readouterr().out)
     cases = {(row["robot"], row["trajectory"]) for row in table["rows"]}
     assert cases == {("scara", "paper"), ("scara", "paper-reachable"), ("ur5", "circle"), ("panda", "circle")}
@@ -67,5 +67,5 @@ def test_bench_quick_prints_one_table(capsys: pytest.CaptureFixture[str]) -> Non
     for row in table["rows"]:
         assert row["us_per_step"] > 0.0
         assert all(np.isfinite(v) for v in row["iae_position"].values())
-    assert main(["bench", "--quick", "--markdown", "--no-nn", "--no-pink"]) == 0
+    assert bench_main(["--quick", "--markdown", "--no-nn", "--no-pink"]) == 0
     assert capsys.readouterr().out.startswith("| robot |")

@@ -40,9 +40,8 @@ def test_undefined_numbers_are_null() -> None:
         (["solve", "--robot", "ur5", "--target", "0.4", "0.2", "0.4", "0", "0", "0", "1", "--json"], schemas.SOLVE),
         (["robots", "--json"], schemas.ROBOTS),
         (["inspect", "panda", "--json"], schemas.INSPECT),
-        (["bench", "--step", "--repeats", "1", "--json"], schemas.BENCH_STEP),
     ],
-    ids=["track", "track-stack", "track-pose", "solve", "robots", "inspect", "bench-step"],
+    ids=["track", "track-stack", "track-pose", "solve", "robots", "inspect"],
 )
 def test_json_outputs_parse_strictly_and_follow_their_schema(argv, schema, capsys) -> None:
     code = main(argv)
@@ -50,8 +49,18 @@ def test_json_outputs_parse_strictly_and_follow_their_schema(argv, schema, capsy
     jsonschema.validate(strict_loads(capsys.readouterr().out), schema)
 
 
+def test_the_bench_step_json_follows_its_schema(capsys) -> None:
+    from feedback_ik_bench import schemas as bench_schemas
+    from feedback_ik_bench.cli import main as bench_main
+
+    assert bench_main(["--step", "--repeats", "1", "--json"]) == 0
+    jsonschema.validate(strict_loads(capsys.readouterr().out), bench_schemas.BENCH_STEP)
+
+
 def test_the_schemas_are_valid_json_schemas() -> None:
-    for schema in (schemas.TRACK, schemas.SOLVE, schemas.ROBOTS, schemas.INSPECT, schemas.BENCH_STEP):
+    from feedback_ik_bench.schemas import BENCH_STEP
+
+    for schema in (schemas.TRACK, schemas.SOLVE, schemas.ROBOTS, schemas.INSPECT, BENCH_STEP):
         jsonschema.Draft202012Validator.check_schema(schema)
 
 

@@ -14,11 +14,11 @@ import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
-from feedback_ik.bench import shelf_scene, shelf_targets
 from feedback_ik.collision import CollisionAvoidance, CollisionModel
 from feedback_ik.exceptions import InvalidParameterError
 from feedback_ik.robots import robot_descriptor
 from feedback_ik.scene import Scene, load_scene
+from feedback_ik_bench.tables import shelf_scene, shelf_targets
 
 SAFETY = 0.02  # d_s [m]
 
@@ -572,7 +572,7 @@ def test_the_online_controller_dodges_the_ball_tick_by_tick() -> None:
 
 def test_the_benchs_spheres_sit_where_it_says(panda: fik.Robot) -> None:
     """bench --collisions places its spheres 4 cm from the Panda's bodies by bisection."""
-    from feedback_ik.bench import _at_distance
+    from feedback_ik_bench.tables import _at_distance
 
     bodies = CollisionModel(panda, self_collisions=False)
     bodies.update(panda.home)

@@ -238,10 +238,12 @@ def test_ci_runs_the_readmes_test_command() -> None:
     command = helper["test_command"]((root / "README.md").read_text(encoding="utf-8"))
     install, *rest = command.split(" && ")
     assert rest == ["feedback-ik precompile", "pytest"], command
-    extras = re.fullmatch(r"pip install -e '\.\[([a-z,]+)\]'", install)
+    # The package and the benchmarks' project beside it, each with every extra it declares.
+    extras = re.fullmatch(r"pip install -e '\.\[([a-z,]+)\]' -e '\./bench\[([a-z,]+)\]'", install)
     assert extras is not None, install
-    declared = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))["project"]["optional-dependencies"]
-    assert set(extras.group(1).split(",")) == set(declared)
+    for given, project in zip(extras.groups(), ("pyproject.toml", "bench/pyproject.toml"), strict=True):
+        declared = tomllib.loads((root / project).read_text(encoding="utf-8"))["project"]["optional-dependencies"]
+        assert set(given.split(",")) == set(declared), project
     ci = (root / ".ci" / "run").read_text(encoding="utf-8")
     assert "readme_test=$(python .ci/readme_test_command.py)" in ci
     assert 'eval "$readme_test"' in ci.splitlines()

@@ -504,11 +504,11 @@ def test_a_joint_held_on_its_limit_stays_in_compiled_code(
 
 
 def test_bench_limits_holds_a_joint_for_about_half_the_run() -> None:
-    """``feedback-ik bench --limits``: the Panda's circle free and with its wrist's upper
+    """``feedback-ik-bench --limits``: the Panda's circle free and with its wrist's upper
     limit at the wrist's median, timed by wall clock around ``track()``; the held run sits on
     the limit for over 30 % of the run and still tracks the circle (the other six joints make
     up for the seventh)."""
-    from feedback_ik.bench import bench_limits, format_limits
+    from feedback_ik_bench.tables import bench_limits, format_limits
 
     figures = bench_limits("panda", duration=10.0, repeats=1)
     held, free = figures["rows"]["joint held"], figures["rows"]["free"]

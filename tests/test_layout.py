@@ -7,6 +7,7 @@ import ast
 import json
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import feedback_ik
@@ -123,3 +124,45 @@ def test_importing_the_package_imports_no_benchmark_peer_or_plot() -> None:
     assert [name for name in loaded if not name.startswith("feedback_ik")] == []
     ours = {name.split(".")[1] for name in loaded if name.startswith("feedback_ik.")}
     assert not ours & {"bench", "baselines", "plots", "viewer", "cli", "precompile"}, sorted(ours)
+
+
+def test_the_core_never_imports_the_benchmarks() -> None:
+    for path in sorted(PACKAGE.rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = (
+                [alias.name for alias in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
+            assert not any(name.split(".")[0] == "feedback_ik_bench" for name in names), path
+
+
+def test_the_wheel_holds_the_package_and_no_benchmark_code(tmp_path: Path) -> None:
+    """The wheel that ``pyproject.toml`` builds (hatchling, offline: the test extra has it)."""
+    root = PACKAGE.parent
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            str(root),
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(tmp_path),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("feedback_ik-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    modules = [name for name in names if name.endswith(".py")]
+    assert "feedback_ik/__init__.py" in modules and "feedback_ik/stepper.py" in modules
+    assert any(name.startswith("feedback_ik/_data/robots/") for name in names)  # the descriptors ride along
+    assert [name for name in modules if not name.startswith("feedback_ik/")] == []
+    assert [name for name in modules if "bench" in name or "baselines" in name] == []

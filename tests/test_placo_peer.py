@@ -1,4 +1,4 @@
-"""feedback-ik bench --placo: the SE3 circles against placo, in placo's own environment."""
+"""feedback-ik-bench --placo: the SE3 circles against placo, in placo's own environment."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import json
 import subprocess
 import sys
 
-from feedback_ik.bench import PLACO_ENVIRONMENT
+from feedback_ik_bench.tables import PLACO_ENVIRONMENT
 
 
 def test_bench_placo_measures_both_solvers_on_the_same_path() -> None:
@@ -14,7 +14,7 @@ def test_bench_placo_measures_both_solvers_on_the_same_path() -> None:
     reports, for the UR5 and the Panda, every method's time per step and by wall clock and its
     largest position error measured by our forward kinematics, and the same for online ticks. ``.ci/run`` makes the
     environment before the tests, so that this test does not time pip."""
-    command = [sys.executable, "-m", "feedback_ik.cli", "bench", "--placo", "--quick", "--repeats", "1", "--json"]
+    command = [sys.executable, "-m", "feedback_ik_bench.cli", "--placo", "--quick", "--repeats", "1", "--json"]
     completed = subprocess.run(command, capture_output=True, text=True, timeout=900, check=False)
     assert completed.returncode == 0, completed.stderr[-2000:]
     figures = json.loads(completed.stdout)

@@ -107,7 +107,7 @@ def test_a_frame_other_than_the_end_effector_gets_its_own_chain() -> None:
 
 def test_a_stack_claims_no_reach_bound() -> None:
     robot = fik.load_robot("talos")
-    tasks, paths = fik.robots.default_stack(robot, duration=0.05)
+    tasks, paths = fik.standard_paths.default_stack(robot, duration=0.05)
     result = fik.FeedbackIK(robot, tasks).track(paths, progress=False)
     assert result.reach_lower_bound is None and "several tasks" in result.reach_note
 

@@ -9,7 +9,7 @@ def test_reprs_are_short_and_name_the_essentials() -> None:
     talos = fik.load_robot("talos")
     text = repr(talos)
     assert len(text) < 300 and "name='talos'" in text and "nv=36" in text and "free-flyer" in text
-    tasks, paths = fik.robots.default_stack(talos, duration=0.2)
+    tasks, paths = fik.standard_paths.default_stack(talos, duration=0.2)
     solver = fik.FeedbackIK(talos, tasks)
     assert len(repr(solver)) < 2000
     result = solver.track(paths, progress=False)

@@ -11,10 +11,10 @@ import pytest
 
 import feedback_ik as fik
 from feedback_ik import integrator
-from feedback_ik.bench import chain_urdf, pinocchio_data_bytes_measured, tree_urdf
 from feedback_ik.exceptions import InvalidParameterError, MemoryBudgetError, URDFError
 from feedback_ik.memory import DATA_BYTES_PER_NV_CUBED, largest_nv, pinocchio_data_bytes
 from feedback_ik.validation import validate_urdf
+from feedback_ik_bench.tables import chain_urdf, pinocchio_data_bytes_measured, tree_urdf
 
 
 def test_a_deep_chain_validates_and_a_cycle_at_its_end_is_named() -> None:
@@ -92,7 +92,7 @@ def test_log_every_keeps_every_nth_sample_of_the_same_run(scara, monkeypatch, co
 def test_log_every_on_a_stack_with_held_tasks(monkeypatch) -> None:
     """Held targets are taken once at q0, not again at each window's start."""
     robot = fik.load_robot("talos")
-    tasks, paths = fik.robots.default_stack(robot, duration=0.3)
+    tasks, paths = fik.standard_paths.default_stack(robot, duration=0.3)
     solver = fik.FeedbackIK(robot, tasks)
     full = solver.track(paths, progress=False)
     monkeypatch.setattr(integrator, "_WINDOW_STEPS", 17)

@@ -15,6 +15,7 @@ import feedback_ik.cli
 from feedback_ik.exceptions import InvalidParameterError, JointLimitError, ShapeMismatchError
 from feedback_ik.limits import nominal_configuration
 from feedback_ik.solve import SolveResult, solve
+from feedback_ik_bench.cli import main as bench_main
 
 
 def pose_error(robot: fik.Robot, q: np.ndarray, target: pin.SE3) -> float:
@@ -207,7 +208,7 @@ def test_solve_is_reproducible_with_the_same_generator(name: str, request: pytes
 
 
 def test_cli_bench_solve_json(capsys: pytest.CaptureFixture[str]) -> None:
-    assert feedback_ik.cli.main(["bench", "--solve", "--robot", "ur5", "--samples", "20", "--json"]) == 0
+    assert bench_main(["--solve", "--robot", "ur5", "--samples", "20", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == 1
     row = rows[0]
@@ -252,8 +253,8 @@ def test_cli_bench_solve_runs_the_peers_on_the_same_targets(capsys: pytest.Captu
     time over its own."""
     for module in ("pytracik", "roboticstoolbox", "eaik"):
         pytest.importorskip(module, reason="the solve peers are the 'peers' extra")
-    argv = ["bench", "--solve", "--robot", "ur5", "--samples", "20", "--json"]
-    assert feedback_ik.cli.main([*argv, "--peers", "trac-ik", "--peers", "rtb-lm", "--peers", "eaik"]) == 0
+    argv = ["--solve", "--robot", "ur5", "--samples", "20", "--json"]
+    assert bench_main([*argv, "--peers", "trac-ik", "--peers", "rtb-lm", "--peers", "eaik"]) == 0
     (row,) = json.loads(capsys.readouterr().out)
     peers = {peer["peer"]: peer for peer in row["peers"]}
     assert set(peers) == {"trac-ik", "rtb-lm", "eaik"}
@@ -274,7 +275,7 @@ def test_cli_bench_solve_runs_the_peers_on_the_same_targets(capsys: pytest.Captu
 
 
 def test_cli_bench_many_reports_both_worker_counts(capsys: pytest.CaptureFixture[str]) -> None:
-    assert feedback_ik.cli.main(["bench", "--many", "--robot", "ur5", "--samples", "40", "--json"]) == 0
+    assert bench_main(["--many", "--robot", "ur5", "--samples", "40", "--json"]) == 0
     (row,) = json.loads(capsys.readouterr().out)
     assert row["identical"] is True
     assert row["solves_per_second_1"] > 0.0 and row["solves_per_second_2"] > 0.0

@@ -345,7 +345,7 @@ def test_the_whole_body_example_runs_shortened() -> None:
 def test_each_multi_limb_robot_runs_its_own_stack(name: str) -> None:
     """The descriptor's [[stack]] on a 1 s run: every task that holds stays within 1e-5, and
     every task that moves tracks its path within 1e-4."""
-    from feedback_ik.robots import default_stack
+    from feedback_ik.standard_paths import default_stack
 
     robot = fik.load_robot(name)
     tasks, paths = default_stack(robot, duration=1.0)
@@ -375,7 +375,7 @@ def test_cli_track_runs_the_whole_body_stack(capsys) -> None:
 def test_compiled_stack_matches_the_numpy_step(name: str) -> None:
     """The compiled stack stage against its oracle, the numpy step, on each robot's stack."""
     pytest.importorskip("numba", reason="the compiled stage needs numba (the 'fast' extra)")
-    from feedback_ik.robots import default_stack
+    from feedback_ik.standard_paths import default_stack
 
     robot = fik.load_robot(name)
     tasks, paths = default_stack(robot, duration=0.5)

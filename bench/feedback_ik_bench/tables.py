@@ -24,17 +24,18 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidParameterError
-from .integrator import FeedbackIK
-from .laws import PDSMCLaw, ProportionalLaw
-from .limits import nominal_configuration
-from .maps import DampedLeastSquares, JacobianTranspose
-from .results import TrackingResult
-from .robot import Robot
-from .robots import load_robot, se3_test_path
-from .solve import solve
-from .tasks import PoseTask, PositionYawTask
-from .trajectories import PaperTrajectory, Trajectory
+from feedback_ik.exceptions import InvalidParameterError
+from feedback_ik.integrator import FeedbackIK
+from feedback_ik.laws import PDSMCLaw, ProportionalLaw
+from feedback_ik.limits import nominal_configuration
+from feedback_ik.maps import DampedLeastSquares, JacobianTranspose
+from feedback_ik.results import TrackingResult
+from feedback_ik.robot import Robot
+from feedback_ik.robots import load_robot
+from feedback_ik.solve import solve
+from feedback_ik.standard_paths import se3_test_path
+from feedback_ik.tasks import PoseTask, PositionYawTask
+from feedback_ik.trajectories import PaperTrajectory, Trajectory
 
 #: TRAC-IK's published figures (its README): solve rate [%] and mean time [ms], timeouts included.
 TRAC_IK_PUBLISHED = {"ur5": (99.17, 0.37), "panda": (99.88, 0.37)}
@@ -84,7 +85,7 @@ def bench_step(repeats: int = 7, compiled: bool = True) -> dict[str, Any]:
     }
 
 
-#: The peers of ``feedback-ik bench --solve --peers all`` (:mod:`feedback_ik.baselines.solve_peers`).
+#: The peers of ``feedback-ik-bench --solve --peers all`` (:mod:`feedback_ik_bench.baselines.solve_peers`).
 SOLVE_PEERS = ("trac-ik", "rtb-lm", "eaik", "ikpy")
 #: ikpy takes about 15 ms a target: it gets this many of them.
 IKPY_SAMPLES = 200
@@ -95,7 +96,7 @@ def bench_solve(
 ) -> dict[str, Any]:
     """TRAC-IK's protocol on one robot (see the module docstring), and ``peers`` on the same
     targets from the same seed, each timed by the wall clock around its public call and each
-    answer checked by our forward kinematics (:func:`feedback_ik.baselines.solve_peers.run_peer`).
+    answer checked by our forward kinematics (:func:`feedback_ik_bench.baselines.solve_peers.run_peer`).
     ``name`` is a stock robot, or ``"iiwa"`` for pybullet's KUKA iiwa."""
     from .baselines.solve_peers import load_benchmark_robot, summarize, time_peer
 
@@ -177,8 +178,8 @@ _CHUNK = 250
 def _analytic_stage(robot: Robot) -> tuple[Any, str]:
     """The robot's analytic stage (:class:`~feedback_ik.analytic.AnalyticIK`) and ``""``, or
     ``None`` and why there is none."""
-    from .analytic import AnalyticIK
-    from .exceptions import SolverError
+    from feedback_ik.analytic import AnalyticIK
+    from feedback_ik.exceptions import SolverError
 
     try:
         return AnalyticIK(robot), ""
@@ -219,7 +220,7 @@ def _analytic_batch_figures(
     q0=nominal)`` (set-up included), against the eaik peer's own ``IK_batched`` on the same
     targets (its raw branches: no wrapping, no check) when it runs, both on every core, in
     turns; every row we return is checked by our FK."""
-    from .analytic import AnalyticIK
+    from feedback_ik.analytic import AnalyticIK
 
     clock, threads, ours, theirs = time.perf_counter, os.cpu_count() or 1, [], []
     for _ in range(BATCH_REPEATS):
@@ -274,7 +275,7 @@ def bench_many(name: str, samples: int = 4_000, seed: int = 0, repeats: int = 3)
     machine's cores), the same targets as :func:`bench_solve`, wall clock around each call
     (the workers' start included), ``repeats`` times each in turns (the median counts);
     checks that every call gives the same rows."""
-    from .batch import solve_many
+    from feedback_ik.batch import solve_many
 
     robot = load_robot(name)
     rng = np.random.default_rng(seed)
@@ -325,7 +326,7 @@ def bench_reach(
     unreachable voxels both), on one local worker, on two, and on a Dask cluster of two local
     worker processes (the ``scale`` extra, if installed), the wall clock around each call;
     checks that all give the same map."""
-    from .reach import ReachSettings, reachability_map, voxel_centres
+    from feedback_ik.reach import ReachSettings, reachability_map, voxel_centres
 
     robot = load_robot(name)
     ball, _ = robot.proven_reach_ball(robot.end_effector)
@@ -382,7 +383,7 @@ def format_reach(figures: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-#: Where ``feedback-ik bench --placo`` makes placo's environment by default.
+#: Where ``feedback-ik-bench --placo`` makes placo's environment by default.
 PLACO_ENVIRONMENT = Path("~/.cache/feedback-ik/placo-env")
 
 
@@ -391,12 +392,12 @@ def bench_placo(
 ) -> dict[str, Any]:
     """The UR5 and Panda 5 cm SE3 circles at 1 kHz in feedback-ik (PD+SMC + J^T and P + DLS,
     compiled) and in placo, timed in turn in one process: whole runs
-    (:func:`feedback_ik.baselines.placo_peer.compare_tracking`) and ``ticks`` online ticks of
-    each (:func:`~feedback_ik.baselines.placo_peer.compare_ticks`; none for 0).
+    (:func:`feedback_ik_bench.baselines.placo_peer.compare_tracking`) and ``ticks`` online ticks of
+    each (:func:`~feedback_ik_bench.baselines.placo_peer.compare_ticks`; none for 0).
 
     placo 0.10.2 pins ``pin==3.8.0``: where it cannot be imported here, the run happens in an
     environment of its own with placo and this checkout (made once, by
-    :func:`~feedback_ik.baselines.placo_peer.make_environment`), and its figures come back as JSON.
+    :func:`~feedback_ik_bench.baselines.placo_peer.make_environment`), and its figures come back as JSON.
     """
     import json
     import subprocess
@@ -408,7 +409,7 @@ def bench_placo(
     except ImportError:
         folder = (environment or PLACO_ENVIRONMENT).expanduser()
         python = placo_peer.make_environment(folder)
-        command = [str(python), "-m", "feedback_ik.baselines.placo_peer", "--tracking"]
+        command = [str(python), "-m", "feedback_ik_bench.baselines.placo_peer", "--tracking"]
         command += ["--duration", str(duration), "--repeats", str(repeats), "--ticks", str(ticks)]
         completed = subprocess.run(command, check=True, capture_output=True, text=True)
         figures = json.loads(completed.stdout)
@@ -507,7 +508,7 @@ def bench_limits(
     import warnings
     from xml.etree import ElementTree
 
-    from .loading import load_urdf
+    from feedback_ik.loading import load_urdf
 
     robot = load_robot(name)
     path = se3_test_path(robot, duration=duration)
@@ -729,7 +730,7 @@ def bench_whole_body(
     name: str = "talos", duration: float = 2.0, repeats: int = 3, with_pink: bool = True
 ) -> dict[str, Any]:
     """A stock robot's whole stack (its descriptor's ``[[stack]]``) side by side: feedback-ik
-    compiled and numpy, and pink on the same tasks (see :mod:`feedback_ik.baselines.pink_stack`
+    compiled and numpy, and pink on the same tasks (see :mod:`feedback_ik_bench.baselines.pink_stack`
     for its costs), at dt = 1 ms.
 
     Each method's time is the wall clock around its public call (our ``track``, sampling
@@ -737,8 +738,9 @@ def bench_whole_body(
     turn. Every method's errors come from our own forward kinematics of its configurations:
     the largest ``|e|`` over the run of the top level's tasks and of the moving tasks.
     """
+    from feedback_ik.standard_paths import default_stack
+
     from .baselines.pink_stack import run_pink_stack
-    from .robots import default_stack
 
     robot = load_robot(name)
     tasks, paths = default_stack(robot, duration=duration)
@@ -889,9 +891,9 @@ def bench_urdf_scale(
     import tempfile
     from pathlib import Path
 
-    from .exceptions import MemoryBudgetError
-    from .loading import load_urdf
-    from .memory import DATA_BYTES_PER_NV_CUBED, largest_nv
+    from feedback_ik.exceptions import MemoryBudgetError
+    from feedback_ik.loading import load_urdf
+    from feedback_ik.memory import DATA_BYTES_PER_NV_CUBED, largest_nv
 
     rows = []
     with tempfile.TemporaryDirectory() as folder:
@@ -988,10 +990,10 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True, samples: int = 30
       hulls and pairs; the minimum distance of each run is measured by our collision model.
     * **Solve**: :func:`bench_collision_solve` with ``samples`` shelf targets.
     """
-    from .collision import CollisionAvoidance, CollisionModel
-    from .scene import Scene
-    from .tasks import PositionTask
-    from .trajectories import FunctionTrajectory, PoseFunctionTrajectory
+    from feedback_ik.collision import CollisionAvoidance, CollisionModel
+    from feedback_ik.scene import Scene
+    from feedback_ik.tasks import PositionTask
+    from feedback_ik.trajectories import FunctionTrajectory, PoseFunctionTrajectory
 
     def timed(solver: FeedbackIK, path: Any) -> tuple[float, TrackingResult]:
         start = time.perf_counter()
@@ -1102,7 +1104,7 @@ def bench_collisions(repeats: int = 3, with_pink: bool = True, samples: int = 30
 def shelf_scene() -> tuple[Any, tuple[float, float, float]]:
     """A shelf in front of the Panda: back, two sides and four boards, 2 cm thick; with its
     front [m], depth [m] and width [m]."""
-    from .scene import Scene
+    from feedback_ik.scene import Scene
 
     scene = Scene()
     front, depth, width, height, thick = 0.55, 0.3, 0.6, 0.9, 0.02
@@ -1136,8 +1138,8 @@ def bench_collision_solve(samples: int = 300) -> dict[str, Any]:
     ``avoid_collisions``, timed around the call; every solution is checked again."""
     import warnings
 
-    from .collision import CollisionAvoidance
-    from .exceptions import FeedbackIKWarning
+    from feedback_ik.collision import CollisionAvoidance
+    from feedback_ik.exceptions import FeedbackIKWarning
 
     panda = load_robot("panda")
     scene, _ = shelf_scene()

@@ -15,10 +15,10 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..collision import CollisionModel
-from ..exceptions import FeedbackIKError
-from ..robot import Robot
-from ..trajectories import Trajectory
+from feedback_ik.collision import CollisionModel
+from feedback_ik.exceptions import FeedbackIKError
+from feedback_ik.robot import Robot
+from feedback_ik.trajectories import Trajectory
 
 
 def run_pink_self_collision(
@@ -44,7 +44,7 @@ def run_pink_self_collision(
         from pink.barriers import SelfCollisionBarrier
         from pink.tasks import FrameTask
     except ImportError as error:
-        raise FeedbackIKError("the pink peer needs the 'pink' extra: pip install 'feedback-ik[pink]'") from error
+        raise FeedbackIKError("the pink peer needs the 'pink' extra: pip install -e './bench[pink]'") from error
     geometry = model.geometry
     configuration = pink.Configuration(
         robot.model,

@@ -19,12 +19,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..exceptions import FeedbackIKError, InvalidParameterError
-from ..kinematics import KinematicsContext
-from ..results import TrackingResult
-from ..robot import Robot
-from ..tasks import PoseTask, Task
-from ..trajectories import VectorTrajectory
+from feedback_ik.exceptions import FeedbackIKError, InvalidParameterError
+from feedback_ik.kinematics import KinematicsContext
+from feedback_ik.results import TrackingResult
+from feedback_ik.robot import Robot
+from feedback_ik.tasks import PoseTask, Task
+from feedback_ik.trajectories import VectorTrajectory
+
 from .common import result_from_configurations
 
 FloatArray = NDArray[np.float64]
@@ -75,7 +76,7 @@ def train_neural_ik(
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.neural_network import MLPRegressor
     except ImportError as error:
-        raise FeedbackIKError("the NN baseline needs the 'nn' extra: pip install 'feedback-ik[nn]'") from error
+        raise FeedbackIKError("the NN baseline needs the 'nn' extra: pip install -e './bench[nn]'") from error
     if isinstance(task, PoseTask) or robot.nq != robot.nv:
         raise FeedbackIKError("the NN baseline maps vector task coordinates to plain joint vectors (the SCARA run)")
     low, high = (np.asarray(b, dtype=float) for b in box)

@@ -8,11 +8,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..kinematics import KinematicsContext
-from ..results import TrackingResult
-from ..robot import Robot
-from ..tasks import PoseTask, Task
-from ..trajectories import PoseTrajectory, Trajectory, VectorTrajectory
+from feedback_ik.kinematics import KinematicsContext
+from feedback_ik.results import TrackingResult
+from feedback_ik.robot import Robot
+from feedback_ik.tasks import PoseTask, Task
+from feedback_ik.trajectories import PoseTrajectory, Trajectory, VectorTrajectory
 
 FloatArray = NDArray[np.float64]
 

@@ -18,12 +18,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..kinematics import KinematicsContext
-from ..limits import clamp_bounds
-from ..results import TrackingResult
-from ..robot import Robot
-from ..tasks import Task
-from ..trajectories import Trajectory
+from feedback_ik.kinematics import KinematicsContext
+from feedback_ik.limits import clamp_bounds
+from feedback_ik.results import TrackingResult
+from feedback_ik.robot import Robot
+from feedback_ik.tasks import Task
+from feedback_ik.trajectories import Trajectory
+
 from .common import result_from_configurations, sample_targets
 
 

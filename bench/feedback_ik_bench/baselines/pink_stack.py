@@ -1,4 +1,4 @@
-"""pink on a whole stack of tasks, as the peer of a feedback-ik stack in ``feedback-ik bench``.
+"""pink on a whole stack of tasks, as the peer of a feedback-ik stack in ``feedback-ik-bench``.
 
 pink sums its tasks' costs in one QP per step, with no strict priorities; a feedback-ik
 stack's priorities become costs 1000 times apart: cost 1000 for priority 0, 1 for priority 1,
@@ -20,9 +20,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ..exceptions import FeedbackIKError
-from ..robot import Robot
-from ..tasks import CenterOfMassTask, JointTask, PoseTask, PositionTask, Task
+from feedback_ik.exceptions import FeedbackIKError
+from feedback_ik.robot import Robot
+from feedback_ik.tasks import CenterOfMassTask, JointTask, PoseTask, PositionTask, Task
 
 FloatArray = NDArray[np.float64]
 
@@ -57,7 +57,7 @@ def run_pink_stack(
         import pink
         from pink.tasks import ComTask, FrameTask, PostureTask
     except ImportError as error:
-        raise FeedbackIKError("the pink baseline needs the 'pink' extra: pip install 'feedback-ik[pink]'") from error
+        raise FeedbackIKError("the pink baseline needs the 'pink' extra: pip install -e './bench[pink]'") from error
     lowest = max(task.priority for task in tasks)
     peers: list[Any] = []
     for task in tasks:

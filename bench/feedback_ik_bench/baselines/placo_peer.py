@@ -4,12 +4,12 @@ side with feedback-ik in one process.
 placo 0.10.2 requires exactly ``pin==3.8.0``, so it runs in an environment of its own, which
 this module makes and then runs itself in::
 
-    python -m feedback_ik.baselines.placo_peer --env ~/.cache/feedback-ik/placo-env
+    python -m feedback_ik_bench.baselines.placo_peer --env ~/.cache/feedback-ik/placo-env
 
 The environment gets placo, and this project (with its ``fast`` extra) installed from this
 checkout, so that both solvers run on the same Pinocchio in the same process, timed in turn.
 
-The stack is the Talos descriptor's (:func:`feedback_ik.robots.default_stack`). In placo the
+The stack is the Talos descriptor's (:func:`feedback_ik.standard_paths.default_stack`). In placo the
 top level (both feet and the centre of mass) is "hard" (equality constraints of the QP), the
 hands are "soft" with weight 1 and the posture "soft" with weight 1e-3; the floating base is
 free, joint limits are on, and placo's URDF is the same file with its meshes stripped (IK needs
@@ -36,19 +36,35 @@ PLACO_VERSION = "0.10.2"
 
 
 def make_environment(env: Path) -> Path:
-    """Create (once) a virtual environment with placo and this checkout of the project (installed
-    again there if the environment holds another checkout); return its python."""
+    """Create (once) a virtual environment with placo and this checkout of the project and of
+    its benchmarks (installed again there if the environment holds another checkout); return
+    its python."""
     python = env / "bin" / "python"
-    root = Path(__file__).resolve().parents[2]
+    bench_root = Path(__file__).resolve().parents[2]  # bench/, the benchmarks' own project
+    root = bench_root.parent
     if python.exists():  # made before: reuse it if it runs placo and this very checkout
-        probe = "import placo, feedback_ik; print(feedback_ik.__file__)"
+        probe = "import placo, feedback_ik as a, feedback_ik_bench as b; print(a.__file__); print(b.__file__)"
         found = subprocess.run([str(python), "-c", probe], capture_output=True, text=True, check=False)
-        if found.returncode == 0 and Path(found.stdout.strip()).resolve().parents[1] == root:
-            return python
+        if found.returncode == 0:
+            core, bench = (Path(line).resolve() for line in found.stdout.split())
+            if core.parents[1] == root and bench.parents[1] == bench_root:
+                return python
     else:
         subprocess.run([sys.executable, "-m", "venv", str(env)], check=True)
     subprocess.run(
-        [str(python), "-m", "pip", "install", "-q", f"placo=={PLACO_VERSION}", "-e", f"{root}[fast]"], check=True
+        [
+            str(python),
+            "-m",
+            "pip",
+            "install",
+            "-q",
+            f"placo=={PLACO_VERSION}",
+            "-e",
+            f"{root}[fast]",
+            "-e",
+            str(bench_root),
+        ],
+        check=True,
     )
     return python
 
@@ -125,7 +141,7 @@ def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
     import pinocchio as pin
 
     import feedback_ik as fik
-    from feedback_ik.robots import default_stack
+    from feedback_ik.standard_paths import default_stack
 
     robot = fik.load_robot("talos")
     tasks, paths = default_stack(robot, duration=duration)
@@ -369,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.env is not None:
         python = make_environment(args.env.expanduser())
-        command = [str(python), "-m", "feedback_ik.baselines.placo_peer", "--duration", str(args.duration)]
+        command = [str(python), "-m", "feedback_ik_bench.baselines.placo_peer", "--duration", str(args.duration)]
         command += ["--repeats", str(args.repeats), *(["--tracking"] if args.tracking else [])]
         command += ["--ticks", str(args.ticks)]
         return subprocess.run(command, check=False).returncode

@@ -20,7 +20,7 @@ UR5's ``tool0`` included), from the URDF's root link, and maps its joint order t
 by joint names (continuous joints, stored by Pinocchio as cos and sin, by their angle). The
 mapping is checked when a peer is made, by the peer's own forward kinematics against ours.
 
-Run it as ``python -m feedback_ik.baselines.solve_peers ur5 panda`` (``iiwa`` is pybullet's
+Run it as ``python -m feedback_ik_bench.baselines.solve_peers ur5 panda`` (``iiwa`` is pybullet's
 KUKA iiwa): one JSON line per robot and peer.
 """
 
@@ -672,7 +672,7 @@ def load_benchmark_robot(name: str) -> Any:
 
 def main(argv: list[str] | None = None) -> int:
     """Every available peer on each robot's random reachable targets: one JSON line each."""
-    from ..limits import nominal_configuration
+    from feedback_ik.limits import nominal_configuration
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("robots", nargs="*", default=["ur5", "panda"], help="robot names; default: ur5 panda")

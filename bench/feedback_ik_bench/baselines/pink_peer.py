@@ -8,11 +8,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..exceptions import FeedbackIKError
-from ..results import TrackingResult
-from ..robot import Robot
-from ..tasks import PoseTask, PositionTask, PositionYawTask, Task, wrap_angle, yaw_of
-from ..trajectories import Trajectory
+from feedback_ik.exceptions import FeedbackIKError
+from feedback_ik.results import TrackingResult
+from feedback_ik.robot import Robot
+from feedback_ik.tasks import PoseTask, PositionTask, PositionYawTask, Task, wrap_angle, yaw_of
+from feedback_ik.trajectories import Trajectory
+
 from .common import result_from_configurations, sample_targets
 
 
@@ -47,7 +48,7 @@ def run_pink(
         import pink
         from pink.tasks import FrameTask
     except ImportError as error:
-        raise FeedbackIKError("the pink baseline needs the 'pink' extra: pip install 'feedback-ik[pink]'") from error
+        raise FeedbackIKError("the pink baseline needs the 'pink' extra: pip install -e './bench[pink]'") from error
     frame_task = FrameTask(
         task.frame, position_cost=1.0, orientation_cost=0.0 if isinstance(task, PositionTask) else 1.0
     )

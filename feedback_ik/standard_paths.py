@@ -1,0 +1,133 @@
+"""The stock robots' standard motions: the SE3 test circle of ``feedback-ik track`` and each
+robot's own task stack, both read from its descriptor (``robots/<name>.toml``: its
+``[test_path]`` and ``[[stack]]`` tables, :mod:`feedback_ik.robots`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .checks import check_instance
+from .exceptions import FeedbackIKError
+from .integrator import FeedbackIK
+from .kinematics import KinematicsContext
+from .laws import ProportionalLaw
+from .robot import Robot
+from .robots import stock_descriptor
+from .tasks import PoseTask, PositionTask, Task, make_task
+from .trajectories import (
+    CirclePoseTrajectory,
+    PoseCoordinatesTrajectory,
+    PoseTrajectory,
+    SampledPoseTrajectory,
+    Trajectory,
+    WaypointTrajectory,
+)
+
+
+def se3_test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:
+    """The robot's standard SE3 test path: a circle in front of its home pose.
+
+    The circle lies in the plane of two axes of the tool frame at home (by default x and
+    y, the plane facing the tool's approach axis z), passes through the home pose and turns
+    once per ``period``, while the orientation wobbles by ``wobble`` rad; the descriptor's
+    ``[test_path]`` table sets these. For an arm with fewer than 6 DOF a 6-D path is
+    generally not reachable; with ``feasible = true`` the position circle is tracked first
+    (position task) and the path keeps the orientations the arm reached, so that the pose
+    path is feasible by construction.
+    """
+    check_instance(robot, Robot, "se3_test_path robot")
+    descriptor = stock_descriptor(robot.name)
+    spec = dict(descriptor.test_path) if descriptor is not None else {}
+    start = robot.transform_frame_to_world(robot.home)
+    circle = CirclePoseTrajectory(
+        start,
+        radius=float(spec.get("radius", 0.05)),
+        period=float(spec.get("period", 5.0)),
+        wobble=0.0 if spec.get("feasible", False) else float(spec.get("wobble", 0.1)),
+        duration=duration,
+        plane_axes=tuple(spec.get("plane_axes", (0, 1))),
+        name="circle",
+    )
+    if not spec.get("feasible", False):
+        return circle
+    times = circle.sample_times(1e-3)
+    positions = np.array([pose.translation for pose in circle.poses(times)])
+    reference = WaypointTrajectory(times, positions, name="circle-position")
+    run = FeedbackIK(robot, PositionTask(robot.end_effector), dt=1e-3).track(reference)
+    poses = [robot.transform_frame_to_world(q) for q in run.q]
+    return SampledPoseTrajectory(run.t, poses, name="circle-feasible")
+
+
+#: The paths a ``[[stack]]`` entry can name, and the keys each reads.
+STACK_PATHS = {"circle": ("radius", "period", "wobble", "plane"), "body-wobble": ("amplitude", "angle", "period")}
+
+
+def default_stack(robot: Robot, duration: float = 10.0) -> tuple[list[Task], dict[Task, Trajectory]]:
+    """The stock robot's own stack (its descriptor's ``[[stack]]`` tables) and the
+    trajectories of the tasks that move; the others hold where the robot starts.
+
+    Each entry names a task ``kind`` (:data:`feedback_ik.tasks.TASKS`), its ``frame``,
+    ``priority`` and ``weight``, and optionally a ``path``:
+
+    * ``"circle"``: a circle of ``radius`` [m] through the frame's home pose, one turn per
+      ``period`` [s], with the orientation wobbling by ``wobble`` [rad] (0.1 by default);
+    * ``"body-wobble"``: the same circle of ``amplitude`` [m] with a wobble of ``angle`` [rad].
+
+    A circle lies in the plane of the frame's y and z axes, or with ``plane = "strongest"``
+    in the plane of the two strongest directions of the frame's position Jacobian at home
+    (its two largest singular vectors): where a short chain such as a finger moves best.
+
+    A ``"joint"`` entry is the null-space posture toward home (the rate-free P law with
+    ``kp = 1`` and the Jacobian transpose, as :class:`~feedback_ik.posture.Posture`).
+
+    Raises:
+        FeedbackIKError: if the robot has no descriptor with a stack, or an entry names an
+            unknown kind or path.
+    """
+    descriptor = stock_descriptor(robot.name)
+    if descriptor is None or not descriptor.stack:
+        raise FeedbackIKError(f"robot {robot.name!r} has no [[stack]] in its descriptor; give its tasks yourself")
+    tasks: list[Task] = []
+    paths: dict[Task, Trajectory] = {}
+    for entry in descriptor.stack:
+        kind = entry["kind"]
+        options: dict[str, Any] = {"priority": entry["priority"]}
+        if "weight" in entry:
+            options["weight"] = float(entry["weight"])
+        if kind == "joint":
+            options["law"] = ProportionalLaw(kp=1.0, feedforward=False, midpoint=False)
+            task = make_task(kind, configuration=robot.home, name="posture", **options)
+        else:
+            task = make_task(kind, entry.get("frame"), **options)
+        tasks.append(task)
+        path = entry.get("path")
+        if path is None:
+            continue
+        if path not in STACK_PATHS or not isinstance(task, PoseTask | PositionTask):
+            raise FeedbackIKError(
+                f"robot descriptor {descriptor.file}: path {path!r} of a {kind} task; expected one of "
+                f"{', '.join(STACK_PATHS)} on a pose or position task"
+            )
+        start = robot.transform_frame_to_world(robot.home, task.frame)
+        if entry.get("plane") == "strongest":
+            context = KinematicsContext(robot, (task.frame,))
+            context.update(robot.home)
+            directions = np.linalg.svd(context.frame_jacobian(task.frame)[:3])[0]
+            plane = np.column_stack([directions[:, 0], directions[:, 1], np.cross(directions[:, 0], directions[:, 1])])
+            start = pin.SE3(plane, start.translation.copy())
+        elif entry.get("plane") is not None:
+            raise FeedbackIKError(
+                f"robot descriptor {descriptor.file}: plane {entry['plane']!r}; expected 'strongest' or none"
+            )
+        if path == "circle":
+            radius, wobble = float(entry.get("radius", 0.05)), float(entry.get("wobble", 0.1))
+        else:
+            radius, wobble = float(entry.get("amplitude", 0.03)), float(entry.get("angle", 0.1))
+        circle = CirclePoseTrajectory(
+            start, radius=radius, period=float(entry.get("period", 5.0)), wobble=wobble, duration=duration, name=path
+        )
+        paths[task] = circle if isinstance(task, PoseTask) else PoseCoordinatesTrajectory(circle)
+    return tasks, paths
