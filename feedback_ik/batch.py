@@ -33,6 +33,10 @@ FloatArray = NDArray[np.float64]
 #: The chunks a worker gets by default: enough that the last to finish leaves the others idle
 #: for a small share of the run.
 CHUNKS_PER_WORKER = 16
+#: The most worker processes a pool is asked for (the operating system's own limits on
+#: processes and pipes come long before larger counts).
+MAX_WORKERS = 1024
+
 #: Options of :func:`~feedback_ik.solve.solve` that :func:`solve_many` passes on.
 PASSED_ON = frozenset({"q0", "frame", "tolerance", "iterations_per_seed", "max_seeds", "damping", "compiled"})
 
@@ -105,8 +109,8 @@ def solve_many(
         robot: The robot.
         targets: The poses of the frame in the world: ``pinocchio.SE3`` objects or an
             ``(N, 4, 4)`` array of homogeneous matrices.
-        workers: Worker processes; every core by default (``os.cpu_count()``); 0 solves in
-            this process.
+        workers: Worker processes, at most :data:`MAX_WORKERS`; every core by default
+            (``os.cpu_count()``); 0 solves in this process.
         seed: The seed of every target's generator, ``np.random.default_rng([seed, index])``.
         chunk_size: Targets per task sent to a worker; by default the targets split in
             :data:`CHUNKS_PER_WORKER` chunks per worker (at least 16 targets each).
@@ -128,7 +132,11 @@ def solve_many(
         raise InvalidParameterError(
             f"solve_many does not take {', '.join(unknown)}{hint}; it passes on {', '.join(sorted(PASSED_ON))}"
         )
-    workers = (os.cpu_count() or 1) if workers is None else check_integer(workers, "solve_many workers", minimum=0)
+    workers = (
+        (os.cpu_count() or 1)
+        if workers is None
+        else check_integer(workers, "solve_many workers", minimum=0, maximum=MAX_WORKERS)
+    )
     seed = check_integer(seed, "solve_many seed", minimum=0)
     matrices = check_pose_array(targets, "solve_many's targets")
     count = matrices.shape[0]
@@ -136,7 +144,7 @@ def solve_many(
         chunk_size = max(16, math.ceil(count / max(CHUNKS_PER_WORKER * workers, 1)))
     chunk_size = check_integer(chunk_size, "solve_many chunk_size", minimum=1)
     if count:  # the options are checked here, by one short solve, before any worker starts
-        solve(robot, pin.SE3(matrices[0]), max_seeds=1, iterations_per_seed=1, **options)
+        solve(robot, pin.SE3(matrices[0]), **{**options, "max_seeds": 1, "iterations_per_seed": 1})
     start = time.perf_counter()
     chunks = [(first, matrices[first : first + chunk_size]) for first in range(0, count, chunk_size)]
     if workers == 0 or len(chunks) <= 1:

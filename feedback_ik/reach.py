@@ -47,6 +47,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from .batch import MAX_WORKERS
 from .checks import check_flag, check_instance, check_integer, check_real
 from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError, MemoryBudgetError
@@ -59,6 +60,8 @@ FloatArray = NDArray[np.float64]
 
 #: The largest grid :func:`voxel_centres` builds (points of the cube around the reach ball).
 MAX_GRID_POINTS = 50_000_000
+#: The most base headings :func:`place_base` tries (one per 0.1 degree).
+MAX_YAWS = 3600
 #: The store's format, recorded in ``map.json``.
 STORE_FORMAT = 1
 
@@ -312,7 +315,7 @@ def reachability_map(
     check_instance(robot, Robot, "reachability_map robot")
     settings = ReachSettings() if settings is None else settings
     check_instance(settings, ReachSettings, "reachability_map settings")
-    workers = check_integer(workers, "workers", minimum=1)
+    workers = check_integer(workers, "workers", minimum=1, maximum=MAX_WORKERS)
     resume = check_flag(resume, "resume")
     if client is not None and not isinstance(client, str) and not hasattr(client, "submit"):
         raise InvalidParameterError(
@@ -551,7 +554,7 @@ def place_base(
     (the inverse of the reachability map, as in Reuleaux).
 
     Each candidate base ``B`` (positions on a grid of the map's resolution around the task
-    poses, ``yaws`` headings, at ``height``) sees each task pose as ``B^-1 T_k``; the map
+    poses, ``yaws`` headings (at most :data:`MAX_YAWS`), at ``height``) sees each task pose as ``B^-1 T_k``; the map
     predicts it reached when it falls in a voxel and nearest orientation that the map solved.
     The ``checked`` best candidates are then checked by solving every task pose from them
     (:func:`~feedback_ik.solve.solve`, up to 50 seeds), and the best checked one is returned.
@@ -568,7 +571,7 @@ def place_base(
         raise InvalidParameterError("place_base needs at least one task pose")
     for index, pose in enumerate(poses):
         check_instance(pose, pin.SE3, f"task pose {index}")
-    yaws = check_integer(yaws, "yaws", minimum=1)
+    yaws = check_integer(yaws, "yaws", minimum=1, maximum=MAX_YAWS)
     checked = check_integer(checked, "checked", minimum=1)
     height = check_real(height, "height", expected="a height [m]")
     if reach_map.settings.avoid_collisions is not None:

@@ -128,9 +128,9 @@ def test_python_blocks_run(page: Path, tmp_path: Path, monkeypatch: pytest.Monke
 
 
 def _parser():
-    from feedback_ik.cli import _parser
+    from feedback_ik.cli import parser
 
-    return _parser()
+    return parser()
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda page: page.stem)

@@ -8,6 +8,8 @@ import signal
 import subprocess
 import sys
 import time
+from functools import cache
+from typing import Any
 
 import numpy as np
 import pytest
@@ -42,10 +44,14 @@ def test_track_refuses_bad_flags_before_running(flags, message, tmp_path, capsys
     assert re.search(message, error), error
 
 
-def test_ctrl_c_ends_a_run_with_one_line_and_exit_130(tmp_path) -> None:
-    # The run starts as from a terminal, with Ctrl-C's default disposition: a child inherits an
-    # ignored SIGINT, and in full runs of the suite the worker running this test had come to
-    # ignore it (the run then ignored every Ctrl-C; alone, the test always passed).
+def _interrupt_once_loaded(library: str | None) -> subprocess.CompletedProcess[str]:
+    """A long run started as from a terminal, Ctrl-C sent as soon as the process has mapped
+    ``library`` (read from ``/proc/<pid>/maps``: so the signal lands in start-up, wherever the
+    machine's load puts it), or 4 s in for ``None``, then again every 5 s while it runs, as a
+    user would.
+
+    The run starts with Ctrl-C's default disposition: a child inherits an ignored SIGINT, and
+    in full runs of the suite the worker running this test had come to ignore it."""
     process = subprocess.Popen(
         [sys.executable, "-m", "feedback_ik.cli", "track", "--robot", "talos", "--duration", "600"],
         stdout=subprocess.PIPE,
@@ -53,20 +59,37 @@ def test_ctrl_c_ends_a_run_with_one_line_and_exit_130(tmp_path) -> None:
         text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    # Ctrl-C once the run is under way, and again every 5 s while it is not over, as a user would.
-    time.sleep(4.0)
+    maps, waited = f"/proc/{process.pid}/maps", 0
+    if library is None:
+        time.sleep(4.0)
+    while library is not None and process.poll() is None:
+        with open(maps, encoding="utf-8", errors="replace") as file:
+            if library in file.read():
+                break
+        time.sleep(0.002)
+        waited += 1
+        if waited > 60_000:  # two minutes or more: the library's name is not what this test knows
+            process.kill()
+            pytest.fail(f"the run never mapped {library}")
     for _ in range(12):
         process.send_signal(signal.SIGINT)
         try:
-            _, error = process.communicate(timeout=5)
-            break
+            out, error = process.communicate(timeout=5)
+            return subprocess.CompletedProcess(process.args, process.returncode, out, error)
         except subprocess.TimeoutExpired:
             continue
-    else:
-        process.kill()
-        pytest.fail("the run did not stop on Ctrl-C within 60 s")
-    assert process.returncode == 130
-    assert error.strip().splitlines() == ["feedback-ik: interrupted"]
+    process.kill()
+    pytest.fail("the run did not stop on Ctrl-C within 60 s")
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/maps"), reason="reads the child's memory maps in /proc (Linux)")
+@pytest.mark.parametrize("library", ["_multiarray_umath", "pinocchio_pywrap", None])
+def test_ctrl_c_is_one_line_and_exit_130_start_up_included(library: str | None) -> None:
+    """Ctrl-C while the command line imports NumPy, or Pinocchio, or once the run is under way:
+    the package's names load on first use, inside the command's handling of Ctrl-C."""
+    completed = _interrupt_once_loaded(library)
+    assert completed.returncode == 130, completed.stderr[-2000:]
+    assert completed.stderr.strip().splitlines() == ["feedback-ik: interrupted"]
 
 
 def test_a_failed_save_raises_a_project_error_and_leaves_no_partial_file(tmp_path) -> None:
@@ -156,3 +179,64 @@ def test_plots_and_pages_are_written_whole_and_a_bad_image_suffix_is_refused(tmp
     assert sorted(path.name for path in tmp_path.iterdir()) == ["run.png"]
     code = main(["track", "--duration", "0.05", "--plot", str(tmp_path / "run.txt")])
     assert code == 2
+
+
+HUGE = 2**70  # beyond int64: numpy and numba cannot hold it
+
+
+def _integer_argument_cases() -> list[tuple[str, Any]]:
+    """Every integer argument of the public API, each given :data:`HUGE`."""
+    from feedback_ik.reach import ReachSettings, place_base, reachability_map
+
+    def ur5() -> fik.Robot:
+        return fik.load_robot("ur5")
+
+    def home_target(robot: fik.Robot) -> Any:
+        return robot.transform_frame_to_world(robot.home)
+
+    def scara_run(**options: Any) -> Any:
+        return fik.FeedbackIK(fik.load_robot("scara"), fik.PositionYawTask("tool")).track(
+            fik.PaperTrajectory(reachable=True, duration=0.01), progress=False, **options
+        )
+
+    @cache
+    def small_map() -> Any:
+        return reachability_map(ur5(), ReachSettings(resolution=0.3, orientations=1))
+
+    def place(**options: Any) -> Any:
+        robot = ur5()
+        return place_base(robot, [home_target(robot)], small_map(), **options)
+
+    return [
+        ("solve max_seeds", lambda: fik.solve(ur5(), home_target(ur5()), max_seeds=HUGE)),
+        ("solve iterations_per_seed", lambda: fik.solve(ur5(), home_target(ur5()), iterations_per_seed=HUGE)),
+        ("solve_many workers", lambda: fik.solve_many(ur5(), [home_target(ur5())], workers=HUGE)),
+        ("solve_many seed", lambda: fik.solve_many(ur5(), [home_target(ur5())], workers=1, seed=HUGE)),
+        ("solve_many chunk_size", lambda: fik.solve_many(ur5(), [home_target(ur5())], workers=1, chunk_size=HUGE)),
+        ("solve_many max_seeds", lambda: fik.solve_many(ur5(), [home_target(ur5())], workers=1, max_seeds=HUGE)),
+        ("track log_every", lambda: scara_run(log_every=HUGE)),
+        ("task priority", lambda: fik.FeedbackIK(ur5(), fik.PoseTask("tool0", priority=HUGE))),
+        ("scene color", lambda: fik.Scene().add_box("box", size=(0.1, 0.1, 0.1), position=(0, 0, 1), color=HUGE)),
+        ("reach orientations", lambda: ReachSettings(orientations=HUGE)),
+        ("reach max_seeds", lambda: ReachSettings(max_seeds=HUGE)),
+        ("reach iterations_per_seed", lambda: ReachSettings(iterations_per_seed=HUGE)),
+        ("reach seed", lambda: ReachSettings(seed=HUGE)),
+        ("reach chunk_voxels", lambda: ReachSettings(chunk_voxels=HUGE)),
+        ("reach workers", lambda: reachability_map(ur5(), ReachSettings(resolution=0.5, orientations=1), workers=HUGE)),
+        ("place yaws", lambda: place(yaws=HUGE)),
+        ("place checked", lambda: place(checked=HUGE)),
+    ]
+
+
+@pytest.mark.parametrize(
+    ("name", "call"), _integer_argument_cases(), ids=lambda value: value if isinstance(value, str) else ""
+)
+def test_every_integer_argument_beyond_int64_is_taken_or_refused_by_name(name: str, call: Any) -> None:
+    """An integer larger than int64 either means what it says (a bound that is never reached)
+    or is refused by a project error naming the argument: never ``OverflowError`` or a raw
+    traceback from numpy or numba."""
+    try:
+        call()
+    except fik.FeedbackIKError as error:
+        argument = name.split()[-1]
+        assert argument in str(error) or argument.replace("_", " ") in str(error), (name, str(error))

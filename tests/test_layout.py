@@ -126,6 +126,24 @@ def test_importing_the_package_imports_no_benchmark_peer_or_plot() -> None:
     assert not ours & {"bench", "baselines", "plots", "viewer", "cli", "precompile"}, sorted(ours)
 
 
+def test_the_package_loads_its_names_on_first_use() -> None:
+    """``import feedback_ik`` loads no numerical module (so a command line answers Ctrl-C from
+    its first moment); each name loads on first use, and the submodule ``feedback_ik.solve``
+    never hides the function ``feedback_ik.solve``."""
+    code = (
+        "import json, sys; import feedback_ik as fik; before = sorted(sys.modules); "
+        "import feedback_ik.solve; import feedback_ik.batch; "
+        "print(json.dumps([before, callable(fik.solve), fik.solve.__module__, fik.PoseTask.__module__, "
+        "fik.tasks.__name__, 'PoseTask' in dir(fik)]))"
+    )
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    before, solve_callable, solve_module, task_module, tasks, listed = json.loads(completed.stdout)
+    assert [name for name in before if name.split(".")[0] in ("numpy", "pinocchio", "numba", "coal")] == []
+    assert [name for name in before if name.startswith("feedback_ik.")] == []
+    assert solve_callable and solve_module == "feedback_ik.solve"
+    assert task_module == "feedback_ik.tasks.pose" and tasks == "feedback_ik.tasks" and listed
+
+
 def test_the_core_never_imports_the_benchmarks() -> None:
     for path in sorted(PACKAGE.rglob("*.py")):
         tree = ast.parse(path.read_text(encoding="utf-8"))

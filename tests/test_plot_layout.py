@@ -28,7 +28,7 @@ def panel_texts(axes) -> list:
 def test_no_label_of_one_panel_overlaps_another(robot: str, task: str, path: str) -> None:
     import matplotlib.pyplot as pyplot
 
-    from feedback_ik.cli import build_trajectory
+    from feedback_ik.cli.track import build_trajectory
     from feedback_ik.plots import draw_result
 
     arm = fik.load_robot(robot)

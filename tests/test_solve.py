@@ -11,7 +11,6 @@ import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
-import feedback_ik.cli
 from feedback_ik.exceptions import InvalidParameterError, JointLimitError, ShapeMismatchError
 from feedback_ik.limits import nominal_configuration
 from feedback_ik.solve import SolveResult, solve
