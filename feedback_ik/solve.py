@@ -563,4 +563,8 @@ def _solve_stepper(
         if len(_STEPPERS) >= _MAX_STEPPERS:
             _STEPPERS.pop(next(iter(_STEPPERS)))
         _STEPPERS[key] = (weakref.ref(robot), stepper)
+        # The proven reach model that a failed solve is checked against (_warn_if_out_of_reach),
+        # made with the stepper (set-up, once per robot and frame), never inside a later call's
+        # timeout.
+        robot.reach_model(task.frames[0])
     return stepper

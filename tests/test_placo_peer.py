@@ -39,3 +39,23 @@ def test_bench_placo_measures_both_solvers_on_the_same_path() -> None:
             assert 0.0 < row["median_us"] <= row["p99_us"]
             assert row["max_position_error"] < 1e-4
         assert ticks[(robot, "placo 0.10.2")]["vs_placo"] == 1.0
+
+
+def test_the_whole_body_table_has_placo_beside_pink_with_each_ones_errors() -> None:
+    """``feedback-ik-bench --whole-body``: Talos's stack in feedback-ik, pink and placo (in placo's
+    environment, beside feedback-ik timed in that process), every error from our FK."""
+    command = [sys.executable, "-m", "feedback_ik_bench.cli", "--whole-body", "--quick", "--repeats", "1", "--json"]
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=900, check=False)
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    (table,) = json.loads(completed.stdout)
+    methods = {row["method"]: row for row in table["rows"]}
+    assert {"feedback-ik pd-smc + jt (compiled)", "pink (daqp)"} <= set(methods)
+    beside = {row["method"]: row for row in table["placo"]["rows"]}
+    assert set(beside) == {"feedback-ik pd-smc + jt (compiled)", "placo 0.10.2"}
+    for row in [*methods.values(), *beside.values()]:
+        assert row["us_per_step"] > 0.0
+        # The feet and the centre of mass held by every method; the hands tracked by ours.
+        assert row["top_level_max_error"] < 1e-6, row
+    assert beside["feedback-ik pd-smc + jt (compiled)"]["moving_max_error"] < 1e-4
+    assert methods["feedback-ik pd-smc + jt (compiled)"]["moving_max_error"] < 1e-4
+    assert beside["placo 0.10.2"]["speed_vs_placo"] == 1.0 and beside["placo 0.10.2"]["setup_ms"] > 0.0

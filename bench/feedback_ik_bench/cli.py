@@ -5,12 +5,10 @@ baseline measured in the same run; ``--json`` prints the figures."""
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from feedback_ik.cli import strict_json
+from feedback_ik.cli import run_command, strict_json
 from feedback_ik.exceptions import FeedbackIKError
 
 from .tables import (
@@ -94,6 +92,7 @@ def parser() -> argparse.ArgumentParser:
     bench.add_argument("--markdown", action="store_true", help="print the methods table as Markdown")
     bench.add_argument("--no-pink", action="store_true", help="leave pink out of the methods table")
     bench.add_argument("--no-nn", action="store_true", help="leave the NN baseline out of the methods table")
+    bench.add_argument("--no-placo", action="store_true", help="leave placo out of the whole-body table")
     bench.add_argument(
         "--robot",
         action="append",
@@ -167,7 +166,12 @@ def run(args: argparse.Namespace) -> None:
         names = args.robot or ["talos"]
         tables = [
             bench_whole_body(
-                name, duration=1.0 if args.quick else 2.0, repeats=args.repeats or 3, with_pink=not args.no_pink
+                name,
+                duration=1.0 if args.quick else 2.0,
+                repeats=args.repeats or 3,
+                with_pink=not args.no_pink,
+                with_placo=not args.no_placo,
+                placo_environment=args.placo_env,
             )
             for name in names
         ]
@@ -182,20 +186,7 @@ def run(args: argparse.Namespace) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``feedback-ik-bench``; returns the exit code (2 on a bad argument, 130 on Ctrl-C)."""
     args = parser().parse_args(argv)
-    try:
-        run(args)
-        sys.stdout.flush()
-    except FeedbackIKError as error:
-        print(f"feedback-ik-bench: error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("feedback-ik-bench: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 141
-    return 0
+    return run_command("feedback-ik-bench", lambda: run(args))
 
 
 if __name__ == "__main__":

@@ -145,6 +145,8 @@ def bench_solve(
         "mean_ms": 1e3 * float(seconds.mean()),
         "median_ms": 1e3 * float(np.median(seconds)),
         "p99_ms": 1e3 * float(np.percentile(seconds, 99)),
+        "max_ms": 1e3 * float(seconds.max()),  # the worst call, against the timeout
+        "over_timeout": int((seconds > timeout).sum()),
         "inside_mean_ms": 1e3 * float(np.mean([r.seconds for r in results])),
         "verified_by_fk": _verified(robot, targets, results),
         "mean_iterations": float(np.mean([r.iterations for r in results])),
@@ -399,6 +401,13 @@ def bench_placo(
     environment of its own with placo and this checkout (made once, by
     :func:`~feedback_ik_bench.baselines.placo_peer.make_environment`), and its figures come back as JSON.
     """
+    figures = _placo_run(environment, ["--tracking", "--duration", str(duration), "--repeats", str(repeats)], ticks)
+    return figures
+
+
+def _placo_run(environment: Path | None, arguments: list[str], ticks: int = 0) -> dict[str, Any]:
+    """:mod:`feedback_ik_bench.baselines.placo_peer` run with ``arguments`` (its command line), here
+    if placo imports, else in placo's own environment (made once), its figures read back as JSON."""
     import json
     import subprocess
 
@@ -409,15 +418,19 @@ def bench_placo(
     except ImportError:
         folder = (environment or PLACO_ENVIRONMENT).expanduser()
         python = placo_peer.make_environment(folder)
-        command = [str(python), "-m", "feedback_ik_bench.baselines.placo_peer", "--tracking"]
-        command += ["--duration", str(duration), "--repeats", str(repeats), "--ticks", str(ticks)]
+        command = [str(python), "-m", "feedback_ik_bench.baselines.placo_peer", *arguments, "--ticks", str(ticks)]
         completed = subprocess.run(command, check=True, capture_output=True, text=True)
         figures = json.loads(completed.stdout)
         figures["environment"] = str(folder)
         return figures
-    figures = placo_peer.compare_tracking(duration=duration, repeats=repeats)
-    if ticks > 0:
-        figures["ticks"] = placo_peer.compare_ticks(ticks=ticks)
+    options = dict(zip(arguments[1::2], arguments[2::2], strict=False)) if arguments[:1] == ["--tracking"] else {}
+    if arguments[:1] == ["--tracking"]:
+        figures = placo_peer.compare_tracking(duration=float(options["--duration"]), repeats=int(options["--repeats"]))
+        if ticks > 0:
+            figures["ticks"] = placo_peer.compare_ticks(ticks=ticks)
+    else:
+        options = dict(zip(arguments[::2], arguments[1::2], strict=True))
+        figures = placo_peer.compare(float(options["--duration"]), int(options["--repeats"]))
     figures["environment"] = "this one"
     return figures
 
@@ -453,7 +466,8 @@ def format_solve(figures: dict[str, Any]) -> str:
     """One line for a :func:`bench_solve` result."""
     line = (
         f"{figures['robot']:10} {figures['success_rate']:7.2f} % solved, mean {figures['mean_ms']:.3f} ms, "
-        f"median {figures['median_ms']:.3f} ms, p99 {figures['p99_ms']:.3f} ms, "
+        f"median {figures['median_ms']:.3f} ms, p99 {figures['p99_ms']:.3f} ms, worst {figures['max_ms']:.3f} ms "
+        f"({figures['over_timeout']} over the {figures['timeout_ms']:g} ms timeout), "
         f"{figures['mean_iterations']:.1f} iterations, {figures['mean_seeds']:.2f} seeds "
         f"({figures['samples']} samples)"
     )
@@ -596,7 +610,15 @@ def _row(result: TrackingResult, method: str, seconds_per_step: list[float]) -> 
         else dict(zip("xyz", np.asarray(orientation).tolist(), strict=True)),
         "max_position_error": float(np.linalg.norm(result.position_d - result.position, axis=1).max()),
         "us_per_step": 1e6 * statistics.median(seconds_per_step),
+        # A sub-figure: the method's own loop, without its set-up, sampling and result (the
+        # headline is the wall clock around the call).
+        "loop_us_per_step": result.us_per_step if result.loop_seconds > 0.0 else None,
     }
+
+
+#: Two rows are compared at matched accuracy when the one's largest error is within this factor
+#: of the other's.
+MATCHED_ACCURACY = 10.0
 
 
 def bench_methods(
@@ -660,9 +682,16 @@ def bench_methods(
                 results[method] = run()
                 timings[method].append((time.perf_counter() - called) / max(results[method].steps - 1, 1))
         case_rows = [_row(results[method], method, timings[method]) for method in methods]
-        pink_us = next((row["us_per_step"] for row in case_rows if row["method"].startswith("pink")), None)
+        pink = next((row for row in case_rows if row["method"].startswith("pink")), None)
         for row in case_rows:
-            row["speed_vs_pink"] = None if pink_us is None else pink_us / row["us_per_step"]
+            row["speed_vs_pink"] = None if pink is None else pink["us_per_step"] / row["us_per_step"]
+            # At matched accuracy: the row's largest error within 10x of pink's (a faster row
+            # that tracks 100x worse has bought its speed).
+            row["matched_to_pink"] = (
+                None
+                if pink is None
+                else bool(row["max_position_error"] <= MATCHED_ACCURACY * max(pink["max_position_error"], 1e-12))
+            )
         rows += case_rows
     return {
         "dt": dt,
@@ -693,6 +722,7 @@ def format_methods(table: dict[str, Any], markdown: bool = False) -> str:
         "max |e|",
         "us/step",
         "x pink",
+        "loop us/step",
     ]
     lines = []
     for row in table["rows"]:
@@ -707,13 +737,17 @@ def format_methods(table: dict[str, Any], markdown: bool = False) -> str:
                 *(_figure(orientation.get(a)) for a in "xyz"),
                 _figure(row["max_position_error"]),
                 f"{row['us_per_step']:.1f}",
-                "-" if ratio is None else f"{ratio:.1f}",
+                "-" if ratio is None else f"{ratio:.1f}" if row["matched_to_pink"] else f"({ratio:.1f})",
+                "-" if row["loop_us_per_step"] is None else f"{row['loop_us_per_step']:.2f}",
             ]
         )
     footer = (
         f"dt = {table['dt'] * 1e3:g} ms, {table['duration']:g} s per run, time per step: median of "
         f"{table['repeats']}; IAE in m s (position, world axes) and rad s (orientation, tool axes; the "
-        f"SCARA's yaw in rz); 'x pink' = pink's time per step over the method's; NN trained in "
+        f"SCARA's yaw in rz); us/step = wall clock around the whole call (set-up, sampling and result "
+        f"included) per step; 'x pink' = pink's us/step over the method's, in parentheses where the method's max "
+        f"|e| is more than {MATCHED_ACCURACY:g}x pink's (not at matched accuracy); 'loop us/step' = the "
+        f"method's loop alone, a sub-figure; NN trained in "
         f"{_figure(table['nn_training_seconds'])} s; whole benchmark {table['seconds']:.0f} s."
     )
     if markdown:
@@ -727,11 +761,18 @@ def format_methods(table: dict[str, Any], markdown: bool = False) -> str:
 
 
 def bench_whole_body(
-    name: str = "talos", duration: float = 2.0, repeats: int = 3, with_pink: bool = True
+    name: str = "talos",
+    duration: float = 2.0,
+    repeats: int = 3,
+    with_pink: bool = True,
+    with_placo: bool = True,
+    placo_environment: Path | None = None,
 ) -> dict[str, Any]:
     """A stock robot's whole stack (its descriptor's ``[[stack]]``) side by side: feedback-ik
     compiled and numpy, and pink on the same tasks (see :mod:`feedback_ik_bench.baselines.pink_stack`
-    for its costs), at dt = 1 ms.
+    for its costs), at dt = 1 ms; on Talos, placo too
+    (:func:`feedback_ik_bench.baselines.placo_peer.compare`), in placo's own environment (it pins
+    ``pin==3.8.0``), beside feedback-ik timed in that same process: those rows are ``placo``.
 
     Each method's time is the wall clock around its public call (our ``track``, sampling
     included; pink's whole run, its set-up included), per step, median of ``repeats`` taken in
@@ -788,7 +829,7 @@ def bench_whole_body(
     pink_us = next((row["us_per_step"] for row in rows if row["method"].startswith("pink")), None)
     for row in rows:
         row["speed_vs_pink"] = None if pink_us is None else pink_us / row["us_per_step"]
-    return {
+    figures: dict[str, Any] = {
         "robot": name,
         "tasks": [f"{task.name} (priority {task.priority})" for task in stepper.tasks],
         "dt": dt,
@@ -796,7 +837,11 @@ def bench_whole_body(
         "repeats": repeats,
         "warm_up_ms": warm_up_ms,
         "rows": rows,
+        "placo": None,
     }
+    if with_placo and name == "talos":  # placo's stack (placo_peer.run_placo) is Talos's
+        figures["placo"] = _placo_run(placo_environment, ["--duration", str(duration), "--repeats", str(repeats)])
+    return figures
 
 
 def format_whole_body(figures: dict[str, Any]) -> str:
@@ -813,6 +858,21 @@ def format_whole_body(figures: dict[str, Any]) -> str:
             f"{row['method']:38}{row['us_per_step']:>10.1f}{_figure(row['top_level_max_error']):>20}"
             f"{_figure(row['moving_max_error']):>17}{ratio:>9}"
         )
+    placo = figures.get("placo")
+    if placo is not None:
+        lines.append(
+            f"beside placo, in one process of placo's environment (pin {placo['pinocchio']}; "
+            "set-up apart on both sides):"
+        )
+        lines.append(
+            f"{'method':38}{'us/step':>10}{'top level max |e|':>20}{'moving max |e|':>17}"
+            f"{'vs placo':>10}{'set-up ms':>11}"
+        )
+        for row in placo["rows"]:
+            lines.append(
+                f"{row['method']:38}{row['us_per_step']:>10.1f}{_figure(row['top_level_max_error']):>20}"
+                f"{_figure(row['moving_max_error']):>17}{row['speed_vs_placo']:>9.2f}x{row['setup_ms']:>11.1f}"
+            )
     return "\n".join(lines)
 
 

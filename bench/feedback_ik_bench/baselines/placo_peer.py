@@ -69,8 +69,15 @@ def make_environment(env: Path) -> Path:
     return python
 
 
-def run_placo(robot: Any, tasks: list[Any], targets: list[Any], dt: float) -> tuple[np.ndarray, float]:
-    """placo on the stack; returns feedback-ik's configurations (by joint name) and the wall time."""
+def run_placo(robot: Any, tasks: list[Any], targets: list[Any], dt: float) -> tuple[np.ndarray, float, float]:
+    """placo on the stack.
+
+    Returns:
+        feedback-ik's configurations (by joint name), the wall time of placo's set-up (its URDF
+        parsed, its wrapper, solver and tasks made) [s], and the wall time of the run's steps [s]
+        (each step: the moving targets set, ``solve(True)``, ``update_kinematics()`` and the
+        configuration read).
+    """
     import placo
 
     start = time.perf_counter()
@@ -119,15 +126,22 @@ def run_placo(robot: Any, tasks: list[Any], targets: list[Any], dt: float) -> tu
             ]
         return configuration
 
+    # The moving targets are converted to placo's 4 x 4 matrices inside the run, as our track()
+    # samples its targets inside its own.
+    moving = [
+        (peer, sampled)
+        for task, peer, sampled in zip(tasks, peers, targets, strict=True)
+        if task.kind == "pose" and task.priority > 0
+    ]
+    loop = time.perf_counter()
     for k in range(count - 1):
         q[k] = ours()
-        for task, peer, sampled in zip(tasks, peers, targets, strict=True):
-            if task.kind == "pose" and task.priority > 0:
-                peer.T_world_frame = sampled[k + 1].homogeneous
+        for peer, sampled in moving:
+            peer.T_world_frame = sampled[k + 1].homogeneous
         solver.solve(True)
         wrapper.update_kinematics()
     q[-1] = ours()
-    return q, time.perf_counter() - start
+    return q, loop - start, time.perf_counter() - loop
 
 
 def _rotation(quaternion_xyzw: np.ndarray) -> np.ndarray:
@@ -137,7 +151,13 @@ def _rotation(quaternion_xyzw: np.ndarray) -> np.ndarray:
 
 
 def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
-    """Talos's stack in feedback-ik (compiled) and in placo, timed in turn, in this process."""
+    """Talos's stack in feedback-ik (compiled) and in placo, timed in turn, in this process.
+
+    Set-up is apart on both sides: ours is ``FeedbackIK(...)`` (its stage compiled or loaded
+    from numba's cache), placo's is its URDF parsed and its wrapper, solver and tasks made.
+    The per-step figure is the wall clock around the run: ``track()`` (the targets sampled
+    included) against placo's steps (its targets set, its solve, its kinematics).
+    """
     import pinocchio as pin
 
     import feedback_ik as fik
@@ -146,20 +166,25 @@ def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
     robot = fik.load_robot("talos")
     tasks, paths = default_stack(robot, duration=duration)
     dt = 1e-3
+    start = time.perf_counter()
     solver = fik.FeedbackIK(robot, tasks, dt=dt)
+    ours_setup = time.perf_counter() - start
     stepper = solver.stepper
     t = next(iter(paths.values())).sample_times(dt)
     targets, _ = stepper.sample({stepper.tasks.index(task): path for task, path in paths.items()}, t, robot.home)
-    solver.track(paths, progress=False)  # compiles (or loads) the compiled stage
-    timings: dict[str, list[float]] = {"feedback-ik pd-smc + jt (compiled)": [], f"placo {PLACO_VERSION}": []}
+    solver.track(paths, progress=False)  # the first run, apart: it loads what the compiled stage has cached
+    ours, theirs = "feedback-ik pd-smc + jt (compiled)", f"placo {PLACO_VERSION}"
+    timings: dict[str, list[float]] = {ours: [], theirs: []}
+    setups: dict[str, list[float]] = {ours: [ours_setup], theirs: []}
     runs: dict[str, np.ndarray] = {}
     for _ in range(repeats):
         start = time.perf_counter()
-        runs["feedback-ik pd-smc + jt (compiled)"] = solver.track(paths, progress=False).q
-        timings["feedback-ik pd-smc + jt (compiled)"].append(time.perf_counter() - start)
-        q, seconds = run_placo(robot, list(stepper.tasks), targets, dt)
-        runs[f"placo {PLACO_VERSION}"] = q
-        timings[f"placo {PLACO_VERSION}"].append(seconds)
+        runs[ours] = solver.track(paths, progress=False).q
+        timings[ours].append(time.perf_counter() - start)
+        q, setup, seconds = run_placo(robot, list(stepper.tasks), targets, dt)
+        runs[theirs] = q
+        timings[theirs].append(seconds)
+        setups[theirs].append(setup)
     moving = {stepper.tasks.index(task) for task in paths}
     top = [i for i, task in enumerate(stepper.tasks) if task.priority == 0 and i not in moving]
     rows = []
@@ -169,6 +194,7 @@ def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
             {
                 "method": method,
                 "us_per_step": 1e6 * statistics.median(seconds) / (t.size - 1),
+                "setup_ms": 1e3 * statistics.median(setups[method]),
                 "top_level_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in top),
                 "moving_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in moving),
             }
