@@ -284,7 +284,10 @@ class FeedbackIK:
                 "state, so give each thread its own FeedbackIK (they may share the Robot)"
             )
         try:
-            return self._track(trajectory, q0, progress, int(log_every))
+            called = time.perf_counter()
+            result = self._track(trajectory, q0, progress, int(log_every))
+            result.call_seconds = time.perf_counter() - called
+            return result
         finally:
             self._running.release()
 

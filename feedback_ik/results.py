@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -49,6 +50,8 @@ class TrackingResult:
         robot, task, law, joint_map, trajectory: What was run, by name.
         dt: Control period [s].
         loop_seconds: Wall time of the loop alone [s].
+        call_seconds: Wall time of the whole ``track()`` call [s]: the loop, and the sampling,
+            the checks, binding the step and building this result (``0`` where unknown).
         solver_iterations: Newton iterations of the law's loop solve, summed over the run.
         workspace: The proven reach model of the task's frame used for the out-of-reach
             analysis, or ``None`` where none is proven (then nothing is claimed).
@@ -84,6 +87,7 @@ class TrackingResult:
     trajectory: str
     dt: float
     loop_seconds: float = 0.0
+    call_seconds: float = 0.0
     solver_iterations: int = 0
     workspace: Workspace | None = field(default=None, repr=False)
     orientation_error: FloatArray | None = field(default=None, repr=False)
@@ -124,8 +128,15 @@ class TrackingResult:
 
     @property
     def us_per_step(self) -> float:
-        """Mean wall time of one loop step [us]."""
+        """Mean wall time of one step of the loop alone [us] (a sub-figure of
+        :attr:`wall_us_per_step`)."""
         return 1e6 * self.loop_seconds / self._loop_steps
+
+    @property
+    def wall_us_per_step(self) -> float:
+        """The wall clock around the whole ``track()`` call, per step [us]: what a user waits
+        for (``nan`` where the call's time is unknown)."""
+        return 1e6 * self.call_seconds / self._loop_steps if self.call_seconds > 0.0 else math.nan
 
     @property
     def _loop_steps(self) -> int:
@@ -235,6 +246,7 @@ class TrackingResult:
             if self.orientation_iae is None
             else dict(zip("xyz", self.orientation_iae.tolist(), strict=True)),
             "us_per_step": self.us_per_step,
+            "wall_us_per_step": self.wall_us_per_step,
             "solver_iterations_per_step": self.solver_iterations / self._loop_steps,
             "tasks": self.task_report() if len(self.task_errors) > 1 else None,
         }

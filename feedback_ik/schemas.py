@@ -46,6 +46,7 @@ _RUN: dict[str, Any] = {
         "reach_model",
         "position_iae",
         "us_per_step",
+        "wall_us_per_step",
     ],
     "properties": {
         "robot": {"type": "string"},
@@ -67,6 +68,7 @@ _RUN: dict[str, Any] = {
         "position_iae": _PER_AXIS,
         "orientation_iae": {"type": ["object", "null"], "additionalProperties": _MAYBE_NUMBER},
         "us_per_step": _NUMBER,
+        "wall_us_per_step": _MAYBE_NUMBER,
         "solver_iterations_per_step": _NUMBER,
         "tasks": {
             "type": ["object", "null"],

@@ -58,29 +58,35 @@ def bare_pair_us(robot: Robot, configurations: list[np.ndarray]) -> float:
 
 
 def bench_step(repeats: int = 7, compiled: bool = True) -> dict[str, Any]:
-    """The SCARA paper run (PD+SMC, J^T, dt = 1 ms, 10,001 samples): us per step, median of
-    ``repeats``, against the bare kinematics pair timed between those runs."""
+    """The SCARA paper run (PD+SMC, J^T, dt = 1 ms, 10,001 samples) against the bare kinematics
+    pair timed between those runs, medians of ``repeats``: the wall clock around ``track()`` per
+    step (the headline), and the loop alone (a sub-figure)."""
     robot = load_robot("scara")
     solver = FeedbackIK(robot, PositionYawTask("tool"), PDSMCLaw(), JacobianTranspose(), dt=1e-3, compiled=compiled)
     trajectory = PaperTrajectory(reachable=False)
     rng = np.random.default_rng(0)
     configurations = [robot.random_configuration(rng) for _ in range(10_001)]
     solver.track(PaperTrajectory(duration=0.01))  # warm-up: loads the compiled step
-    step_us, pair_us = [], []
+    step_us, wall_us, pair_us = [], [], []
     steps = 0
     for _ in range(repeats):
-        result = solver.track(trajectory)
+        start = time.perf_counter()
+        result = solver.track(trajectory, progress=False)
+        wall_us.append(1e6 * (time.perf_counter() - start) / max(result.steps - 1, 1))
         steps = result.steps
         step_us.append(result.us_per_step)
         pair_us.append(bare_pair_us(robot, configurations))
+    pair = statistics.median(pair_us)
     return {
         "robot": "scara",
         "trajectory": trajectory.name,
         "steps": steps,
         "compiled": solver.uses_compiled_step,
+        "wall_us_per_step": statistics.median(wall_us),
+        "wall_ratio": statistics.median(wall_us) / pair,
         "us_per_step": statistics.median(step_us),
-        "us_per_bare_pair": statistics.median(pair_us),
-        "ratio": statistics.median(step_us) / statistics.median(pair_us),
+        "us_per_bare_pair": pair,
+        "ratio": statistics.median(step_us) / pair,
         "repeats": repeats,
     }
 
@@ -590,9 +596,10 @@ def format_step(figures: dict[str, Any]) -> str:
     """One line for a :func:`bench_step` result."""
     path = "compiled" if figures["compiled"] else "numpy"
     return (
-        f"SCARA paper run ({path}), {figures['steps']} samples: {figures['us_per_step']:.2f} us per step; "
-        f"bare framesForwardKinematics + computeFrameJacobian {figures['us_per_bare_pair']:.2f} us; "
-        f"ratio {figures['ratio']:.2f} (median of {figures['repeats']})"
+        f"SCARA paper run ({path}), {figures['steps']} samples: track() {figures['wall_us_per_step']:.2f} us per step "
+        f"by the wall clock around the call (its loop alone {figures['us_per_step']:.2f} us); bare "
+        f"framesForwardKinematics + computeFrameJacobian {figures['us_per_bare_pair']:.2f} us; ratio "
+        f"{figures['wall_ratio']:.2f} (the loop's {figures['ratio']:.2f}; medians of {figures['repeats']})"
     )
 
 

@@ -366,7 +366,7 @@ def format_track(summary: dict[str, Any]) -> str:
             f"method (ours: {total:.4f}; the paper's Table 2 sums to 0.0034).",
             f"Worst distance from the nearest reachable point of the reference: {summary['max_projected_error']:.4f}.",
             f"Reachable variant: max error {max(reachable['max'][a] for a in ('x', 'y', 'z')):.2e} m, "
-            f"{reachable['us_per_step']:.1f} us per step.",
+            f"{reachable['wall_us_per_step']:.1f} us per step (the loop alone {reachable['us_per_step']:.1f} us).",
         ]
     elif summary.get("priorities"):
         lines.append(f"{'task':34}{'priority':>9}{'max |e|':>12}{'final |e|':>12}{'off target [s]':>16}")
@@ -387,8 +387,8 @@ def format_track(summary: dict[str, Any]) -> str:
             intervals = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in summary["out_of_reach"])
             lines.append(f"Out of reach for t in {intervals} s; reach lower bound {summary['reach_lower_bound']:.4g}.")
     lines.append(
-        f"Speed: {summary['us_per_step']:.1f} us per step; {summary['solver_iterations_per_step']:.3f} "
-        "loop-solve iterations per step."
+        f"Speed: {summary['wall_us_per_step']:.1f} us per step by the wall clock around track() (the loop alone "
+        f"{summary['us_per_step']:.1f} us); {summary['solver_iterations_per_step']:.3f} loop-solve iterations per step."
     )
     if "saved" in summary:
         lines.append(f"Saved the run's arrays to {summary['saved']}.")
