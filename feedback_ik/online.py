@@ -110,6 +110,10 @@ class FeedbackController:
                 sequence = [held, held]
                 self._given_rates.append(None)
             self._sequences.append(sequence)
+        #: Each task's last reference given (its ``target_next``, else its ``target``), which a
+        #: tick that gives it none holds; ``None`` until one is given (the task then holds the
+        #: target it met at the start).
+        self._last: list[Any] = [None] * len(tasks)
         self._names = {task.name: index for index, task in reversed(list(enumerate(tasks)))}
         self._every_task = frozenset(range(len(tasks)))
         self._all_but_primary = frozenset(range(1, len(tasks)))
@@ -157,10 +161,12 @@ class FeedbackController:
 
     def _bind(self, held: frozenset[int]) -> BoundStep:
         """The stepper bound to the tick's sequences for this set of held tasks, made again
-        only when the set changes; a held task shows its start target, at rest."""
+        only when the set changes; a held task shows its last reference, or its start target
+        before it was given one, at rest."""
         stepper = self._stepper
         for index in held:
-            target = self._held[index]
+            last = self._last[index]
+            target = self._held[index] if last is None else last
             self._sequences[index][0] = target
             self._sequences[index][1] = target
         rates = [self._held_rates[i] if i in held else self._given_rates[i] for i in range(len(stepper.tasks))]
@@ -181,11 +187,12 @@ class FeedbackController:
         Args:
             target: The primary task's reference at this tick: task coordinates of shape
                 ``(coordinate_dim,)`` for a vector task, a ``pinocchio.SE3`` for a pose task;
-                ``None`` holds it.
+                ``None`` holds its last reference (the last tick's ``target_next``, else its
+                ``target``), or, before any, the target it met at the start.
             target_next: The reference one period later, for the feed-forward (its secant
                 rate); ``None`` holds ``target`` for the tick.
             targets: Targets of other tasks this tick, by task or task name: a target, or a
-                ``(target, target_next)`` pair.
+                ``(target, target_next)`` pair. A task given none holds its last reference.
 
         Returns:
             ``q_{k+1}``, a new array.
@@ -203,6 +210,8 @@ class FeedbackController:
                 "state, so give each thread its own controller (they may share the solver)"
             )
         try:
+            if target is None:  # hold the primary task's last reference (its start, before any)
+                target, target_next = self._last[0], None
             # The common tick, a target for the primary task, in one compiled call where the
             # targets are of the types it reads (BoundStep.tick); else the generic tick.
             tick = self._tick
@@ -212,6 +221,7 @@ class FeedbackController:
                         now = target.homogeneous
                         outcome = tick(now, now if target_next is None else target_next.homogeneous)
                         if outcome > 0:
+                            self._last[0] = target if target_next is None else target_next
                             return self._ticked()
                         self._tick_left(outcome)
                 else:
@@ -219,6 +229,7 @@ class FeedbackController:
                     if _is_vector(target, self._vector_shape) and _is_vector(following, self._vector_shape):
                         outcome = tick(target, following)
                         if outcome > 0:
+                            self._last[0] = following
                             return self._ticked()
                         self._tick_left(outcome)
             return self._step(target, target_next, targets)
@@ -260,6 +271,8 @@ class FeedbackController:
             checked, held = (self._checked(0, target, target_next),), self._all_but_primary
         bound = self._bound if held == self._bound_held else self._bind(held)
         rates = self._given_rates
+        for index, _, following in checked:
+            self._last[index] = following
         for index, now, following in checked:
             bound.write_targets(index, now, following)
             rate = rates[index]

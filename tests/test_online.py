@@ -105,6 +105,59 @@ def test_a_held_target_is_reached(ur5: fik.Robot) -> None:
     assert np.linalg.norm(pin.log6(reached.actInv(target)).vector) < 1e-9
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_no_target_holds_the_last_one_given_not_the_start(ur5: fik.Robot, compiled: bool) -> None:
+    """``step()`` with no target holds the last reference given (as documented): on hardware
+    the arm stays where it was sent, it does not drive back to where the controller started."""
+    solver = fik.FeedbackIK(
+        ur5, fik.PoseTask("tool0"), fik.ProportionalLaw(), fik.DampedLeastSquares(), compiled=compiled
+    )
+    start = ur5.transform_frame_to_world(ur5.home)
+    target = start * pin.SE3(pin.exp3(np.array([0.1, 0.0, 0.0])), np.array([0.03, 0.0, 0.0]))
+    controller = fik.FeedbackController(solver)
+    for _ in range(300):
+        controller.step(target)
+    for _ in range(300):
+        controller.step()
+    reached = ur5.transform_frame_to_world(controller.q)
+    assert np.linalg.norm(pin.log6(reached.actInv(target)).vector) < 1e-9
+    # target_next is the last reference of a tick that gives one: that is what is held.
+    following = target * pin.SE3(np.eye(3), np.array([0.0, 0.01, 0.0]))
+    controller.step(target, following)
+    for _ in range(300):
+        controller.step()
+    reached = ur5.transform_frame_to_world(controller.q)
+    assert np.linalg.norm(pin.log6(reached.actInv(following)).vector) < 1e-9
+
+
+def test_a_task_given_a_target_once_holds_it_after(panda: fik.Robot) -> None:
+    """A second task given a target through ``targets=`` holds it on the ticks that give it
+    none, whichever path (the common tick or the generic one) takes them."""
+    from feedback_ik.tasks import PositionTask
+
+    hand = fik.PoseTask("panda_hand_tcp")
+    elbow = PositionTask("panda_link4", priority=1)
+    controller = fik.FeedbackController(fik.FeedbackIK(panda, [hand, elbow]))
+    start = panda.transform_frame_to_world(panda.home, "panda_hand_tcp")
+    elbow_start = panda.transform_frame_to_world(panda.home, "panda_link4").translation
+    moved = elbow_start + np.array([0.0, 0.02, 0.0])
+
+    def elbow_at() -> np.ndarray:
+        return panda.transform_frame_to_world(controller.q, "panda_link4").translation
+
+    for _ in range(1000):
+        controller.step(start, targets={elbow: moved})
+    given = elbow_at()  # as near the target as the hand's pose leaves the elbow free to go
+    assert np.linalg.norm(given - elbow_start) > 5e-3
+    for _ in range(300):
+        controller.step(start)  # the common tick: the elbow holds what it was given
+    for _ in range(300):
+        controller.step()  # no target at all
+    assert np.linalg.norm(elbow_at() - given) < 1e-5  # held, not driven back toward its start
+    hand_error = pin.log6(panda.transform_frame_to_world(controller.q, "panda_hand_tcp").actInv(start)).vector
+    assert np.linalg.norm(hand_error) < 1e-6
+
+
 def test_the_controller_takes_a_start_and_checks_it(scara: fik.Robot) -> None:
     solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"))
     q0 = scara.home + 0.01
