@@ -217,7 +217,7 @@ def test_the_online_example_tracks_its_stream() -> None:
 def test_the_controller_binds_its_step_once(panda: fik.Robot, monkeypatch: pytest.MonkeyPatch) -> None:
     """A tick writes its targets into the sequences bound when the controller was made: the
     stepper is bound again only when the set of tasks given a target changes, and a stack's
-    held task is back on its start target, at rest, once it is no longer given one."""
+    task holds its last target, at rest, once it is no longer given one."""
     binds = []
     bind = fik.stepper.Stepper.bind
 
@@ -243,7 +243,7 @@ def test_the_controller_binds_its_step_once(panda: fik.Robot, monkeypatch: pytes
     for k in range(51, 60):
         controller.step(poses[k], poses[k + 1])
     assert len(binds) == 3
-    np.testing.assert_array_equal(controller._sequences[1], [held, held])
+    np.testing.assert_array_equal(controller._sequences[1], [held + 0.001, held + 0.001])
 
 
 @pytest.mark.skipif(not _compiled.AVAILABLE, reason="the compiled tick needs numba (the fast extra)")
