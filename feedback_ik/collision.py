@@ -141,7 +141,7 @@ class CollisionModel:
             raise URDFError(f"robot {robot.name!r} has no <collision> geometry: there is nothing to keep apart")
         for body in geometry.geometryObjects:
             if isinstance(body.geometry, coal.BVHModelBase):
-                body.geometry = convex_hull(body.geometry)
+                body.geometry = convex_hull(body.geometry, f"the collision mesh of {body.name!r}")
         self.robot_bodies = geometry.ngeoms
         self.obstacles = list(self.scene)
         for obstacle in self.obstacles:

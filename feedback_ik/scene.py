@@ -26,6 +26,7 @@ viewer draws them.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +39,7 @@ import tomllib
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_pose, check_real, real_array
-from .exceptions import InvalidParameterError, ShapeMismatchError
+from .exceptions import FeedbackIKWarning, InvalidParameterError, ShapeMismatchError
 
 FloatArray = NDArray[np.float64]
 
@@ -218,7 +219,7 @@ class Scene:
             raise InvalidParameterError(f"mesh obstacle {name!r}: assimp cannot read {str(file)!r}: {error}") from error
         if mesh.num_tris == 0:
             raise InvalidParameterError(f"mesh obstacle {name!r}: {str(file)!r} has no triangles")
-        hull = convex_hull(mesh)
+        hull = convex_hull(mesh, f"mesh obstacle {name!r} ({str(file)!r})")
         return self._add(name, "mesh", hull, (scale,), position, color, quaternion, mesh_path=str(file))
 
     def add_halfspace(self, name: str, normal: ArrayLike, offset: float = 0.0, color: int = 0x909090) -> Obstacle:
@@ -266,7 +267,14 @@ class Scene:
         return obstacle
 
 
-def convex_hull(mesh: coal.BVHModelBase) -> coal.ConvexBase:
+#: A mesh whose vertices span less than this share of its largest extent along a direction is
+#: flat along it (a plate, a single triangle, a line, a point): qhull cannot make a hull of it.
+FLAT_SHARE = 1e-6
+#: How far a flat mesh's hull is grown on each side of its flat directions [m].
+FLAT_THICKNESS = 1e-3
+
+
+def convex_hull(mesh: coal.BVHModelBase, what: str = "a mesh") -> coal.ConvexBase:
     """The convex hull of a mesh's vertices, by qhull, as a coal convex body.
 
     coal's own ``BVHModel.buildConvexRepresentation`` was found to give hulls whose GJK
@@ -274,11 +282,44 @@ def convex_hull(mesh: coal.BVHModelBase) -> coal.ConvexBase:
     its mesh, so its distance can only be smaller), and to depend on the previous query; the
     hull built from the points by ``ConvexBase.convexHull`` agrees with the mesh.
     ``tests/test_collision.py`` checks that hull distances never exceed mesh distances.
+
+    Every mesh is checked before qhull sees it: qhull crashes the process on a flat set of
+    points. A mesh flat along some direction (:data:`FLAT_SHARE`) gets the hull of its
+    vertices moved by :data:`FLAT_THICKNESS` both ways along it, which still contains the mesh
+    (so a margin kept from it is kept from the mesh), with a warning naming it.
+
+    Raises:
+        InvalidParameterError: for a mesh with no vertices or a non-finite one, naming ``what``.
     """
-    points = [np.array(point, dtype=float) for point in np.asarray(mesh.vertices(), dtype=float).reshape(-1, 3)]
-    if len(points) < 4:
-        raise InvalidParameterError(f"a mesh of {len(points)} vertices has no convex hull with a volume")
-    return coal.ConvexBase.convexHull(points, False, "")
+    points = np.asarray(mesh.vertices(), dtype=float).reshape(-1, 3)
+    if points.shape[0] == 0:
+        raise InvalidParameterError(f"{what} has no vertices: it has no convex hull")
+    if not np.isfinite(points).all():
+        raise InvalidParameterError(f"{what} has a non-finite vertex: it has no convex hull")
+    points = _with_volume(points, what)
+    return coal.ConvexBase.convexHull([point for point in points], False, "")
+
+
+def _with_volume(points: FloatArray, what: str) -> FloatArray:
+    """``points`` themselves where they span a volume, else with copies moved by
+    :data:`FLAT_THICKNESS` along each flat direction (principal axes of the points)."""
+    spread = points - points.mean(axis=0)
+    axes = np.linalg.svd(spread, full_matrices=True)[2]  # rows: the principal directions
+    extents = np.ptp(spread @ axes.T, axis=0)
+    flat = extents <= FLAT_SHARE * float(extents.max())
+    if not flat.any() and points.shape[0] >= 4:
+        return points
+    for axis in axes[flat]:
+        points = np.vstack([points - FLAT_THICKNESS * axis, points + FLAT_THICKNESS * axis])
+    kind = {1: "a plane", 2: "a line", 3: "a point"}[int(flat.sum())]
+    warnings.warn(
+        FeedbackIKWarning(
+            f"{what} is flat (its vertices lie on {kind}): its convex hull is grown by {1e3 * FLAT_THICKNESS:g} mm "
+            "on each side, which still contains it"
+        ),
+        stacklevel=3,
+    )
+    return points
 
 
 def _length(value: Any, what: str) -> float:

@@ -5,6 +5,8 @@ constraint's own hulls), free space left exactly as it was, and bad input refuse
 from __future__ import annotations
 
 import itertools
+import subprocess
+import sys
 import textwrap
 from pathlib import Path
 
@@ -614,3 +616,44 @@ def test_collision_avoidance_is_a_constraint() -> None:
         fik.FeedbackIK(robot, task, collisions=avoidance, constraints=[avoidance])
     with pytest.raises(InvalidParameterError, match="collision avoidance was given more than once"):
         fik.solve(robot, target, avoid_collisions=avoidance, constraints=[avoidance])
+
+
+FLAT_OBJ = "v 0 0 0\nv 0.2 0 0\nv 0.2 0.1 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 4\n"
+
+
+def test_a_flat_mesh_gets_a_hull_that_contains_it_not_a_crash(tmp_path: Path) -> None:
+    """A plate (every vertex in one plane) crashed the process in qhull (exit -11, no message).
+    Checked in a child process, so that a crash fails this test rather than the suite: the
+    hull is grown by 1 mm about the plane, with a warning naming the mesh, and distances to it
+    are the plate's less that millimetre."""
+    (tmp_path / "plate.obj").write_text(FLAT_OBJ)
+    (tmp_path / "segment.obj").write_text("v 0 0 0\nv 0.1 0 0\nv 0.2 0 0\nf 1 2 3\n")
+    code = f"""
+import warnings, numpy as np, pinocchio as pin, coal
+import feedback_ik as fik
+from feedback_ik.collision import CollisionModel
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    scene = fik.Scene()
+    scene.add_mesh("plate", {str(tmp_path / "plate.obj")!r}, position=(0.5, 0.0, 0.3))
+    scene.add_mesh("segment", {str(tmp_path / "segment.obj")!r}, position=(0.0, 0.5, 0.3))
+messages = [str(w.message) for w in caught]
+assert any("'plate'" in m and "flat" in m and "a plane" in m for m in messages), messages
+assert any("'segment'" in m and "a line" in m for m in messages), messages
+plate = scene["plate"] if hasattr(scene, "__getitem__") else [o for o in scene if o.name == "plate"][0]
+ball = coal.Sphere(0.01)
+request, result = coal.DistanceRequest(), coal.DistanceResult()
+above = coal.Transform3s(np.eye(3), np.array([0.6, 0.05, 0.4]))
+d = coal.distance(plate.geometry, coal.Transform3s(np.eye(3), np.array([0.5, 0.0, 0.3])), ball, above, request, result)
+assert abs(d - (0.1 - 0.001 - 0.01)) < 1e-6, d
+print("ok")
+"""
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert completed.returncode == 0, (completed.returncode, completed.stderr[-2000:])
+    assert completed.stdout.strip().endswith("ok")
+
+
+def test_a_mesh_without_vertices_or_with_a_non_finite_one_is_refused_by_name(tmp_path: Path) -> None:
+    (tmp_path / "bad.obj").write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n")
+    with pytest.raises(InvalidParameterError, match=r"mesh obstacle 'bad' .*(non-finite|no triangles)"):
+        fik.Scene().add_mesh("bad", tmp_path / "bad.obj", position=(0.0, 0.0, 0.0))
