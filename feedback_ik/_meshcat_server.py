@@ -1,6 +1,6 @@
 """The meshcat server a :class:`~feedback_ik.viewer.Viewer` starts: meshcat's own
 ZMQ-to-websocket bridge, with its web server bound to 127.0.0.1 only, and tied to the
-process that started it.
+process that started it (:func:`feedback_ik._processes.die_with_parent`).
 
 meshcat 0.3's server calls tornado's ``Application.listen(port)`` without an address, which
 listens on every interface (``0.0.0.0`` and ``[::]``): anyone on the network could open the
@@ -15,32 +15,12 @@ Run as ``python -m feedback_ik._meshcat_server``; it prints ``zmq_url=...`` and
 
 from __future__ import annotations
 
-import ctypes
 import os
-import signal
 import sys
-import threading
-import time
+
+from feedback_ik._processes import die_with_parent
 
 LOOPBACK = "127.0.0.1"
-
-
-def _die_with_parent(parent: int) -> None:
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-    if os.getppid() != parent:  # the parent died before the line above
-        os._exit(0)
-
-    def watch() -> None:
-        while True:
-            time.sleep(0.5)
-            if os.getppid() != parent:
-                os._exit(0)
-
-    threading.Thread(target=watch, daemon=True).start()
 
 
 def main() -> None:
@@ -53,7 +33,7 @@ def main() -> None:
         return listen(self, port, address=LOOPBACK, **kwargs)
 
     tornado.web.Application.listen = listen_on_loopback
-    _die_with_parent(int(sys.argv[1]) if len(sys.argv) > 1 else os.getppid())
+    die_with_parent(int(sys.argv[1]) if len(sys.argv) > 1 else os.getppid())
     sys.argv = sys.argv[:1]
     zmqserver.main()
 

@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ._processes import die_with_parent
 from .checks import check_instance, check_integer, check_pose_array
 from .exceptions import InvalidParameterError
 from .robot import Robot
@@ -77,7 +78,11 @@ class BatchSolveResult:
 _WORKER: dict[str, Any] = {}
 
 
-def _start_worker(robot: Robot, options: dict[str, Any], seed: int) -> None:
+def _start_worker(robot: Robot, options: dict[str, Any], seed: int, parent: int | None = None) -> None:
+    """A worker's (or this process's) robot, options and seed; a pool's worker also ends
+    with the process that made the pool (``parent``)."""
+    if parent is not None:
+        die_with_parent(parent)
     _WORKER.update(robot=robot, options=options, seed=seed)
 
 
@@ -154,7 +159,10 @@ def solve_many(
     else:
         context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
         with ProcessPoolExecutor(
-            max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(robot, options, seed)
+            max_workers=workers,
+            mp_context=context,
+            initializer=_start_worker,
+            initargs=(robot, options, seed, os.getpid()),
         ) as pool:
             parts = list(pool.map(_solve_chunk, *zip(*chunks, strict=True)))
     q = np.empty((count, robot.nq))

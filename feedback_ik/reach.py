@@ -35,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import time
 import uuid
 import warnings
@@ -47,6 +48,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ._processes import die_with_parent
 from .batch import MAX_WORKERS
 from .checks import check_flag, check_instance, check_integer, check_real
 from .collision import CollisionAvoidance
@@ -393,7 +395,9 @@ def _run_chunks(
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     context = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=die_with_parent, initargs=(os.getpid(),)
+    )
     try:
         futures = {
             pool.submit(

@@ -240,3 +240,69 @@ def test_every_integer_argument_beyond_int64_is_taken_or_refused_by_name(name: s
     except fik.FeedbackIKError as error:
         argument = name.split()[-1]
         assert argument in str(error) or argument.replace("_", " ") in str(error), (name, str(error))
+
+
+def _children(pid: int) -> set[int]:
+    """The live processes whose parent is ``pid`` (from ``/proc``)."""
+    found = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat", encoding="utf-8") as file:
+                    fields = file.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                found.add(int(entry))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat", encoding="utf-8") as file:
+            return file.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+POOLS = {
+    "solve_many": (
+        "import numpy as np, feedback_ik as fik\n"
+        "robot = fik.load_robot('ur5'); rng = np.random.default_rng(0)\n"
+        "targets = np.array([robot.transform_frame_to_world(robot.random_configuration(rng)).homogeneous "
+        "for _ in range(2000)])\n"
+        "fik.solve_many(robot, np.tile(targets, (200, 1, 1)), workers=2)\n"
+    ),
+    "reachability_map": (
+        "import feedback_ik as fik\n"
+        "from feedback_ik.reach import ReachSettings, reachability_map\n"
+        "reachability_map(fik.load_robot('ur5'), ReachSettings(resolution=0.02, orientations=32), workers=2)\n"
+    ),
+}
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/stat"), reason="reads the processes' parents in /proc (Linux)")
+@pytest.mark.parametrize("pool", sorted(POOLS))
+def test_pool_workers_end_when_their_parent_is_killed(pool: str) -> None:
+    """``SIGKILL`` of the parent (what the out-of-memory killer sends) leaves no worker behind:
+    each worker was 170 MB, and they used to run on, orphaned."""
+    parent = subprocess.Popen([sys.executable, "-c", POOLS[pool]], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    workers: set[int] = set()
+    for _ in range(6000):  # until both workers run (up to two minutes on a loaded machine)
+        workers = _children(parent.pid)
+        if len(workers) >= 2 or parent.poll() is not None:
+            break
+        time.sleep(0.02)
+    assert len(workers) >= 2 and parent.poll() is None, parent.stderr.read().decode()[-2000:] if parent.stderr else ""
+    time.sleep(0.5)  # the workers have started their initializers
+    workers = _children(parent.pid)
+    parent.kill()
+    parent.wait()
+    for _ in range(300):  # the kernel's signal is at once; the watcher thread's within a second
+        if not any(_alive(pid) for pid in workers):
+            break
+        time.sleep(0.1)
+    left = [pid for pid in workers if _alive(pid)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert left == [], f"{len(left)} of {len(workers)} workers outlived their parent"
