@@ -102,6 +102,8 @@ FLOATING_BASES = ("free-flyer", "planar")
 
 #: URDF joint types that have one coordinate, and those of them Pinocchio can build as mimic joints.
 _SCALAR_JOINTS = ("revolute", "continuous", "prismatic")
+#: The largest mimic multiplier accepted, in size.
+MAX_MIMIC_MULTIPLIER = 1e6
 _MIMIC_CAPABLE = ("revolute", "prismatic")
 
 #: A mimic joint read from a URDF: (its name, the joint it follows, multiplier, offset), so that
@@ -150,6 +152,11 @@ def _mimic_number(joint: str, mimic: ET.Element, attribute: str, default: float,
     if not math.isfinite(value):
         raise URDFError(
             f"{origin}: joint {joint!r} <mimic {attribute}={raw!r}>: expected a finite number (default {default:g})"
+        )
+    if attribute == "multiplier" and abs(value) > MAX_MIMIC_MULTIPLIER:
+        raise URDFError(
+            f"{origin}: joint {joint!r} <mimic multiplier={raw!r}>: expected a multiplier of at most "
+            f"{MAX_MIMIC_MULTIPLIER:g} in size (a larger one turns round-off in its primary into metres)"
         )
     return value
 
@@ -241,8 +248,9 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
         _check_mimic_support(root, mimics, document.origin)
     try:
         if kind is None:
-            return pin.buildModelFromXML(document.xml, mimic=mimic)
-        return pin.buildModelFromXML(document.xml, _root_joint(kind), mimic=mimic)
+            model = pin.buildModelFromXML(document.xml, mimic=mimic)
+        else:
+            model = pin.buildModelFromXML(document.xml, _root_joint(kind), mimic=mimic)
     except (ValueError, RuntimeError) as error:
         hint = ""
         if mimic and mimics:
@@ -252,6 +260,50 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
                 "names); mimic=False (on the command line, --no-mimic) treats them as independent joints"
             )
         raise URDFError(f"Pinocchio could not build a model from {document.origin}: {error}{hint}") from error
+    if mimic and mimics:
+        _limit_primaries_by_their_mimics(model, root, mimics, document.origin)
+    return model
+
+
+def _limit_primaries_by_their_mimics(
+    model: pin.Model, root: ET.Element, mimics: tuple[MimicJoint, ...], origin: str
+) -> None:
+    """Keep each mimic joint within its own limits, through its primary: a Pinocchio mimic
+    joint has no configuration entry, so its limits would otherwise be ignored. With
+    ``q_mimic = k q_primary + o`` and ``q_mimic`` in ``[lo, hi]``, the primary's limits are
+    intersected with ``[(lo - o) / k, (hi - o) / k]`` (the ends swapped for ``k < 0``).
+
+    Raises:
+        URDFError: if a mimic joint's limits and its primary's leave no configuration.
+    """
+    limits = {
+        joint.get("name"): joint.find("limit") for joint in root.findall("joint") if joint.get("type") != "continuous"
+    }
+    lower, upper = np.array(model.lowerPositionLimit), np.array(model.upperPositionLimit)
+    for name, primary, multiplier, offset in mimics:
+        element = limits.get(name)
+        if element is None or not model.existJointName(primary):
+            continue
+        try:
+            low, high = (float(element.get(bound, "0")) for bound in ("lower", "upper"))
+        except ValueError:
+            continue  # the URDF's validation names a limit that is not a number
+        index = model.joints[model.getJointId(primary)].idx_q
+        if multiplier == 0.0:
+            if not low <= offset <= high:
+                raise URDFError(
+                    f"{origin}: mimic joint {name!r} is held at its offset {offset:g} (multiplier 0), outside its "
+                    f"limits [{low:g}, {high:g}]"
+                )
+            continue
+        ends = sorted(((low - offset) / multiplier, (high - offset) / multiplier))
+        lower[index], upper[index] = max(lower[index], ends[0]), min(upper[index], ends[1])
+        if lower[index] > upper[index]:
+            raise URDFError(
+                f"{origin}: mimic joint {name!r} (limits [{low:g}, {high:g}]) follows {multiplier:g} * {primary!r} + "
+                f"{offset:g}, which no value of {primary!r} within its own limits keeps within them"
+            )
+    model.lowerPositionLimit, model.upperPositionLimit = lower, upper
 
 
 def reference_configuration(model: pin.Model, srdf: Path, name: str) -> np.ndarray:

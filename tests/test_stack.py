@@ -470,3 +470,59 @@ def test_a_locked_joint_never_moves() -> None:
         assert values["joint2"] == locked
         for mimic, primary, multiplier, offset in robot.mimic_joints:
             assert abs(values[mimic] - (multiplier * values[primary] + offset)) <= 1e-12
+
+
+def _mimic_gripper_text(linkage_limits: str = 'lower="-0.2" upper="0.2"', multiplier: str = "0.5") -> str:
+    text = (DATA / "mimic_gripper.urdf").read_text()
+    text = text.replace(
+        '<mimic joint="finger_left_joint" multiplier="0.5" offset="0.01"/>',
+        f'<mimic joint="finger_left_joint" multiplier="{multiplier}" offset="0.01"/>',
+    )
+    return text.replace(
+        '<limit lower="-0.5" upper="0.5" effort="1" velocity="1"/>',
+        f'<limit {linkage_limits} effort="1" velocity="1"/>',
+    )
+
+
+def test_a_mimic_joint_keeps_its_own_limits_through_its_primary(tmp_path: Path) -> None:
+    """``linkage = 0.5 finger + 0.01`` within [-0.2, 0.2] bounds the finger to [-0.42, 0.38],
+    inside its own [-0.6, 0.6]: the model's limits, random configurations, track and solve all
+    keep the mimic joint within its limits (its limits were ignored: a solve left it at 0.29
+    and called it success)."""
+    path = tmp_path / "gripper.urdf"
+    path.write_text(_mimic_gripper_text())
+    robot = fik.load_urdf(path)
+    model = robot.model
+    finger = model.joints[model.getJointId("finger_left_joint")].idx_q
+    assert robot.lower_limits[finger] == pytest.approx(-0.42) and robot.upper_limits[finger] == pytest.approx(0.38)
+
+    def linkage(q: np.ndarray) -> float:
+        rules = {name: (primary, k, o) for name, primary, k, o in robot.mimic_joints}
+        primary, k, o = rules["linkage_joint"]
+        return k * q[model.joints[model.getJointId(primary)].idx_q] + o
+
+    rng = np.random.default_rng(3)
+    assert all(abs(linkage(robot.random_configuration(rng))) <= 0.2 + 1e-12 for _ in range(200))
+    held = robot.home.copy()
+    held[finger] = 0.38
+    beyond = held.copy()
+    beyond[finger] = 0.55  # within the finger's own limits, beyond what the linkage allows
+    target = robot.transform_frame_to_world(beyond, "linkage_link")
+    result = fik.solve(robot, target, q0=held, frame="linkage_link", max_seeds=5)
+    assert abs(linkage(result.q)) <= 0.2 + 1e-12 and not result.success
+    run = fik.FeedbackIK(robot, fik.PoseTask("linkage_link"), fik.ProportionalLaw(), fik.DampedLeastSquares()).track(
+        fik.SampledPoseTrajectory(np.array([0.0, 0.5]), [target, target]), q0=held, progress=False
+    )
+    assert max(abs(linkage(q)) for q in run.q) <= 0.2 + 1e-12
+
+
+def test_mimic_limits_that_leave_no_configuration_and_huge_multipliers_are_refused(tmp_path: Path) -> None:
+    from feedback_ik.exceptions import URDFError
+
+    path = tmp_path / "gripper.urdf"
+    path.write_text(_mimic_gripper_text('lower="0.5" upper="0.6"'))  # needs the finger at 0.98 or more
+    with pytest.raises(URDFError, match=r"mimic joint 'linkage_joint' .* no value of 'finger_left_joint'"):
+        fik.load_urdf(path)
+    path.write_text(_mimic_gripper_text(multiplier="1e300"))
+    with pytest.raises(URDFError, match=r"multiplier of at most 1e\+06 in size"):
+        fik.load_urdf(path)
