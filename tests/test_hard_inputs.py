@@ -306,3 +306,38 @@ def test_pool_workers_end_when_their_parent_is_killed(pool: str) -> None:
     for pid in left:
         os.kill(pid, signal.SIGKILL)
     assert left == [], f"{len(left)} of {len(workers)} workers outlived their parent"
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "message"),
+    [
+        (
+            "--plot",
+            "/no/such/folder/map.png",
+            r"--plot /no/such/folder/map\.png: the folder /no/such/folder does not exist",
+        ),
+        ("--html", "/proc/map.html", r"--html /proc/map\.html cannot be written"),
+        ("--plot", "map.txt", r"--plot map\.txt: expected an image file"),
+    ],
+)
+def test_reach_checks_its_outputs_before_the_map(flag: str, value: str, message: str, tmp_path) -> None:
+    """A map of a million solves (hours) is not computed only to be lost to an output path that
+    cannot be written: the command refuses at once (the map would not finish in the timeout)."""
+    command = [
+        sys.executable,
+        "-m",
+        "feedback_ik.cli",
+        "reach",
+        "--robot",
+        "panda",
+        "--resolution",
+        "0.01",
+        flag,
+        value,
+    ]
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path, check=False)
+    assert completed.returncode == 2, completed.stderr[-2000:]
+    import re
+
+    assert re.search(message, completed.stderr), completed.stderr
+    assert completed.stderr.strip().count("\n") == 0

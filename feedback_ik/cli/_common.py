@@ -9,14 +9,52 @@ import math
 import os
 import signal
 import sys
+import tempfile
 import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from ..exceptions import FeedbackIKError
 
 #: Image formats every matplotlib build writes.
 IMAGE_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
+def check_outputs(outputs: list[tuple[str, Any, str, tuple[str, ...]]]) -> None:
+    """Check every output file a command will write, before its work starts (hours of a reach
+    map are not lost to a bad ``--plot`` path): each a file name in a folder that exists and
+    can be written, with an expected suffix, and no two the same file.
+
+    Args:
+        outputs: ``(flag, value, expected, suffixes)`` per output flag; a ``None`` (or empty)
+            value is not given; ``suffixes`` (lower case) empty for any, ``expected`` names them
+            (``"an image file name"``).
+
+    Raises:
+        FeedbackIKError: naming the flag, its value and what is wrong.
+    """
+    seen: dict[Path, str] = {}
+    for flag, value, expected, suffixes in outputs:
+        if not value:
+            continue
+        path = Path(value).expanduser().resolve()
+        if path in seen:
+            raise FeedbackIKError(f"{seen[path]} and {flag} both write {value}; give each output its own file")
+        seen[path] = flag
+        if path.is_dir():
+            raise FeedbackIKError(f"{flag} {value} is a directory; expected a file name")
+        if not path.parent.is_dir():
+            raise FeedbackIKError(f"{flag} {value}: the folder {path.parent} does not exist")
+        if suffixes and path.suffix.lower() not in suffixes:
+            raise FeedbackIKError(f"{flag} {value}: expected {expected}")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise FeedbackIKError(f"{flag} {value} cannot be written (permission denied)")
+        try:  # a file made and removed in its folder: what the write will need (root passes access checks)
+            with tempfile.TemporaryFile(dir=path.parent):
+                pass
+        except OSError as error:
+            raise FeedbackIKError(f"{flag} {value} cannot be written: {error.strerror or error}") from None
 
 
 def robot_command(commands: Any, name: str, help_text: str, description: str, default: str) -> argparse.ArgumentParser:

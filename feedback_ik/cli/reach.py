@@ -11,7 +11,7 @@ from typing import Any
 from ..exceptions import FeedbackIKError
 from ..inputs import robot_from_argument
 from ..progress import ProgressBar
-from ._common import IMAGE_SUFFIXES, robot_command, strict_json
+from ._common import IMAGE_SUFFIXES, check_outputs, robot_command, strict_json
 
 
 def add_parser(commands: Any) -> None:
@@ -68,10 +68,12 @@ def run_reach(args: argparse.Namespace) -> dict[str, Any]:
     robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
     if args.resume and args.out is None:
         raise FeedbackIKError("--resume goes on from a map stored with --out: give --out DIR")
-    if args.plot is not None and args.plot.suffix.lower() not in IMAGE_SUFFIXES:
-        raise FeedbackIKError(f"--plot {args.plot}: expected an image file ({', '.join(IMAGE_SUFFIXES)})")
-    if args.html is not None and args.html.suffix.lower() not in (".html", ".htm"):
-        raise FeedbackIKError(f"--html {args.html}: expected a .html file")
+    check_outputs(  # before the map: its hours are not lost to a path that cannot be written
+        [
+            ("--plot", args.plot, f"an image file ({', '.join(IMAGE_SUFFIXES)})", IMAGE_SUFFIXES),
+            ("--html", args.html, "a .html file", (".html", ".htm")),
+        ]
+    )
     settings = ReachSettings(
         resolution=args.resolution, orientations=args.orientations, frame=robot.end_effector, max_seeds=args.max_seeds
     )

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
-import os
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +34,7 @@ from ..trajectories import (
     PoseTrajectory,
     Trajectory,
 )
-from ._common import IMAGE_SUFFIXES, robot_flags, strict_json
+from ._common import IMAGE_SUFFIXES, check_outputs, robot_flags, strict_json
 
 #: The paper's Table 2 (IAE over [0, 10 s]); "~0" is reported as 0.
 PAPER_TABLE_2 = {"proposed": {"x": 0.0014, "y": 0.0020, "z": 0.0}, "nn": {"x": 0.0097, "y": 0.0048, "z": 0.0}}
@@ -182,25 +181,13 @@ def check_track_flags(args: argparse.Namespace) -> None:
         raise FeedbackIKError("--loop replays a --view run; give --view too, or drop --loop")
     if args.safety_distance is not None and not (args.scene or args.avoid_collisions):
         raise FeedbackIKError("--safety-distance applies with --scene or --avoid-collisions; give one, or drop it")
-    outputs = [
-        (flag, value) for flag, value in (("--save", args.save), ("--html", args.html), ("--plot", args.plot)) if value
-    ]
-    seen: dict[Path, str] = {}
-    for flag, value in outputs:
-        path = Path(value).expanduser().resolve()
-        if path in seen:
-            raise FeedbackIKError(f"{seen[path]} and {flag} both write {value}; give each output its own file")
-        seen[path] = flag
-        if path.is_dir():
-            raise FeedbackIKError(f"{flag} {value} is a directory; expected a file name")
-        if not path.parent.is_dir():
-            raise FeedbackIKError(f"{flag} {value}: the folder {path.parent} does not exist")
-        if not os.access(path.parent, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
-            raise FeedbackIKError(f"{flag} {value} cannot be written (permission denied)")
-        if flag == "--save" and path.suffix not in (".npz", ".csv"):
-            raise FeedbackIKError(f"--save {value}: expected a .npz or .csv file name")
-        if flag == "--plot" and path.suffix.lower() not in IMAGE_SUFFIXES:
-            raise FeedbackIKError(f"--plot {value}: expected an image file name ({', '.join(IMAGE_SUFFIXES)})")
+    check_outputs(
+        [
+            ("--save", args.save, "a .npz or .csv file name", (".npz", ".csv")),
+            ("--html", args.html, "", ()),
+            ("--plot", args.plot, f"an image file name ({', '.join(IMAGE_SUFFIXES)})", IMAGE_SUFFIXES),
+        ]
+    )
 
 
 def _is_stock(name: str) -> bool:
