@@ -25,7 +25,8 @@ def main(duration: float = 10.0) -> dict[str, float]:
     figures = {
         "left_position_iae_m_s": float(np.trapezoid(np.abs(errors[left.name][:, :3]), result.t, axis=0).max()),
         "right_max_error": float(np.abs(errors[right.name]).max()),
-        "us_per_step": result.us_per_step,
+        "wall_us_per_step": result.wall_us_per_step,  # around the track() call
+        "loop_us_per_step": result.us_per_step,
     }
     for name, value in figures.items():
         print(f"{name:>22}: {value:.3g}")

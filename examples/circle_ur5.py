@@ -21,7 +21,8 @@ def main(duration: float = 10.0) -> dict[str, float]:
     figures = {
         "position_iae_m_s": float(result.position_iae.max()),
         "max_position_error_m": float(np.linalg.norm(result.position_d - result.position, axis=1).max()),
-        "us_per_step": result.us_per_step,
+        "wall_us_per_step": result.wall_us_per_step,  # around the track() call
+        "loop_us_per_step": result.us_per_step,
     }
     for name, value in figures.items():
         print(f"{name:>22}: {value:.3g}")

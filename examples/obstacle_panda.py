@@ -46,7 +46,8 @@ def main(duration: float = 10.0, html: str | None = None, plot: str | None = Non
         "max_pose_error": float(pose_error.max()),
         "final_pose_error": float(pose_error[-1]),
         "catch_up_s": max((float(late[0]) * result.dt for late in caught_up if late.size), default=float("nan")),
-        "us_per_step": result.us_per_step,
+        "wall_us_per_step": result.wall_us_per_step,  # around the track() call
+        "loop_us_per_step": result.us_per_step,
     }
     for name, value in figures.items():
         print(f"{name:>18}: {value:.4g}")

@@ -36,7 +36,8 @@ def main(duration: float = 4.0) -> dict[str, float]:
     figures = {
         "guarded_min_distance_m": float(guarded.min_distance.min()),
         "unguarded_min_distance_m": float(min(model.min_distance(q) for q in unguarded.q[::10])),
-        "us_per_step": guarded.us_per_step,
+        "wall_us_per_step": guarded.wall_us_per_step,  # around the track() call
+        "loop_us_per_step": guarded.us_per_step,
     }
     for name, value in figures.items():
         print(f"{name:>24}: {value:.4g}")

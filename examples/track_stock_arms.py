@@ -44,7 +44,8 @@ def main() -> None:
                     "method": method,
                     "position_iae_max": float(result.position_iae.max()),
                     "orientation_iae_max": float(result.orientation_iae.max()),
-                    "us_per_step": result.us_per_step,
+                    "wall_us_per_step": result.wall_us_per_step,  # around the track() call
+                    "loop_us_per_step": result.us_per_step,
                 }
             )
     if args.json:
@@ -54,7 +55,7 @@ def main() -> None:
     for row in rows:
         print(
             f"{row['robot']:10}{row['dof']:>4}  {row['method']:22}{row['position_iae_max']:>13.2e}"
-            f"{row['orientation_iae_max']:>13.2e}{row['us_per_step']:>9.1f}"
+            f"{row['orientation_iae_max']:>13.2e}{row['wall_us_per_step']:>9.1f}"
         )
 
 

@@ -31,7 +31,8 @@ def main(duration: float = 10.0) -> dict[str, float]:
         "hands_position_iae_m_s": max(
             float(np.trapezoid(np.abs(errors[hand.name][:, :3]), result.t, axis=0).max()) for hand in hands
         ),
-        "us_per_step": result.us_per_step,
+        "wall_us_per_step": result.wall_us_per_step,  # around the track() call
+        "loop_us_per_step": result.us_per_step,
     }
     for name, value in figures.items():
         print(f"{name:>24}: {value:.3g}")
