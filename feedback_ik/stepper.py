@@ -167,6 +167,15 @@ class Stepper:
                     f"tasks must be feedback_ik Task objects, got {type(task).__name__}: {task!r}"
                 )
             task.bind(robot)
+        named: dict[str, int] = {}
+        for index, task in enumerate(tasks):
+            if task.name in named:
+                raise InvalidParameterError(
+                    f"tasks {named[task.name]} and {index} are both named {task.name!r}: reports and the "
+                    "controller's errors are by task name; give one a name of its own (name=...)"
+                    + (" or pass each task once" if tasks[named[task.name]] is task else "")
+                )
+            named[task.name] = index
         set_ = object.__setattr__
         set_(self, "robot", robot)
         set_(self, "tasks", tasks)

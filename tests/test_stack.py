@@ -526,3 +526,26 @@ def test_mimic_limits_that_leave_no_configuration_and_huge_multipliers_are_refus
     path.write_text(_mimic_gripper_text(multiplier="1e300"))
     with pytest.raises(URDFError, match=r"multiplier of at most 1e\+06 in size"):
         fik.load_urdf(path)
+
+
+def test_two_tasks_of_one_name_are_refused_by_name(panda: fik.Robot) -> None:
+    """Reports and the controller's errors are by task name: a second task of the same name
+    used to hide the first's."""
+    from feedback_ik.exceptions import InvalidParameterError
+
+    hand = fik.PoseTask("panda_hand_tcp")
+    with pytest.raises(InvalidParameterError, match=r"tasks 0 and 1 are both named 'pose:panda_hand_tcp'.*once"):
+        fik.FeedbackIK(panda, [hand, hand])
+    with pytest.raises(InvalidParameterError, match=r"tasks 0 and 1 are both named 'elbow'"):
+        fik.FeedbackIK(
+            panda, [fik.PositionTask("panda_link4", name="elbow"), fik.PositionTask("panda_link5", name="elbow")]
+        )
+    renamed = fik.FeedbackIK(panda, [hand, fik.PoseTask("panda_hand_tcp", priority=1, name="hand, again")])
+    assert [task.name for task in renamed.stepper.tasks][:2] == ["pose:panda_hand_tcp", "hand, again"]
+
+
+def test_a_relative_pose_of_a_frame_to_itself_is_refused() -> None:
+    from feedback_ik.exceptions import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match=r"frame and reference_frame are both 'tool0'"):
+        fik.RelativePoseTask("tool0", "tool0")

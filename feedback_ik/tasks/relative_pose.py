@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..checks import check_text
+from ..exceptions import InvalidParameterError
 from .base import FloatArray, FrameTask, PoseTargetTask, world_to_local
 
 if TYPE_CHECKING:
@@ -44,6 +45,11 @@ class RelativePoseTask(FrameTask, PoseTargetTask):
     def __init__(self, frame: str, reference_frame: str, **options: Any) -> None:
         super().__init__(frame, **options)
         self.reference_frame = check_text(reference_frame, "RelativePoseTask reference_frame")
+        if self.reference_frame == frame:
+            raise InvalidParameterError(
+                f"RelativePoseTask's frame and reference_frame are both {frame!r}: a frame's pose relative to itself "
+                "is the identity whatever the joints do; expected two different frames"
+            )
 
     @property
     def frames(self) -> tuple[str, ...]:
