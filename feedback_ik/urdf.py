@@ -243,6 +243,14 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
     """
     kind = floating_base_kind(floating_base)
     root = _check_xml(document)
+    if kind is not None:
+        floating = [joint.get("name") for joint in root.findall("joint") if joint.get("type") in ("floating", "planar")]
+        if floating:
+            raise URDFError(
+                f"{document.origin}: floating_base={floating_base!r} adds a root joint, but the URDF already has the "
+                f"{'joints' if len(floating) > 1 else 'joint'} {', '.join(map(repr, floating))} of type floating or "
+                "planar, so its base moves already; load it without floating_base"
+            )
     mimics = _mimic_joints(root, document.origin)
     if mimic:
         _check_mimic_support(root, mimics, document.origin)

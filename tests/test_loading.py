@@ -191,3 +191,25 @@ def test_broken_kinematic_tree_raises_urdf_error():
     )
     with pytest.raises(URDFError, match="joint 'j' names child link 'missing', which does not exist; links: a"):
         load_urdf(xml)
+
+
+def test_a_floating_base_on_a_urdf_whose_base_already_floats_is_refused(tmp_path) -> None:
+    """A URDF with its own floating joint from a world link, loaded with floating_base=True,
+    stacked two free-flyers (12 base velocities): refused, naming the joint."""
+
+    text = """<robot name="floater">
+  <link name="world"/>
+  <link name="base"><inertial><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"><inertial><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="free" type="floating"><parent link="world"/><child link="base"/></joint>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="tip"/><origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+    path = tmp_path / "floater.urdf"
+    path.write_text(text)
+    robot = load_urdf(path, end_effector="tip")
+    assert robot.nv == 7  # its own free flyer and the joint
+    with pytest.raises(URDFError, match=r"already has the joint 'free' of type floating or planar"):
+        load_urdf(path, end_effector="tip", floating_base=True)
