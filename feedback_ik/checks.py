@@ -315,7 +315,8 @@ def check_pose(target: Any, what: str, kind: str = "pose") -> pin.SE3:
     if not isinstance(target, pin.SE3):
         raise ShapeMismatchError(f"{what} of a {kind} task must be a pinocchio.SE3, got {type(target).__name__}")
     if not np.isfinite(target.homogeneous).all():
-        raise InvalidParameterError(f"{what} is not finite: {target}")
+        shown = np.array2string(target.homogeneous[:3], precision=4, separator=", ", max_line_width=10**6)
+        raise InvalidParameterError(f"{what} is not finite: its [R | p] rows are {' '.join(shown.split())}")
     check_translation(target.translation, what)
     check_rotation(target.rotation, what)
     return target
@@ -333,6 +334,8 @@ def check_pose_array(targets: Any, what: str) -> NDArray[np.float64]:
     """Poses given as ``pinocchio.SE3`` objects or an ``(N, 4, 4)`` array of homogeneous
     matrices, as an ``(N, 4, 4)`` array of rigid motions, or an error naming the first bad one."""
     if isinstance(targets, np.ndarray):
+        if targets.dtype.kind not in "biuf":  # complex (its imaginary part would be dropped), text, objects
+            raise InvalidParameterError(f"{what} must be an array of real numbers, got dtype {targets.dtype}")
         matrices = np.ascontiguousarray(targets, dtype=float)
     else:
         try:

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .checks import check_flag, check_real, check_text, check_translation, real_array
+from .checks import check_flag, check_pose, check_real, check_text, check_translation, real_array
 from .exceptions import InvalidParameterError, ShapeMismatchError
 from .poses import compose, exp3, pose_matrices
 
@@ -564,6 +564,8 @@ class SampledPoseTrajectory(PoseTrajectory):
             raise InvalidParameterError("pose sample times must be strictly increasing")
         if not all(isinstance(pose, pin.SE3) for pose in poses):
             raise InvalidParameterError("poses must be pinocchio.SE3 objects")
+        for index, (time, pose) in enumerate(zip(t.tolist(), poses, strict=True)):  # finite and rigid, each by name
+            check_pose(pose, f"pose {index} (t = {time:g} s) of SampledPoseTrajectory {name!r}")
         self._times = t - t[0]
         self._poses = [pose.copy() for pose in poses]
         self._twists = np.array(

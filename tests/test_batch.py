@@ -107,3 +107,13 @@ def test_random_configurations_are_the_documented_draws(name: str) -> None:
         expected = np.array(pin.integrate(model, pin.neutral(model), velocity))
         expected[bounded] = reference.uniform(robot.lower_limits[bounded], robot.upper_limits[bounded])
         np.testing.assert_array_equal(robot.random_configuration(ours), expected)
+
+
+def test_complex_or_text_targets_are_refused_not_cast(ur5: fik.Robot) -> None:
+    """Complex targets lost their imaginary part with only numpy's warning."""
+    target = ur5.transform_frame_to_world(ur5.home).homogeneous
+    for bad, dtype in ((np.array([target]) + 1e-3j, "complex128"), (np.array([target]).astype(str), "<U")):
+        with pytest.raises(
+            InvalidParameterError, match=rf"targets must be an array of real numbers, got dtype {dtype}"
+        ):
+            fik.solve_many(ur5, bad, workers=0)

@@ -55,9 +55,8 @@ def test_a_rigid_target_from_round_off_is_accepted(ur5: fik.Robot, home_pose: pi
 def test_tracking_a_sheared_trajectory_is_refused_with_its_time(ur5: fik.Robot, home_pose: pin.SE3) -> None:
     times = np.linspace(0.0, 1.0, 11)
     poses = [home_pose] * 5 + [sheared(home_pose)] + [home_pose] * 5
-    trajectory = fik.SampledPoseTrajectory(times, poses)
-    with pytest.raises(InvalidParameterError, match=r"not a rigid motion"):
-        fik.FeedbackIK(ur5, fik.PoseTask("tool0")).track(trajectory, progress=False)
+    with pytest.raises(InvalidParameterError, match=r"pose 5 \(t = 0\.5 s\) .* not a rigid motion"):
+        fik.SampledPoseTrajectory(times, poses)  # refused as it is made, before any run
 
 
 def test_the_controller_refuses_a_sheared_target(ur5: fik.Robot, home_pose: pin.SE3) -> None:

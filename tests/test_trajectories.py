@@ -13,6 +13,7 @@ from feedback_ik import (
     FunctionTrajectory,
     PaperTrajectory,
     PoseFunctionTrajectory,
+    SampledPoseTrajectory,
     WaypointTrajectory,
 )
 from feedback_ik.exceptions import InvalidParameterError, ShapeMismatchError
@@ -418,3 +419,20 @@ def test_sample_times_rejects_invalid_dt(dt):
 def test_sample_times_rejects_dt_longer_than_the_trajectory():
     with pytest.raises(InvalidParameterError, match="longer than the trajectory"):
         PaperTrajectory(duration=1.0).sample_times(2.0)
+
+
+def test_each_sampled_pose_is_checked_and_named_by_its_index_and_time() -> None:
+    """A sheared pose was replaced by its neighbour without a word (a run of max_error 0), and a
+    NaN pose was blamed on the sample before it; a NaN pose's message is one line."""
+    good = pin.SE3.Identity()
+    sheared = pin.SE3.Identity()
+    sheared.rotation = np.diag([1.0, 1.0, 2.0])
+    missing = pin.SE3.Identity()
+    missing.translation = np.array([np.nan, 0.0, 0.0])
+    with pytest.raises(InvalidParameterError, match=r"pose 1 \(t = 0\.5 s\) of SampledPoseTrajectory .* not a rigid"):
+        SampledPoseTrajectory([0.0, 0.5, 1.0], [good, sheared, good])
+    with pytest.raises(
+        InvalidParameterError, match=r"pose 2 \(t = 1 s\) of SampledPoseTrajectory .* not finite"
+    ) as error:
+        SampledPoseTrajectory([0.0, 0.5, 1.0], [good, good, missing])
+    assert "\n" not in str(error.value)
