@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .checks import check_flag, check_pose, check_real, check_text, check_translation, real_array
+from .checks import check_flag, check_pose, check_pose_array, check_real, check_text, check_translation, real_array
 from .exceptions import InvalidParameterError, ShapeMismatchError
 from .poses import compose, exp3, pose_matrices
 
@@ -564,8 +564,12 @@ class SampledPoseTrajectory(PoseTrajectory):
             raise InvalidParameterError("pose sample times must be strictly increasing")
         if not all(isinstance(pose, pin.SE3) for pose in poses):
             raise InvalidParameterError("poses must be pinocchio.SE3 objects")
-        for index, (time, pose) in enumerate(zip(t.tolist(), poses, strict=True)):  # finite and rigid, each by name
-            check_pose(pose, f"pose {index} (t = {time:g} s) of SampledPoseTrajectory {name!r}")
+        try:  # every pose finite and rigid, all at once
+            check_pose_array(np.array([pose.homogeneous for pose in poses]), "poses")
+        except InvalidParameterError:  # the first bad one, named by its index and time
+            for index, (time, pose) in enumerate(zip(t.tolist(), poses, strict=True)):
+                check_pose(pose, f"pose {index} (t = {time:g} s) of SampledPoseTrajectory {name!r}")
+            raise
         self._times = t - t[0]
         self._poses = [pose.copy() for pose in poses]
         self._twists = np.array(
