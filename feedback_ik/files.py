@@ -6,13 +6,19 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
 from .checks import check_output_path
 from .exceptions import InvalidParameterError
 
-__all__ = ["write_atomically"]
+__all__ = ["MAX_INPUT_BYTES", "check_input_file", "write_atomically"]
+
+#: The largest input file read (a waypoint or target table, a scene): 256 MiB, and for an
+#: ``.npz`` the same bound on what its members hold once decompressed.
+MAX_INPUT_BYTES = 256 * 2**20
 
 
 def write_atomically(path: str | Path, write: Callable[[Path], None], what: str = "file") -> Path:
@@ -52,3 +58,35 @@ def _remove(partial: Path) -> None:
     """Remove a temporary file, if it was made (a name too long never was)."""
     with contextlib.suppress(OSError):
         partial.unlink(missing_ok=True)
+
+
+def check_input_file(path: Path, what: str, limit: int = MAX_INPUT_BYTES) -> Path:
+    """``path`` if it is a regular file of at most ``limit`` bytes (for an ``.npz``, its
+    members decompressed too), read before anything is: a device (``/dev/zero``) or a FIFO
+    would be read until memory runs out, or forever.
+
+    Raises:
+        InvalidParameterError: naming ``what``, the file and the size or kind found.
+    """
+    try:
+        status = path.stat()
+    except OSError as error:
+        raise InvalidParameterError(f"cannot read {what} {str(path)!r}: {error.strerror or error}") from None
+    if not stat.S_ISREG(status.st_mode):
+        raise InvalidParameterError(f"{what} {str(path)!r} is not a regular file (a device, a pipe or a folder)")
+    if status.st_size > limit:
+        raise InvalidParameterError(
+            f"{what} {str(path)!r} is {status.st_size / 2**20:.1f} MiB; at most {limit / 2**20:g} MiB is read"
+        )
+    if path.suffix.lower() == ".npz":
+        try:
+            with zipfile.ZipFile(path) as archive:
+                unpacked = sum(member.file_size for member in archive.infolist())
+        except (OSError, zipfile.BadZipFile) as error:
+            raise InvalidParameterError(f"cannot read {what} {str(path)!r}: {error}") from None
+        if unpacked > limit:
+            raise InvalidParameterError(
+                f"{what} {str(path)!r} holds {unpacked / 2**20:.1f} MiB once decompressed; at most "
+                f"{limit / 2**20:g} MiB is read"
+            )
+    return path

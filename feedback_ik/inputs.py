@@ -26,6 +26,7 @@ import pinocchio as pin
 from .checks import check_rotation, real_array
 from .conditioning import well_conditioned_configuration
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
+from .files import check_input_file
 from .loading import load_urdf
 from .robot import Robot
 from .robots import list_robots, load_robot
@@ -213,8 +214,9 @@ def _kind_of(columns: tuple[str, ...], origin: str) -> str:
 
 def _csv_table(path: Path, rows_needed: int, what: str) -> tuple[tuple[str, ...], np.ndarray]:
     """A CSV file's header (lower case) and its rows as a table of finite numbers."""
-    try:
-        with path.open(newline="", encoding="utf-8") as stream:
+    check_input_file(path, f"{what[:-1]} file")
+    try:  # utf-8-sig: a spreadsheet's byte-order mark is not part of the first column's name
+        with path.open(newline="", encoding="utf-8-sig") as stream:
             rows = [row for row in csv.reader(stream) if row and any(cell.strip() for cell in row)]
     except (OSError, UnicodeDecodeError, csv.Error) as error:
         raise InvalidParameterError(f"cannot read {path}: {error}") from None
@@ -232,6 +234,7 @@ def _csv_table(path: Path, rows_needed: int, what: str) -> tuple[tuple[str, ...]
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
+    check_input_file(path, "array file")
     try:
         with np.load(path, allow_pickle=False) as archive:
             return {name: archive[name] for name in archive.files}

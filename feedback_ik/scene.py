@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_pose, check_real, real_array
 from .exceptions import FeedbackIKWarning, InvalidParameterError, ShapeMismatchError
+from .files import check_input_file
 
 FloatArray = NDArray[np.float64]
 
@@ -267,6 +268,9 @@ class Scene:
         return obstacle
 
 
+#: The largest scene file read [bytes].
+SCENE_FILE_BYTES = 16 * 2**20
+
 #: A mesh whose vertices span less than this share of its largest extent along a direction is
 #: flat along it (a plate, a single triangle, a line, a point): qhull cannot make a hull of it.
 FLAT_SHARE = 1e-6
@@ -369,7 +373,7 @@ def load_scene(path: str | Path) -> Scene:
         InvalidParameterError: for a missing or unreadable file, an unknown shape or key, or
             a bad value; the message names the obstacle.
     """
-    file = Path(path).expanduser()
+    file = check_input_file(Path(path).expanduser(), "scene file", SCENE_FILE_BYTES)
     try:
         raw = tomllib.loads(file.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:

@@ -341,3 +341,34 @@ def test_reach_checks_its_outputs_before_the_map(flag: str, value: str, message:
 
     assert re.search(message, completed.stderr), completed.stderr
     assert completed.stderr.strip().count("\n") == 0
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo"])
+def test_a_scene_that_is_not_a_file_is_refused_at_once(kind: str, tmp_path) -> None:
+    """``--scene /dev/zero`` read until memory ran out, and a FIFO hung: both are refused
+    before any read (in a child, so that a hang fails the test instead of the suite)."""
+    path = "/dev/zero" if kind == "device" else str(tmp_path / "scene.toml")
+    if kind == "fifo":
+        os.mkfifo(path)
+    code = f"import feedback_ik as fik; fik.load_scene({path!r})"
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert completed.returncode == 1
+    assert "is not a regular file (a device, a pipe or a folder)" in completed.stderr.splitlines()[-1]
+
+
+def test_a_waypoint_table_with_a_byte_order_mark_and_an_npz_that_expands_too_far(tmp_path) -> None:
+    """A spreadsheet's UTF-8 BOM was part of the first column's name (refused with columns that
+    printed identically); an .npz of 300 MiB once decompressed (a few hundred kB on disk) is
+    refused before it is decompressed."""
+    from feedback_ik.exceptions import InvalidParameterError
+    from feedback_ik.inputs import read_waypoints
+
+    table = tmp_path / "waypoints.csv"
+    table.write_text("t,x,y,z\n0,0.4,0,0.4\n1,0.4,0.1,0.4\n", encoding="utf-8-sig")
+    kind, trajectory = read_waypoints(table)
+    assert kind == "position" and trajectory.duration == 1.0
+    bomb = tmp_path / "waypoints.npz"
+    np.savez_compressed(bomb, t=np.zeros(2), position=np.zeros((13_000_000, 3)))
+    assert bomb.stat().st_size < 2**20
+    with pytest.raises(InvalidParameterError, match=r"holds 29\d\.\d MiB once decompressed; at most 256 MiB is read"):
+        read_waypoints(bomb)

@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import feedback_ik as fik
 from feedback_ik import PoseTask, PositionTask, PositionYawTask, Robot
 from feedback_ik.exceptions import InvalidParameterError
 from feedback_ik.tasks import FRAME_JACOBIAN_REFERENCE, Task, make_task, wrap_angle, wrap_angles, yaw_of
@@ -306,3 +307,16 @@ def test_make_task():
     assert make_task("pose", "tool").frame == "tool"
     with pytest.raises(InvalidParameterError, match="unknown task kind 'wrench'"):
         make_task("wrench", "tool")
+
+
+def test_a_centre_of_mass_task_on_a_robot_without_mass_is_refused_by_its_cause() -> None:
+    """A massless URDF's centre of mass is undefined: the run used to stop on a non-finite
+    state with advice to check the gains."""
+    light = (
+        '<robot name="light"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/>'
+        '<child link="b"/><origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    robot = fik.load_urdf(light, end_effector="b")
+    with pytest.raises(InvalidParameterError, match=r"robot 'light' has no mass .* centre of mass is undefined"):
+        fik.FeedbackIK(robot, fik.CenterOfMassTask())

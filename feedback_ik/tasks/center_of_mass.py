@@ -6,10 +6,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..exceptions import InvalidParameterError
 from .base import FloatArray, VectorTask
 
 if TYPE_CHECKING:
     from ..kinematics import KinematicsContext
+    from ..robot import Robot
 
 
 class CenterOfMassTask(VectorTask):
@@ -31,6 +33,17 @@ class CenterOfMassTask(VectorTask):
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
+
+    def bind(self, robot: Robot) -> None:
+        """Refuse a robot without mass, whose centre of mass is undefined (Pinocchio's is then
+        NaN, and the run would stop on a non-finite state far from the cause)."""
+        super().bind(robot)
+        mass = float(sum(inertia.mass for inertia in robot.model.inertias))
+        if not mass > 0.0:
+            raise InvalidParameterError(
+                f"robot {robot.name!r} has no mass (its links' <inertial> masses sum to {mass:g} kg): its centre "
+                "of mass is undefined; give the links their masses, or drop the centre-of-mass task"
+            )
 
     def coordinates(self, context: KinematicsContext) -> FloatArray:
         return np.array(context.center_of_mass()[0])
