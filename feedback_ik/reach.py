@@ -39,6 +39,7 @@ import os
 import time
 import uuid
 import warnings
+import zipfile
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -65,7 +66,7 @@ MAX_GRID_POINTS = 50_000_000
 #: The most base headings :func:`place_base` tries (one per 0.1 degree).
 MAX_YAWS = 3600
 #: The store's format, recorded in ``map.json``.
-STORE_FORMAT = 1
+STORE_FORMAT = 2
 
 #: The super-Fibonacci spiral's second constant: the real root of psi^4 = psi + 4.
 _PSI = 1.533751168755204288118041
@@ -339,7 +340,7 @@ def reachability_map(
         for first in range(0, len(centres), settings.chunk_voxels)
     ]
     store = None if out is None else _Store(Path(out), robot, settings, centres, resume)
-    parts: dict[int, dict[str, Any]] = {} if store is None else store.read()
+    parts: dict[int, dict[str, Any]] = {} if store is None else store.read(chunks, settings.orientations, robot.nq)
     todo = [index for index in range(len(chunks)) if index not in parts]
     start = time.perf_counter()
 
@@ -481,6 +482,7 @@ class _Store:
             "nq": robot.nq,
             "urdf_sha1": hashlib.sha1(robot.urdf_xml.encode()).hexdigest() if robot.urdf_xml else None,
             "limits": [robot.lower_limits.tolist(), robot.upper_limits.tolist()],
+            "model_sha1": _model_digest(robot),
             "settings": _settings_record(settings),
             "voxels": int(centres.shape[0]),
             "centres_sum": float(centres.sum()),
@@ -491,16 +493,16 @@ class _Store:
                 raise InvalidParameterError(
                     f"{folder} already holds a map: resume it (resume=True, --resume) or give another directory"
                 )
-            try:
-                stored = json.loads(meta.read_text())
-            except (OSError, ValueError) as error:
-                raise InvalidParameterError(f"cannot read the map header {meta}: {error}") from error
+            stored = read_map_header(folder)
             self.header = json.loads(json.dumps(self.header))  # as JSON reads it back (tuples as lists)
             if stored != self.header:
                 changed = sorted(key for key in self.header if stored.get(key) != self.header[key])
+                shown = "; ".join(
+                    f"{key}: stored {_short(stored.get(key))}, asked {_short(self.header[key])}" for key in changed
+                )
                 raise InvalidParameterError(
-                    f"{folder} holds a map of other settings ({', '.join(changed)} differ): it cannot be resumed "
-                    f"with these; stored {stored}, asked {self.header}"
+                    f"{folder} holds a map of other settings or another robot model ({', '.join(changed)} differ): it "
+                    f"cannot be resumed with these ({shown})"
                 )
         else:
             try:
@@ -511,19 +513,105 @@ class _Store:
                 ) from error
             write_atomically(meta, lambda path: path.write_text(json.dumps(self.header, indent=2)), "map header")
 
-    def read(self) -> dict[int, dict[str, Any]]:
+    def read(self, chunks: list[tuple[int, int]], orientations: int, nq: int) -> dict[int, dict[str, Any]]:
+        """The stored chunks that are whole chunks of this map: a file named ``chunk-NNNNNN.npz``
+        of a chunk the map has, holding exactly its three arrays with their dtypes and shapes
+        (the chunk's voxels x the orientations) and finite solutions where solved. Any other
+        file of that pattern is computed again (and written over), with a warning naming it
+        and why: a store is not trusted to pair its voxels with the right centres."""
         parts = {}
         for path in sorted(self.folder.glob("chunk-*.npz")):
-            with np.load(path, allow_pickle=False) as archive:
-                parts[int(path.stem.split("-")[1])] = {
-                    name: archive[name] for name in ("solved", "q", "manipulability")
-                }
+            index, reason = _chunk_index(path.name, len(chunks)), ""
+            if index is None:
+                reason = f"its name is not chunk-NNNNNN.npz of one of the map's {len(chunks)} chunks"
+            else:
+                voxels = chunks[index][1] - chunks[index][0]
+                part, reason = _read_chunk(path, voxels, orientations, nq)
+                if part is not None:
+                    parts[index] = part
+                    continue
+            warnings.warn(
+                FeedbackIKWarning(f"{path} is not a chunk of this map ({reason}): it is computed again"), stacklevel=3
+            )
         return parts
 
     def write(self, index: int, part: dict[str, Any]) -> None:
         write_atomically(
             self.folder / f"chunk-{index:06d}.npz", lambda path: np.savez(path, **part), f"map chunk {index}"
         )
+
+
+def read_map_header(folder: Path) -> dict[str, Any]:
+    """A stored map's header (``map.json``), checked to be one.
+
+    Raises:
+        InvalidParameterError: for a header that cannot be read or is not a map's, naming it.
+    """
+    meta = folder / "map.json"
+    try:
+        stored = json.loads(meta.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raise InvalidParameterError(f"cannot read the map header {meta}: {error}") from None
+    if not isinstance(stored, dict) or not isinstance(stored.get("settings"), dict) or "format" not in stored:
+        raise InvalidParameterError(f"{meta} is not a map header: expected the JSON object feedback-ik reach writes")
+    if stored["format"] != STORE_FORMAT:
+        raise InvalidParameterError(
+            f"{meta} is a map of store format {stored['format']!r}; this feedback-ik reads format {STORE_FORMAT}: "
+            "make the map again"
+        )
+    return stored
+
+
+def _short(value: Any) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _model_digest(robot: Robot) -> str:
+    """A digest of the robot's reduced model: its joints' kinds, placements and limits, and its
+    frames' placements, so that two robots of one URDF that differ in a locked joint's value
+    (folded into a placement) have different digests."""
+    model = robot.model
+    digest = hashlib.sha1()
+    for joint, placement in zip(model.joints, model.jointPlacements, strict=True):
+        digest.update(joint.shortname().encode())
+        digest.update(np.round(placement.homogeneous, 12).tobytes())
+    for frame in model.frames:
+        digest.update(frame.name.encode())
+        digest.update(np.round(frame.placement.homogeneous, 12).tobytes())
+    digest.update(np.round(np.concatenate([model.lowerPositionLimit, model.upperPositionLimit]), 12).tobytes())
+    return digest.hexdigest()
+
+
+def _chunk_index(name: str, chunks: int) -> int | None:
+    """The chunk a file name ``chunk-NNNNNN.npz`` stores, or ``None`` for any other name."""
+    stem = name[len("chunk-") : -len(".npz")] if name.startswith("chunk-") and name.endswith(".npz") else ""
+    if len(stem) != 6 or not stem.isdigit() or int(stem) >= chunks:
+        return None
+    return int(stem)
+
+
+def _read_chunk(path: Path, voxels: int, orientations: int, nq: int) -> tuple[dict[str, Any] | None, str]:
+    """A stored chunk's arrays if they are a whole chunk (see :meth:`_Store.read`), else
+    ``None`` and why not."""
+    expected = {
+        "solved": (np.dtype(bool), (voxels, orientations)),
+        "q": (np.dtype(np.float64), (voxels, orientations, nq)),
+        "manipulability": (np.dtype(np.float64), (voxels, orientations)),
+    }
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            if sorted(archive.files) != sorted(expected):
+                return None, f"it holds {sorted(archive.files)}, expected {sorted(expected)}"
+            part = {name: archive[name] for name in expected}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+        return None, f"it cannot be read: {error}"
+    for name, (dtype, shape) in expected.items():
+        if part[name].dtype != dtype or part[name].shape != shape:
+            return None, f"its {name} is {part[name].dtype} {part[name].shape}, expected {dtype} {shape}"
+    if not np.isfinite(part["q"][part["solved"]]).all():
+        return None, "a solved pose has a non-finite configuration"
+    return part, ""
 
 
 @dataclass(frozen=True)

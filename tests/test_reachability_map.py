@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -333,3 +334,81 @@ def test_place_on_the_command_line_reaches_its_task_poses(tmp_path: Path, capsys
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["tasks"] == 2 and summary["verified_share"] == 1.0
+
+
+def _spoil(path: Path, how: str, orientations: int, nq: int) -> None:
+    """Make a stored chunk something else than a chunk of its map."""
+    if how == "other shape":  # a valid .npz, one voxel short: the later voxels would meet wrong centres
+        with np.load(path) as archive:
+            part = {name: archive[name][:-1] for name in archive.files}
+        np.savez(path, **part)
+    elif how == "truncated":
+        path.write_bytes(path.read_bytes()[:100])
+    elif how == "empty":
+        path.write_bytes(b"")
+    elif how == "no keys":
+        np.savez(path, other=np.zeros(3))
+    elif how == "wrong dtype":
+        with np.load(path) as archive:
+            part = {name: archive[name] for name in archive.files}
+        np.savez(path, **{**part, "solved": part["solved"].astype(np.int8)})
+
+
+@pytest.mark.parametrize("how", ["other shape", "truncated", "empty", "no keys", "wrong dtype"])
+def test_a_spoiled_chunk_is_computed_again_and_named(ur5: fik.Robot, reference, tmp_path: Path, how: str) -> None:
+    """A store is not trusted: a chunk that is not a whole chunk of its map (other shape,
+    truncated, empty, other keys or dtypes) is computed again with a warning naming it, and
+    the resumed map is the map computed whole. It used to be accepted (712 voxels of 739, each
+    later voxel paired with the wrong centre) or to end in a raw BadZipFile or KeyError."""
+    out = tmp_path / "map"
+    reachability_map(ur5, SMALL, out=out)
+    spoiled = out / "chunk-000001.npz"
+    _spoil(spoiled, how, SMALL.orientations, ur5.nq)
+    (out / "chunk-abc.npz").write_bytes(b"not a chunk")  # an odd name too
+    with pytest.warns(fik.FeedbackIKWarning, match=r"chunk-000001\.npz is not a chunk of this map") as caught:
+        resumed = reachability_map(ur5, SMALL, out=out, resume=True)
+    assert any("chunk-abc.npz" in str(warning.message) for warning in caught)
+    assert resumed.computed_chunks == 1
+    assert_same_map(resumed, reference)
+
+
+def test_robots_that_differ_only_in_a_locked_joint_do_not_share_a_store(tmp_path: Path) -> None:
+    """Two Pandas with their fingers locked at different openings wrote identical headers, so a
+    resumed map mixed them; the header now holds a digest of the reduced model."""
+    panda = fik.load_robot("panda")
+    full = panda._urdf_model  # the layout of locked_configuration
+    fingers = [full.joints[full.getJointId(f"panda_finger_joint{i}")].idx_q for i in (1, 2)]  # 2 mimics 1
+    closed = np.array(panda.locked_configuration, dtype=float)
+    wide = closed.copy()
+    closed[fingers], wide[fingers] = 0.0, 0.03
+    hands = [
+        fik.load_urdf(panda.urdf_xml, end_effector="panda_link8", locked_joints=["panda_finger_joint1"],
+                      locked_configuration=opening)
+        for opening in (closed, wide)
+    ]  # fmt: skip
+    out = tmp_path / "map"
+    settings = ReachSettings(resolution=0.4, orientations=2, max_seeds=1, chunk_voxels=40, frame="panda_leftfinger")
+    reachability_map(hands[0], settings, out=out)
+    other = hands[1]
+    with pytest.raises(InvalidParameterError, match=r"another robot model \(.*model_sha1.*differ\)"):
+        reachability_map(other, settings, out=out, resume=True)
+
+
+@pytest.mark.parametrize(
+    ("header", "message"),
+    [
+        ("{not json", r"cannot read the map header .*map\.json"),
+        ("[1, 2]", r"map\.json is not a map header"),
+        ('{"format": 2, "robot": "ur5", "settings": {"resolution": 0.3, "bogus": 1}}', r"settings are not a map's"),
+    ],
+)
+def test_place_with_a_bad_map_header_is_one_line(tmp_path: Path, header: str, message: str) -> None:
+    folder = tmp_path / "map"
+    folder.mkdir()
+    (folder / "map.json").write_text(header)
+    tasks = tmp_path / "tasks.csv"
+    tasks.write_text("x,y,z,qx,qy,qz,qw\n0.4,0.1,0.3,0,0,0,1\n")
+    command = [sys.executable, "-m", "feedback_ik.cli", "place", "--robot", "ur5", "--tasks", str(tasks)]
+    completed = subprocess.run([*command, "--map", str(folder)], capture_output=True, text=True, check=False)
+    assert completed.returncode == 2, completed.stderr[-2000:]
+    assert completed.stderr.count("\n") == 1 and re.search(message, completed.stderr), completed.stderr

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 from pathlib import Path
 from typing import Any
@@ -38,7 +37,7 @@ def add_parser(commands: Any) -> None:
 
 def run_place(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik place`` and return its JSON summary."""
-    from ..reach import ReachSettings, place_base, reachability_map
+    from ..reach import ReachSettings, place_base, reachability_map, read_map_header
 
     robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
     rows = read_targets(args.tasks)
@@ -49,15 +48,20 @@ def run_place(args: argparse.Namespace) -> dict[str, Any]:
             raise FeedbackIKError(f"task pose {index}: the quaternion has norm {norm:.6g}; expected a unit quaternion")
         poses.append(pin.XYZQUATToSE3(np.concatenate([row[:3], row[3:] / norm])))
     if args.map is not None:
-        header = args.map / "map.json"
-        if not header.exists():
+        if not (args.map / "map.json").exists():
             raise FeedbackIKError(f"--map {args.map}: no map.json there; make one with feedback-ik reach --out")
-        stored = json.loads(header.read_text())["settings"]
+        header = read_map_header(args.map)
+        if header.get("robot") != robot.name:
+            raise FeedbackIKError(f"--map {args.map} is a map of robot {header.get('robot')!r}, not of {robot.name!r}")
+        stored = header["settings"]
         if stored.pop("avoid_collisions", None) is not None:
             raise FeedbackIKError(f"--map {args.map} counts only collision-free solutions; place reads plain maps")
-        if stored.get("region") is not None:
+        if isinstance(stored.get("region"), list):
             stored["region"] = tuple(tuple(corner) for corner in stored["region"])
-        settings = ReachSettings(**stored)
+        try:
+            settings = ReachSettings(**stored)
+        except TypeError as error:  # keys that are not settings: a header edited by hand, or of another tool
+            raise FeedbackIKError(f"--map {args.map}: its map.json's settings are not a map's: {error}") from None
         reach_map = reachability_map(robot, settings, workers=args.workers, out=args.map, resume=True)
     else:
         settings = ReachSettings(resolution=args.resolution, orientations=args.orientations, frame=robot.end_effector)
