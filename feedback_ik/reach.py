@@ -56,6 +56,7 @@ from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError, MemoryBudgetError
 from .files import write_atomically
 from .limits import nominal_configuration
+from .memory import MAX_MEMORY_SHARE, physical_memory
 from .robot import Robot
 from .solve import solve
 
@@ -63,6 +64,8 @@ FloatArray = NDArray[np.float64]
 
 #: The largest grid :func:`voxel_centres` builds (points of the cube around the reach ball).
 MAX_GRID_POINTS = 50_000_000
+#: The most orientations a voxel is tried in (their rotations alone are 72 MB).
+MAX_ORIENTATIONS = 1_000_000
 #: The most base headings :func:`place_base` tries (one per 0.1 degree).
 MAX_YAWS = 3600
 #: The store's format, recorded in ``map.json``.
@@ -79,7 +82,7 @@ def orientations_on_so3(count: int) -> FloatArray:
     Raises:
         InvalidParameterError: if ``count`` is not a positive integer.
     """
-    count = check_integer(count, "orientations", minimum=1)
+    count = check_integer(count, "orientations", minimum=1, maximum=MAX_ORIENTATIONS)
     s = np.arange(count) + 0.5
     r, big = np.sqrt(s / count), np.sqrt(1.0 - s / count)
     alpha, beta = 2.0 * np.pi * s / math.sqrt(2.0), 2.0 * np.pi * s / _PSI
@@ -129,7 +132,7 @@ class ReachSettings:
     def __post_init__(self) -> None:
         checked = {
             "resolution": check_real(self.resolution, "resolution", positive=True, expected="a length [m]"),
-            "orientations": check_integer(self.orientations, "orientations", minimum=1),
+            "orientations": check_integer(self.orientations, "orientations", minimum=1, maximum=MAX_ORIENTATIONS),
             "tolerance": check_real(self.tolerance, "tolerance", positive=True),
             "max_seeds": check_integer(self.max_seeds, "max_seeds", minimum=1),
             "iterations_per_seed": check_integer(self.iterations_per_seed, "iterations_per_seed", minimum=1),
@@ -335,6 +338,7 @@ def reachability_map(
                 f"the region {settings.region} holds no voxel centre of the {settings.resolution:g} m grid over the "
                 f"reach ball of {frame!r}"
             )
+    _check_map_memory(len(centres), settings.orientations, robot.nq)
     chunks = [
         (first, min(first + settings.chunk_voxels, len(centres)))
         for first in range(0, len(centres), settings.chunk_voxels)
@@ -538,6 +542,21 @@ class _Store:
     def write(self, index: int, part: dict[str, Any]) -> None:
         write_atomically(
             self.folder / f"chunk-{index:06d}.npz", lambda path: np.savez(path, **part), f"map chunk {index}"
+        )
+
+
+def _check_map_memory(voxels: int, orientations: int, nq: int) -> None:
+    """Refuse, before any solve, a map whose arrays would not fit in
+    :data:`~feedback_ik.memory.MAX_MEMORY_SHARE` of the machine's memory: per pose, ``nq``
+    floats of solution, a manipulability and a flag, held twice (the chunks and the map)."""
+    per_pose = 2.0 * (8.0 * nq + 8.0 + 1.0)
+    needed = float(voxels) * float(orientations) * per_pose
+    available = MAX_MEMORY_SHARE * physical_memory()
+    if needed > available:
+        raise MemoryBudgetError(
+            f"a map of {voxels:,} voxels x {orientations:,} orientations ({float(voxels) * orientations:.3g} pose "
+            f"solves) needs about {needed / 2**30:.3g} GiB, more than {MAX_MEMORY_SHARE:.0%} of this machine's "
+            f"memory ({available / 2**30:.3g} GiB); use a coarser resolution, fewer orientations or a region"
         )
 
 

@@ -412,3 +412,14 @@ def test_place_with_a_bad_map_header_is_one_line(tmp_path: Path, header: str, me
     completed = subprocess.run([*command, "--map", str(folder)], capture_output=True, text=True, check=False)
     assert completed.returncode == 2, completed.stderr[-2000:]
     assert completed.stderr.count("\n") == 1 and re.search(message, completed.stderr), completed.stderr
+
+
+def test_maps_too_large_are_refused_before_any_solve(ur5: fik.Robot) -> None:
+    """``--orientations 1000000000`` grew to 22.5 GB before the kernel killed it, and a map of
+    540 M solves was accepted: both are refused up front, with the estimate."""
+    from feedback_ik.exceptions import MemoryBudgetError
+
+    with pytest.raises(InvalidParameterError, match=r"orientations must be an integer in \[1, 1000000\]"):
+        ReachSettings(orientations=1_000_000_000)
+    with pytest.raises(MemoryBudgetError, match=r"needs about .* GiB, more than 50% of this machine's memory"):
+        reachability_map(ur5, ReachSettings(resolution=0.01, orientations=100_000))
