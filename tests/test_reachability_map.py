@@ -423,3 +423,23 @@ def test_maps_too_large_are_refused_before_any_solve(ur5: fik.Robot) -> None:
         ReachSettings(orientations=1_000_000_000)
     with pytest.raises(MemoryBudgetError, match=r"needs about .* GiB, more than 50% of this machine's memory"):
         reachability_map(ur5, ReachSettings(resolution=0.01, orientations=100_000))
+
+
+def test_place_with_another_robots_map_names_both_and_a_refused_resume_shows_what_differs(
+    ur5: fik.Robot, tmp_path: Path
+) -> None:
+    """``place`` with another robot's map said "unknown frame"; a refused resume dumped both
+    full headers."""
+    folder = tmp_path / "map"
+    reachability_map(ur5, ReachSettings(resolution=0.4, orientations=1, max_seeds=1, frame="tool0"), out=folder)
+    tasks = tmp_path / "tasks.csv"
+    tasks.write_text("x,y,z,qx,qy,qz,qw\n0.4,0.1,0.3,0,0,0,1\n")
+    command = [sys.executable, "-m", "feedback_ik.cli", "place", "--robot", "panda", "--tasks", str(tasks)]
+    completed = subprocess.run([*command, "--map", str(folder)], capture_output=True, text=True, check=False)
+    assert completed.returncode == 2
+    assert re.search(r"is a map of robot 'ur5', not of 'panda'", completed.stderr), completed.stderr
+    with pytest.raises(InvalidParameterError) as refused:
+        reachability_map(ur5, ReachSettings(resolution=0.4, orientations=2, max_seeds=1, frame="tool0"), out=folder,
+                         resume=True)  # fmt: skip
+    message = str(refused.value)
+    assert "settings: stored" in message and len(message) < 600, message
