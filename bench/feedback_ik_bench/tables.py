@@ -788,6 +788,7 @@ def bench_whole_body(
     """
     from feedback_ik.standard_paths import default_stack
 
+    from .baselines.common import stack_errors
     from .baselines.pink_stack import run_pink_stack
 
     robot = load_robot(name)
@@ -819,18 +820,13 @@ def bench_whole_body(
     moving = {stepper.tasks.index(task) for task in paths}
     rows = []
     for method, seconds in timings.items():
-        errors = np.array(
-            [stepper.errors(q, [sampled[k] for sampled in targets]) for k, q in enumerate(configurations[method])]
-        )
-        top = [i for i, task in enumerate(stepper.tasks) if task.priority == 0 and i not in moving]
+        top_error, moving_error = stack_errors(stepper, targets, configurations[method], moving)
         rows.append(
             {
                 "method": method,
                 "us_per_step": 1e6 * statistics.median(seconds) / (t.size - 1),
-                "top_level_max_error": max(
-                    (float(np.abs(errors[:, stepper.rows[i]]).max()) for i in top), default=None
-                ),
-                "moving_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in moving),
+                "top_level_max_error": top_error,
+                "moving_max_error": moving_error,
             }
         )
     pink_us = next((row["us_per_step"] for row in rows if row["method"].startswith("pink")), None)

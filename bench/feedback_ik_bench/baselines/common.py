@@ -82,3 +82,16 @@ def result_from_configurations(
         orientation_error=orientation_error,
         source_robot=robot,
     )
+
+
+def stack_errors(stepper: Any, targets: list[Any], configurations: FloatArray, moving: set[int]) -> tuple[Any, float]:
+    """A stack run's largest errors by our own forward kinematics: over the tasks of the top
+    level that hold their target (``None`` when there is none) and over the ``moving`` tasks
+    (by index), at every sample of ``configurations`` against the stepper's sampled ``targets``."""
+    errors = np.array([stepper.errors(q, [sampled[k] for sampled in targets]) for k, q in enumerate(configurations)])
+    top = [i for i, task in enumerate(stepper.tasks) if task.priority == 0 and i not in moving]
+
+    def largest(indices: Any) -> Any:
+        return max((float(np.abs(errors[:, stepper.rows[i]]).max()) for i in indices), default=None)
+
+    return largest(top), largest(moving)

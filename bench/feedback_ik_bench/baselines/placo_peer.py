@@ -163,6 +163,8 @@ def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
     import feedback_ik as fik
     from feedback_ik.standard_paths import default_stack
 
+    from .common import stack_errors
+
     robot = fik.load_robot("talos")
     tasks, paths = default_stack(robot, duration=duration)
     dt = 1e-3
@@ -186,17 +188,16 @@ def compare(duration: float = 2.0, repeats: int = 3) -> dict[str, Any]:
         timings[theirs].append(seconds)
         setups[theirs].append(setup)
     moving = {stepper.tasks.index(task) for task in paths}
-    top = [i for i, task in enumerate(stepper.tasks) if task.priority == 0 and i not in moving]
     rows = []
     for method, seconds in timings.items():
-        errors = np.array([stepper.errors(q, [sampled[k] for sampled in targets]) for k, q in enumerate(runs[method])])
+        top_error, moving_error = stack_errors(stepper, targets, runs[method], moving)
         rows.append(
             {
                 "method": method,
                 "us_per_step": 1e6 * statistics.median(seconds) / (t.size - 1),
                 "setup_ms": 1e3 * statistics.median(setups[method]),
-                "top_level_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in top),
-                "moving_max_error": max(float(np.abs(errors[:, stepper.rows[i]]).max()) for i in moving),
+                "top_level_max_error": top_error,
+                "moving_max_error": moving_error,
             }
         )
     placo_us = rows[1]["us_per_step"]
