@@ -40,7 +40,7 @@ from .exceptions import (
 from .laws import FeedbackLaw, PDSMCLaw, ProportionalLaw
 from .limits import clamp_bounds, limits_by_velocity, within_velocity_limits
 from .maps import JacobianTranspose, JointMap
-from .memory import MAX_MEMORY_SHARE, physical_memory
+from .memory import MAX_MEMORY_SHARE, memory_budget
 from .poses import log3, pose_matrices, xyzquat
 from .posture import Posture
 from .progress import ProgressBar
@@ -403,7 +403,7 @@ class FeedbackIK:
         per_sample = 8 * (2 * self.robot.nq + task_columns + 16) + 256 * len(self.stepper.tasks)
         # The whole run's sample times, then the samples kept and one window of references and logs.
         needed = 8.0 * samples + (kept + window) * per_sample
-        available = MAX_MEMORY_SHARE * physical_memory()
+        available = memory_budget()
         if not needed <= available:  # a NaN or infinite estimate is refused too
             ratio = needed / available
             suggestion = max(2 * log_every, math.ceil(2.0 * log_every * ratio)) if math.isfinite(ratio) else "far more"

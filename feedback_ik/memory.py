@@ -29,6 +29,7 @@ __all__ = [
     "MAX_MEMORY_SHARE",
     "check_model_memory",
     "largest_nv",
+    "memory_budget",
     "physical_memory",
     "pinocchio_data_bytes",
 ]
@@ -50,6 +51,12 @@ def physical_memory() -> float:
         return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (ValueError, OSError, AttributeError):
         return 16.0 * 2**30
+
+
+def memory_budget() -> float:
+    """What one job (a run's logs, a model's Pinocchio data, a map's arrays) may take [bytes]:
+    :data:`MAX_MEMORY_SHARE` of the machine's memory."""
+    return MAX_MEMORY_SHARE * physical_memory()
 
 
 def pinocchio_data_bytes(nv: int) -> float:

@@ -56,7 +56,7 @@ from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError, MemoryBudgetError
 from .files import write_atomically
 from .limits import nominal_configuration
-from .memory import MAX_MEMORY_SHARE, physical_memory
+from .memory import MAX_MEMORY_SHARE, memory_budget
 from .robot import Robot
 from .solve import solve
 
@@ -551,7 +551,7 @@ def _check_map_memory(voxels: int, orientations: int, nq: int) -> None:
     floats of solution, a manipulability and a flag, held twice (the chunks and the map)."""
     per_pose = 2.0 * (8.0 * nq + 8.0 + 1.0)
     needed = float(voxels) * float(orientations) * per_pose
-    available = MAX_MEMORY_SHARE * physical_memory()
+    available = memory_budget()
     if needed > available:
         raise MemoryBudgetError(
             f"a map of {voxels:,} voxels x {orientations:,} orientations ({float(voxels) * orientations:.3g} pose "

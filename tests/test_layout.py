@@ -107,6 +107,19 @@ def test_the_public_api_is_small_and_every_name_resolves() -> None:
     names = feedback_ik.__all__
     assert len(names) <= 40, f"{len(names)} names exported: {names}"
     assert len(set(names)) == len(names)
+    # The three lists of the lazy package agree: __all__, the names loaded on first use, and
+    # the imports the type checkers read (under TYPE_CHECKING).
+    assert set(names) == set(feedback_ik._EXPORTS)
+    tree = ast.parse((PACKAGE / "__init__.py").read_text(encoding="utf-8"))
+    typed = {
+        (node.module, alias.name)
+        for branch in tree.body
+        if isinstance(branch, ast.If) and getattr(branch.test, "id", None) == "TYPE_CHECKING"
+        for node in branch.body
+        if isinstance(node, ast.ImportFrom)
+        for alias in node.names
+    }
+    assert typed == {(module, name) for name, module in feedback_ik._EXPORTS.items()}
     for name in names:
         assert getattr(feedback_ik, name) is not None
 
