@@ -302,7 +302,7 @@ class FeedbackIK:
         self._check_memory(max(float(value.duration) for value in chosen.values()), log_every)
         times = [value.sample_times(self.dt) for value in chosen.values()]
         t = times[0]
-        if any(other.shape != t.shape for other in times[1:]):
+        if any(other.shape != t.shape or not math.isclose(other[-1], t[-1], rel_tol=1e-9) for other in times[1:]):
             durations = ", ".join(
                 f"{value.name} {float(sampled[-1]):.6g} s"
                 for value, sampled in zip(chosen.values(), times, strict=True)

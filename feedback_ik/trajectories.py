@@ -80,14 +80,27 @@ class Trajectory(ABC):
     name: str = "trajectory"
 
     def sample_times(self, dt: float) -> FloatArray:
-        """The loop's sample times ``t_k = k dt`` for ``k = 0 .. floor(duration / dt)``."""
+        """The loop's sample times: ``t_k = k dt`` for ``k = 0 .. N - 1``, then ``t_N = duration``.
+
+        ``N = ceil(duration / dt)``, so the run always ends on the trajectory's end. When the
+        duration is a multiple of ``dt`` every interval is ``dt``; otherwise the last interval is
+        the remainder, ``duration - (N - 1) dt < dt``, and the loop still takes it as one step, so
+        that its last target is ``x_d(duration)`` and not the sample before it.
+
+        Raises:
+            InvalidParameterError: for a ``dt`` that is not a positive number, or is longer than
+                the trajectory.
+        """
         dt = float(dt)
         if not math.isfinite(dt) or dt <= 0.0:
             raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt}")
-        steps = math.floor(self.duration / dt + 1e-9)
-        if steps < 1:
-            raise InvalidParameterError(f"dt = {dt} s is longer than the trajectory ({self.duration} s)")
-        return np.arange(steps + 1) * dt
+        duration = float(self.duration)
+        if dt > duration * (1.0 + 1e-9):
+            raise InvalidParameterError(f"dt = {dt} s is longer than the trajectory ({duration} s)")
+        steps = max(math.ceil(duration / dt - 1e-9), 1)
+        times = np.arange(steps + 1) * dt
+        times[-1] = duration
+        return times
 
 
 class VectorTrajectory(Trajectory):

@@ -18,7 +18,7 @@ from feedback_ik.laws import FeedbackLaw
 from feedback_ik.maps import JointMap
 from feedback_ik.results import TrackingResult
 from feedback_ik.tasks import Task
-from feedback_ik.trajectories import PoseCoordinatesTrajectory, Trajectory
+from feedback_ik.trajectories import PoseCoordinatesTrajectory, PoseTrajectory, Trajectory
 
 
 def context_at(robot: fik.Robot, q: np.ndarray, frame: str) -> KinematicsContext:
@@ -517,3 +517,19 @@ def test_bench_limits_holds_a_joint_for_about_half_the_run() -> None:
     assert held["max_position_error"] < 1e-5 and free["max_position_error"] < 1e-5
     assert figures["ratio"] == held["wall_us_per_step"] / free["wall_us_per_step"] > 0.0
     assert "held / free" in format_limits(figures)
+
+
+@pytest.mark.parametrize("sampled", [False, True], ids=["circle", "sampled-poses"])
+def test_a_run_ends_on_its_trajectorys_end_when_dt_does_not_divide_it(ur5: fik.Robot, sampled: bool) -> None:
+    """A 1.0005 s path at dt = 1 ms stopped at 1.0 s, 31.6 um short of its end pose, with
+    nothing said. The run now ends at t = 1.0005 s on the end pose, at the loop's accuracy."""
+    start = ur5.transform_frame_to_world(ur5.home)
+    path: PoseTrajectory = fik.CirclePoseTrajectory(start, duration=1.0005)
+    if sampled:
+        times = np.linspace(0.0, 1.0005, 11)
+        path = fik.SampledPoseTrajectory(times, path.poses(times))
+    result = fik.FeedbackIK(ur5, fik.PoseTask(ur5.end_effector), dt=1e-3).track(path, progress=False)
+    assert result.t[-1] == 1.0005 and result.t.size == 1002
+    end = path.poses(np.array([1.0005]))[0]
+    reached = ur5.transform_frame_to_world(result.q[-1])
+    assert np.linalg.norm(reached.translation - end.translation) < 1e-6

@@ -410,6 +410,19 @@ def test_sample_times():
     assert PaperTrajectory(duration=10.0).sample_times(1e-3).size == 10_001
 
 
+@pytest.mark.parametrize(
+    ("duration", "dt", "size"), [(1.0005, 1e-3, 1002), (1.0, 0.3, 5), (0.25, 0.1, 4), (2.0, 1.5, 3)]
+)
+def test_sample_times_end_on_the_trajectorys_end(duration, dt, size):
+    """The end of a trajectory whose duration is not a multiple of dt was dropped (the grid
+    was floored): 1.0005 s at 1 ms ended at 1.0 s. The last interval is now the remainder."""
+    t = PaperTrajectory(duration=duration).sample_times(dt)
+    assert t.size == size
+    assert t[-1] == duration
+    np.testing.assert_allclose(np.diff(t)[:-1], dt)
+    assert 0.0 < t[-1] - t[-2] <= dt
+
+
 @pytest.mark.parametrize("dt", [0.0, -1e-3, float("nan"), float("inf")])
 def test_sample_times_rejects_invalid_dt(dt):
     with pytest.raises(InvalidParameterError, match="dt must be a positive number of seconds"):
