@@ -62,6 +62,12 @@ ROUND_OFF = 1e-10
 TRUNCATION = 1e-6
 #: Sweeps at most; a stack that needs more raises :class:`~feedback_ik.exceptions.SolverError`.
 MAX_SWEEPS = 50
+#: Tasks in one stack at most, checked before any is bound.
+MAX_TASKS = 1000
+#: Rows of one priority level at most: each step of a level solves dense ``m x m`` systems,
+#: ``O(m^3)``. A posture over every joint fits, since a model's ``nv`` is capped lower
+#: (:func:`feedback_ik.memory.largest_nv`).
+MAX_LEVEL_ROWS = 1024
 
 
 @dataclass(frozen=True)
@@ -104,12 +110,20 @@ def build_levels(tasks: Sequence[Task], law: FeedbackLaw, joint_map: JointMap, d
         dt: Control period [s], for binding the laws.
 
     Raises:
-        InvalidParameterError: if tasks of one level ask for different maps, or mix
-            rate-free and rate-dependent laws.
+        InvalidParameterError: if tasks of one level ask for different maps, mix
+            rate-free and rate-dependent laws, or have more than :data:`MAX_LEVEL_ROWS` rows.
     """
     levels = []
     for priority in sorted({task.priority for task in tasks}):
         members = tuple(task for task in tasks if task.priority == priority)
+        rows = sum(task.dim for task in members)
+        if rows > MAX_LEVEL_ROWS:
+            raise InvalidParameterError(
+                f"the {len(members)} tasks of priority {priority} have {rows} rows: each step would solve dense "
+                f"{rows} x {rows} systems (about {2 * rows**3 / 3e9:.3g} GFLOP a step); a level has at most "
+                f"{MAX_LEVEL_ROWS} rows. Put the targets of one frame into one task, or spread the tasks over "
+                "several priorities"
+            )
         maps = {task.joint_map if task.joint_map is not None else joint_map for task in members}
         if len(maps) > 1:
             raise InvalidParameterError(

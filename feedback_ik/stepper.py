@@ -61,7 +61,7 @@ from .limits import within_velocity_limits
 from .maps import JacobianTranspose, JointMap
 from .poses import pose_matrices
 from .robot import Robot
-from .stack import StackSolver, build_levels
+from .stack import MAX_TASKS, StackSolver, build_levels
 from .tasks.base import Task
 from .tasks.joint import JointTask
 
@@ -157,6 +157,10 @@ class Stepper:
         tasks = tuple(tasks)
         if not tasks:
             raise InvalidParameterError("a stepper needs at least one task")
+        if len(tasks) > MAX_TASKS:
+            raise InvalidParameterError(
+                f"a stack of {len(tasks)} tasks: at most {MAX_TASKS}; put the targets of one frame into one task"
+            )
         if robot.nv == 0:
             raise InvalidParameterError(
                 f"robot {robot.name!r} has no movable joint (nv = 0): there is nothing for the loop to move"

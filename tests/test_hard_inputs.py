@@ -372,3 +372,20 @@ def test_a_waypoint_table_with_a_byte_order_mark_and_an_npz_that_expands_too_far
     assert bomb.stat().st_size < 2**20
     with pytest.raises(InvalidParameterError, match=r"holds 29\d\.\d MiB once decompressed; at most 256 MiB is read"):
         read_waypoints(bomb)
+
+
+def test_a_stack_too_large_for_its_dense_systems_is_refused_before_it_is_bound(panda: fik.Robot) -> None:
+    """2,000 position tasks on one level built 6,000 x 6,000 systems for 52 s before the first
+    step (6.6 s a step at 1,000 tasks), with nothing refused. The number of tasks is checked
+    before any is bound, and each level's rows before its systems exist; a large stack spread
+    over priorities still binds."""
+    frames = panda.frame_names
+
+    def tasks(count: int, per_level: int) -> list[fik.Task]:
+        return [fik.PositionTask(frames[i % len(frames)], name=f"t{i}", priority=i // per_level) for i in range(count)]
+
+    with pytest.raises(InvalidParameterError, match=r"a stack of 1001 tasks: at most 1000"):
+        fik.FeedbackIK(panda, tasks(1001, 1001))
+    with pytest.raises(InvalidParameterError, match=r"the 342 tasks of priority 0 have 1026 rows.* at most 1024 rows"):
+        fik.FeedbackIK(panda, tasks(342, 342))
+    assert len(fik.FeedbackIK(panda, tasks(600, 300)).stepper.levels) == 2
