@@ -40,7 +40,7 @@ from .exceptions import (
 from .laws import FeedbackLaw, PDSMCLaw, ProportionalLaw
 from .limits import clamp_bounds, limits_by_velocity, within_velocity_limits
 from .maps import JacobianTranspose, JointMap
-from .memory import MAX_MEMORY_SHARE, memory_budget
+from .memory import budget_text, memory_budget
 from .poses import log3, pose_matrices, xyzquat
 from .posture import Posture
 from .progress import ProgressBar
@@ -49,7 +49,7 @@ from .robot import Robot
 from .stepper import Stepper
 from .tasks.base import FrameTask, Task, VectorTask
 from .tasks.joint import JointTask
-from .trajectories import Trajectory
+from .trajectories import SampleGrid, Trajectory
 
 FloatArray = NDArray[np.float64]
 
@@ -57,6 +57,11 @@ __all__ = ["FeedbackIK", "clamp_bounds", "limits_by_velocity", "track", "within_
 
 _FINITE_CHECK_EVERY = 512  # compiled steps between checks that the state is still finite
 _WINDOW_STEPS = 65_536  # steps per window of references and full logs, when not every sample is kept
+# Bytes per number of a kept sample while the result is written (measured peak: 32-46 B a number
+# for CSV, on the UR5 and Talos), and per body and frame of an HTML animation (1,000 B on the UR5,
+# 1,780 B on Talos, whose bodies carry several geometries).
+_OUTPUT_BYTES_PER_NUMBER = {"npz": 16.0, "csv": 64.0}
+_HTML_BYTES_PER_BODY_FRAME = 2_000.0
 
 
 TrajectoryLike = Trajectory | Mapping[Any, Trajectory | None] | Sequence[Trajectory | None]
@@ -271,7 +276,7 @@ class FeedbackIK:
             InvalidParameterError: if a reference is not finite, none is given, or
                 ``log_every`` is not a positive integer.
             MemoryBudgetError: if the run's logs would need more than
-                :data:`~feedback_ik.memory.MAX_MEMORY_SHARE` of the machine's memory.
+                :func:`~feedback_ik.memory.memory_budget` (:meth:`check_memory`).
             JointLimitError: if ``q0`` is outside the joint limits.
             NonFiniteStateError: if the state stops being finite (names the step and time).
         """
@@ -299,21 +304,20 @@ class FeedbackIK:
         chosen = self._trajectories(trajectory)
         if not chosen:
             raise InvalidParameterError("track needs at least one trajectory, to set the run's duration")
-        self._check_memory(max(float(value.duration) for value in chosen.values()), log_every)
-        times = [value.sample_times(self.dt) for value in chosen.values()]
-        t = times[0]
-        if any(other.shape != t.shape or not math.isclose(other[-1], t[-1], rel_tol=1e-9) for other in times[1:]):
+        grids = [value.sample_grid(self.dt) for value in chosen.values()]
+        grid = grids[0]
+        if any(not other.matches(grid) for other in grids[1:]):
             durations = ", ".join(
-                f"{value.name} {float(sampled[-1]):.6g} s"
-                for value, sampled in zip(chosen.values(), times, strict=True)
+                f"{value.name} {other.duration:.6g} s" for value, other in zip(chosen.values(), grids, strict=True)
             )
             raise ShapeMismatchError(f"the trajectories of one run must have the same duration; got {durations}")
+        self.check_memory(grid.duration, log_every)
         stepper.reset()  # a run does not depend on the runs before it
         if stepper.collisions is not None:
             stepper.collisions.recording = True  # the steps shown free, for the record's margin check
         held = stepper.held_targets(chosen, q)
-        steps = t.size - 1
-        kept = np.arange(0, t.size, min(log_every, t.size))
+        steps = grid.steps
+        kept = np.arange(0, steps + 1, min(log_every, steps + 1))
         if kept[-1] != steps:
             kept = np.append(kept, steps)  # the last sample is always kept
         q_log = np.empty((kept.size, robot.nq))
@@ -337,7 +341,7 @@ class FeedbackIK:
         try:
             for first in range(0, steps, window):
                 last = min(first + window, steps)  # this window steps from sample `first` to sample `last`
-                targets, rates = stepper.sample(chosen, t[first : last + 1], held=held)
+                targets, rates = stepper.sample(chosen, grid.window(first, last), held=held)
                 if log_every == 1:
                     q_window, e_window = q_log[first : last + 1], e_log[first : last + 1]
                 bound = stepper.bind(targets, rates, q_window, e_window)
@@ -364,16 +368,16 @@ class FeedbackIK:
                             if bar is not None and k % _FINITE_CHECK_EVERY == 0:
                                 bar.update(k)
                 except FeedbackIKError as error:
-                    raise type(error)(f"at step {k} (t = {t[k]:.6g} s): {error}") from error
+                    raise type(error)(f"at step {k} (t = {grid.time(k):.6g} s): {error}") from error
                 except np.linalg.LinAlgError as error:
                     raise NonFiniteStateError(
-                        f"the loop's linear algebra failed at step {k} (t = {t[k]:.6g} s): {error}; the state is "
-                        "probably no longer finite. Check the gains, dt and the reference."
+                        f"the loop's linear algebra failed at step {k} (t = {grid.time(k):.6g} s): {error}; the "
+                        "state is probably no longer finite. Check the gains, dt and the reference."
                     ) from error
                 loop_seconds += time.perf_counter() - start
                 j = max(taken - 1, 0)  # the window's last step taken
                 stepper.finish(q_window[: j + 1], e_window[: j + 1])
-                _check_finite(q_window, e_window, q, t, j, first)
+                _check_finite(q_window, e_window, q, grid, j, first)
                 if log_every > 1:
                     rows = kept[(kept >= first) & (kept < last)]
                     slots = np.searchsorted(kept, rows)
@@ -387,33 +391,66 @@ class FeedbackIK:
         q_log[-1] = q
         e_log[-1] = stepper.errors(q, [sampled[-1] for sampled in targets])
         if log_every > 1:
-            targets, _ = stepper.sample(chosen, t[kept], held=held)
+            targets, _ = stepper.sample(chosen, grid.times(kept), held=held)
         return self._result(
-            trajectory, chosen, t[kept], q_log, e_log, targets, loop_seconds, law, iterations_before, steps, log_every,
-            kept,
+            trajectory, chosen, grid.times(kept), q_log, e_log, targets, loop_seconds, law, iterations_before, steps,
+            log_every, kept,
         )  # fmt: skip
 
-    def _check_memory(self, duration: float, log_every: int = 1) -> None:
-        """Refuse a run whose logs would not fit in :data:`~feedback_ik.memory.MAX_MEMORY_SHARE`
-        of the machine's memory, estimated from the number of samples before anything is allocated."""
+    def check_memory(self, duration: float, log_every: int = 1, outputs: Sequence[str] = ()) -> None:
+        """Refuse a run whose logs, and the outputs written from them, would not fit in
+        :func:`~feedback_ik.memory.memory_budget`, estimated before anything is allocated.
+
+        :meth:`track` calls it for the logs; call it with ``outputs`` before a run whose result
+        is then saved or exported, as ``feedback-ik track`` does for ``--save`` and ``--html``.
+
+        Args:
+            duration: The run's length [s].
+            log_every: The samples kept, as in :meth:`track`.
+            outputs: What is written from the result: ``"npz"`` and ``"csv"``
+                (:meth:`~feedback_ik.results.TrackingResult.save`), ``"html"``
+                (:func:`feedback_ik.viewer.save_html`, 30 frames a second of run time).
+
+        Raises:
+            MemoryBudgetError: with the estimate, the limit that applies and a ``log_every``
+                that fits (or none, when only a longer ``dt`` or a shorter run would).
+            InvalidParameterError: for an unknown output.
+        """
+        unknown = [kind for kind in outputs if kind not in _OUTPUT_BYTES_PER_NUMBER and kind != "html"]
+        if unknown:
+            raise InvalidParameterError(f"unknown outputs {unknown}; expected 'npz', 'csv' or 'html'")
+        duration = float(duration)
         samples = duration / self.dt + 1.0
-        kept = samples / log_every + 1.0
         window = 0.0 if log_every == 1 else min(samples, _WINDOW_STEPS + 1.0)
-        task_columns = sum(task.dim + 2 * task.coordinate_dim for task in self.stepper.tasks)
-        per_sample = 8 * (2 * self.robot.nq + task_columns + 16) + 256 * len(self.stepper.tasks)
-        # The whole run's sample times, then the samples kept and one window of references and logs.
-        needed = 8.0 * samples + (kept + window) * per_sample
+        robot, tasks = self.robot, self.stepper.tasks
+        task_columns = sum(task.dim + 2 * task.coordinate_dim for task in tasks)
+        # The logs, the result's arrays and their temporaries (measured: 480 B a sample on the
+        # UR5's pose run, 1,740 B on Talos's, against 784 and 2,104 here).
+        per_sample = 8 * (5 * robot.nq + task_columns + 16) + 256 * len(tasks)
+        saved_numbers = 1 + robot.nq + task_columns
+        per_kept = per_sample + sum(_OUTPUT_BYTES_PER_NUMBER.get(kind, 0.0) for kind in outputs) * saved_numbers
+        fixed = 0.0
+        if "html" in outputs:  # the animation's frames, 30 a second: a pose of each body's geometries
+            fixed = _HTML_BYTES_PER_BODY_FRAME * 30.0 * duration * max(robot.model.nbodies, 1)
+        kept = samples / log_every + 1.0
+        needed = (kept + window) * per_sample + kept * (per_kept - per_sample) + fixed
         available = memory_budget()
-        if not needed <= available:  # a NaN or infinite estimate is refused too
-            ratio = needed / available
-            suggestion = max(2 * log_every, math.ceil(2.0 * log_every * ratio)) if math.isfinite(ratio) else "far more"
-            raise MemoryBudgetError(
-                f"a {duration:g} s run at dt = {self.dt:g} s has {samples:.3g} samples"
-                + (f", {kept:.3g} of them kept (log_every = {log_every})" if log_every > 1 else "")
-                + f", whose logs need about {needed / 2**30:.3g} GiB, more than {MAX_MEMORY_SHARE:.0%} of this "
-                f"machine's memory ({available / 2**30:.3g} GiB); use a longer dt, a shorter run, or keep fewer "
-                f"samples (log_every = {suggestion} or more)"
-            )
+        if needed <= available:  # a NaN or infinite estimate is refused too
+            return
+        windowed = min(samples, _WINDOW_STEPS + 1.0)  # a suggested log_every > 1 runs in windows
+        room = (available - fixed - windowed * per_sample) / per_kept - 1.0
+        fits = math.isfinite(room) and room > 1.0
+        written = f" and the {', '.join(outputs)} written from them" if outputs else ""
+        if fits:
+            advice = f", or keep fewer samples (log_every = {math.ceil(samples / room)} or more)"
+        else:
+            advice = f", or write fewer outputs than the {', '.join(outputs)}" if outputs else ""
+        raise MemoryBudgetError(
+            f"a {duration:g} s run at dt = {self.dt:g} s has {samples:.3g} samples"
+            + (f", {kept:.3g} of them kept (log_every = {log_every})" if log_every > 1 else "")
+            + f", whose logs{written} need about {needed / 2**30:.3g} GiB, more than {budget_text()}; use a "
+            f"longer dt or a shorter run{advice}"
+        )
 
     def _result(
         self,
@@ -560,7 +597,9 @@ MARGIN_TOLERANCE = 1e-3
 _CONFIGURATION = frozenset(f.name for f in fields(FeedbackIK))
 
 
-def _check_finite(q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, t: FloatArray, j: int, first: int) -> None:
+def _check_finite(
+    q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, grid: SampleGrid, j: int, first: int
+) -> None:
     """Stop with the first non-finite step of a window, rather than return NaN: its rows
     ``0 .. j`` are steps ``first .. first + j``, and ``q_last`` the state after them."""
     # A sum is finite when every entry is (a finite sum that overflows goes to the check below)
@@ -570,7 +609,7 @@ def _check_finite(q_log: FloatArray, e_log: FloatArray, q_last: FloatArray, t: F
     if not finite.all() or not np.isfinite(q_last).all():
         bad = first + (int(np.argmin(finite)) if not finite.all() else j + 1)
         raise NonFiniteStateError(
-            f"the loop produced a non-finite state at step {bad} (t = {t[min(bad, t.size - 1)]:.6g} s); "
+            f"the loop produced a non-finite state at step {bad} (t = {grid.time(bad):.6g} s); "
             "the run was stopped. Check the gains, dt and the reference."
         )
 

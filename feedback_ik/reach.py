@@ -56,7 +56,7 @@ from .collision import CollisionAvoidance
 from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError, MemoryBudgetError
 from .files import write_atomically
 from .limits import nominal_configuration
-from .memory import MAX_MEMORY_SHARE, memory_budget
+from .memory import budget_text, memory_budget
 from .robot import Robot
 from .solve import solve
 
@@ -547,16 +547,16 @@ class _Store:
 
 def _check_map_memory(voxels: int, orientations: int, nq: int) -> None:
     """Refuse, before any solve, a map whose arrays would not fit in
-    :data:`~feedback_ik.memory.MAX_MEMORY_SHARE` of the machine's memory: per pose, ``nq``
-    floats of solution, a manipulability and a flag, held twice (the chunks and the map)."""
+    :func:`~feedback_ik.memory.memory_budget`: per pose, ``nq`` floats of solution, a
+    manipulability and a flag, held twice (the chunks and the map)."""
     per_pose = 2.0 * (8.0 * nq + 8.0 + 1.0)
     needed = float(voxels) * float(orientations) * per_pose
     available = memory_budget()
     if needed > available:
         raise MemoryBudgetError(
             f"a map of {voxels:,} voxels x {orientations:,} orientations ({float(voxels) * orientations:.3g} pose "
-            f"solves) needs about {needed / 2**30:.3g} GiB, more than {MAX_MEMORY_SHARE:.0%} of this machine's "
-            f"memory ({available / 2**30:.3g} GiB); use a coarser resolution, fewer orientations or a region"
+            f"solves) needs about {needed / 2**30:.3g} GiB, more than {budget_text()}; use a coarser resolution, "
+            "fewer orientations or a region"
         )
 
 

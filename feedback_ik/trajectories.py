@@ -68,6 +68,63 @@ def _check_finite(name: str, values: FloatArray, t: FloatArray | None = None) ->
     return values
 
 
+class SampleGrid:
+    """The loop's sample times on ``[0, duration]``: ``t_k = k dt`` for ``k = 0 .. N - 1``,
+    then ``t_N = duration``, with ``N = ceil(duration / dt)`` steps.
+
+    A run always ends on its trajectory's end: when the duration is a multiple of ``dt``
+    every interval is ``dt``; otherwise the last is the remainder, ``duration - (N - 1) dt <
+    dt``, and the loop still takes it as one step, so that its last target is
+    ``x_d(duration)`` and not the sample before it.
+
+    Attributes:
+        duration: The run's length [s].
+        dt: The control period [s].
+        steps: ``N``, the number of steps (the run has ``N + 1`` samples).
+    """
+
+    __slots__ = ("dt", "duration", "steps")
+
+    def __init__(self, duration: float, dt: float, steps: int) -> None:
+        self.duration, self.dt, self.steps = float(duration), float(dt), int(steps)
+
+    @classmethod
+    def of(cls, duration: float, dt: float) -> SampleGrid:
+        """The grid of a trajectory of ``duration`` [s] sampled every ``dt`` [s].
+
+        Raises:
+            InvalidParameterError: for a ``dt`` that is not a positive number, or is longer
+                than the trajectory.
+        """
+        dt = float(dt)
+        if not math.isfinite(dt) or dt <= 0.0:
+            raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt}")
+        duration = float(duration)
+        if dt > duration * (1.0 + 1e-9):
+            raise InvalidParameterError(f"dt = {dt} s is longer than the trajectory ({duration} s)")
+        return cls(duration, dt, max(math.ceil(duration / dt - 1e-9), 1))
+
+    def times(self, indices: ArrayLike) -> FloatArray:
+        """``t_k`` [s] for each sample index ``k`` in ``0 .. steps``."""
+        k = np.asarray(indices, dtype=np.int64)
+        return np.where(k == self.steps, self.duration, k * self.dt)
+
+    def window(self, first: int, last: int) -> FloatArray:
+        """``t_first .. t_last`` [s], both included."""
+        return self.times(np.arange(first, last + 1))
+
+    def time(self, k: int) -> float:
+        """``t_k`` [s] of one sample."""
+        return self.duration if k >= self.steps else k * self.dt
+
+    def matches(self, other: SampleGrid) -> bool:
+        """Whether two grids have the same samples (the same steps and end, to 1e-9)."""
+        return self.steps == other.steps and math.isclose(self.duration, other.duration, rel_tol=1e-9)
+
+    def __repr__(self) -> str:
+        return f"SampleGrid(duration={self.duration!r}, dt={self.dt!r}, steps={self.steps})"
+
+
 class Trajectory(ABC):
     """A reference defined on ``[0, duration]`` [s].
 
@@ -79,28 +136,21 @@ class Trajectory(ABC):
     duration: float
     name: str = "trajectory"
 
-    def sample_times(self, dt: float) -> FloatArray:
-        """The loop's sample times: ``t_k = k dt`` for ``k = 0 .. N - 1``, then ``t_N = duration``.
+    def sample_grid(self, dt: float) -> SampleGrid:
+        """The loop's sample times at ``dt`` [s], as a :class:`SampleGrid` that gives any
+        window of them without making the whole run's array."""
+        return SampleGrid.of(self.duration, dt)
 
-        ``N = ceil(duration / dt)``, so the run always ends on the trajectory's end. When the
-        duration is a multiple of ``dt`` every interval is ``dt``; otherwise the last interval is
-        the remainder, ``duration - (N - 1) dt < dt``, and the loop still takes it as one step, so
-        that its last target is ``x_d(duration)`` and not the sample before it.
+    def sample_times(self, dt: float) -> FloatArray:
+        """Every sample time of a run at ``dt`` [s]: ``t_k = k dt`` for ``k = 0 .. N - 1``, then
+        ``t_N = duration`` (see :class:`SampleGrid`).
 
         Raises:
             InvalidParameterError: for a ``dt`` that is not a positive number, or is longer than
                 the trajectory.
         """
-        dt = float(dt)
-        if not math.isfinite(dt) or dt <= 0.0:
-            raise InvalidParameterError(f"dt must be a positive number of seconds, got {dt}")
-        duration = float(self.duration)
-        if dt > duration * (1.0 + 1e-9):
-            raise InvalidParameterError(f"dt = {dt} s is longer than the trajectory ({duration} s)")
-        steps = max(math.ceil(duration / dt - 1e-9), 1)
-        times = np.arange(steps + 1) * dt
-        times[-1] = duration
-        return times
+        grid = self.sample_grid(dt)
+        return grid.window(0, grid.steps)
 
 
 class VectorTrajectory(Trajectory):

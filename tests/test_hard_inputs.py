@@ -3,11 +3,14 @@ output, interrupted runs, numeric types, complex values and nearly coincident wa
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
 import time
+import tracemalloc
 from functools import cache
 from typing import Any
 
@@ -141,10 +144,14 @@ def test_module_entry_point_runs(tmp_path) -> None:
 @pytest.mark.parametrize("dt", [1e-7, 1e-300])
 def test_a_run_too_large_for_memory_is_refused_up_front(dt: float) -> None:
     solver = fik.FeedbackIK(fik.load_robot("scara"), fik.PositionYawTask("tool"), dt=dt)
-    start = time.perf_counter()
-    with pytest.raises(InvalidParameterError, match=r"logs need about .* GiB, more than 50% of this machine"):
-        solver.track(fik.PaperTrajectory(), progress=False)
-    assert time.perf_counter() - start < 1.0
+    tracemalloc.start()
+    try:
+        with pytest.raises(InvalidParameterError, match=r"logs need about .* GiB, more than 50% of this machine"):
+            solver.track(fik.PaperTrajectory(), progress=False)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 2**20  # refused before anything of the run's size is allocated
 
 
 def test_an_interrupted_write_leaves_the_old_file_and_no_partial_one(tmp_path) -> None:
@@ -389,3 +396,72 @@ def test_a_stack_too_large_for_its_dense_systems_is_refused_before_it_is_bound(p
     with pytest.raises(InvalidParameterError, match=r"the 342 tasks of priority 0 have 1026 rows.* at most 1024 rows"):
         fik.FeedbackIK(panda, tasks(342, 342))
     assert len(fik.FeedbackIK(panda, tasks(600, 300)).stepper.levels) == 2
+
+
+_UNDER_A_LIMIT = """
+import json, resource, sys
+import feedback_ik as fik
+from feedback_ik.cli import main
+from feedback_ik.memory import memory_limit
+status = dict(line.split(":", 1) for line in open("/proc/self/status").read().splitlines() if ":" in line)
+mapped = int(status["VmSize"].split()[0]) * 1024
+resource.setrlimit(resource.RLIMIT_AS, (mapped + 2 * 2**30, resource.RLIM_INFINITY))  # 2 GiB more than now
+limit = memory_limit()
+print(json.dumps({"bytes": limit.bytes, "source": limit.source}))
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _under_a_limit(*flags: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", _UNDER_A_LIMIT, *flags], capture_output=True, text=True, env=os.environ, timeout=600
+    )
+
+
+def test_the_memory_budget_is_the_limit_that_applies_not_the_machines_memory(tmp_path) -> None:
+    """Under ``ulimit -v`` (2 GiB above what the process maps) a 10 s run at dt = 1 us (1e7
+    samples, about 5 GB of logs and references) was accepted against half the machine's
+    23.5 GiB and died in numpy's allocation (``_ArrayMemoryError`` while sampling its circle).
+    The budget is now half of what the limit leaves, and the run is refused first, naming the
+    limit."""
+    done = _under_a_limit("track", "--robot", "ur5", "--dt", "1e-6", "--duration", "10", "--json")
+    limit = json.loads(done.stdout.splitlines()[0])
+    assert limit["bytes"] <= 2 * 2**30 and "ulimit -v" in limit["source"]
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert "MemoryError" not in done.stderr and "Traceback" not in done.stderr
+    assert re.search(r"need about .* GiB, more than 50% of what the ulimit -v limit", done.stderr)
+
+
+def test_the_outputs_written_from_a_run_count_in_its_memory_budget(tmp_path) -> None:
+    """The logs of this run fit the budget, but its CSV (64 B a number while written, measured
+    32-46) does not: it was accepted, and the write ran 1.5-3.5x over the estimate. It is now
+    refused before the run, naming the CSV; without --save the same run goes through."""
+    flags = ("track", "--robot", "ur5", "--dt", "1e-5", "--duration", "5", "--json")
+    done = _under_a_limit(*flags, "--save", str(tmp_path / "run.csv"))
+    assert done.returncode == 2, done.stderr[-2000:]
+    assert re.search(r"whose logs and the csv written from them need about", done.stderr)
+    assert not (tmp_path / "run.csv").exists()
+    assert _under_a_limit(*flags).returncode == 0
+
+
+def test_a_cgroup_memory_limit_is_read_from_the_group_and_its_parents(tmp_path) -> None:
+    """v2 (``memory.max``) and v1 (``memory.limit_in_bytes``) limits, a parent's binding its
+    child, and "max" or v1's 2^63 as no limit."""
+    from feedback_ik.memory import cgroup_memory_limit
+
+    proc = tmp_path / "cgroup"
+    (tmp_path / "a" / "b").mkdir(parents=True)
+    (tmp_path / "a" / "memory.max").write_text("3221225472\n")
+    (tmp_path / "a" / "b" / "memory.max").write_text("max\n")
+    proc.write_text("0::/a/b\n")
+    assert cgroup_memory_limit(tmp_path, proc) == 3 * 2**30
+    (tmp_path / "a" / "b" / "memory.max").write_text("1073741824\n")
+    assert cgroup_memory_limit(tmp_path, proc) == 2**30
+    v1 = tmp_path / "v1"
+    (v1 / "memory" / "docker" / "x").mkdir(parents=True)
+    (v1 / "memory" / "memory.limit_in_bytes").write_text("9223372036854771712\n")
+    (v1 / "memory" / "docker" / "x" / "memory.limit_in_bytes").write_text("536870912\n")
+    proc.write_text("5:cpu:/\n4:memory:/docker/x\n0::/\n")
+    assert cgroup_memory_limit(v1, proc) == 2**29
+    (v1 / "memory" / "docker" / "x" / "memory.limit_in_bytes").write_text("9223372036854771712\n")
+    assert cgroup_memory_limit(v1, proc) == float("inf")

@@ -48,7 +48,9 @@ def test_pinocchio_data_size_is_what_the_budget_assumes() -> None:
 
 def test_a_chain_past_the_memory_limit_is_refused_before_pinocchio_allocates(tmp_path) -> None:
     limit = largest_nv()
-    assert pinocchio_data_bytes(limit) * 3 <= 0.5 * fik.memory.physical_memory() < pinocchio_data_bytes(limit + 1) * 3
+    assert (
+        pinocchio_data_bytes(limit) * 3 <= 0.5 * fik.memory.memory_limit().bytes < pinocchio_data_bytes(limit + 1) * 3
+    )
     path = tmp_path / "long.urdf"
     path.write_text(chain_urdf(limit + 1), encoding="utf-8")
     with pytest.raises(MemoryBudgetError, match=rf"nv = {limit + 1}.*four nv x nv x nv tensors.*nv <= {limit}"):
@@ -115,7 +117,20 @@ def test_the_memory_refusal_suggests_a_log_every_that_fits(scara) -> None:
     with pytest.raises(MemoryBudgetError, match=r"log_every = (\d+) or more") as refused:
         solver.track(fik.PaperTrajectory(), progress=False)
     suggested = int(refused.value.args[0].rsplit("log_every = ", 1)[1].split()[0])
-    solver._check_memory(fik.PaperTrajectory().duration, log_every=suggested)  # fits: no error
+    solver.check_memory(fik.PaperTrajectory().duration, log_every=suggested)  # fits: no error
+
+
+def test_the_suggested_log_every_fits_where_the_whole_runs_sample_times_alone_would_not(scara) -> None:
+    """At dt = 1e-9 s the paper's 10 s run has 1e10 samples: their times alone, 80 GB, were
+    always allocated, so the log_every the refusal suggested was refused again. The samples
+    are now made window by window, and the suggestion fits."""
+    solver = fik.FeedbackIK(scara, fik.PositionYawTask("tool"), dt=1e-9)
+    with pytest.raises(MemoryBudgetError, match=r"log_every = (\d+) or more") as refused:
+        solver.check_memory(10.0)
+    suggested = int(refused.value.args[0].rsplit("log_every = ", 1)[1].split()[0])
+    solver.check_memory(10.0, log_every=suggested)
+    grid = fik.PaperTrajectory().sample_grid(1e-9)
+    assert grid.steps == 10**10 and grid.window(grid.steps - 1, grid.steps).tolist() == [10.0 - 1e-9, 10.0]
 
 
 def test_the_command_line_keeps_every_nth_sample(capsys) -> None:

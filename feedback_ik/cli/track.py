@@ -227,6 +227,7 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
         )
         task = make_task(task_kind, robot.end_effector)
         solver = FeedbackIK(robot, task, law, joint_map, dt=args.dt, collisions=collisions)
+        solver.check_memory(trajectory.duration, args.log_every, _written(args))
         return solver.track(trajectory, log_every=args.log_every)
 
     result = run(trajectory_name)
@@ -238,6 +239,12 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
         summary["reachable_variant"] = run("paper-reachable").summary()
         summary["paper_table_2"] = PAPER_TABLE_2
     return summary
+
+
+def _written(args: argparse.Namespace) -> tuple[str, ...]:
+    """The outputs that ``--save`` and ``--html`` write from the result, for its memory budget."""
+    kinds = (Path(args.save).suffix.lower().lstrip("."),) if args.save else ()
+    return kinds + (("html",) if args.html else ())
 
 
 def _file_trajectory(loaded: tuple[str, Trajectory], task_kind: str, path: str) -> Trajectory:
@@ -257,6 +264,7 @@ def _run_stack(args: argparse.Namespace, robot: Robot) -> dict[str, Any]:
     """``feedback-ik track`` on a robot whose descriptor names a stack: run that stack."""
     tasks, paths = default_stack(robot, duration=args.duration or 10.0)
     solver = FeedbackIK(robot, tasks, LAWS[args.law](), MAPS[args.map](), dt=args.dt, collisions=_collisions(args))
+    solver.check_memory(max(path.duration for path in paths.values()), args.log_every, _written(args))
     result = solver.track(paths, log_every=args.log_every)
     summary = result.summary()
     _collision_summary(result, summary)
