@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from ._resources import mesh_package_dirs
 from .exceptions import FeedbackIKWarning, InvalidParameterError, URDFError, unknown_name_message
+from .native import NativeOutput, captured_stderr, one_line
 from .validation import validate_urdf
 
 UrdfSource = str | os.PathLike[str]
@@ -255,10 +256,11 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
     if mimic:
         _check_mimic_support(root, mimics, document.origin)
     try:
-        if kind is None:
-            model = pin.buildModelFromXML(document.xml, mimic=mimic)
-        else:
-            model = pin.buildModelFromXML(document.xml, _root_joint(kind), mimic=mimic)
+        with captured_stderr() as printed:
+            if kind is None:
+                model = pin.buildModelFromXML(document.xml, mimic=mimic)
+            else:
+                model = pin.buildModelFromXML(document.xml, _root_joint(kind), mimic=mimic)
     except (ValueError, RuntimeError) as error:
         hint = ""
         if mimic and mimics:
@@ -267,7 +269,8 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
                 "before its mimic joints in the tree (Pinocchio visits a link's child joints in the order of their "
                 "names); mimic=False (on the command line, --no-mimic) treats them as independent joints"
             )
-        raise URDFError(f"Pinocchio could not build a model from {document.origin}: {error}{hint}") from error
+        raise URDFError(f"Pinocchio could not build a model from {document.origin}: {one_line(error)}{hint}") from error
+    _check_parser_reports(printed, document.origin)
     if mimic and mimics:
         _limit_primaries_by_their_mimics(model, root, mimics, document.origin)
     return model
@@ -437,7 +440,23 @@ def build_visual_model(
                 f"{document.origin}: mesh {uri!r} not found; searched {', '.join(map(str, package_dirs)) or 'nothing'}"
             )
     try:
-        return pin.buildGeomFromUrdfString(model, document.xml, kind, package_dirs=[str(d) for d in package_dirs])
+        with captured_stderr() as printed:
+            geometry = pin.buildGeomFromUrdfString(
+                model, document.xml, kind, package_dirs=[str(d) for d in package_dirs]
+            )
     except (ValueError, RuntimeError) as error:
         what = "visual" if kind == pin.GeometryType.VISUAL else "collision"
-        raise URDFError(f"Pinocchio could not build the {what} model of {document.origin}: {error}") from error
+        raise URDFError(
+            f"Pinocchio could not build the {what} model of {document.origin}: {one_line(error)}"
+        ) from error
+    _check_parser_reports(printed, document.origin)
+    return geometry
+
+
+def _check_parser_reports(printed: NativeOutput, origin: str) -> None:
+    """Refuse what urdfdom reported as an error (it goes on without the element: a mass of
+    ``"abc"`` loads a link of zero mass), and pass its warnings on, one line each."""
+    if printed.errors:
+        raise URDFError(f"{origin}: urdfdom could not parse it: {printed.error_text()}")
+    for message in dict.fromkeys(printed.warnings):
+        warnings.warn(f"{origin}: urdfdom: {message}", FeedbackIKWarning, stacklevel=3)

@@ -149,3 +149,42 @@ def test_missing_mesh_still_loads_the_kinematics_with_a_warning() -> None:
     assert any("mesh 'package://gone/base.stl' not found" in m for m in messages), messages
     with pytest.raises(URDFError, match=r"package://gone/base\.stl"):
         loaded.visual_model()
+
+
+ONE_LINK = (
+    '<robot name="r"><link name="base"/><link name="l1">{}</link><joint name="j1" type="revolute">'
+    '<parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
+    '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+)
+INERTIA = '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/>'
+
+
+@pytest.mark.parametrize(
+    ("element", "message"),
+    [
+        (f'<inertial><mass value="abc"/>{INERTIA}</inertial>', r"mass \[abc\] is not a float"),
+        ('<inertial><mass value="1"/></inertial>', r"Inertial element must have inertia element"),
+        ('<visual><geometry><box size="1 2"/></geometry></visual>', r"found 2 elements but 3 expected"),
+        ('<collision><geometry><cylinder radius="x" length="1"/></geometry></collision>', r"radius \[x\] is not"),
+    ],
+    ids=["mass", "inertia", "box", "cylinder"],
+)
+def test_what_urdfdom_cannot_parse_is_refused_in_one_line(element: str, message: str, capfd) -> None:
+    """urdfdom printed 4 lines on standard error (out of Python's reach) and went on without
+    the element: a mass of "abc" loaded a link of zero mass. Its words are now one URDFError
+    line, and nothing is left on standard error."""
+    with pytest.raises(URDFError, match=r"^<URDF string>: urdfdom could not parse it: .*" + message) as refused:
+        fik.load_urdf(ONE_LINK.format(element), end_effector="l1")
+    assert "\n" not in str(refused.value) and "link.cpp" not in str(refused.value)
+    assert capfd.readouterr().err == ""
+
+
+def test_a_mesh_that_assimp_cannot_read_is_one_line(tmp_path) -> None:
+    """coal's loader raised five lines (source file, function, line, message, hint)."""
+    (tmp_path / "broken.dae").write_bytes(b"not a mesh\x00\x01")
+    path = tmp_path / "r.urdf"
+    path.write_text(ONE_LINK.format('<collision><geometry><mesh filename="broken.dae"/></geometry></collision>'))
+    robot = fik.load_urdf(path, end_effector="l1")
+    with pytest.raises(URDFError, match=r"collision model of .*r.urdf: Could not load resource .*broken.dae; ") as bad:
+        robot.collision_model()
+    assert "\n" not in str(bad.value) and "assimp.cpp" not in str(bad.value)
