@@ -45,7 +45,8 @@ LARGEST = 1e12
 
 
 def _shown(value: Any) -> str:
-    text = repr(value)
+    """``value``'s repr on one line of at most 80 characters (an array's rows joined)."""
+    text = " ".join(repr(value).split())
     return text if len(text) <= 80 else text[:77] + "..."
 
 
@@ -212,7 +213,12 @@ def real_array(
         raise ShapeMismatchError(f"{name} has {array.ndim} dimensions (shape {array.shape}), expected {ndim}")
     valid = np.isfinite(array)
     if finite and not valid.all():
-        raise InvalidParameterError(f"{name} has non-finite values: {_shown(value)}")
+        first = tuple(int(i) for i in np.argwhere(~valid)[0])
+        where = f" at index {first[0] if len(first) == 1 else list(first)}" if first else ""
+        raise InvalidParameterError(
+            f"{name} has non-finite values: {array[first] if first else array.item()}{where} "
+            f"({int((~valid).sum())} of {array.size})"
+        )
     magnitudes = np.abs(array[valid])
     if magnitudes.size and float(magnitudes.max()) > largest:
         raise InvalidParameterError(
@@ -320,6 +326,34 @@ def check_pose(target: Any, what: str, kind: str = "pose") -> pin.SE3:
     check_translation(target.translation, what)
     check_rotation(target.rotation, what)
     return target
+
+
+#: How far from 1 the norm of a given unit quaternion may be (it is then normalised).
+QUATERNION_TOLERANCE = 1e-6
+
+
+def unit_quaternion(quaternion: Any, what: str) -> NDArray[np.float64]:
+    """``(qx, qy, qz, qw)``, scalar last, checked finite and of norm 1 to
+    :data:`QUATERNION_TOLERANCE`, and normalised; or an error naming ``what`` and the norm (a
+    NaN has no norm, and is refused as such)."""
+    q = real_array(quaternion, f"{what} quaternion (qx, qy, qz, qw)", shape=(4,))
+    norm = float(np.linalg.norm(q))
+    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        raise InvalidParameterError(
+            f"{what}: the quaternion (qx, qy, qz, qw) {q.tolist()} has norm {norm:.6g}; expected a unit quaternion, "
+            f"to {QUATERNION_TOLERANCE:g}"
+        )
+    return q / norm
+
+
+def pose_from_xyzquat(values: Any, what: str) -> pin.SE3:
+    """The pose ``(x, y, z, qx, qy, qz, qw)`` (position [m], unit quaternion scalar last) as a
+    checked ``pinocchio.SE3``: the one check of every pose given as numbers (the command
+    line's ``--target``, target and task files, waypoint files)."""
+    row = real_array(values, what, shape=(7,), finite=False)
+    position = real_array(row[:3], f"{what} position (x, y, z)")
+    quaternion = unit_quaternion(row[3:], what)
+    return check_pose(pin.XYZQUATToSE3(np.concatenate([position, quaternion])), what)
 
 
 def check_translation(translation: NDArray[np.float64], what: str) -> None:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .checks import check_rotation, real_array
+from .checks import pose_from_xyzquat, real_array
 from .conditioning import well_conditioned_configuration
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
 from .files import check_input_file
@@ -191,16 +191,7 @@ def read_waypoints(path: str | Path) -> tuple[str, Trajectory]:
         )
     poses = []
     for index, row in enumerate(values):
-        quaternion = row[3:]
-        norm = float(np.linalg.norm(quaternion))
-        if abs(norm - 1.0) > 1e-6:
-            raise InvalidParameterError(
-                f"{path}: waypoint {index} has a quaternion of norm {norm:.6g}; expected a unit quaternion "
-                "(qx, qy, qz, qw), to 1e-6"
-            )
-        pose = pin.XYZQUATToSE3(np.concatenate([row[:3], quaternion / norm]))
-        check_rotation(pose.rotation, f"{path}: waypoint {index}")
-        poses.append(pose)
+        poses.append(pose_from_xyzquat(row, f"{path}: waypoint {index}"))
     return kind, SampledPoseTrajectory(t, poses, name=name)
 
 

@@ -767,7 +767,9 @@ def _inside_limits(model: pin.Model, q: FloatArray) -> FloatArray:
         if joint.nq == joint.nv:
             vector[joint.idx_q : joint.idx_q + joint.nq] = True
     outside = vector & ((q < low) | (q > high))
-    moved = np.where(np.isfinite(low) & np.isfinite(high), 0.5 * (low + high), np.clip(q, low, high))
+    finite = np.isfinite(low) & np.isfinite(high)  # a free-flyer's or planar joint's are infinite
+    middle = 0.5 * (np.where(finite, low, 0.0) + np.where(finite, high, 0.0))
+    moved = np.where(finite, middle, np.clip(q, low, high))
     return np.where(outside, moved, q)
 
 

@@ -25,7 +25,6 @@ viewer draws them.
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -38,9 +37,10 @@ import pinocchio as pin
 import tomllib
 from numpy.typing import ArrayLike, NDArray
 
-from .checks import check_pose, check_real, real_array
+from .checks import check_pose, check_real, real_array, unit_quaternion
 from .exceptions import FeedbackIKWarning, InvalidParameterError, ShapeMismatchError
 from .files import check_input_file
+from .native import one_line
 
 FloatArray = NDArray[np.float64]
 
@@ -217,7 +217,9 @@ class Scene:
         try:
             mesh = coal.MeshLoader().load(str(file), np.full(3, scale))
         except (RuntimeError, ValueError) as error:
-            raise InvalidParameterError(f"mesh obstacle {name!r}: assimp cannot read {str(file)!r}: {error}") from error
+            raise InvalidParameterError(
+                f"mesh obstacle {name!r}: assimp cannot read {str(file)!r}: {one_line(error)}"
+            ) from error
         if mesh.num_tris == 0:
             raise InvalidParameterError(f"mesh obstacle {name!r}: {str(file)!r} has no triangles")
         hull = convex_hull(mesh, f"mesh obstacle {name!r} ({str(file)!r})")
@@ -333,13 +335,8 @@ def _length(value: Any, what: str) -> float:
 def _rotation(quaternion: ArrayLike | None, name: str) -> FloatArray:
     if quaternion is None:
         return np.eye(3)
-    q = real_array(quaternion, f"obstacle {name!r} quaternion", shape=(4,))
-    norm = float(np.linalg.norm(q))
-    if not math.isclose(norm, 1.0, abs_tol=1e-6):
-        raise InvalidParameterError(
-            f"obstacle {name!r} quaternion must be a unit quaternion (x, y, z, w), got {q.tolist()} of norm {norm:.6g}"
-        )
-    return pin.Quaternion(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix()
+    q = unit_quaternion(quaternion, f"obstacle {name!r}")
+    return pin.Quaternion(q[3], q[0], q[1], q[2]).toRotationMatrix()
 
 
 def _placement(position: Any, rotation: FloatArray, name: str) -> pin.SE3:

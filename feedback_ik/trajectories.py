@@ -509,6 +509,7 @@ class CirclePoseTrajectory(PoseTrajectory):
     ) -> None:
         if not isinstance(start, pin.SE3):
             raise InvalidParameterError(f"start must be a pinocchio.SE3, got {type(start).__name__}")
+        check_pose(start, "the circle's start pose")
         radius = check_real(radius, "circle radius [m]", nonnegative=True)
         period = check_real(period, "circle period [s]", positive=True)
         wobble = check_real(wobble, "circle wobble [rad]", nonnegative=True, largest=math.pi)

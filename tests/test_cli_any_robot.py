@@ -4,6 +4,7 @@ files, the one-call solve and the inspection of a model."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -128,7 +129,8 @@ def test_a_pose_file_feeds_a_position_task_and_a_bad_quaternion_is_refused(tmp_p
     table[2, 3:] *= 2.0
     np.savez(path, t=times, pose=table)
     code, _, err = run(["track", "--robot", "ur5", "--trajectory", str(path)], capsys)
-    assert code == 2 and "waypoint 2 has a quaternion of norm 2" in err
+    assert code == 2
+    assert re.search(r"waypoint 2: the quaternion \(qx, qy, qz, qw\) \[.*\] has norm 2; expected a unit", err)
 
 
 def test_solve_from_the_command_line(tmp_path, capsys) -> None:

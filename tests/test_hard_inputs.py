@@ -11,16 +11,19 @@ import subprocess
 import sys
 import time
 import tracemalloc
+import warnings
 from functools import cache
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import feedback_ik as fik
 from feedback_ik.cli import main
 from feedback_ik.exceptions import InvalidParameterError
 from feedback_ik.plots import plot_result
+from feedback_ik.trajectories import PoseCoordinatesTrajectory
 
 
 @pytest.mark.parametrize(
@@ -465,3 +468,73 @@ def test_a_cgroup_memory_limit_is_read_from_the_group_and_its_parents(tmp_path) 
     assert cgroup_memory_limit(v1, proc) == 2**29
     (v1 / "memory" / "docker" / "x" / "memory.limit_in_bytes").write_text("9223372036854771712\n")
     assert cgroup_memory_limit(v1, proc) == float("inf")
+
+
+NAN_QUATERNION = ["0.4", "0.1", "0.4", "nan", "0", "0", "1"]
+
+
+@pytest.mark.parametrize("where", ["--target", "target file", "task file", "waypoint file", "scene"])
+def test_a_nan_quaternion_is_refused_by_the_one_pose_check(where: str, tmp_path, capsys) -> None:
+    """``abs(norm - 1) > 1e-6`` is False for a NaN norm, so a NaN quaternion passed each of
+    four copies of the check. Every pose given as numbers now goes through
+    ``checks.pose_from_xyzquat`` (``unit_quaternion`` for an obstacle), which refuses it."""
+    table = tmp_path / "poses.csv"
+    table.write_text("x,y,z,qx,qy,qz,qw\n" + ",".join(NAN_QUATERNION) + "\n")
+    if where == "scene":
+        with pytest.raises(InvalidParameterError, match=r"obstacle 'box' quaternion \(qx, qy, qz, qw\) has non-finite"):
+            fik.Scene().add_box("box", [0.1, 0.1, 0.1], [0.5, 0.0, 0.2], quaternion=[float("nan"), 0.0, 0.0, 1.0])
+        return
+    if where == "waypoint file":
+        waypoints = tmp_path / "path.csv"
+        waypoints.write_text("t,x,y,z,qx,qy,qz,qw\n0,0.4,0.1,0.4,0,0,0,1\n1," + ",".join(NAN_QUATERNION) + "\n")
+        flags = ["track", "--robot", "ur5", "--trajectory", str(waypoints)]
+    elif where == "--target":
+        flags = ["solve", "--robot", "ur5", "--target", *NAN_QUATERNION]
+    elif where == "target file":
+        flags = ["solve", "--robot", "ur5", "--target-file", str(table)]
+    else:
+        flags = ["place", "--robot", "ur5", "--tasks", str(table)]
+    assert main(flags) == 2
+    error = capsys.readouterr().err
+    assert "has non-finite values" in error, error  # a file's table is refused whole, a --target by its part
+    assert where != "--target" or "target 0 quaternion (qx, qy, qz, qw) has non-finite values" in error, error
+    assert len(error.strip().splitlines()) == 1
+
+
+_INERTIAL = '<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>'
+_FREE_JOINT_URDF = (
+    '<robot name="{kind}"><link name="world"/>'
+    f'<link name="base">{_INERTIAL}</link><link name="l1">{_INERTIAL}</link>'
+    '<joint name="free" type="{kind}"><parent link="world"/><child link="base"/><axis xyz="0 0 1"/></joint>'
+    '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0.5 0 0"/>'
+    '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+)
+
+
+@pytest.mark.parametrize("kind", ["planar", "floating"])
+def test_a_urdfs_own_planar_or_floating_joint_raises_no_numpy_warning(kind: str) -> None:
+    """Loading such a URDF printed numpy's "invalid value encountered in add": the home's
+    mid-limits were taken of its infinite limits, -inf + inf. Loading, a run and a solve are now
+    silent under warnings as errors."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.simplefilter("ignore", fik.FeedbackIKWarning)  # a planar robot's z is out of its reach, and says so
+        robot = fik.load_urdf(_FREE_JOINT_URDF.format(kind=kind), end_effector="l1")
+        assert np.isfinite(robot.home).all()
+        start = robot.transform_frame_to_world(robot.home)
+        fik.FeedbackIK(robot, fik.PositionTask("l1")).track(
+            PoseCoordinatesTrajectory(fik.CirclePoseTrajectory(start, radius=0.02, duration=0.05)), progress=False
+        )
+        goal = start.translation + np.array([0.05, 0.02, 0.0])
+        assert fik.solve(robot, goal, frame=None, task=fik.PositionTask("l1")).success
+
+
+def test_a_circles_start_pose_is_checked_as_every_pose_is() -> None:
+    """A NaN or sheared start pose made a circle of NaN or sheared poses, found (or not) only
+    when a run sampled it."""
+    sheared = pin.SE3(np.diag([1.0, 1.0, 2.0]), np.zeros(3))
+    with pytest.raises(InvalidParameterError, match=r"the circle's start pose .*rotation"):
+        fik.CirclePoseTrajectory(sheared)
+    broken = pin.SE3(np.eye(3), np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(InvalidParameterError, match=r"the circle's start pose is not finite"):
+        fik.CirclePoseTrajectory(broken)

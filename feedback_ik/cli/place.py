@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
+from ..checks import pose_from_xyzquat
 from ..exceptions import FeedbackIKError
 from ..inputs import read_targets, robot_from_argument
 from ._common import robot_command, strict_json
@@ -43,10 +43,7 @@ def run_place(args: argparse.Namespace) -> dict[str, Any]:
     rows = read_targets(args.tasks)
     poses = []
     for index, row in enumerate(rows):
-        norm = float(np.linalg.norm(row[3:]))
-        if abs(norm - 1.0) > 1e-6:
-            raise FeedbackIKError(f"task pose {index}: the quaternion has norm {norm:.6g}; expected a unit quaternion")
-        poses.append(pin.XYZQUATToSE3(np.concatenate([row[:3], row[3:] / norm])))
+        poses.append(pose_from_xyzquat(row, f"task pose {index}"))
     if args.map is not None:
         if not (args.map / "map.json").exists():
             raise FeedbackIKError(f"--map {args.map}: no map.json there; make one with feedback-ik reach --out")

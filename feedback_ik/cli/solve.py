@@ -6,9 +6,8 @@ import argparse
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 
-from ..exceptions import FeedbackIKError
+from ..checks import pose_from_xyzquat
 from ..inputs import read_targets, robot_from_argument
 from ..solve import solve
 from ._common import robot_command, strict_json
@@ -50,12 +49,7 @@ def run_solve(args: argparse.Namespace) -> dict[str, Any]:
     rows = np.array([args.target], dtype=float) if args.target is not None else read_targets(args.target_file)
     solutions = []
     for index, row in enumerate(rows):
-        norm = float(np.linalg.norm(row[3:]))
-        if abs(norm - 1.0) > 1e-6:
-            raise FeedbackIKError(
-                f"target {index}: the quaternion (qx, qy, qz, qw) has norm {norm:.6g}; expected a unit quaternion"
-            )
-        target = pin.XYZQUATToSE3(np.concatenate([row[:3], row[3:] / norm]))
+        target = pose_from_xyzquat(row, f"target {index}")
         result = solve(robot, target, frame=robot.end_effector, tolerance=args.tolerance)
         solutions.append(
             {
