@@ -68,6 +68,8 @@ MAX_GRID_POINTS = 50_000_000
 MAX_ORIENTATIONS = 1_000_000
 #: The most base headings :func:`place_base` tries (one per 0.1 degree).
 MAX_YAWS = 3600
+#: How long a scheduler's address is tried before the map is refused [s].
+DASK_CONNECT_TIMEOUT = 10.0
 #: The store's format, recorded in ``map.json``.
 STORE_FORMAT = 2
 
@@ -430,7 +432,15 @@ def _run_on_dask(
         raise FeedbackIKError("a Dask cluster needs the scale extra: pip install 'feedback-ik[scale]'") from error
     own = None
     if isinstance(client, str):
-        own = client = Client(client)
+        address = client
+        try:
+            own = client = Client(address, timeout=DASK_CONNECT_TIMEOUT)
+        except Exception as error:  # refused, timed out, a bad address, or something that is not a scheduler
+            cause = " ".join(str(error).split()) or type(error).__name__
+            raise InvalidParameterError(
+                f"no Dask scheduler answered at {address!r} within {DASK_CONNECT_TIMEOUT:g} s ({cause[:200]}); "
+                "start one (dask scheduler) or check the address, e.g. tcp://host:8786"
+            ) from None
     try:
         shared = client.scatter(robot, broadcast=True)
         run = uuid.uuid4().hex  # this run's keys on the scheduler, which no other run's match
@@ -448,9 +458,12 @@ def _run_on_dask(
             own.close()
 
 
-def _settings_record(settings: ReachSettings) -> dict[str, Any]:
-    """The settings as JSON holds them: the collision settings by their margins and obstacles."""
+def _settings_record(settings: ReachSettings, robot: Robot) -> dict[str, Any]:
+    """The settings as JSON holds them: the frame by its name (the robot's end effector for
+    ``None``, so that a map made with the default resumes with the frame named, and the other
+    way round), the collision settings by their margins and obstacles."""
     record = {key: value for key, value in asdict(settings).items() if key != "avoid_collisions"}
+    record["frame"] = robot.end_effector if settings.frame is None else settings.frame
     avoid = settings.avoid_collisions
     if avoid is None:
         record["avoid_collisions"] = None
@@ -487,7 +500,7 @@ class _Store:
             "urdf_sha1": hashlib.sha1(robot.urdf_xml.encode()).hexdigest() if robot.urdf_xml else None,
             "limits": [robot.lower_limits.tolist(), robot.upper_limits.tolist()],
             "model_sha1": _model_digest(robot),
-            "settings": _settings_record(settings),
+            "settings": _settings_record(settings, robot),
             "voxels": int(centres.shape[0]),
             "centres_sum": float(centres.sum()),
         }

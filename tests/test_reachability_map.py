@@ -10,6 +10,7 @@ import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -443,3 +444,42 @@ def test_place_with_another_robots_map_names_both_and_a_refused_resume_shows_wha
                          resume=True)  # fmt: skip
     message = str(refused.value)
     assert "settings: stored" in message and len(message) < 600, message
+
+
+def test_a_map_made_with_the_default_frame_resumes_with_the_frame_named(ur5: fik.Robot, tmp_path: Path) -> None:
+    """The API's default frame (None: the end effector) was stored as null and the command
+    line's as "tool0", so the same map could not be resumed from the other. The header now
+    stores the frame's name."""
+    out = tmp_path / "map"
+
+    class KilledError(Exception):
+        pass
+
+    def kill_after_one(done: int, total: int) -> None:
+        if done == 1:
+            raise KilledError
+
+    with pytest.raises(KilledError):
+        reachability_map(ur5, SMALL, out=out, progress=kill_after_one)
+    assert json.loads((out / "map.json").read_text())["settings"]["frame"] == "tool0"
+    named = ReachSettings(resolution=0.3, orientations=4, max_seeds=2, chunk_voxels=40, frame="tool0")
+    resumed = reachability_map(ur5, named, out=out, resume=True)
+    assert resumed.computed_chunks == -(-len(resumed.centres) // SMALL.chunk_voxels) - 1
+
+
+@pytest.mark.parametrize("address", ["closed port", "not an address"])
+def test_a_dask_address_that_does_not_answer_is_one_line(address: str, monkeypatch, capsys) -> None:
+    """A scheduler address where nothing listens waited 30 s and ended in a traceback of
+    distributed's internals. It is now refused in one line, naming the address."""
+    from feedback_ik import reach
+    from feedback_ik.cli import main
+
+    if address == "closed port":
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            address = f"tcp://127.0.0.1:{probe.getsockname()[1]}"  # closed when the block ends
+    monkeypatch.setattr(reach, "DASK_CONNECT_TIMEOUT", 2.0)
+    assert main(["reach", "--robot", "ur5", "--resolution", "0.3", "--orientations", "2", "--dask", address]) == 2
+    error = capsys.readouterr().err
+    assert f"no Dask scheduler answered at {address!r} within 2 s" in error
+    assert len(error.strip().splitlines()) == 1 and "Traceback" not in error
