@@ -7,7 +7,7 @@ robot: this module sits above both.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -30,11 +30,13 @@ def load_urdf(
     locked_configuration: ArrayLike | None = None,
     mimic: bool = True,
     collision_srdf: str | Path | None = None,
+    xacro_args: Mapping[str, str] | None = None,
 ) -> Robot:
     """Load any URDF, from a file path or an XML string, as a :class:`~feedback_ik.robot.Robot`.
 
     Args:
-        source: A path to a ``.urdf`` file, or the URDF text itself.
+        source: A path to a ``.urdf`` or ``.xacro`` file, or the URDF text itself. A xacro
+            file is expanded first (the ``xacro`` extra; see :func:`feedback_ik.urdf.read_urdf`).
         end_effector: The end-effector frame; by default the model's last frame, which for a
             serial chain is the tip link.
         home: The start configuration; by default a well-conditioned one for the end effector,
@@ -59,6 +61,7 @@ def load_urdf(
         collision_srdf: An SRDF whose ``<disable_collisions>`` pairs the self-collision check
             leaves out (:class:`~feedback_ik.collision.CollisionModel`); without one, the check
             leaves out adjacent links and the pairs in contact at home, and says so.
+        xacro_args: The values of a xacro file's ``<xacro:arg>`` directives, by name.
 
     Returns:
         The robot.
@@ -71,7 +74,7 @@ def load_urdf(
             unknown locked joint (the message lists the joints that exist).
         FrameNotFoundError: if ``end_effector`` is not a frame of the model.
     """
-    document = read_urdf(source)
+    document = read_urdf(source, xacro_args)
     robot = build_robot(
         document,
         end_effector=end_effector,

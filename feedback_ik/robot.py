@@ -758,6 +758,18 @@ def _axis_points_bound(
     return origins[0] + best_s[0] * axes[0], best
 
 
+#: ``<robot name>`` values that say nothing about the robot (exporters write them).
+GENERIC_ROBOT_NAMES = frozenset({"", "main", "robot", "model", "urdf", "default", "untitled", "my_robot", "unnamed"})
+
+
+def _robot_name(urdf_name: str, path: Path | None) -> str:
+    """The URDF's ``<robot name>``, or its file's name where that is generic (two exported
+    robots both named "main" would otherwise share a name in tables, maps and files)."""
+    if path is not None and urdf_name.strip().lower() in GENERIC_ROBOT_NAMES:
+        return path.name.removesuffix(".xacro").rsplit(".", 1)[0] or urdf_name
+    return urdf_name
+
+
 def _inside_limits(model: pin.Model, q: FloatArray) -> FloatArray:
     """``q`` with each revolute or prismatic entry outside its limits moved to mid-limits (or
     clipped, where a limit is infinite); the other joints' entries are left as they are."""
@@ -955,7 +967,7 @@ def build_robot(
             ),
             stacklevel=3,
         )
-    robot_name = name or full_model.name
+    robot_name = name or _robot_name(full_model.name, document.path)
     units = _UnitParts.of(full_model)
     locked = _joints_to_lock(full_model, locked_joints, mimic_joints, mimic, where)
 

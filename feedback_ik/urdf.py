@@ -7,6 +7,7 @@ import os
 import re
 import warnings
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,21 +40,74 @@ class UrdfDocument:
         return str(self.path) if self.path is not None else "<URDF string>"
 
 
-def read_urdf(source: UrdfSource) -> UrdfDocument:
+def read_urdf(source: UrdfSource, xacro_args: Mapping[str, str] | None = None) -> UrdfDocument:
     """Read a URDF from a path or from its XML text.
 
     A string that holds a ``<`` is taken as XML text (a leading byte-order mark and white
-    space are dropped); anything else is a file path.
+    space are dropped); anything else is a file path. A xacro file (``.xacro``, or text with
+    ``xacro:`` macros, properties or includes) is expanded first, through ROS's ``xacro``
+    package from PyPI (the ``xacro`` extra; no ROS needed), with ``xacro_args`` as its
+    ``<xacro:arg>`` values.
 
     Args:
-        source: A path to a ``.urdf`` file, or the URDF's XML text.
+        source: A path to a ``.urdf`` or ``.xacro`` file, or the URDF's XML text.
+        xacro_args: The values of the xacro file's ``<xacro:arg>`` directives, by name (what
+            ``name:=value`` gives the ``xacro`` command).
 
     Returns:
         The document.
 
     Raises:
-        URDFError: if the file does not exist or cannot be read, or the text is empty.
+        URDFError: if the file does not exist or cannot be read, the text is empty, or a xacro
+            file cannot be expanded (or ``xacro`` is not installed).
     """
+    document = _read_source(source)
+    if xacro_args is not None or _is_xacro(document):
+        return _expand_xacro(document, dict(xacro_args or {}))
+    return document
+
+
+#: Elements that only a xacro file has.
+_XACRO_ELEMENT = re.compile(r"<\s*xacro:(macro|include|property|arg|if|unless|call|element|insert_block)\b")
+
+
+def _is_xacro(document: UrdfDocument) -> bool:
+    suffix = document.path.suffix.lower() if document.path is not None else ""
+    return suffix == ".xacro" or _XACRO_ELEMENT.search(document.xml) is not None
+
+
+def _expand_xacro(document: UrdfDocument, args: dict[str, str]) -> UrdfDocument:
+    """The URDF that a xacro document expands to; its package URIs are left for
+    :mod:`feedback_ik._resources` to resolve, as a URDF's are."""
+    for key, value in args.items():
+        if not isinstance(key, str) or not isinstance(value, str | int | float) or isinstance(value, bool):
+            raise URDFError(f"xacro_args must map argument names to text, got {key!r}: {value!r}")
+    try:
+        import xacro
+    except ImportError:
+        raise URDFError(
+            f"{document.origin} is a xacro file: expanding it needs xacro (pip install 'feedback-ik[xacro]'), "
+            "or expand it yourself (xacro FILE.xacro > robot.urdf) and load the URDF"
+        ) from None
+    mappings = {key: str(value) for key, value in args.items()}
+    try:
+        with captured_stderr():
+            if document.path is not None:  # includes and $(find ...) are looked up from the file's folder
+                tree = xacro.process_file(str(document.path), mappings=mappings)
+            else:
+                tree = xacro.parse(document.xml)
+                xacro.process_doc(tree, mappings=mappings)
+            expanded = tree.toxml()
+    except BaseException as error:  # xacro's own errors, KeyError, NameError, OSError, and its sys.exit
+        if isinstance(error, KeyboardInterrupt):
+            raise
+        cause = " ".join(str(error).split()) or type(error).__name__
+        raise URDFError(f"{document.origin}: xacro could not expand it: {cause[:300]}") from None
+    return UrdfDocument(xml=expanded, path=document.path)
+
+
+def _read_source(source: UrdfSource) -> UrdfDocument:
+    """The text of a path or the text itself (see :func:`read_urdf`)."""
     if isinstance(source, bytes) or not isinstance(source, str | os.PathLike):
         raise URDFError(
             f"a URDF is a file path (str or pathlib.Path) or its XML text (str), got {type(source).__name__}"
@@ -80,11 +134,42 @@ def read_urdf(source: UrdfSource) -> UrdfDocument:
 
 
 def _parse(document: UrdfDocument) -> ET.Element:
-    """Parse the XML, or raise a URDFError naming the document and the parser's complaint."""
+    """Parse the XML, or raise a URDFError naming the document and the parser's complaint.
+
+    A namespace prefix that the file uses but never declares (``drake:`` and ``xacro:``
+    attributes are common) is declared on the root for this parse: urdfdom, and so Pinocchio,
+    read such files, and the prefixed elements and attributes are none of the URDF's own.
+    """
     try:
         return ET.fromstring(document.xml)
     except (ET.ParseError, ValueError, UnicodeError) as error:
+        if isinstance(error, ET.ParseError) and "unbound prefix" in str(error):
+            declared = _declare_prefixes(document.xml)
+            if declared is not None:
+                try:
+                    return ET.fromstring(declared)
+                except (ET.ParseError, ValueError, UnicodeError) as other:
+                    raise URDFError(f"{document.origin} is not valid XML: {other}") from other
         raise URDFError(f"{document.origin} is not valid XML: {error}") from error
+
+
+_PREFIXED = re.compile(r"(?:<\s*/?|\s)([A-Za-z_][\w.-]*):[A-Za-z_][\w.-]*")
+_ROOT_TAG = re.compile(r"<robot(?=[\s/>])")
+
+
+def _declare_prefixes(xml: str) -> str | None:
+    """``xml`` with every namespace prefix it uses declared on its ``<robot>`` element (with a
+    placeholder URI), or ``None`` when there is no ``<robot>`` to declare them on."""
+    root = _ROOT_TAG.search(xml)
+    if root is None:
+        return None
+    start_tag = xml[root.start() : xml.find(">", root.end()) + 1]
+    known = {"xmlns", "xml", "http", "https", "package", "file", *re.findall(r"xmlns:([\w.-]+)\s*=", start_tag)}
+    prefixes = sorted(set(_PREFIXED.findall(xml)) - known)
+    if not prefixes:
+        return None
+    declarations = "".join(f' xmlns:{prefix}="urn:feedback-ik:undeclared:{prefix}"' for prefix in prefixes)
+    return xml[: root.end()] + declarations + xml[root.end() :]
 
 
 def _check_xml(document: UrdfDocument) -> ET.Element:

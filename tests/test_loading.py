@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from feedback_ik import FeedbackIKError, list_robots, load_robot, load_urdf
+from feedback_ik.cli import main
 from feedback_ik.exceptions import FrameNotFoundError, RobotNotFoundError, URDFError
 
 SCARA_URDF = Path(__file__).resolve().parents[1] / "urdf" / "scara.urdf"
@@ -213,3 +214,73 @@ def test_a_floating_base_on_a_urdf_whose_base_already_floats_is_refused(tmp_path
     assert robot.nv == 7  # its own free flyer and the joint
     with pytest.raises(URDFError, match=r"already has the joint 'free' of type floating or planar"):
         load_urdf(path, end_effector="tip", floating_base=True)
+
+
+_ARM_XACRO = """<?xml version="1.0"?>
+<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:arg name="length" default="0.3"/>
+  <xacro:property name="L" value="$(arg length)"/>
+  <xacro:include filename="segment.xacro"/>
+  <link name="base"/>
+  <xacro:segment name="l1" parent="base" z="0.1"/>
+  <xacro:segment name="l2" parent="l1" z="${L}"/>
+  <xacro:segment name="tool" parent="l2" z="${L}"/>
+</robot>
+"""
+_SEGMENT_XACRO = """<?xml version="1.0"?>
+<robot xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:macro name="segment" params="name parent z">
+    <link name="${name}"><inertial><mass value="1"/>
+      <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+    <joint name="${name}_joint" type="revolute"><parent link="${parent}"/><child link="${name}"/>
+      <origin xyz="0 0 ${z}"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  </xacro:macro>
+</robot>
+"""
+
+
+def test_a_xacro_file_loads_with_its_includes_and_arguments(tmp_path, capsys) -> None:
+    """A .xacro file was refused as "<robot> has no <link>" with no word of xacro."""
+    (tmp_path / "segment.xacro").write_text(_SEGMENT_XACRO)
+    path = tmp_path / "arm.xacro"
+    path.write_text(_ARM_XACRO)
+    robot = load_urdf(path)
+    assert robot.nq == 3 and robot.end_effector == "tool"
+    assert robot.transform_frame_to_world(np.zeros(3)).translation[2] == pytest.approx(0.7)
+    longer = load_urdf(path, xacro_args={"length": "0.5"})
+    assert longer.transform_frame_to_world(np.zeros(3)).translation[2] == pytest.approx(1.1)
+    assert main(["inspect", str(path)]) == 0 and "tool" in capsys.readouterr().out
+    (tmp_path / "broken.xacro").write_text(_ARM_XACRO.replace("${L}", "${nothing}"))
+    with pytest.raises(URDFError, match=r"broken.xacro: xacro could not expand it: name 'nothing' is not"):
+        load_urdf(tmp_path / "broken.xacro")
+
+
+def test_a_namespaced_attribute_loads_as_pinocchio_reads_it() -> None:
+    """A drake: attribute whose prefix the file never declares was refused as "not valid XML:
+    unbound prefix", though urdfdom (and so Pinocchio) reads the file."""
+    xml = (
+        '<?xml version="1.0"?><robot name="r"><link name="base"/><link name="tip" drake:compliance="1">'
+        '<drake:collision_filter_group name="g"/></link><joint name="j" type="revolute" drake:damping="0.1">'
+        '<parent link="base"/><child link="tip"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    assert load_urdf(xml).nq == 1
+    declared = xml.replace('<robot name="r">', '<robot name="r" xmlns:drake="http://drake.mit.edu">')
+    assert load_urdf(declared).nq == 1
+    with pytest.raises(URDFError, match="not valid XML: mismatched tag"):
+        load_urdf(xml.replace("</link><joint", "<joint", 1))
+
+
+@pytest.mark.parametrize("urdf_name", ["main", "robot", ""])
+def test_a_robot_with_a_generic_urdf_name_is_named_after_its_file(urdf_name: str, tmp_path) -> None:
+    """Two exported robots both loaded as "main", the URDF's name."""
+    xml = (
+        f'<robot name="{urdf_name}"><link name="base"/><link name="tip"/><joint name="j" type="revolute">'
+        '<parent link="base"/><child link="tip"/><axis xyz="0 0 1"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    (tmp_path / "gripper_left.urdf").write_text(xml)
+    assert load_urdf(tmp_path / "gripper_left.urdf").name == "gripper_left"
+    assert load_urdf(tmp_path / "gripper_left.urdf", name="mine").name == "mine"
+    (tmp_path / "named.urdf").write_text(xml.replace(f'name="{urdf_name}"', 'name="arm7"', 1))
+    assert load_urdf(tmp_path / "named.urdf").name == "arm7"
