@@ -152,9 +152,10 @@ class FeedbackIK:
         tasks = list(given)
         regularization = 1e-9
         if posture is not None:
-            reference = self.robot.check_configuration(
-                self.robot.home if posture.configuration is None else posture.configuration,
-                what="posture configuration",
+            reference = (  # None: the posture holds each run's start configuration
+                None
+                if posture.configuration is None
+                else self.robot.check_configuration(posture.configuration, what="posture configuration")
             )
             lowest = max(task.priority for task in given) + 1
             tasks.append(

@@ -30,7 +30,9 @@ class Posture:
 
     Attributes:
         gain: Rate of the pull [1/s].
-        configuration: The reference configuration; the robot's home when ``None``.
+        configuration: The reference configuration; when ``None``, each run's start
+            configuration (``q0`` of :meth:`~feedback_ik.FeedbackIK.track`, of the controller,
+            or the solve's seed), so that the spare DOF stay where the run began.
         regularization: ``eps`` of the stack's projectors [task units^2], > 0; keeps them
             defined at singularities and with joints held at their limits.
     """

@@ -774,6 +774,8 @@ class _CompiledStage:
             scalars[c.THRESHOLD] = level.joint_map.threshold
             scalars[c.MIN_DAMPING] = level.joint_map.min_damping
         reference = None
+        # The posture's q_ref: its configuration, or (None) the run's start, written by bind.
+        self.run_posture_reference = None if posture is None else posture.configuration
         if posture is not None and self.owns_configuration:
             reference = posture.configuration if posture.configuration is not None else robot.home
         self.tables = c.StepTables(
@@ -850,7 +852,6 @@ class _CompiledStage:
                 len(below.tasks) == 1
                 and isinstance(candidate, JointTask)
                 and candidate.covers_every_joint
-                and candidate.configuration is not None
                 and candidate.weight == 1.0
                 and below.joint_map.compiled_kind == "jt"
                 and isinstance(law, RateFreeProportional)
@@ -884,6 +885,10 @@ class _CompiledStage:
         if self.posture is not None and 1 not in self.stepper._run.held_tasks:
             # the posture follows a trajectory: the table holds a constant one
             return BoundStep(self.stepper, targets, rates, q_log, e_log)
+        if self.posture is not None and self.posture.configuration is None:  # it holds the run's start
+            self.run_posture_reference = np.array(targets[1][0], dtype=float)
+            if self.owns_configuration:
+                self.tables.state[_compiled.POSTURE_REFERENCE] = self.run_posture_reference
         if self.kind == "pose-lm":
             return _LevenbergMarquardtStep(self.stepper, targets, rates, q_log, e_log, stage=self)
         return _CompiledTaskStep(self.stepper, targets, rates, q_log, e_log, stage=self)
@@ -951,7 +956,7 @@ class _CompiledStage:
         its hot loop: ``q_ref (-) q_k``, as the numpy step computes it."""
         if self.posture is None:
             return
-        reference, rows = self.posture.configuration, slice(self.task_dim, None)
+        reference, rows = self.run_posture_reference, slice(self.task_dim, None)
         if self.owns_configuration:  # plain vectors: Pinocchio's difference is q_ref - q
             np.subtract(reference, q_log, out=e_log[:, rows])
             return
@@ -995,7 +1000,7 @@ class _CompiledTaskStep(_FrameStageStep):
         self.log = e_log if stage.posture is None else e_log[:, : stage.task_dim]
         self.pull_gain, self.posture_reference = stage.posture_gain, None
         if stage.posture is not None and not stage.owns_configuration:
-            self.posture_reference = stage.posture.configuration
+            self.posture_reference = stage.run_posture_reference
         self.pose_targets = targets[0]
         self.vector_targets, self.vector_rates = (None, None) if self.pose else (targets[0], rates[0])
         self.has_run = stage.chain is not None and stage.owns_configuration and self.posture_reference is None

@@ -533,3 +533,24 @@ def test_a_run_ends_on_its_trajectorys_end_when_dt_does_not_divide_it(ur5: fik.R
     end = path.poses(np.array([1.0005]))[0]
     reached = ur5.transform_frame_to_world(result.q[-1])
     assert np.linalg.norm(reached.translation - end.translation) < 1e-6
+
+
+def test_the_default_posture_holds_the_runs_start_not_the_home(panda: fik.Robot) -> None:
+    """The posture pulled toward ``robot.home`` even when a run started from ``q0``: 0.8 rad
+    away from home, its error began at 0.8 rad and the arm swung toward the home. It now holds
+    the start (compiled and numpy alike, to 1e-11), in ``track`` and in the controller."""
+    q0 = panda.home.copy()
+    q0[0] += 0.8
+    q0[2] -= 0.5
+    path = fik.CirclePoseTrajectory(panda.transform_frame_to_world(q0), duration=2.0)
+    runs = [
+        fik.FeedbackIK(panda, fik.PoseTask("panda_hand_tcp"), compiled=compiled).track(path, q0=q0, progress=False)
+        for compiled in (True, False)
+    ]
+    np.testing.assert_allclose(runs[0].q, runs[1].q, atol=1e-11)
+    posture = runs[0].task_errors["posture"]
+    assert np.abs(posture[0]).max() < 1e-12  # at the start, the posture is met
+    assert np.abs(posture).max() < 0.3  # toward the home it would start at 0.8 rad
+    controller = fik.FeedbackController(fik.FeedbackIK(panda, fik.PoseTask("panda_hand_tcp")), q0=q0)
+    controller.step(path.poses(np.array([1e-3]))[0])
+    assert np.abs(controller.errors["posture"]).max() < 1e-3
