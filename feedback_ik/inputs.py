@@ -65,7 +65,9 @@ def parse_numbers(text: str, what: str, count: int | None = None) -> np.ndarray:
     return real_array(values, what)
 
 
-def robot_from_argument(value: str, frame: str | None = None, home: str | None = None, mimic: bool = True) -> Robot:
+def robot_from_argument(
+    value: str, frame: str | None = None, home: str | None = None, mimic: bool = True, flag: str = "--robot"
+) -> Robot:
     """A stock robot by name, or any URDF by path, with its end effector and home as asked.
 
     Args:
@@ -78,6 +80,8 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
         mimic: For a URDF, build its mimic joints as Pinocchio mimic joints; ``False`` (the
             command line's ``--no-mimic``) makes them independent joints. A stock robot's
             descriptor decides for it, so ``False`` is refused there.
+        flag: How the command line spells the argument, for messages (``--robot``, or
+            ``inspect``'s positional argument).
 
     Raises:
         RobotNotFoundError: for a name that is neither a stock robot nor an existing file.
@@ -85,7 +89,7 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
     """
     path = Path(value).expanduser()
     stock = {descriptor.name for descriptor in list_robots()}
-    if value in stock or not (path.suffix.lower() == ".urdf" or path.is_file()):
+    if value in stock or not (path.suffix.lower() in (".urdf", ".xacro") or path.is_file()):
         if not mimic and value in stock:
             raise InvalidParameterError(
                 f"--no-mimic applies to a URDF path; the stock robot {value!r} builds its mimic joints as its "
@@ -94,7 +98,7 @@ def robot_from_argument(value: str, frame: str | None = None, home: str | None =
         robot = load_robot(value)
     else:
         if not path.is_file():
-            raise FeedbackIKError(f"--robot {value}: no such URDF file")
+            raise FeedbackIKError(f"{flag} {value}: no such URDF file")
         robot = load_urdf(path, end_effector=frame, mimic=mimic)
         if frame is None:
             suggested = suggest_end_effector(robot)

@@ -63,6 +63,14 @@ def test_track_refuses_what_it_cannot_honour(argv, message, capsys) -> None:
     assert __import__("re").search(message, err), err
 
 
+@pytest.mark.parametrize("path", ["no/such/arm.urdf", "no/such/arm.xacro"])
+def test_inspect_names_its_own_argument_for_a_missing_file(path: str, capsys) -> None:
+    """inspect's error named --robot, a flag inspect does not take (and a missing .xacro was
+    looked up as a stock robot's name)."""
+    code, _, err = run(["inspect", path], capsys)
+    assert code == 2 and err.strip() == f"feedback-ik: error: inspect {path}: no such URDF file"
+
+
 ROMEO_URDF = str(robot_descriptor("ur5").urdf_path.parents[2] / "romeo_description/urdf/romeo.urdf")
 
 

@@ -250,3 +250,16 @@ def test_ci_runs_the_readmes_test_command() -> None:
     commands = [line.strip() for line in ci.splitlines() if line.strip() and not line.strip().startswith("#")]
     others = [line for line in commands if re.search(r"\bpytest\b|\bprecompile\b", line) and "readme_test" not in line]
     assert not others, others
+
+
+def test_the_command_line_guide_lists_every_subcommand_and_counts_them() -> None:
+    """docs/guide/cli.md said five subcommands when there were eight."""
+    from feedback_ik.cli import COMMANDS
+
+    text = (DOCS / "guide" / "cli.md").read_text()
+    table = text.split("| command | what it does |", 1)[1].split("\n\n", 1)[0]
+    listed = re.findall(r"^\| `([a-z-]+)` \|", table, flags=re.MULTILINE)
+    working = [name for name, module in COMMANDS.items() if module != "moved"]
+    assert listed == working
+    words = {3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 8: "eight", 9: "nine", 10: "ten"}
+    assert f"`feedback-ik` has {words[len(working)]} subcommands" in text

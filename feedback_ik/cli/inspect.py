@@ -18,14 +18,14 @@ def add_parser(commands: Any) -> None:
         help="list a robot's joints, limits and frames, and suggest an end effector",
         description="Load a stock robot or a URDF and list its joints (type, limits), frames and home.",
     )
-    inspect.add_argument("robot", metavar="PATH|NAME", help="a .urdf path or a stock robot name")
+    inspect.add_argument("robot", metavar="PATH|NAME", help="a .urdf or .xacro path, or a stock robot name")
     inspect.add_argument("--json", action="store_true", help="print the listing as JSON")
     mimic_flag(inspect)
 
 
 def run_inspect(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik inspect``: the robot's joints, limits, frames and suggested end effector."""
-    robot = robot_from_argument(args.robot, mimic=not args.no_mimic)
+    robot = robot_from_argument(args.robot, mimic=not args.no_mimic, flag="inspect")
     model = robot.model
     joints = []
     for index in range(1, model.njoints):
