@@ -44,8 +44,8 @@ def read_urdf(source: UrdfSource, xacro_args: Mapping[str, str] | None = None) -
     """Read a URDF from a path or from its XML text.
 
     A string that holds a ``<`` is taken as XML text (a leading byte-order mark and white
-    space are dropped); anything else is a file path. A xacro file (``.xacro``, or text with
-    ``xacro:`` macros, properties or includes) is expanded first, through ROS's ``xacro``
+    space are dropped); anything else is a file path. A ``.xacro`` file (or any source given
+    ``xacro_args``) is expanded first, through ROS's ``xacro``
     package from PyPI (the ``xacro`` extra; no ROS needed), with ``xacro_args`` as its
     ``<xacro:arg>`` values.
 
@@ -62,18 +62,14 @@ def read_urdf(source: UrdfSource, xacro_args: Mapping[str, str] | None = None) -
             file cannot be expanded (or ``xacro`` is not installed).
     """
     document = _read_source(source)
-    if xacro_args is not None or _is_xacro(document):
+    suffix = document.path.suffix.lower() if document.path is not None else ""
+    if xacro_args is not None or suffix == ".xacro":
         return _expand_xacro(document, dict(xacro_args or {}))
     return document
 
 
 #: Elements that only a xacro file has.
 _XACRO_ELEMENT = re.compile(r"<\s*xacro:(macro|include|property|arg|if|unless|call|element|insert_block)\b")
-
-
-def _is_xacro(document: UrdfDocument) -> bool:
-    suffix = document.path.suffix.lower() if document.path is not None else ""
-    return suffix == ".xacro" or _XACRO_ELEMENT.search(document.xml) is not None
 
 
 def _expand_xacro(document: UrdfDocument, args: dict[str, str]) -> UrdfDocument:
@@ -178,7 +174,12 @@ def _check_xml(document: UrdfDocument) -> ET.Element:
     if root.tag != "robot":
         raise URDFError(f"{document.origin}: the root element is <{root.tag}>, expected <robot>")
     if root.find("link") is None:
-        raise URDFError(f"{document.origin}: <robot> has no <link>; a URDF needs at least one")
+        hint = (
+            "; it holds xacro macros: load it as a .xacro file, or with xacro_args={} to expand it"
+            if _XACRO_ELEMENT.search(document.xml)
+            else ""
+        )
+        raise URDFError(f"{document.origin}: <robot> has no <link>; a URDF needs at least one{hint}")
     validate_urdf(root, document.origin)
     return root
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from feedback_ik import FeedbackIKError, list_robots, load_robot, load_urdf
 from feedback_ik.cli import main
 from feedback_ik.exceptions import FrameNotFoundError, RobotNotFoundError, URDFError
+from feedback_ik.robots import robot_descriptor
 
 SCARA_URDF = Path(__file__).resolve().parents[1] / "urdf" / "scara.urdf"
 
@@ -284,3 +286,17 @@ def test_a_robot_with_a_generic_urdf_name_is_named_after_its_file(urdf_name: str
     assert load_urdf(tmp_path / "gripper_left.urdf", name="mine").name == "mine"
     (tmp_path / "named.urdf").write_text(xml.replace(f'name="{urdf_name}"', 'name="arm7"', 1))
     assert load_urdf(tmp_path / "named.urdf").name == "arm7"
+
+
+def test_a_urdf_with_a_stray_xacro_element_loads_as_a_urdf(monkeypatch) -> None:
+    """Talos's URDFs keep a stray <xacro:property> from their expansion: they are URDFs, loaded
+    as they are, with or without the xacro package (here made unimportable)."""
+    monkeypatch.setitem(sys.modules, "xacro", None)
+    talos = robot_descriptor("talos").urdf_path
+    assert "<xacro:property" in talos.read_text()
+    assert load_urdf(talos, end_effector="gripper_left_base_link").nq > 30
+    macros_only = _SEGMENT_XACRO.replace("<robot ", '<robot name="m" ')
+    with pytest.raises(URDFError, match=r"has no <link>.*it holds xacro macros: load it as a \.xacro file"):
+        load_urdf(macros_only)
+    with pytest.raises(URDFError, match=r"expanding it needs xacro \(pip install 'feedback-ik\[xacro\]'\)"):
+        load_urdf(macros_only, xacro_args={})
