@@ -34,13 +34,16 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ._numba_cache import drop_stale_cache
+from ._numba_cache import PRECOMPILING, cache_is_empty, drop_stale_cache, first_compile_notice
+from .exceptions import FeedbackIKWarning
 
 try:  # numba is optional: without it the generic loop runs.
     import numba
@@ -57,8 +60,24 @@ def compiled_sources() -> list[Path]:
     return [*sorted(here.glob("_compiled*.py")), here / "checks.py"]
 
 
+def _cache_probe() -> int:  # pragma: no cover - never called: its dispatcher names the cache
+    return 0
+
+
+def cache_directory() -> Path:
+    """Where numba caches this package's compiled functions: ``__pycache__`` beside them, or
+    ``NUMBA_CACHE_DIR``'s or the user's cache when that is not writable."""
+    try:
+        return Path(numba.njit(cache=True)(_cache_probe)._cache._cache_path)
+    except AttributeError:  # numba's internals moved: its default
+        return Path(__file__).parent / "__pycache__"
+
+
 if AVAILABLE:  # before any function is compiled or loaded from the cache
-    drop_stale_cache(Path(__file__).parent / "__pycache__", compiled_sources())
+    CACHE_DIRECTORY = cache_directory()
+    drop_stale_cache(CACHE_DIRECTORY, compiled_sources())
+    if cache_is_empty(CACHE_DIRECTORY, compiled_sources()) and not os.environ.get(PRECOMPILING):
+        warnings.warn(first_compile_notice(CACHE_DIRECTORY), FeedbackIKWarning, stacklevel=2)
 
 
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:

@@ -67,3 +67,27 @@ def drop_stale_cache(cache: Path, sources: Sequence[Path]) -> bool:
     partial.write_text(digest + "\n")
     os.replace(partial, stamp)
     return True
+
+
+#: Set (to any value) by ``feedback-ik precompile`` for itself and its workers, which compile
+#: on purpose and need no word about it.
+PRECOMPILING = "FEEDBACK_IK_PRECOMPILING"
+
+
+def cache_is_empty(cache: Path, sources: Sequence[Path]) -> bool:
+    """Whether ``cache`` holds no compiled function of ``sources`` (a fresh install, or one
+    whose cache :func:`drop_stale_cache` just emptied)."""
+    stems = {source.stem for source in sources}
+    try:
+        return not any(path.suffix == ".nbi" and path.name.split(".", 1)[0] in stems for path in cache.iterdir())
+    except OSError:
+        return True
+
+
+def first_compile_notice(cache: Path) -> str:
+    """The one line a process with an empty cache says before it compiles."""
+    return (
+        "numba's cache of feedback-ik's compiled stages is empty (" + str(cache) + "): this first run compiles "
+        "the ones it uses for this machine, one to five minutes before its first step, once; "
+        "`feedback-ik precompile` compiles them all ahead, on every core"
+    )

@@ -4,6 +4,9 @@ compiled runs inline functions of other files."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -60,3 +63,20 @@ def test_the_installed_cache_carries_the_stamp_of_its_sources() -> None:
     names = {source.name for source in sources}
     assert names >= {"_compiled.py", "_compiled_run.py", "_compiled_poses.py", "checks.py"}
     assert not drop_stale_cache(package / "__pycache__", sources)
+
+
+def test_a_first_run_with_an_empty_cache_says_it_will_compile_once(tmp_path) -> None:
+    """On a fresh install, ``feedback-ik track`` printed nothing for 4 min 52 s while numba
+    compiled. A process whose cache is empty now says so once, before compiling, with the
+    precompile hint; ``feedback-ik precompile`` itself says nothing, and a warm cache nothing."""
+    script = "import feedback_ik._compiled as c; print(c.CACHE_DIRECTORY)"
+    cold = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=cold, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("numba's cache of feedback-ik's compiled stages is empty") == 1
+    assert "feedback-ik precompile" in done.stderr and str(tmp_path / "cache") in done.stdout
+    quiet = {**cold, "FEEDBACK_IK_PRECOMPILING": "1"}
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=quiet, timeout=300)
+    assert "cache" not in done.stderr
+    warm = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=os.environ, timeout=300)
+    assert "cache" not in warm.stderr  # the README's test line precompiles before the suite
