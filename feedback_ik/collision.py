@@ -54,6 +54,7 @@ import copy
 import heapq
 import itertools
 import threading
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -67,7 +68,7 @@ from numpy.typing import NDArray
 from ._compiled_kinematics import joint_axis
 from .checks import check_instance, check_real
 from .constraints.base import Constraint
-from .exceptions import InvalidParameterError, URDFError
+from .exceptions import FeedbackIKWarning, InvalidParameterError, URDFError
 from .robot import Robot
 from .scene import Obstacle, Scene, convex_hull
 
@@ -643,9 +644,16 @@ class CollisionConstraint:
                 f"{model.pairs[i].first}-{model.pairs[i].second} ({1e3 * home[i]:.1f} mm)" for i in inside[:6]
             )
             more = f" and {len(inside) - 6} more" if len(inside) > 6 else ""
-            notes.append(
+            lowered = (
                 f"{len(inside)} self pairs are closer than {settings.safety_distance:g} m at home and keep half their "
                 f"home distance: {listed}{more}"
+            )
+            notes.append(lowered)
+            warnings.warn(
+                f"collision margins lowered: {lowered}; give these pairs room at home, or leave them out with an SRDF "
+                "(collision_srdf=)",
+                FeedbackIKWarning,
+                stacklevel=4,
             )
         # A self pair within d_i at home would hold rows in free space: where a proof (C3) shows
         # it never comes within its margin (two links of one wrist), no row of it is needed.

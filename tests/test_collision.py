@@ -8,6 +8,7 @@ import itertools
 import subprocess
 import sys
 import textwrap
+import warnings
 from pathlib import Path
 
 import coal
@@ -657,3 +658,14 @@ def test_a_mesh_without_vertices_or_with_a_non_finite_one_is_refused_by_name(tmp
     (tmp_path / "bad.obj").write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n")
     with pytest.raises(InvalidParameterError, match=r"mesh obstacle 'bad' .*(non-finite|no triangles)"):
         fik.Scene().add_mesh("bad", tmp_path / "bad.obj", position=(0.0, 0.0, 0.0))
+
+
+def test_a_lowered_margin_is_a_warning_that_names_the_pairs() -> None:
+    """A self pair closer than d_s at home keeps half its home distance: said only in
+    ``notes``, which nobody reads. It is now a warning listing the pairs and their distances."""
+    z1 = fik.load_robot("z1")
+    with pytest.warns(fik.FeedbackIKWarning, match=r"collision margins lowered: 3 self pairs .* link00_0-link02_0"):
+        fik.FeedbackIK(z1, fik.PoseTask(z1.end_effector), collisions=fik.CollisionAvoidance(safety_distance=0.03))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fik.FeedbackIKWarning)
+        fik.FeedbackIK(z1, fik.PoseTask(z1.end_effector), collisions=fik.CollisionAvoidance(safety_distance=0.005))
