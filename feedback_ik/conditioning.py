@@ -35,7 +35,15 @@ from .exceptions import FeedbackIKWarning
 from .limits import nominal_configuration
 from .robot import Robot
 
-__all__ = ["SINGULAR", "TASK_ROWS", "conditioning", "warn_if_singular", "well_conditioned_configuration"]
+__all__ = [
+    "MISSED",
+    "SINGULAR",
+    "TASK_ROWS",
+    "conditioning",
+    "warn_if_missed_while_held",
+    "warn_if_singular",
+    "well_conditioned_configuration",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -85,10 +93,19 @@ def _chain(robot: Robot, frame_id: int) -> _compiled_kinematics.KinematicChain |
     return robot._cached_for_limits(f"kinematic chain {frame_id}", lambda: build(robot.model, frame_id))
 
 
-def _sigmas(robot: Robot, configurations: FloatArray, frame: str, task: str, data: pin.Data) -> FloatArray:
+def _sigmas(
+    robot: Robot,
+    configurations: FloatArray,
+    frame: str,
+    task: str,
+    data: pin.Data,
+    held: NDArray[np.bool_] | None = None,
+) -> FloatArray:
     """``sigma(q)`` of each configuration (rows), in one batch of singular values; the
     Jacobians in one compiled call where the frame's chain has a compiled twin
-    (:class:`~feedback_ik._compiled_kinematics.KinematicChain`, held to Pinocchio's)."""
+    (:class:`~feedback_ik._compiled_kinematics.KinematicChain`, held to Pinocchio's). With
+    ``held`` (``(N, nv)``), the columns of the joints held on a limit in each configuration are
+    zeroed: what the free joints can still do."""
     frame_id, length, rows = robot.frame_id(frame), _length(robot, frame), TASK_ROWS[task]
     chain = _chain(robot, frame_id) if _compiled.AVAILABLE else None
     if chain is not None and len(configurations) > 1:
@@ -97,6 +114,8 @@ def _sigmas(robot: Robot, configurations: FloatArray, frame: str, task: str, dat
         jacobians = jacobians[:, list(rows)]
     else:
         jacobians = np.array([_scaled_jacobian(robot, q, frame_id, length, data, rows) for q in configurations])
+    if held is not None:
+        jacobians = np.where(held[:, None, :], 0.0, jacobians)
     return np.linalg.svd(jacobians, compute_uv=False)[:, _directions(robot, frame_id, rows) - 1]
 
 
@@ -171,7 +190,8 @@ def warn_if_singular(
     if robot.nv == 0 or task not in TASK_ROWS:
         return
     picks = np.unique(np.linspace(0, len(q_log) - 1, min(samples, len(q_log))).astype(int))
-    values = _sigmas(robot, q_log[picks], frame, task, robot.thread_data())  # picks[0] is the start
+    held = robot.joint_limits.limited.held(q_log[picks])  # the free joints are what can move the frame
+    values = _sigmas(robot, q_log[picks], frame, task, robot.thread_data(), held)  # picks[0] is the start
     start = float(values[0])
     if start < SINGULAR:
         warnings.warn(
@@ -185,11 +205,57 @@ def warn_if_singular(
         return
     worst = int(np.argmin(values))
     if values[worst] < SINGULAR:
+        names = [robot.model.names[int(j)] for j in _joints_of_velocities(robot, np.flatnonzero(held[worst]))]
+        because = (
+            f", with {', '.join(names)} held on {'its limit' if len(names) == 1 else 'their limits'}" if names else ""
+        )
         warnings.warn(
             FeedbackIKWarning(
-                f"the run passes close to a singular configuration of {frame!r} at t = {t[picks[worst]]:.4g} s: "
-                f"sigma = {values[worst]:.3g} < {SINGULAR:g} (feedback_ik.conditioning); errors and joint rates "
-                "grow there"
+                f"the run passes close to a singular configuration of {frame!r} at t = {t[picks[worst]]:.4g} s"
+                f"{because}: sigma = {values[worst]:.3g} < {SINGULAR:g} (feedback_ik.conditioning); errors and "
+                "joint rates grow there"
             ),
             stacklevel=stacklevel,
         )
+
+
+def _joints_of_velocities(robot: Robot, velocity_indices: NDArray[np.intp]) -> list[int]:
+    """The joint ids whose velocity indices these are, in order, each once."""
+    model = robot.model
+    return sorted({j for j in range(1, model.njoints) for v in velocity_indices
+                   if model.joints[j].idx_v <= v < model.joints[j].idx_v + model.joints[j].nv})  # fmt: skip
+
+
+#: A task counts as missed where its error's norm exceeds this (its own units: m, rad).
+MISSED = 1e-3
+#: Joints on a limit over less than this share of the missed samples are not named.
+_HELD_SHARE = 0.05
+
+
+def warn_if_missed_while_held(
+    robot: Robot, task: str, errors: FloatArray, q_log: FloatArray, stacklevel: int = 2
+) -> None:
+    """Warn (:class:`~feedback_ik.exceptions.FeedbackIKWarning`) when a task misses (its
+    error above :data:`MISSED`) while joints sit on their limits, naming those joints and the
+    share of the run each is held."""
+    missed = np.linalg.norm(errors, axis=1) > MISSED
+    if not missed.any():
+        return
+    held = robot.joint_limits.limited.held(q_log)
+    during = held[missed].mean(axis=0)
+    named = np.flatnonzero(during >= _HELD_SHARE)
+    if named.size == 0:
+        return
+    shares = held.mean(axis=0)
+    parts = [
+        f"{robot.model.names[_joints_of_velocities(robot, np.array([v]))[0]]} ({shares[v]:.0%} of the run)"
+        for v in named
+    ]
+    warnings.warn(
+        FeedbackIKWarning(
+            f"task {task!r} missed by up to {float(np.linalg.norm(errors, axis=1).max()):.3g} while joints were held "
+            f"on their limits: {', '.join(parts)}; the path asks more of them than their range gives (move the path "
+            "or the base, or start elsewhere)"
+        ),
+        stacklevel=stacklevel,
+    )

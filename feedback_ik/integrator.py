@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_flag, check_instance
 from .collision import CollisionAvoidance, CollisionConstraint, DistanceRecord
-from .conditioning import warn_if_singular
+from .conditioning import warn_if_missed_while_held, warn_if_singular
 from .constraints.base import Constraint
 from .exceptions import (
     FeedbackIKError,
@@ -509,6 +509,8 @@ class FeedbackIK:
         names = [value.name for value in chosen.values()]
         if len(self.tasks) == 1 and isinstance(task, FrameTask):
             warn_if_singular(robot, task.frame, task.kind, q_log, t, stacklevel=5)
+        for candidate in self.tasks:  # the user's tasks, not the posture
+            warn_if_missed_while_held(robot, candidate.name, task_errors[candidate.name], q_log, stacklevel=5)
         workspace, reach_note = None, "no reach model: the run has several tasks"
         if len(self.tasks) == 1:
             if task.position_in_coordinates and isinstance(task, FrameTask):

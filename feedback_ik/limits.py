@@ -69,6 +69,18 @@ class LimitedJoints:
         limited = np.flatnonzero(limits[0] >= 0)
         return cls(limited, limits[0, limited].astype(np.intp), limits[1, limited], limits[2, limited], limits.shape[1])
 
+    def held(self, configurations: FloatArray, tolerance: float = 1e-9) -> NDArray[np.bool_]:
+        """``(N, nv)``: whether each velocity index sits on one of its limits (within
+        ``tolerance`` of its range) in each configuration (rows): the joints that the loop
+        holds there, which cannot move the tasks."""
+        held = np.zeros((len(configurations), self.nv), dtype=bool)
+        if self.velocity_index.size:
+            values = configurations[:, self.configuration_index]
+            span = np.where(np.isfinite(self.upper - self.lower), self.upper - self.lower, 1.0)
+            margin = tolerance * np.maximum(span, 1.0)
+            held[:, self.velocity_index] = (values <= self.lower + margin) | (values >= self.upper - margin)
+        return held
+
 
 @dataclass(frozen=True)
 class JointLimits:

@@ -554,3 +554,27 @@ def test_the_default_posture_holds_the_runs_start_not_the_home(panda: fik.Robot)
     controller = fik.FeedbackController(fik.FeedbackIK(panda, fik.PoseTask("panda_hand_tcp")), q0=q0)
     controller.step(path.poses(np.array([1e-3]))[0])
     assert np.abs(controller.errors["posture"]).max() < 1e-3
+
+
+def test_a_task_missed_while_a_joint_is_held_names_the_joint_and_its_share(ur5: fik.Robot) -> None:
+    """An arm whose elbow sat on its limit for much of a run missed its circle, and the only
+    word was "passes close to singular" (the check counted the held joint as free), or nothing.
+    Both warnings now name the held joint; the miss gives its share of the run."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(ur5.urdf_xml)
+    elbow = ur5.home[ur5.joint_names.index("elbow_joint")]
+    for joint in root.iter("joint"):
+        if joint.get("name") == "elbow_joint" and joint.find("limit") is not None:
+            joint.find("limit").set("lower", str(elbow - 0.02))
+            joint.find("limit").set("upper", str(elbow + 0.02))
+    narrow = fik.load_urdf(ET.tostring(root, encoding="unicode"), end_effector=ur5.end_effector, home=ur5.home)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fik.FeedbackIK(narrow, fik.PoseTask("tool0")).track(fik.se3_test_path(ur5, duration=5.0), progress=False)
+    messages = [str(warning.message) for warning in caught]
+    assert any(re.match(r"task 'pose:tool0' missed by up to .* elbow_joint \(\d+% of the run\)", m) for m in messages)
+    assert any("singular configuration of 'tool0'" in m and "with elbow_joint held on its limit" in m for m in messages)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fik.FeedbackIKWarning)  # the same circle within the limits: no word
+        fik.FeedbackIK(ur5, fik.PoseTask("tool0")).track(fik.se3_test_path(ur5, duration=5.0), progress=False)
