@@ -21,10 +21,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from .checks import pose_from_xyzquat, real_array
-from .conditioning import well_conditioned_configuration
+from .end_effector import suggest_end_effector
 from .exceptions import FeedbackIKError, InvalidParameterError, ShapeMismatchError
 from .files import check_input_file
 from .loading import load_urdf
@@ -99,13 +98,7 @@ def robot_from_argument(
     else:
         if not path.is_file():
             raise FeedbackIKError(f"{flag} {value}: no such URDF file")
-        robot = load_urdf(path, end_effector=frame, mimic=mimic)
-        if frame is None:
-            suggested = suggest_end_effector(robot)
-            if suggested != robot.end_effector:
-                robot = replace(robot, end_effector=suggested)
-                if not robot.locked_joints:
-                    robot = replace(robot, home=well_conditioned_configuration(robot))
+        robot = load_urdf(path, end_effector=frame, mimic=mimic)  # by default, the suggested end effector
     if frame is not None and frame != robot.end_effector:
         robot.frame_id(frame)
         # The descriptor's reach model is its own end effector's: another frame gets its own.
@@ -114,52 +107,6 @@ def robot_from_argument(
         q = parse_numbers(home, "--home", robot.nq)
         robot = replace(robot, home=robot.check_configuration(q, what="--home"))
     return robot
-
-
-#: The most joints a finger of a hand has (Romeo's and the Allegro's have three or four).
-HAND_BRANCH_JOINTS = 4
-
-
-def suggest_end_effector(robot: Robot) -> str:
-    """The tip of the arm: among the body frames that are not a gripper's finger, the one with
-    the most revolute joints between it and the root, then the most joints, then the farthest
-    from the last joint that moves it (a tool centre point beyond the flange).
-
-    A finger is moved last by a prismatic joint, or sits at most two joints past a fork of the
-    tree (a gripper's jaws), or anywhere past a hand: a joint with three or more branches,
-    none deeper than :data:`HAND_BRANCH_JOINTS` joints (an arm or a leg is deeper)."""
-    model = robot.model
-    kinds = [joint.shortname() for joint in model.joints]
-    primaries = {name: primary for name, primary, _, _ in robot.mimic_joints}
-    for index, kind in enumerate(kinds):  # a mimic joint moves as its primary does
-        primary = primaries.get(model.names[index])
-        if kind == "JointModelMimic" and primary is not None and model.existJointName(primary):
-            kinds[index] = kinds[model.getJointId(primary)]
-    revolute = [("R" in kind[10:12]) or "Revolute" in kind or "Spherical" in kind for kind in kinds]
-    any_revolute = any(revolute[1:])
-    children = [0] * model.njoints
-    depth = [1] * model.njoints  # joints from this one down to its deepest leaf, itself included
-    for joint in range(model.njoints - 1, 0, -1):  # Pinocchio numbers a parent before its children
-        children[model.parents[joint]] += 1
-        depth[model.parents[joint]] = max(depth[model.parents[joint]], depth[joint] + 1)
-    # A hand: three or more branches, none of them more than HAND_BRANCH_JOINTS deep.
-    hand = [children[joint] >= 3 and depth[joint] - 1 <= HAND_BRANCH_JOINTS for joint in range(model.njoints)]
-    best, best_key = robot.end_effector, (-1, -1, -1, -1.0)
-    for frame in model.frames:
-        if frame.type != pin.FrameType.BODY:
-            continue
-        chain = [int(joint) for joint in model.supports[frame.parentJoint]][1:]
-        # A finger: moved last by a prismatic joint, at most two joints past a fork of the tree
-        # (a gripper's jaws), or anywhere past a hand.
-        past_fork = any(
-            (children[chain[i]] >= 2 and len(chain) - i - 1 <= 2) or hand[chain[i]] for i in range(len(chain) - 1)
-        )
-        finger = any_revolute and bool(chain) and ("JointModelP" in kinds[chain[-1]] or past_fork)
-        reach = float(np.linalg.norm(frame.placement.translation))  # beyond the last joint that moves it
-        key = (0 if finger else 1, sum(revolute[joint] for joint in chain), len(chain), reach)
-        if key > best_key:
-            best, best_key = frame.name, key
-    return best
 
 
 def read_waypoints(path: str | Path) -> tuple[str, Trajectory]:

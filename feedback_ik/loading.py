@@ -14,6 +14,7 @@ from pathlib import Path
 from numpy.typing import ArrayLike
 
 from .conditioning import well_conditioned_configuration
+from .end_effector import suggest_end_effector
 from .exceptions import InvalidParameterError
 from .robot import Robot, build_robot
 from .urdf import UrdfSource, default_package_dirs, read_urdf, warn_missing_meshes
@@ -37,8 +38,9 @@ def load_urdf(
     Args:
         source: A path to a ``.urdf`` or ``.xacro`` file, or the URDF text itself. A xacro
             file is expanded first (the ``xacro`` extra; see :func:`feedback_ik.urdf.read_urdf`).
-        end_effector: The end-effector frame; by default the model's last frame, which for a
-            serial chain is the tip link.
+        end_effector: The end-effector frame; by default the tip of the arm
+            (:func:`~feedback_ik.end_effector.suggest_end_effector`: never a finger, a wheel or
+            a sensor), which ``feedback-ik inspect`` suggests too.
         home: The start configuration; by default a well-conditioned one for the end effector,
             the best of the middle of the joint limits and 256 fixed-seed samples within them
             (:mod:`feedback_ik.conditioning`), or with ``locked_joints`` Pinocchio's neutral
@@ -91,6 +93,8 @@ def load_urdf(
             raise InvalidParameterError(f"collision_srdf {str(srdf)!r}: no such file (expected an SRDF)")
         robot = replace(robot, collision_srdf=srdf)
     warn_missing_meshes(document, default_package_dirs(document))
+    if end_effector is None:  # the tip of the arm, not whatever frame the file lists last
+        robot = replace(robot, end_effector=suggest_end_effector(robot))
     if home is None and not robot.locked_joints:
         robot = replace(robot, home=well_conditioned_configuration(robot))
     return robot

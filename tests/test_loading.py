@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import feedback_ik as fik
 from feedback_ik import FeedbackIKError, list_robots, load_robot, load_urdf
 from feedback_ik.cli import main
 from feedback_ik.exceptions import FrameNotFoundError, RobotNotFoundError, URDFError
@@ -300,3 +302,42 @@ def test_a_urdf_with_a_stray_xacro_element_loads_as_a_urdf(monkeypatch) -> None:
         load_urdf(macros_only)
     with pytest.raises(URDFError, match=r"expanding it needs xacro \(pip install 'feedback-ik\[xacro\]'\)"):
         load_urdf(macros_only, xacro_args={})
+
+
+def _arm_with(*extras: str) -> str:
+    """A 3-joint arm ending in a flange and a tool frame, with extra fixed links on the wrist."""
+    links = "".join(f'<link name="{name}"/>' for name in ("base", "l1", "l2", "wrist", "flange", "tool0", *extras))
+    joints = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="{p}"/><child link="{c}"/><origin xyz="0 0 0.3"/>'
+        '<axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>'
+        for i, (p, c) in enumerate([("base", "l1"), ("l1", "l2"), ("l2", "wrist")])
+    )
+    fixed = "".join(
+        f'<joint name="f_{c}" type="fixed"><parent link="{p}"/><child link="{c}"/><origin xyz="0.1 0 {z}"/></joint>'
+        for p, c, z in [("wrist", "flange", 0.05), ("flange", "tool0", 0.0)] + [("wrist", e, 0.4) for e in extras]
+    )
+    return f'<robot name="arm">{links}{joints}{fixed}</robot>'
+
+
+@pytest.mark.parametrize("extra", ["camera_link", "wrist_imu", "left_eye", "front_wheel", "ft_sensor", "rgbCamera"])
+def test_the_default_end_effector_is_never_a_sensor_or_a_wheel(extra: str) -> None:
+    """load_urdf's default was the model's last frame: a camera, a gyrometer, an eye or a wheel
+    on 5 of 8 third-party robots. It is now the tip of the arm, as inspect suggests."""
+    robot = load_urdf(_arm_with(extra))
+    assert robot.end_effector == "tool0"
+
+
+def test_every_stock_robots_urdf_defaults_to_its_descriptors_end_effector() -> None:
+    """For every robot of ``feedback-ik robots``, the URDF loaded by path picks the frame its
+    descriptor names (a hand picks one of its fingertips), and never a sensor."""
+    from feedback_ik.end_effector import SENSOR_NAMES
+
+    for descriptor in list_robots():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", fik.FeedbackIKWarning)
+            robot = load_urdf(descriptor.urdf_path)
+        assert SENSOR_NAMES.search(robot.end_effector.lower()) is None
+        if descriptor.name == "allegro":  # a hand: every fingertip is a tip
+            assert robot.end_effector.endswith("_tip")
+        else:
+            assert robot.end_effector == descriptor.end_effector, descriptor.name

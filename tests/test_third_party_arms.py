@@ -25,9 +25,9 @@ ERD = Path(robot_descriptor("ur5").urdf_path).parents[2]  # example-robot-data's
 ARMS = {
     str(DATA / "kuka_iiwa/model.urdf"): "lbr_iiwa_link_7",
     str(DATA / "xarm/xarm6_robot.urdf"): "link6",
-    str(DATA / "xarm/xarm6_with_gripper.urdf"): "link6",
+    str(DATA / "xarm/xarm6_with_gripper.urdf"): "xarm_gripper_base_link",
     str(DATA / "franka_panda/panda.urdf"): "panda_grasptarget",
-    str(ERD / "ur_description/urdf/ur3_robot.urdf"): "ee_link",
+    str(ERD / "ur_description/urdf/ur3_robot.urdf"): "tool0",
     str(ERD / "pr2_description/urdf/pr2.urdf"): "l_gripper_tool_frame",
 }
 
