@@ -40,6 +40,7 @@ __all__ = [
     "SINGULAR",
     "TASK_ROWS",
     "conditioning",
+    "task_for_rank",
     "warn_if_missed_while_held",
     "warn_if_singular",
     "well_conditioned_configuration",
@@ -198,7 +199,9 @@ def warn_if_singular(
             FeedbackIKWarning(
                 f"the run starts at a singular configuration of {frame!r}: sigma = {start:.3g} < {SINGULAR:g} "
                 "(feedback_ik.conditioning); the loop cannot move the frame along the lost directions there. "
-                "Start elsewhere (q0=...), or load the URDF without home= for a well-conditioned one"
+                f"Start elsewhere (q0=...); if every start is singular, the frame's joints cannot move it in all of "
+                f"a {task} task's directions: give it a task of fewer (feedback_ik.conditioning.task_for_rank says "
+                f"{task_for_rank(robot, frame)!r})"
             ),
             stacklevel=stacklevel,
         )
@@ -258,4 +261,43 @@ def warn_if_missed_while_held(
             "or the base, or start elsewhere)"
         ),
         stacklevel=stacklevel,
+    )
+
+
+def task_for_rank(robot: Robot, frame: str | None = None, samples: int = 8, seed: int = 0) -> str:
+    """The task kind a frame's rank allows: ``"pose"`` where its joints move it in all six
+    directions, ``"position_yaw"`` where they move exactly its position and its heading and
+    never tilt it (a SCARA's four), else ``"position"`` (a 5-DOF arm: no 6-D pose to track). The rank is the
+    largest over the home and ``samples`` fixed-seed random configurations (a home may sit on
+    a singularity), each to ``1e-6`` of its largest singular value; positions are scaled by the
+    reach, as in :func:`conditioning`."""
+    frame = robot.end_effector if frame is None else frame
+    if robot.nv == 0:
+        return "position"
+    rng = np.random.default_rng(seed)
+    configurations = np.array([robot.home, *(robot.random_configuration(rng) for _ in range(samples))])
+    frame_id, length, data = robot.frame_id(frame), _length(robot, frame), robot.thread_data()
+
+    def rank(rows: tuple[int, ...]) -> int:
+        best = 0
+        for q in configurations:
+            sigma = np.linalg.svd(_scaled_jacobian(robot, q, frame_id, length, data, rows), compute_uv=False)
+            best = max(best, int((sigma > 1e-6 * max(float(sigma[0]), 1e-300)).sum()) if sigma.size else 0)
+        return best
+
+    full = rank(TASK_ROWS["pose"])
+    if full == 6:
+        return "pose"
+    # Position and heading alone (a SCARA: every joint turns the frame about the world's z, if
+    # at all). Where the frame tilts too, its heading is ill-defined near vertical: position.
+    scara = full == 4 and rank(TASK_ROWS["position_yaw"]) == 4 and _tilt_free(robot, configurations, frame_id, data)
+    return "position_yaw" if scara else "position"
+
+
+def _tilt_free(robot: Robot, configurations: FloatArray, frame_id: int, data: pin.Data) -> bool:
+    """Whether no joint tilts the frame: the angular rows ``wx, wy`` of its world-aligned
+    Jacobian vanish (to 1e-9) in every configuration."""
+    return all(
+        float(np.abs(_scaled_jacobian(robot, q, frame_id, 1.0, data, (3, 4))).max(initial=0.0)) <= 1e-9
+        for q in configurations
     )

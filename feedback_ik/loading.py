@@ -13,7 +13,7 @@ from pathlib import Path
 
 from numpy.typing import ArrayLike
 
-from .conditioning import well_conditioned_configuration
+from .conditioning import task_for_rank, well_conditioned_configuration
 from .end_effector import suggest_end_effector
 from .exceptions import InvalidParameterError
 from .robot import Robot, build_robot
@@ -97,4 +97,4 @@ def load_urdf(
         robot = replace(robot, end_effector=suggest_end_effector(robot))
     if home is None and not robot.locked_joints:
         robot = replace(robot, home=well_conditioned_configuration(robot))
-    return robot
+    return replace(robot, default_task=task_for_rank(robot))  # what the CLI runs: a task the frame can do

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -161,3 +162,19 @@ def test_solve_from_the_command_line(tmp_path, capsys) -> None:
     assert code == 1 and "NOT solved" in out
     code, _, err = run(["solve", "--robot", "ur5", "--target", "0", "0", "0", "0", "0", "0", "2"], capsys)
     assert code == 2 and "norm 2" in err
+
+
+def test_a_5_dof_arm_by_path_runs_a_task_of_its_rank_without_a_warning(capsys) -> None:
+    """The SO-101's URDF by path got a 6-D pose task, which its 5 joints cannot track, and
+    every run warned of a singular start with advice that did not apply. Its default task now
+    follows the frame's rank, and it tracks to IAE <= 1e-4 with no warning."""
+    path = str(robot_descriptor("so101").urdf_path)
+    assert fik.load_urdf(path).default_task == "position"
+    assert fik.load_urdf(robot_descriptor("scara").urdf_path).default_task == "position_yaw"
+    assert fik.load_urdf(UR5_URDF).default_task == "pose"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fik.FeedbackIKWarning)
+        code, out, err = run(["track", "--robot", path, "--json"], capsys)
+    summary = json.loads(out)
+    assert code == 0 and summary["task"] == "position", err
+    assert max(summary["iae"].values()) <= 1e-4
