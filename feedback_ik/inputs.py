@@ -65,7 +65,12 @@ def parse_numbers(text: str, what: str, count: int | None = None) -> np.ndarray:
 
 
 def robot_from_argument(
-    value: str, frame: str | None = None, home: str | None = None, mimic: bool = True, flag: str = "--robot"
+    value: str,
+    frame: str | None = None,
+    home: str | None = None,
+    mimic: bool = True,
+    flag: str = "--robot",
+    floating_base: bool = False,
 ) -> Robot:
     """A stock robot by name, or any URDF by path, with its end effector and home as asked.
 
@@ -81,6 +86,7 @@ def robot_from_argument(
             descriptor decides for it, so ``False`` is refused there.
         flag: How the command line spells the argument, for messages (``--robot``, or
             ``inspect``'s positional argument).
+        floating_base: For a URDF, a free-flyer root joint (``--floating-base``).
 
     Raises:
         RobotNotFoundError: for a name that is neither a stock robot nor an existing file.
@@ -98,7 +104,7 @@ def robot_from_argument(
     else:
         if not path.is_file():
             raise FeedbackIKError(f"{flag} {value}: no such URDF file")
-        robot = load_urdf(path, end_effector=frame, mimic=mimic)  # by default, the suggested end effector
+        robot = load_urdf(path, end_effector=frame, mimic=mimic, floating_base=floating_base)
     if frame is not None and frame != robot.end_effector:
         robot.frame_id(frame)
         # The descriptor's reach model is its own end effector's: another frame gets its own.

@@ -118,9 +118,9 @@ def _is_number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def _stack_entry(entry: object, index: int, file: Path) -> dict[str, Any]:
-    """Check one ``[[stack]]`` table; returns a copy of it."""
-    where = f"robot descriptor {file}: stack entry {index}"
+def stack_entry(entry: object, index: int, file: Path) -> dict[str, Any]:
+    """Check one ``[[stack]]`` table (of a descriptor or a stack file); returns a copy of it."""
+    where = f"{file}: stack entry {index}"
     if not isinstance(entry, dict):
         raise FeedbackIKError(f"{where} is {entry!r}; expected a table ([[stack]])")
     kind = entry.get("kind")
@@ -174,7 +174,7 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             floating_base=raw.get("floating_base"),
             mimic=raw.get("mimic", True),
             reference_posture=reference,
-            stack=tuple(_stack_entry(entry, i, file) for i, entry in enumerate(stack)),
+            stack=tuple(stack_entry(entry, i, file) for i, entry in enumerate(stack)),
             collision_srdf=None if raw.get("collision_srdf") is None else str(raw["collision_srdf"]),
         )
     except (KeyError, TypeError, ValueError) as error:

@@ -4,18 +4,22 @@ robot's own task stack, both read from its descriptor (``robots/<name>.toml``: i
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
+import tomllib
 
 from .checks import check_instance
 from .exceptions import FeedbackIKError
+from .files import check_input_file
 from .integrator import FeedbackIK
 from .kinematics import KinematicsContext
 from .laws import ProportionalLaw
 from .robot import Robot
-from .robots import stock_descriptor
+from .robots import stack_entry, stock_descriptor
 from .tasks import PoseTask, PositionTask, Task, make_task
 from .trajectories import (
     CirclePoseTrajectory,
@@ -67,7 +71,47 @@ STACK_PATHS = {"circle": ("radius", "period", "wobble", "plane"), "body-wobble":
 
 def default_stack(robot: Robot, duration: float = 10.0) -> tuple[list[Task], dict[Task, Trajectory]]:
     """The stock robot's own stack (its descriptor's ``[[stack]]`` tables) and the
-    trajectories of the tasks that move; the others hold where the robot starts.
+    trajectories of the tasks that move; the others hold where the robot starts
+    (:func:`stack_from_entries`).
+
+    Raises:
+        FeedbackIKError: if the robot has no descriptor with a stack, or an entry names an
+            unknown kind or path.
+    """
+    descriptor = stock_descriptor(robot.name)
+    if descriptor is None or not descriptor.stack:
+        raise FeedbackIKError(f"robot {robot.name!r} has no [[stack]] in its descriptor; give its tasks yourself")
+    return stack_from_entries(robot, descriptor.stack, f"robot descriptor {descriptor.file}", duration)
+
+
+def read_stack_file(path: str | Path) -> list[dict[str, Any]]:
+    """The ``[[stack]]`` tables of a TOML file, in the stock descriptors' format (see
+    :func:`stack_from_entries`), each checked as a descriptor's are.
+
+    Raises:
+        FeedbackIKError: for a file that cannot be read, is not TOML, or holds no ``[[stack]]``
+            table or a bad one (named by its index).
+    """
+    file = check_input_file(Path(path).expanduser(), "stack file", STACK_FILE_BYTES)
+    try:
+        raw = tomllib.loads(file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise FeedbackIKError(f"cannot read stack file {str(file)!r}: {error}") from None
+    entries = raw.get("stack")
+    if not isinstance(entries, list) or not entries:
+        raise FeedbackIKError(f"stack file {str(file)!r} holds no [[stack]] table; expected one per task")
+    return [stack_entry(entry, index, file) for index, entry in enumerate(entries)]
+
+
+#: The largest stack file read [bytes].
+STACK_FILE_BYTES = 2**20
+
+
+def stack_from_entries(
+    robot: Robot, entries: Sequence[dict[str, Any]], origin: str, duration: float = 10.0
+) -> tuple[list[Task], dict[Task, Trajectory]]:
+    """The tasks of ``[[stack]]`` tables and the trajectories of the tasks that move; the
+    others hold where the robot starts.
 
     Each entry names a task ``kind`` (:data:`feedback_ik.tasks.TASKS`), its ``frame``,
     ``priority`` and ``weight``, and optionally a ``path``:
@@ -83,16 +127,18 @@ def default_stack(robot: Robot, duration: float = 10.0) -> tuple[list[Task], dic
     A ``"joint"`` entry is the null-space posture toward home (the rate-free P law with
     ``kp = 1`` and the Jacobian transpose, as :class:`~feedback_ik.posture.Posture`).
 
+    Args:
+        robot: The robot.
+        entries: The tables, checked (:func:`read_stack_file`).
+        origin: Where they come from, for messages.
+        duration: The run's length [s].
+
     Raises:
-        FeedbackIKError: if the robot has no descriptor with a stack, or an entry names an
-            unknown kind or path.
+        FeedbackIKError: if an entry names an unknown kind, frame or path (with ``origin``).
     """
-    descriptor = stock_descriptor(robot.name)
-    if descriptor is None or not descriptor.stack:
-        raise FeedbackIKError(f"robot {robot.name!r} has no [[stack]] in its descriptor; give its tasks yourself")
     tasks: list[Task] = []
     paths: dict[Task, Trajectory] = {}
-    for entry in descriptor.stack:
+    for entry in entries:
         kind = entry["kind"]
         options: dict[str, Any] = {"priority": entry["priority"]}
         if "weight" in entry:
@@ -108,7 +154,7 @@ def default_stack(robot: Robot, duration: float = 10.0) -> tuple[list[Task], dic
             continue
         if path not in STACK_PATHS or not isinstance(task, PoseTask | PositionTask):
             raise FeedbackIKError(
-                f"robot descriptor {descriptor.file}: path {path!r} of a {kind} task; expected one of "
+                f"{origin}: path {path!r} of a {kind} task; expected one of "
                 f"{', '.join(STACK_PATHS)} on a pose or position task"
             )
         start = robot.transform_frame_to_world(robot.home, task.frame)
@@ -119,9 +165,7 @@ def default_stack(robot: Robot, duration: float = 10.0) -> tuple[list[Task], dic
             plane = np.column_stack([directions[:, 0], directions[:, 1], np.cross(directions[:, 0], directions[:, 1])])
             start = pin.SE3(plane, start.translation.copy())
         elif entry.get("plane") is not None:
-            raise FeedbackIKError(
-                f"robot descriptor {descriptor.file}: plane {entry['plane']!r}; expected 'strongest' or none"
-            )
+            raise FeedbackIKError(f"{origin}: plane {entry['plane']!r}; expected 'strongest' or none")
         if path == "circle":
             radius, wobble = float(entry.get("radius", 0.05)), float(entry.get("wobble", 0.1))
         else:

@@ -178,3 +178,78 @@ def test_a_5_dof_arm_by_path_runs_a_task_of_its_rank_without_a_warning(capsys) -
     summary = json.loads(out)
     assert code == 0 and summary["task"] == "position", err
     assert max(summary["iae"].values()) <= 1e-4
+
+
+TALOS_STACK = """
+[[stack]]
+kind = "pose"
+frame = "left_sole_link"
+priority = 0
+
+[[stack]]
+kind = "pose"
+frame = "right_sole_link"
+priority = 0
+
+[[stack]]
+kind = "center_of_mass"
+priority = 0
+
+[[stack]]
+kind = "pose"
+frame = "gripper_left_base_link"
+priority = 1
+path = "circle"
+radius = 0.05
+
+[[stack]]
+kind = "joint"
+priority = 2
+"""
+
+
+def test_a_stack_file_on_a_humanoid_by_path_gives_the_python_stacks_numbers(tmp_path, capsys) -> None:
+    """There was no --floating-base and no way to run a stack of one's own: a humanoid URDF by
+    path ran fixed at its pelvis with one task. --stack FILE (the descriptors' [[stack]] format)
+    with --floating-base runs the same numbers as the same stack through the API."""
+    from feedback_ik.standard_paths import read_stack_file, stack_from_entries
+
+    talos = str(robot_descriptor("talos").urdf_path)
+    file = tmp_path / "stack.toml"
+    file.write_text(TALOS_STACK)
+    code, out, err = run(
+        ["track", "--robot", talos, "--floating-base", "--stack", str(file), "--duration", "1", "--json"], capsys
+    )
+    assert code == 0, err
+    summary = json.loads(out)
+    robot = fik.load_urdf(talos, floating_base=True)
+    assert robot.floating_base == "free-flyer"
+    tasks, paths = stack_from_entries(robot, read_stack_file(file), str(file), 1.0)
+    report = json.loads(json.dumps(fik.FeedbackIK(robot, tasks).track(paths, progress=False).task_report()))
+    assert summary["tasks"].keys() == report.keys() and len(report) == 5
+    for name, figures in report.items():
+        for key, value in figures.items():
+            np.testing.assert_allclose(summary["tasks"][name][key], value, rtol=1e-9, atol=1e-15, err_msg=name)
+    assert np.max(report["pose:left_sole_link"]["max"]) < 1e-6  # the feet stay planted
+
+
+@pytest.mark.parametrize(
+    ("text", "flags", "message"),
+    [
+        ("", [], r"holds no \[\[stack\]\] table"),
+        ("[[stack]]\nkind = 'pose'\n", [], r"stack entry 0 \(pose\): priority is None"),
+        ("[[stack\n", [], r"cannot read stack file"),
+        (TALOS_STACK, ["--task", "pose"], r"--stack sets the tasks and their paths; drop --task"),
+        ("[[stack]]\nkind = 'center_of_mass'\npriority = 0\n", [], r"no task with a path"),
+    ],
+)
+def test_a_bad_stack_file_is_refused_in_one_line(text: str, flags: list[str], message: str, tmp_path, capsys) -> None:
+    file = tmp_path / "stack.toml"
+    file.write_text(text)
+    code, _, err = run(["track", "--robot", UR5_URDF, "--stack", str(file), *flags], capsys)
+    assert code == 2 and re.search(message, err) and len(err.strip().splitlines()) == 1, err
+
+
+def test_floating_base_is_for_a_urdf_path(capsys) -> None:
+    code, _, err = run(["track", "--robot", "talos", "--floating-base"], capsys)
+    assert code == 2 and "--floating-base applies to a URDF path" in err

@@ -25,8 +25,8 @@ from ..results import TrackingResult
 from ..robot import Robot
 from ..robots import list_robots, robot_descriptor
 from ..scene import load_scene
-from ..standard_paths import default_stack, se3_test_path
-from ..tasks import FRAME_TASKS, make_task
+from ..standard_paths import default_stack, read_stack_file, se3_test_path, stack_from_entries
+from ..tasks import FRAME_TASKS, Task, make_task
 from ..trajectories import (
     FunctionTrajectory,
     PaperTrajectory,
@@ -150,6 +150,18 @@ def add_parser(commands: Any) -> None:
         "feedback_ik.scene) and of itself, as a hard constraint; the summary gains min_distance",
     )
     track.add_argument(
+        "--stack",
+        metavar="FILE",
+        help="run the tasks of this TOML file's [[stack]] tables (the stock descriptors' format: kind, frame, "
+        "priority, weight, and path = 'circle' with radius, period, wobble for the tasks that move); the others "
+        "hold where the robot starts",
+    )
+    track.add_argument(
+        "--floating-base",
+        action="store_true",
+        help="with --robot PATH: a free-flyer root joint (a humanoid or a quadruped), for a stack that holds its feet",
+    )
+    track.add_argument(
         "--avoid-collisions",
         action="store_true",
         help="keep the robot clear of itself (its SRDF's pairs left out), as a hard constraint",
@@ -179,6 +191,8 @@ def check_track_flags(args: argparse.Namespace) -> None:
         raise FeedbackIKError(f"--log-every must be a positive number of steps, got {args.log_every}")
     if args.loop and not args.view:
         raise FeedbackIKError("--loop replays a --view run; give --view too, or drop --loop")
+    if args.stack is not None and (args.task is not None or args.trajectory is not None):
+        raise FeedbackIKError("--stack sets the tasks and their paths; drop --task and --trajectory")
     if args.safety_distance is not None and not (args.scene or args.avoid_collisions):
         raise FeedbackIKError("--safety-distance applies with --scene or --avoid-collisions; give one, or drop it")
     check_outputs(
@@ -197,7 +211,17 @@ def _is_stock(name: str) -> bool:
 def run_track(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik track`` and return its JSON summary."""
     check_track_flags(args)
-    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
+    if args.floating_base and _is_stock(args.robot):
+        raise FeedbackIKError(
+            f"--floating-base applies to a URDF path; the stock robot {args.robot!r} has its descriptor's base"
+        )
+    robot = robot_from_argument(
+        args.robot, args.frame, args.home, mimic=not args.no_mimic, floating_base=args.floating_base
+    )
+    if args.stack is not None:
+        return _run_stack(
+            args, robot, stack_from_entries(robot, read_stack_file(args.stack), args.stack, args.duration or 10.0)
+        )
     stock = _is_stock(args.robot)
     chosen = args.task is not None or args.trajectory is not None or args.frame is not None
     if stock and not chosen and robot_descriptor(robot.name).stack:
@@ -260,9 +284,13 @@ def _file_trajectory(loaded: tuple[str, Trajectory], task_kind: str, path: str) 
     raise FeedbackIKError(f"--trajectory {path} holds {kind} waypoints, which a {task_kind} task cannot track")
 
 
-def _run_stack(args: argparse.Namespace, robot: Robot) -> dict[str, Any]:
-    """``feedback-ik track`` on a robot whose descriptor names a stack: run that stack."""
-    tasks, paths = default_stack(robot, duration=args.duration or 10.0)
+def _run_stack(
+    args: argparse.Namespace, robot: Robot, stack: tuple[list[Task], dict[Task, Trajectory]] | None = None
+) -> dict[str, Any]:
+    """``feedback-ik track`` on a stack: ``--stack``'s, or the one the robot's descriptor names."""
+    tasks, paths = default_stack(robot, duration=args.duration or 10.0) if stack is None else stack
+    if not paths:
+        raise FeedbackIKError("the stack has no task with a path (path = 'circle'): nothing would move")
     solver = FeedbackIK(robot, tasks, LAWS[args.law](), MAPS[args.map](), dt=args.dt, collisions=_collisions(args))
     solver.check_memory(max(path.duration for path in paths.values()), args.log_every, _written(args))
     result = solver.track(paths, log_every=args.log_every)
