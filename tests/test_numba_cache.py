@@ -78,5 +78,8 @@ def test_a_first_run_with_an_empty_cache_says_it_will_compile_once(tmp_path) -> 
     quiet = {**cold, "FEEDBACK_IK_PRECOMPILING": "1"}
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=quiet, timeout=300)
     assert "cache" not in done.stderr
+    help_text = [sys.executable, "-m", "feedback_ik.cli", "precompile", "--help"]  # builds every command's parser
+    done = subprocess.run(help_text, capture_output=True, text=True, env=cold, timeout=300)
+    assert done.returncode == 0 and "numba's cache" not in done.stderr, done.stderr
     warm = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=os.environ, timeout=300)
     assert "cache" not in warm.stderr  # the README's test line precompiles before the suite

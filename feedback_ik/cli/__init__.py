@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import warnings
 from collections.abc import Sequence
 from typing import Any, Protocol
 
+from .._numba_cache import PRECOMPILING
 from ._common import end_on_sigterm, run_command, show_warning, strict_json
 
 __all__ = ["COMMANDS", "main", "parser", "run_command", "strict_json"]
@@ -78,5 +80,7 @@ def _dispatch(arguments: list[str]) -> int:
     end_on_sigterm()
     if arguments[:1] == ["bench"]:  # its flags are the other command's: say where it went
         return command("bench").tell(arguments[1:])  # type: ignore[attr-defined, no-any-return]
+    if arguments[:1] == ["precompile"]:  # it compiles on purpose: no first-compile notice, from the parser on
+        os.environ[PRECOMPILING] = "1"
     args = parser().parse_args(arguments)
     return command(args.command).run(args)
