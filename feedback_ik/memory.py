@@ -27,6 +27,7 @@ The memory that applies:
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 from typing import NamedTuple
@@ -83,8 +84,25 @@ def cgroup_memory_limit(root: Path = Path("/sys/fs/cgroup"), proc_cgroup: Path =
 
     Reads the group of ``proc_cgroup`` (``0::/path`` in v2, ``N:memory:/path`` in v1) under
     ``root`` and every group above it, since a parent's limit binds its children; ``max`` (or
-    v1's near-2^63 "no limit") counts as none. A file that cannot be read counts as none.
+    v1's near-2^63 "no limit") counts as none. A file that cannot be read counts as none. Which
+    limit files exist is found once per process (:func:`_cgroup_limit_files`); their values are
+    read at every call, so a limit changed while the process runs is seen.
     """
+    limit = float("inf")
+    for file in _cgroup_limit_files(root, proc_cgroup):
+        try:
+            text = file.read_text().strip()
+        except OSError:
+            continue
+        if text.isdigit() and int(text) < 2**62:
+            limit = min(limit, float(text))
+    return limit
+
+
+@functools.lru_cache(maxsize=8)
+def _cgroup_limit_files(root: Path, proc_cgroup: Path) -> tuple[Path, ...]:
+    """The memory-limit files of the process's group and of every group above it, that exist
+    (each folder once): what :func:`cgroup_memory_limit` reads at every call."""
     groups: list[Path] = []
     try:
         for line in proc_cgroup.read_text().splitlines():
@@ -96,19 +114,13 @@ def cgroup_memory_limit(root: Path = Path("/sys/fs/cgroup"), proc_cgroup: Path =
                 groups.append(root / relative if relative else root)  # v1 mounted flat, or v2 seen as v1
     except (OSError, ValueError):
         groups = [root]
-    limit = float("inf")
+    folders: dict[Path, None] = {}
     for group in groups:
         for folder in (group, *group.parents):
             if not str(folder).startswith(str(root)):
                 break
-            for name in _CGROUP_FILES:
-                try:
-                    text = (folder / name).read_text().strip()
-                except OSError:
-                    continue
-                if text.isdigit() and int(text) < 2**62:
-                    limit = min(limit, float(text))
-    return limit
+            folders[folder] = None
+    return tuple(folder / name for folder in folders for name in _CGROUP_FILES if (folder / name).is_file())
 
 
 def _resource_headroom() -> tuple[float, str]:
