@@ -208,7 +208,8 @@ def warn_if_singular(
         return
     worst = int(np.argmin(values))
     if values[worst] < SINGULAR:
-        names = [robot.model.names[int(j)] for j in _joints_of_velocities(robot, np.flatnonzero(held[worst]))]
+        joint_names = _velocity_joint_names(robot)
+        names = list(dict.fromkeys(joint_names[v] for v in np.flatnonzero(held[worst])))
         because = (
             f", with {', '.join(names)} held on {'its limit' if len(names) == 1 else 'their limits'}" if names else ""
         )
@@ -222,11 +223,14 @@ def warn_if_singular(
         )
 
 
-def _joints_of_velocities(robot: Robot, velocity_indices: NDArray[np.intp]) -> list[int]:
-    """The joint ids whose velocity indices these are, in order, each once."""
+def _velocity_joint_names(robot: Robot) -> list[str]:
+    """The name of the joint of each velocity index (``nv`` names)."""
     model = robot.model
-    return sorted({j for j in range(1, model.njoints) for v in velocity_indices
-                   if model.joints[j].idx_v <= v < model.joints[j].idx_v + model.joints[j].nv})  # fmt: skip
+    names = [""] * model.nv
+    for index in range(1, model.njoints):
+        joint = model.joints[index]
+        names[joint.idx_v : joint.idx_v + joint.nv] = [model.names[index]] * joint.nv
+    return names
 
 
 #: A task counts as missed where its error's norm exceeds this (its own units: m, rad).
@@ -249,11 +253,8 @@ def warn_if_missed_while_held(
     named = np.flatnonzero(during >= _HELD_SHARE)
     if named.size == 0:
         return
-    shares = held.mean(axis=0)
-    parts = [
-        f"{robot.model.names[_joints_of_velocities(robot, np.array([v]))[0]]} ({shares[v]:.0%} of the run)"
-        for v in named
-    ]
+    shares, joint_names = held.mean(axis=0), _velocity_joint_names(robot)
+    parts = [f"{joint_names[v]} ({shares[v]:.0%} of the run)" for v in named]
     warnings.warn(
         FeedbackIKWarning(
             f"task {task!r} missed by up to {float(np.linalg.norm(errors, axis=1).max()):.3g} while joints were held "
@@ -267,8 +268,8 @@ def warn_if_missed_while_held(
 def task_for_rank(robot: Robot, frame: str | None = None, samples: int = 8, seed: int = 0) -> str:
     """The task kind a frame's rank allows: ``"pose"`` where its joints move it in all six
     directions, ``"position_yaw"`` where they move exactly its position and its heading and
-    never tilt it (a SCARA's four), else ``"position"`` (a 5-DOF arm: no 6-D pose to track). The rank is the
-    largest over the home and ``samples`` fixed-seed random configurations (a home may sit on
+    never tilt it (a SCARA's four), else ``"position"`` (a 5-DOF arm: no 6-D pose to track).
+    The rank is the largest over the home and ``samples`` fixed-seed random configurations (a home may sit on
     a singularity), each to ``1e-6`` of its largest singular value; positions are scaled by the
     reach, as in :func:`conditioning`."""
     frame = robot.end_effector if frame is None else frame
@@ -277,27 +278,20 @@ def task_for_rank(robot: Robot, frame: str | None = None, samples: int = 8, seed
     rng = np.random.default_rng(seed)
     configurations = np.array([robot.home, *(robot.random_configuration(rng) for _ in range(samples))])
     frame_id, length, data = robot.frame_id(frame), _length(robot, frame), robot.thread_data()
+    # Each configuration's 6 x nv Jacobian once (rows vx, vy, vz scaled by the reach; wx, wy, wz).
+    jacobians = np.array(
+        [_scaled_jacobian(robot, q, frame_id, length, data, TASK_ROWS["pose"]) for q in configurations]
+    )
 
     def rank(rows: tuple[int, ...]) -> int:
-        best = 0
-        for q in configurations:
-            sigma = np.linalg.svd(_scaled_jacobian(robot, q, frame_id, length, data, rows), compute_uv=False)
-            best = max(best, int((sigma > 1e-6 * max(float(sigma[0]), 1e-300)).sum()) if sigma.size else 0)
-        return best
+        sigmas = np.linalg.svd(jacobians[:, list(rows)], compute_uv=False)
+        return int((sigmas > 1e-6 * np.maximum(sigmas[:, :1], 1e-300)).sum(axis=1).max(initial=0))
 
     full = rank(TASK_ROWS["pose"])
     if full == 6:
         return "pose"
     # Position and heading alone (a SCARA: every joint turns the frame about the world's z, if
-    # at all). Where the frame tilts too, its heading is ill-defined near vertical: position.
-    scara = full == 4 and rank(TASK_ROWS["position_yaw"]) == 4 and _tilt_free(robot, configurations, frame_id, data)
-    return "position_yaw" if scara else "position"
-
-
-def _tilt_free(robot: Robot, configurations: FloatArray, frame_id: int, data: pin.Data) -> bool:
-    """Whether no joint tilts the frame: the angular rows ``wx, wy`` of its world-aligned
-    Jacobian vanish (to 1e-9) in every configuration."""
-    return all(
-        float(np.abs(_scaled_jacobian(robot, q, frame_id, 1.0, data, (3, 4))).max(initial=0.0)) <= 1e-9
-        for q in configurations
-    )
+    # at all; its wx, wy rows vanish). Where the frame tilts too, its heading is ill-defined near
+    # vertical: position.
+    tilt_free = float(np.abs(jacobians[:, 3:5]).max(initial=0.0)) <= 1e-9
+    return "position_yaw" if full == 4 and rank(TASK_ROWS["position_yaw"]) == 4 and tilt_free else "position"
