@@ -422,7 +422,8 @@ class FeedbackIK:
             raise InvalidParameterError(f"unknown outputs {unknown}; expected 'npz', 'csv' or 'html'")
         duration = float(duration)
         samples = duration / self.dt + 1.0
-        window = 0.0 if log_every == 1 else min(samples, _WINDOW_STEPS + 1.0)
+        windowed = min(samples, _WINDOW_STEPS + 1.0)  # one window of references and full logs
+        window = 0.0 if log_every == 1 else windowed
         robot, tasks = self.robot, self.stepper.tasks
         task_columns = sum(task.dim + 2 * task.coordinate_dim for task in tasks)
         # The logs, the result's arrays and their temporaries (measured: 480 B a sample on the
@@ -434,12 +435,11 @@ class FeedbackIK:
         if "html" in outputs:  # the animation's frames, 30 a second: a pose of each body's geometries
             fixed = _HTML_BYTES_PER_BODY_FRAME * 30.0 * duration * max(robot.model.nbodies, 1)
         kept = samples / log_every + 1.0
-        needed = (kept + window) * per_sample + kept * (per_kept - per_sample) + fixed
+        needed = kept * per_kept + window * per_sample + fixed
         available = memory_budget()
         if needed <= available:  # a NaN or infinite estimate is refused too
             return
-        windowed = min(samples, _WINDOW_STEPS + 1.0)  # a suggested log_every > 1 runs in windows
-        room = (available - fixed - windowed * per_sample) / per_kept - 1.0
+        room = (available - fixed - windowed * per_sample) / per_kept - 1.0  # a log_every > 1 runs in windows
         fits = math.isfinite(room) and room > 1.0
         written = f" and the {', '.join(outputs)} written from them" if outputs else ""
         if fits:

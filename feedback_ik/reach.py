@@ -57,6 +57,7 @@ from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterErro
 from .files import write_atomically
 from .limits import nominal_configuration
 from .memory import budget_text, memory_budget
+from .native import one_line
 from .robot import Robot
 from .solve import solve
 
@@ -436,9 +437,9 @@ def _run_on_dask(
         try:
             own = client = Client(address, timeout=DASK_CONNECT_TIMEOUT)
         except Exception as error:  # refused, timed out, a bad address, or something that is not a scheduler
-            cause = " ".join(str(error).split()) or type(error).__name__
             raise InvalidParameterError(
-                f"no Dask scheduler answered at {address!r} within {DASK_CONNECT_TIMEOUT:g} s ({cause[:200]}); "
+                f"no Dask scheduler answered at {address!r} within {DASK_CONNECT_TIMEOUT:g} s "
+                f"({one_line(error)[:200]}); "
                 "start one (dask scheduler) or check the address, e.g. tcp://host:8786"
             ) from None
     try:

@@ -97,8 +97,7 @@ def _expand_xacro(document: UrdfDocument, args: dict[str, str]) -> UrdfDocument:
     except BaseException as error:  # xacro's own errors, KeyError, NameError, OSError, and its sys.exit
         if isinstance(error, KeyboardInterrupt):
             raise
-        cause = " ".join(str(error).split()) or type(error).__name__
-        raise URDFError(f"{document.origin}: xacro could not expand it: {cause[:300]}") from None
+        raise URDFError(f"{document.origin}: xacro could not expand it: {one_line(error)[:300]}") from None
     return UrdfDocument(xml=expanded, path=document.path)
 
 

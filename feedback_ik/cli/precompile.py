@@ -25,12 +25,7 @@ def add_parser(commands: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compile every stage and print the seconds per workload (or JSON); returns the exit code."""
-    import os
-
-    from .._numba_cache import PRECOMPILING
-
-    os.environ[PRECOMPILING] = "1"  # this run and its workers compile on purpose: no notice
-    from ..precompile import precompile
+    from ..precompile import precompile  # the dispatch set PRECOMPILING: no first-compile notice
 
     start = time.perf_counter()
     seconds = precompile(args.jobs)
