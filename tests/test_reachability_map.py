@@ -16,6 +16,7 @@ import sys
 import threading
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -93,18 +94,24 @@ def test_two_local_workers_give_the_same_map(ur5: fik.Robot, reference) -> None:
     assert_same_map(reachability_map(ur5, SMALL, workers=2), reference)
 
 
-def test_a_killed_run_resumes_without_recomputing_its_chunks(ur5: fik.Robot, reference, tmp_path: Path) -> None:
-    out = tmp_path / "map"
+class KilledError(Exception):
+    """What :func:`kill_after`'s progress callback raises: a run stopped after some chunks."""
 
-    class KilledError(Exception):
-        pass
 
-    def kill_after_two(done: int, total: int) -> None:
-        if done == 2:
+def kill_after(chunks: int) -> Callable[[int, int], None]:
+    """A progress callback that stops a map once ``chunks`` chunks are done (and stored)."""
+
+    def progress(done: int, total: int) -> None:
+        if done == chunks:
             raise KilledError
 
+    return progress
+
+
+def test_a_killed_run_resumes_without_recomputing_its_chunks(ur5: fik.Robot, reference, tmp_path: Path) -> None:
+    out = tmp_path / "map"
     with pytest.raises(KilledError):
-        reachability_map(ur5, SMALL, out=out, progress=kill_after_two)
+        reachability_map(ur5, SMALL, out=out, progress=kill_after(2))
     assert len(list(out.glob("chunk-*.npz"))) == 2
     with pytest.raises(InvalidParameterError, match="already holds a map"):
         reachability_map(ur5, SMALL, out=out)
@@ -451,16 +458,8 @@ def test_a_map_made_with_the_default_frame_resumes_with_the_frame_named(ur5: fik
     line's as "tool0", so the same map could not be resumed from the other. The header now
     stores the frame's name."""
     out = tmp_path / "map"
-
-    class KilledError(Exception):
-        pass
-
-    def kill_after_one(done: int, total: int) -> None:
-        if done == 1:
-            raise KilledError
-
     with pytest.raises(KilledError):
-        reachability_map(ur5, SMALL, out=out, progress=kill_after_one)
+        reachability_map(ur5, SMALL, out=out, progress=kill_after(1))
     assert json.loads((out / "map.json").read_text())["settings"]["frame"] == "tool0"
     named = ReachSettings(resolution=0.3, orientations=4, max_seeds=2, chunk_voxels=40, frame="tool0")
     resumed = reachability_map(ur5, named, out=out, resume=True)
