@@ -341,24 +341,133 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
     if mimic:
         _check_mimic_support(root, mimics, document.origin)
     try:
+        xml, renamed = _ordered_for_mimics(root, mimics, document)
+    except URDFError:
+        if mimic:
+            raise
+        xml, renamed = document.xml, {}  # independent joints build in any order
+    try:
         with captured_stderr() as printed:
             if kind is None:
-                model = pin.buildModelFromXML(document.xml, mimic=mimic)
+                model = pin.buildModelFromXML(xml, mimic=mimic)
             else:
-                model = pin.buildModelFromXML(document.xml, _root_joint(kind), mimic=mimic)
+                model = pin.buildModelFromXML(xml, _root_joint(kind), mimic=mimic)
     except (ValueError, RuntimeError) as error:
         hint = ""
         if mimic and mimics:
             hint = (
-                "; its mimic joints were built as Pinocchio mimic joints, which need each primary joint to come "
-                "before its mimic joints in the tree (Pinocchio visits a link's child joints in the order of their "
-                "names); mimic=False (on the command line, --no-mimic) treats them as independent joints"
+                "; its mimic joints were built as Pinocchio mimic joints; mimic=False (on the command line, "
+                "--no-mimic) treats them as independent joints"
             )
         raise URDFError(f"Pinocchio could not build a model from {document.origin}: {one_line(error)}{hint}") from error
     _check_parser_reports(printed, document.origin)
+    _restore_names(model, renamed)
     if mimic and mimics:
         _limit_primaries_by_their_mimics(model, root, mimics, document.origin)
     return model
+
+
+_ORDER_PREFIX = "feedback-ik-order-{:04d}-"
+
+
+def _ordered_for_mimics(
+    root: ET.Element, mimics: tuple[MimicJoint, ...], document: UrdfDocument
+) -> tuple[str, dict[str, str]]:
+    """The URDF text to build, with each primary joint visited before its mimic joints.
+
+    Pinocchio's parser walks the tree depth first and visits a link's child joints in the order
+    of their names, and it builds a mimic joint only after its primary. Where a mimic joint's
+    branch would come first, the child joints of the link where the two branches part are
+    renamed (``feedback-ik-order-0000-<name>``, ...) so that every primary's branch sorts first;
+    :func:`_restore_names` gives the model back the URDF's names. Joint order is the same with
+    and without ``mimic``.
+
+    Returns:
+        The text (the document's own when no joint needs to move) and the new names, by old name.
+
+    Raises:
+        URDFError: if a mimic joint is an ancestor of its primary, which no order can build.
+    """
+    if not mimics:
+        return document.xml, {}
+    parent_joint: dict[str, ET.Element] = {}  # child link -> the joint above it
+    for joint in root.findall("joint"):
+        child = joint.find("child")
+        if child is not None and child.get("link"):
+            parent_joint[child.get("link", "")] = joint
+    by_name = {joint.get("name", ""): joint for joint in root.findall("joint")}
+
+    def path_to(name: str) -> list[str]:  # joints from the root down to this one
+        path, joint, seen = [], by_name.get(name), set()
+        while joint is not None and joint.get("name") not in seen:
+            seen.add(joint.get("name"))
+            path.append(joint.get("name", ""))
+            parent = joint.find("parent")
+            joint = parent_joint.get(parent.get("link", "")) if parent is not None else None
+        return path[::-1]
+
+    before: dict[str, set[str]] = {}  # a joint -> the sibling joints that must be visited first
+    for name, primary, _, _ in mimics:
+        if primary not in by_name:
+            continue  # _check_mimic_support and Pinocchio name the missing primary
+        to_mimic, to_primary = path_to(name), path_to(primary)
+        if name in to_primary:
+            raise URDFError(
+                f"{document.origin}: mimic joint {name!r} is an ancestor of its primary {primary!r}; a mimic joint "
+                "is built after its primary, so no joint order can build it; load it with mimic=False (on the "
+                "command line, --no-mimic) to treat the mimic joints as independent joints"
+            )
+        if primary in to_mimic:
+            continue  # the primary is above its mimic joint: visited first
+        common = 0
+        while to_mimic[common] == to_primary[common]:
+            common += 1
+        before.setdefault(to_mimic[common], set()).add(to_primary[common])
+    if all(all(first < name for first in firsts) for name, firsts in before.items()):
+        return document.xml, {}
+    siblings: dict[str, list[str]] = {}  # parent link -> its child joints
+    for joint in root.findall("joint"):
+        parent = joint.find("parent")
+        siblings.setdefault(parent.get("link", "") if parent is not None else "", []).append(joint.get("name", ""))
+    renamed: dict[str, str] = {}
+    for names in siblings.values():
+        if not any(name in before for name in names):
+            continue
+        ordered: list[str] = []
+        waiting = sorted(names)
+        while waiting:
+            ready = next((n for n in waiting if not (before.get(n, set()) & set(waiting))), None)
+            if ready is None:
+                raise URDFError(
+                    f"{document.origin}: the mimic joints below the joints {', '.join(map(repr, waiting))} each need "
+                    "another's branch built first, which no joint order can do; load it with mimic=False (on the "
+                    "command line, --no-mimic)"
+                )
+            ordered.append(ready)
+            waiting.remove(ready)
+        renamed.update({name: _ORDER_PREFIX.format(k) + name for k, name in enumerate(ordered)})
+    copy = ET.fromstring(ET.tostring(root, encoding="unicode"))  # the caller's tree keeps its names
+    for joint in copy.iter("joint"):
+        if joint.get("name") in renamed:
+            joint.set("name", renamed[joint.get("name", "")])
+        mimic_element = joint.find("mimic")
+        if mimic_element is not None and mimic_element.get("joint") in renamed:
+            mimic_element.set("joint", renamed[mimic_element.get("joint", "")])
+    xml = ET.tostring(copy, encoding="unicode")
+    return xml, renamed
+
+
+def _restore_names(model: pin.Model, renamed: dict[str, str]) -> None:
+    """Give a model built from :func:`_ordered_for_mimics`'s text the URDF's joint names."""
+    if not renamed:
+        return
+    original = {new: old for old, new in renamed.items()}
+    for index, name in enumerate(model.names):
+        if name in original:
+            model.names[index] = original[name]
+    for frame in model.frames:
+        if frame.name in original:
+            frame.name = original[frame.name]
 
 
 def _limit_primaries_by_their_mimics(

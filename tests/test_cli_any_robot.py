@@ -75,19 +75,25 @@ def test_inspect_names_its_own_argument_for_a_missing_file(path: str, capsys) ->
 ROMEO_URDF = str(robot_descriptor("ur5").urdf_path.parents[2] / "romeo_description/urdf/romeo.urdf")
 
 
-def test_mimic_joints_pinocchio_cannot_order_are_refused_with_the_flag_that_loads_them(capsys) -> None:
-    """Romeo's finger joints mimic LHand, which Pinocchio visits after some of them (a link's
-    child joints go in the order of their names): refused by name, then loaded with --no-mimic."""
-    code, _, err = run(["inspect", ROMEO_URDF], capsys)
-    assert code == 2 and "--no-mimic" in err and "before its mimic joints" in err
-    code, out, err = run(["inspect", ROMEO_URDF, "--no-mimic", "--json"], capsys)
+def test_mimic_joints_that_sort_before_their_primary_load_and_track(capsys) -> None:
+    """Romeo's finger joints mimic LHand, which Pinocchio's parser visits after some of them (a
+    link's child joints go in the order of their names): refused before, it now loads with its
+    22 mimic joints and tracks, the fingers' rules held."""
+    code, out, err = run(["inspect", ROMEO_URDF, "--json"], capsys)
     listing = json.loads(out)
     assert code == 0, err
     # The hand's fingers branch off the wrist: the suggestion is a gripper frame, not a finger.
     assert listing["end_effector"] in ("l_gripper", "r_gripper", "l_wrist", "r_wrist")
-    code, out, err = run(["track", "--robot", ROMEO_URDF, "--no-mimic", "--duration", "0.5", "--json"], capsys)
+    code, out, err = run(["track", "--robot", ROMEO_URDF, "--duration", "0.5", "--json"], capsys)
     assert code == 0 and "Warning" not in err, err
     assert max(json.loads(out)["position_iae"].values()) < 1e-4
+    robot = fik.load_urdf(ROMEO_URDF)
+    assert len(robot.mimic_joints) == 22
+    rng = np.random.default_rng(5)
+    for q in [robot.home] + [robot.random_configuration(rng) for _ in range(10)]:
+        values = robot.joint_values(q)
+        for mimic, primary, multiplier, offset in robot.mimic_joints:
+            assert abs(values[mimic] - (multiplier * values[primary] + offset)) <= 1e-12
 
 
 def waypoint_rows(robot: fik.Robot, count: int = 6) -> tuple[np.ndarray, list[pin.SE3]]:

@@ -375,6 +375,59 @@ def test_mimic_of_a_mimic_is_refused_clearly():
         assert fik.load_urdf(text, mimic=False).nq == 7
 
 
+def _branching_urdf(mimic_branch: str, primary_branch: str, ancestor: bool = False) -> str:
+    """Two arms off one base, each two links deep; the second link of ``mimic_branch``'s arm
+    mimics that of ``primary_branch``'s (``ancestor``: the first joint of the mimic's arm
+    mimics the second joint below it)."""
+
+    def joint(name: str, parent: str, child: str, y: float, mimic: str = "") -> str:
+        return (
+            f'<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="0.1 {y} 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
+            f"{mimic}</joint>"
+        )
+
+    rule = '<mimic joint="{}" multiplier="-0.5" offset="0.1"/>'
+    links = "".join(f'<link name="{n}"/>' for n in ("base", "m1", "m2", "p1", "p2", "tip"))
+    joints = [
+        joint(f"{mimic_branch}_1", "base", "m1", 0.1, rule.format(f"{mimic_branch}_2") if ancestor else ""),
+        joint(f"{mimic_branch}_2", "m1", "m2", 0.0, "" if ancestor else rule.format(f"{primary_branch}_2")),
+        joint(f"{primary_branch}_1", "base", "p1", -0.1),
+        joint(f"{primary_branch}_2", "p1", "p2", 0.0),
+        '<joint name="tip_joint" type="fixed"><parent link="p2"/><child link="tip"/><origin xyz="0.1 0 0"/></joint>',
+    ]
+    return f'<robot name="branches">{links}{"".join(joints)}</robot>'
+
+
+@pytest.mark.parametrize("mimic_branch", ["a_arm", "z_arm"])
+def test_mimic_joints_are_built_whatever_the_order_of_their_branches(mimic_branch: str, tmp_path: Path) -> None:
+    """Pinocchio visits a link's child joints by name and builds a mimic joint only after its
+    primary: a mimic arm named before its primary's arm failed to build. Both orders build, with
+    the URDF's joint names, and every link agrees with yourdfpy's own mimic rule to 1e-12."""
+    primary_branch = "m_arm"
+    path = tmp_path / "branches.urdf"
+    path.write_text(_branching_urdf(mimic_branch, primary_branch), encoding="utf-8")
+    robot = fik.load_urdf(path, end_effector="tip")
+    assert robot.mimic_joints == ((f"{mimic_branch}_2", f"{primary_branch}_2", -0.5, 0.1),)
+    assert set(robot.model.names) == {"universe", f"{mimic_branch}_1", f"{mimic_branch}_2", "m_arm_1", "m_arm_2"}
+    assert robot.nq == 3 and not any("feedback-ik" in frame for frame in robot.frame_names)
+    reference = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=True)
+    rng = np.random.default_rng(4)
+    for q in [robot.home] + [robot.random_configuration(rng) for _ in range(20)]:
+        values = robot.joint_values(q)
+        assert abs(values[f"{mimic_branch}_2"] - (-0.5 * values["m_arm_2"] + 0.1)) <= 1e-12
+        reference.update_cfg({name: values[name] for name in reference.actuated_joint_names})
+        for link in ("m2", "p2", "tip"):
+            expected = reference.get_transform(link)
+            np.testing.assert_allclose(robot.transform_frame_to_world(q, link).homogeneous, expected, atol=1e-12)
+
+
+def test_a_mimic_joint_above_its_primary_is_refused_by_name() -> None:
+    text = _branching_urdf("a_arm", "m_arm", ancestor=True)
+    with pytest.raises(URDFError, match=r"mimic joint 'a_arm_1' is an ancestor of its primary 'a_arm_2'.*mimic=False"):
+        fik.load_urdf(text, end_effector="tip")
+
+
 # --- descriptor validation -------------------------------------------------------------------
 
 DESCRIPTOR = """

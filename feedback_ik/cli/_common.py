@@ -95,8 +95,8 @@ def mimic_flag(command: argparse.ArgumentParser) -> None:
     command.add_argument(
         "--no-mimic",
         action="store_true",
-        help="for a URDF path: build its mimic joints as independent joints (Pinocchio's mimic joints need each "
-        "primary joint to come before its mimic joints in its tree); default: mimic joints follow their primary",
+        help="for a URDF path: build its mimic joints as independent joints (needed only where a mimic joint sits "
+        "above its own primary in the tree); default: mimic joints follow their primary",
     )
 
 
