@@ -59,7 +59,7 @@ def _tool_rank(words: str) -> int:
 
 
 def suggest_end_effector(robot: Robot) -> str:
-    """The tip of the arm: among the body frames that are not a sensor (:data:`SENSOR_NAMES`)
+    """The tip of the arm: among the body frames (and MJCF sites) that are not a sensor (:data:`SENSOR_NAMES`)
     nor a gripper's finger (by structure, or :data:`FINGER_NAMES`), the one with
     the most revolute joints between it and the root, then the most tool-like name
     (:data:`TOOL_NAMES`), then the most joints, then the farthest
@@ -87,7 +87,7 @@ def suggest_end_effector(robot: Robot) -> str:
     hand = [children[joint] >= 3 and depth[joint] - 1 <= HAND_BRANCH_JOINTS for joint in range(model.njoints)]
     best, best_key = robot.end_effector, (-1, -1, -1, -1, -1, -1.0)
     for frame in model.frames:
-        if frame.type != pin.FrameType.BODY:
+        if frame.type not in (pin.FrameType.BODY, pin.FrameType.OP_FRAME):  # links, and MJCF's sites
             continue
         chain = [int(joint) for joint in model.supports[frame.parentJoint]][1:]
         # A finger: moved last by a prismatic joint, at most two joints past a fork of the tree

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from .conditioning import task_for_rank, well_conditioned_configuration
 from .end_effector import suggest_end_effector
 from .exceptions import InvalidParameterError
+from .mjcf import keyframe_home
 from .robot import Robot, build_robot
 from .urdf import UrdfSource, default_package_dirs, read_urdf, warn_missing_meshes
 
@@ -33,11 +34,14 @@ def load_urdf(
     collision_srdf: str | Path | None = None,
     xacro_args: Mapping[str, str] | None = None,
 ) -> Robot:
-    """Load any URDF, from a file path or an XML string, as a :class:`~feedback_ik.robot.Robot`.
+    """Load any URDF (or MuJoCo MJCF), from a file path or an XML string, as a
+    :class:`~feedback_ik.robot.Robot`.
 
     Args:
         source: A path to a ``.urdf`` or ``.xacro`` file, or the URDF text itself. A xacro
             file is expanded first (the ``xacro`` extra; see :func:`feedback_ik.urdf.read_urdf`).
+            An MJCF file or text (root element ``<mujoco>``) is read by Pinocchio's MJCF
+            parser (:mod:`feedback_ik.mjcf`); its ``<key name="home">`` is the default home.
         end_effector: The end-effector frame; by default the tip of the arm
             (:func:`~feedback_ik.end_effector.suggest_end_effector`: never a finger, a wheel or
             a sensor), which ``feedback-ik inspect`` suggests too.
@@ -77,6 +81,8 @@ def load_urdf(
         FrameNotFoundError: if ``end_effector`` is not a frame of the model.
     """
     document = read_urdf(source, xacro_args)
+    if home is None and document.is_mjcf and not floating_base:
+        home = keyframe_home(document)  # the file's own home, as a stock robot's SRDF posture
     robot = build_robot(
         document,
         end_effector=end_effector,

@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from ._resources import mesh_package_dirs
 from .exceptions import FeedbackIKWarning, InvalidParameterError, URDFError, unknown_name_message
+from .mjcf import build_mjcf_geometry, build_mjcf_model, is_mjcf
 from .native import NativeOutput, captured_stderr, one_line
 from .validation import validate_urdf
 
@@ -38,6 +39,11 @@ class UrdfDocument:
     def origin(self) -> str:
         """A short name of where the URDF came from, for error messages."""
         return str(self.path) if self.path is not None else "<URDF string>"
+
+    @property
+    def is_mjcf(self) -> bool:
+        """Whether the text is a MuJoCo MJCF model rather than a URDF (see :mod:`feedback_ik.mjcf`)."""
+        return is_mjcf(self.xml)
 
 
 def read_urdf(source: UrdfSource, xacro_args: Mapping[str, str] | None = None) -> UrdfDocument:
@@ -118,7 +124,7 @@ def _read_source(source: UrdfSource) -> UrdfDocument:
     except (OSError, ValueError) as error:  # a name too long, a NUL byte...
         raise URDFError(f"{str(source)[:80]!r} is neither a readable file path nor XML text: {error}") from error
     if not is_file:
-        raise URDFError(f"URDF file not found: {path} (expected a path to a .urdf file)")
+        raise URDFError(f"URDF file not found: {path} (expected a path to a .urdf, .xacro or MJCF .xml file)")
     try:
         xml = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
@@ -280,6 +286,8 @@ def read_mimic_joints(document: UrdfDocument) -> tuple[MimicJoint, ...]:
         URDFError: if the XML is malformed, a ``<mimic>`` names no joint or has a multiplier or
             offset that is not a finite number.
     """
+    if document.is_mjcf:  # MJCF couples joints by soft <equality> constraints, not mimic joints
+        return ()
     return _mimic_joints(_parse(document), document.origin)
 
 
@@ -328,6 +336,8 @@ def build_model(document: UrdfDocument, floating_base: str | None = None, mimic:
             ``mimic``) a mimic joint is of a kind Pinocchio cannot build.
     """
     kind = floating_base_kind(floating_base)
+    if document.is_mjcf:
+        return build_mjcf_model(document, kind)
     root = _check_xml(document)
     if kind is not None:
         floating = [joint.get("name") for joint in root.findall("joint") if joint.get("type") in ("floating", "planar")]
@@ -590,7 +600,10 @@ def _is_file(path: Path) -> bool:
 
 def mesh_uris(document: UrdfDocument, element: str | None = None) -> list[str]:
     """Every ``<mesh filename>`` of the URDF, in document order; with ``element``
-    (``"visual"`` or ``"collision"``), those of that element only."""
+    (``"visual"`` or ``"collision"``), those of that element only. An MJCF model's meshes are
+    Pinocchio's MJCF parser's to find: none are listed."""
+    if document.is_mjcf:
+        return []
     root = _parse(document)
     holders = [root] if element is None else list(root.iter(element))
     return [mesh.get("filename", "") for holder in holders for mesh in holder.iter("mesh")]
@@ -626,6 +639,8 @@ def build_visual_model(
         URDFError: if a mesh file cannot be found; the message names the URI and the
             folders searched.
     """
+    if document.is_mjcf:
+        return build_mjcf_geometry(model, document, kind)
     base = document.path.parent if document.path is not None else None
     element = "visual" if kind == pin.GeometryType.VISUAL else "collision"
     for uri in mesh_uris(document, element):
