@@ -494,7 +494,9 @@ class CirclePoseTrajectory(PoseTrajectory):
         period: Time for one turn [s].
         wobble: Amplitude of the orientation wobble [rad].
         duration: Length [s].
-        plane_axes: The two axes of the start frame that span the circle's plane.
+        plane_axes: The two axes of the start frame that span the circle's plane; by default
+            x and y, the plane facing the tool's approach axis z (the path of
+            :func:`~feedback_ik.standard_paths.se3_test_path` and of ``feedback-ik track``).
     """
 
     def __init__(
@@ -504,7 +506,7 @@ class CirclePoseTrajectory(PoseTrajectory):
         period: float = 5.0,
         wobble: float = 0.1,
         duration: float = 10.0,
-        plane_axes: tuple[int, int] = (1, 2),
+        plane_axes: tuple[int, int] = (0, 1),
         name: str = "circle",
     ) -> None:
         if not isinstance(start, pin.SE3):

@@ -130,8 +130,10 @@ def test_bad_constraints_are_refused_by_name(ur5: fik.Robot) -> None:
 
 
 def _fast_circle(robot: fik.Robot) -> fik.CirclePoseTrajectory:
-    """A 5 cm circle in half a second: faster than 0.5 rad/s on some joint of a 6-DOF arm."""
-    return fik.CirclePoseTrajectory(robot.transform_frame_to_world(robot.home), radius=0.05, period=0.5, duration=0.5)
+    """A 5 cm circle in half a second, in the tool's y-z plane: faster than 3 rad/s on some
+    joint of the UR5."""
+    start = robot.transform_frame_to_world(robot.home)
+    return fik.CirclePoseTrajectory(start, radius=0.05, period=0.5, duration=0.5, plane_axes=(1, 2))
 
 
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])

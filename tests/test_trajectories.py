@@ -449,3 +449,21 @@ def test_each_sampled_pose_is_checked_and_named_by_its_index_and_time() -> None:
     ) as error:
         SampledPoseTrajectory([0.0, 0.5, 1.0], [good, good, missing])
     assert "\n" not in str(error.value)
+
+
+def test_the_command_lines_test_circle_is_the_apis_default_circle() -> None:
+    """One circle under one name: ``feedback-ik track``'s (``se3_test_path``, in the tool's x-y
+    plane) and ``CirclePoseTrajectory``'s default were in different planes."""
+    from feedback_ik import load_urdf
+    from feedback_ik.robots import robot_descriptor
+    from feedback_ik.standard_paths import se3_test_path
+
+    robot = load_urdf(robot_descriptor("panda").urdf_path)  # a URDF by path: no descriptor's [test_path]
+    start = robot.transform_frame_to_world(robot.home)
+    times = np.linspace(0.0, 10.0, 41)
+    ours = se3_test_path(robot).poses(times)
+    default = CirclePoseTrajectory(start).poses(times)
+    for a, b in zip(ours, default, strict=True):
+        np.testing.assert_allclose(a.homogeneous, b.homogeneous, atol=1e-15)
+    offsets = np.array([start.actInv(pose).translation for pose in default])
+    assert np.abs(offsets[:, 2]).max() <= 1e-15 and np.abs(offsets[:, :2]).max() > 0.04  # the tool's x-y plane
