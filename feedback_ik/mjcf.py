@@ -22,7 +22,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -30,8 +30,16 @@ import pinocchio as pin
 from .exceptions import FeedbackIKWarning, URDFError
 from .native import captured_stderr, one_line
 
-if TYPE_CHECKING:
-    from .urdf import UrdfDocument
+
+class UrdfDocument(Protocol):
+    """What this module reads of a :class:`feedback_ik.urdf.UrdfDocument` (which imports it)."""
+
+    xml: str
+    path: Path | None
+
+    @property
+    def origin(self) -> str: ...
+
 
 _MJCF_ROOT = re.compile(r"<mujoco[\s/>]")
 #: What may come before the root element: a declaration, comments, a DOCTYPE (start, end).

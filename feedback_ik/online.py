@@ -145,6 +145,13 @@ class FeedbackController:
         return self._last_errors
 
     @property
+    def start_targets(self) -> dict[str, Any]:
+        """The target each task met at ``q0``, by task name (copies): what a task given no
+        target holds until it is given one."""
+        tasks = self._stepper.tasks
+        return {task.name: held.copy() for task, held in zip(tasks, self._held, strict=True)}
+
+    @property
     def error(self) -> FloatArray | None:
         """The primary task's error ``e_k`` of the last step, ``None`` before the first."""
         errors = self._recorded_errors()

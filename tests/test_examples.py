@@ -58,3 +58,8 @@ def test_obstacle_panda(tmp_path: Path) -> None:
 def test_self_collision_baxter() -> None:
     figures = example("self_collision_baxter")(duration=1.5)
     assert figures["guarded_min_distance_m"] >= 0.019 and figures["unguarded_min_distance_m"] < 0.0
+
+
+def test_live_ur5() -> None:
+    figures = example("live_ur5")(duration=1.0, hop=0.25)
+    assert figures["moves"] >= 2 and figures["worst_error_after_500_ticks_m"] <= 1e-4

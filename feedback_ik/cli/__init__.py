@@ -34,6 +34,7 @@ class Command(Protocol):
 #: handling of Ctrl-C: they load the numerical stack).
 COMMANDS: dict[str, str] = {
     "track": "track",
+    "live": "live",
     "solve": "solve",
     "inspect": "inspect",
     "bench": "moved",
