@@ -24,7 +24,7 @@ HAND_BRANCH_JOINTS = 4
 #: Frame names that are a sensor, a wheel or a light, not a tool: never the default end
 #: effector while another frame exists (matched as words of the name, case-insensitively).
 SENSOR_NAMES = re.compile(
-    r"(^|[^a-z])(camera|cam|eye|eyes|imu|gyro|gyrometer|accelerometer|accel|lidar|laser|sonar|ultrasonic|"
+    r"(^|[^a-z])(camera|cam|eye|eyes|imu|gyro|gyrometer|accelerometer|accel|lidar|radar|laser|sonar|ultrasonic|"
     r"sensor|depth|rgb|optical|kinect|realsense|xtion|wheel|caster|led|light|mic|microphone|tof|ft|range|"
     r"force_torque)([^a-z]|$)",
 )

@@ -18,6 +18,7 @@ from .end_effector import suggest_end_effector
 from .exceptions import InvalidParameterError
 from .mjcf import keyframe_home
 from .robot import Robot, build_robot
+from .stance import find_feet, stance_configuration
 from .urdf import UrdfSource, default_package_dirs, read_urdf, warn_missing_meshes
 
 
@@ -50,6 +51,8 @@ def load_urdf(
             (:mod:`feedback_ik.conditioning`), or with ``locked_joints`` Pinocchio's neutral
             configuration moved inside the limits. A configuration of the URDF's model or of
             the model without its locked joints (see :func:`~feedback_ik.robot.build_robot` for the sizes accepted).
+            On a floating base with feet, the default home is a stance: the feet level and on one plane
+            (:mod:`feedback_ik.stance`).
         name: A short name; by default the URDF's ``<robot name>``.
         floating_base: ``False`` for a fixed base; ``True`` or ``"free-flyer"`` for a 6-DOF
             free-flyer root joint (``pin.JointModelFreeFlyer``: nq 7, nv 6, configuration
@@ -103,4 +106,7 @@ def load_urdf(
         robot = replace(robot, end_effector=suggest_end_effector(robot))
     if home is None and not robot.locked_joints:
         robot = replace(robot, home=well_conditioned_configuration(robot))
+        feet = find_feet(robot)
+        if feet:  # a humanoid or a quadruped on a floating base: stand it on its feet
+            robot = replace(robot, home=stance_configuration(robot, robot.home, feet))
     return replace(robot, default_task=task_for_rank(robot))  # what the CLI runs: a task the frame can do
