@@ -106,7 +106,7 @@ def load_urdf(
         robot = replace(robot, end_effector=suggest_end_effector(robot))
     if home is None and not robot.locked_joints:
         robot = replace(robot, home=well_conditioned_configuration(robot))
-        feet = find_feet(robot)
+        feet = find_feet(robot) if robot.floating_base == "free-flyer" else ()
         if feet:  # a humanoid or a quadruped on a floating base: stand it on its feet
             robot = replace(robot, home=stance_configuration(robot, robot.home, feet))
     return replace(robot, default_task=task_for_rank(robot))  # what the CLI runs: a task the frame can do

@@ -149,7 +149,18 @@ INSPECT: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "feedback-ik inspect --json",
     "type": "object",
-    "required": ["robot", "nq", "nv", "floating_base", "joints", "frames", "end_effector", "home"],
+    "required": [
+        "robot",
+        "nq",
+        "nv",
+        "floating_base",
+        "joints",
+        "frames",
+        "end_effector",
+        "home",
+        "feet",
+        "starter_stack",
+    ],
     "properties": {
         "robot": {"type": "string"},
         "nq": {"type": "integer"},
@@ -172,5 +183,18 @@ INSPECT: dict[str, Any] = {
         "frames": {"type": "array", "items": {"type": "string"}},
         "end_effector": {"type": "string"},
         "home": {"type": "array", "items": _NUMBER},
+        "feet": {"type": "array", "items": {"type": "string"}},
+        "starter_stack": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["kind", "priority"],
+                "properties": {
+                    "kind": {"type": "string"},
+                    "frame": {"type": "string"},
+                    "priority": {"type": "integer"},
+                },
+            },
+        },
     },
 }

@@ -45,8 +45,9 @@ def _zero_configuration(robot: Robot) -> FloatArray:
 
 
 def find_feet(robot: Robot) -> tuple[str, ...]:
-    """The feet of a floating-base robot: at the URDF's zero configuration, the lowest body
-    frame of each leg whose tip is near the lowest point of the robot.
+    """The feet of a legged robot: at the URDF's zero configuration, the lowest body frame of
+    each leg whose tip is near the lowest point of the robot (with or without its floating
+    base: the base at the world's origin either way).
 
     There are legs when the lowest frame is below the base by :data:`_BELOW_BASE` of the
     robot's height; frames are candidates when within :data:`_FOOT_BAND` of its height of the
@@ -54,17 +55,16 @@ def find_feet(robot: Robot) -> tuple[str, ...]:
     the same leg), the lowest, then the one named ``sole``, ``foot``, ``ankle`` or ``toe``.
 
     Returns:
-        The feet's frame names, none if the robot has no floating base or fewer than two legs.
+        The feet's frame names, none if the robot has fewer than two legs.
     """
     model = robot.model
-    if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
-        return ()
+    floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
     data = model.createData()
     pin.framesForwardKinematics(model, data, _zero_configuration(robot))
     bodies = [
         (float(data.oMf[index].translation[2]), index)
         for index, frame in enumerate(model.frames)
-        if frame.type == pin.FrameType.BODY and frame.parentJoint > 1
+        if frame.type == pin.FrameType.BODY and frame.parentJoint > int(floating)
     ]
     if not bodies:
         return ()

@@ -4,6 +4,7 @@ robot's own task stack, both read from its descriptor (``robots/<name>.toml``: i
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ from .kinematics import KinematicsContext
 from .laws import ProportionalLaw
 from .robot import Robot
 from .robots import stack_entry, stock_descriptor
+from .stance import find_feet
 from .tasks import PoseTask, PositionTask, Task, make_task
 from .trajectories import (
     CirclePoseTrajectory,
@@ -120,7 +122,7 @@ def stack_from_entries(
       ``period`` [s], with the orientation wobbling by ``wobble`` [rad] (0.1 by default);
     * ``"body-wobble"``: the same circle of ``amplitude`` [m] with a wobble of ``angle`` [rad].
 
-    A circle lies in the plane of the frame's y and z axes, or with ``plane = "strongest"``
+    A circle lies in the plane of the frame's x and y axes (the test circle's), or with ``plane = "strongest"``
     in the plane of the two strongest directions of the frame's position Jacobian at home
     (its two largest singular vectors): where a short chain such as a finger moves best.
 
@@ -175,3 +177,56 @@ def stack_from_entries(
         )
         paths[task] = circle if isinstance(task, PoseTask) else PoseCoordinatesTrajectory(circle)
     return tasks, paths
+
+
+#: Word pairs a frame's name swaps to name the same frame on the robot's other side.
+_SIDES = (("left", "right"), ("Left", "Right"), ("LEFT", "RIGHT"))
+_SIDE_AFFIXES = re.compile(r"(?<![A-Za-z])([lLrR])(?=[_A-Z])|(?<=_)([lLrR])(?![A-Za-z0-9])")
+
+
+def mirrored_frame(robot: Robot, frame: str) -> str | None:
+    """The frame on the robot's other side: ``left`` and ``right`` swapped, or an ``l_``/``r_``
+    prefix, a ``_l``/``_r`` suffix, an ``L``/``R`` before a capital (``LHand``); ``None`` if
+    the robot has no such frame."""
+    candidates = []
+    for left, right in _SIDES:
+        if left in frame or right in frame:
+            candidates.append(frame.replace(left, "\0").replace(right, left).replace("\0", right))
+    swap = {"l": "r", "r": "l", "L": "R", "R": "L"}
+    candidates.append(_SIDE_AFFIXES.sub(lambda match: swap[match.group(0)], frame))
+    return next((name for name in candidates if name != frame and name in robot.frame_names), None)
+
+
+def starter_stack(robot: Robot) -> list[dict[str, Any]]:
+    """A first ``[[stack]]`` for a robot with feet and hands, in the stock descriptors' format:
+    every foot (:func:`~feedback_ik.stance.find_feet`) and the centre of mass held first, the
+    end effector and its mirror on the other side on a 5 cm circle second, the posture last.
+
+    Returns:
+        The tables, for :func:`stack_from_entries` (and ``feedback-ik track --stack``); none
+        for a robot without feet.
+    """
+    feet = find_feet(robot)
+    if not feet:
+        return []
+    entries: list[dict[str, Any]] = [{"kind": "pose", "frame": foot, "priority": 0} for foot in feet]
+    entries.append({"kind": "center_of_mass", "priority": 0})
+    hands = [robot.end_effector]
+    other = mirrored_frame(robot, robot.end_effector)
+    if other is not None and other not in feet:
+        hands.append(other)
+    circle = {"path": "circle", "radius": 0.05, "period": 5.0}
+    entries += [{"kind": "pose", "frame": hand, "priority": 1, **circle} for hand in hands if hand not in feet]
+    entries.append({"kind": "joint", "priority": 2})
+    return entries
+
+
+def stack_toml(entries: Sequence[dict[str, Any]]) -> str:
+    """``[[stack]]`` tables as TOML text, for a stack file."""
+
+    def value(item: Any) -> str:
+        return f'"{item}"' if isinstance(item, str) else repr(item)
+
+    return "\n".join(
+        "[[stack]]\n" + "".join(f"{key} = {value(item)}\n" for key, item in entry.items()) for entry in entries
+    )

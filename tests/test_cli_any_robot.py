@@ -259,3 +259,34 @@ def test_a_bad_stack_file_is_refused_in_one_line(text: str, flags: list[str], me
 def test_floating_base_is_for_a_urdf_path(capsys) -> None:
     code, _, err = run(["track", "--robot", "talos", "--floating-base"], capsys)
     assert code == 2 and "--floating-base applies to a URDF path" in err
+
+
+def test_inspect_suggests_a_starter_stack_that_track_runs(capsys, tmp_path) -> None:
+    """A humanoid by path with --floating-base: inspect names its feet and prints a starter
+    stack (feet and centre of mass held, both hands on circles, the posture), which track runs."""
+    talos = str(robot_descriptor("talos").urdf_path)
+    code, out, err = run(["inspect", talos], capsys)
+    assert code == 0 and "feet: left_sole_link, right_sole_link; with --floating-base" in out, err
+    code, out, err = run(["inspect", talos, "--floating-base", "--json"], capsys)
+    listing = json.loads(out)
+    assert code == 0, err
+    stack = listing["starter_stack"]
+    assert [(entry["kind"], entry.get("frame"), entry["priority"]) for entry in stack] == [
+        ("pose", "left_sole_link", 0),
+        ("pose", "right_sole_link", 0),
+        ("center_of_mass", None, 0),
+        ("pose", "gripper_left_base_link", 1),
+        ("pose", "gripper_right_base_link", 1),
+        ("joint", None, 2),
+    ]
+    code, text, _ = run(["inspect", talos, "--floating-base"], capsys)
+    stack_file = tmp_path / "stack.toml"
+    stack_file.write_text(text.split("--stack stack.toml):\n", 1)[1], encoding="utf-8")
+    code, out, err = run(
+        ["track", "--robot", talos, "--floating-base", "--stack", str(stack_file), "--duration", "0.5", "--json"],
+        capsys,
+    )
+    summary = json.loads(out)
+    assert code == 0, err
+    assert summary["tasks"]["pose:left_sole_link"]["max"] <= 1e-6
+    assert summary["tasks"]["pose:gripper_left_base_link"]["max"] <= 1e-4

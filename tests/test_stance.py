@@ -48,5 +48,5 @@ def test_a_robot_without_legs_has_no_feet_even_on_a_floating_base(name: str) -> 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FeedbackIKWarning)
         robot = fik.load_urdf(robot_descriptor(name).urdf_path, floating_base=True)
-    assert find_feet(robot) == ()
+    assert find_feet(robot) == () == find_feet(fik.load_urdf(robot_descriptor(name).urdf_path))
     np.testing.assert_array_equal(robot.home, well_conditioned_configuration(robot))  # no stance solve

@@ -8,6 +8,8 @@ from typing import Any
 import pinocchio as pin
 
 from ..inputs import robot_from_argument
+from ..stance import find_feet
+from ..standard_paths import stack_toml, starter_stack
 from ._common import mimic_flag, strict_json
 
 
@@ -20,12 +22,17 @@ def add_parser(commands: Any) -> None:
     )
     inspect.add_argument("robot", metavar="PATH|NAME", help="a .urdf or .xacro path, or a stock robot name")
     inspect.add_argument("--json", action="store_true", help="print the listing as JSON")
+    inspect.add_argument(
+        "--floating-base",
+        action="store_true",
+        help="for a URDF path: a free-flyer root joint; a robot with feet then gets a starter stack to run",
+    )
     mimic_flag(inspect)
 
 
 def run_inspect(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik inspect``: the robot's joints, limits, frames and suggested end effector."""
-    robot = robot_from_argument(args.robot, mimic=not args.no_mimic, flag="inspect")
+    robot = robot_from_argument(args.robot, mimic=not args.no_mimic, flag="inspect", floating_base=args.floating_base)
     model = robot.model
     joints = []
     for index in range(1, model.njoints):
@@ -46,6 +53,8 @@ def run_inspect(args: argparse.Namespace) -> dict[str, Any]:
         "frames": frames,
         "end_effector": robot.end_effector,
         "home": robot.home.tolist(),
+        "feet": list(find_feet(robot)),
+        "starter_stack": starter_stack(robot) if robot.floating_base == "free-flyer" else [],
     }
 
 
@@ -61,6 +70,14 @@ def format_inspect(listing: dict[str, Any]) -> str:
     lines.append(f"frames ({len(listing['frames'])} bodies): {', '.join(listing['frames'])}")
     lines.append(f"suggested end effector: {listing['end_effector']}")
     lines.append("home: " + ",".join(f"{value:.6g}" for value in listing["home"]))
+    if listing["starter_stack"]:
+        lines.append(
+            "a starter stack (save it as stack.toml; run it with feedback-ik track --robot PATH --floating-base "
+            "--stack stack.toml):\n"
+        )
+        lines.append(stack_toml(listing["starter_stack"]))
+    elif listing["feet"]:
+        lines.append(f"feet: {', '.join(listing['feet'])}; with --floating-base, a starter stack to run")
     return "\n".join(lines)
 
 
