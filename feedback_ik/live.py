@@ -428,13 +428,16 @@ let handle = null;
 let dragging = false;
 window.feedbackIK = { ready: false, sent: 0, errors: [] };
 
-// meshcat's scene turns the world (z up) into three.js's (y up): the ball and the robot are in
-// the scene's frame, the camera in three.js's. Everything below is in the scene's, the world.
+// The world frame (z up) is meshcat's /meshcat node, which its scene turns into three.js's
+// frame (y up) and the viewer shifts to put the robot in the middle of the picture. The ball
+// is drawn in it, and everything below is in it; the camera is in three.js's frame.
+function world() {
+  return viewer.scene_tree.find(["meshcat"]).object;
+}
 // The camera as it was drawn: its view matrix, inverted (the picture is what the user drags in).
 function cameraToWorld() {
-  viewer.scene.updateMatrixWorld();
-  const sceneToThree = viewer.scene.matrixWorld;
-  return sceneToThree.clone().invert().multiply(viewer.camera.matrixWorldInverse.clone().invert());
+  world().updateMatrixWorld();
+  return world().matrixWorld.clone().invert().multiply(viewer.camera.matrixWorldInverse.clone().invert());
 }
 function rayAt(event) {
   const rect = viewer.renderer.domElement.getBoundingClientRect();
@@ -455,7 +458,7 @@ socket.onmessage = (event) => {
     handle = new THREE.Mesh(new THREE.SphereGeometry(message.radius, 24, 16),
                             new THREE.MeshLambertMaterial({ color: 0xff8800 }));
     handle.position.fromArray(message.position);
-    viewer.scene.add(handle);
+    world().add(handle);
     viewer.set_dirty();
     window.feedbackIK.ready = true;
   } else if (message.type === "error") {

@@ -138,44 +138,64 @@ def draw_result(result: TrackingResult, title: str | None = None) -> Any:
     return figure
 
 
-def plot_reach_slices(reach_map: Any, path: str | Path, slices: int = 3) -> Path:
+def reach_slice_heights(reach_map: Any, slices: int = 3, floor: float | None = 0.0) -> np.ndarray:
+    """The heights of the layers :func:`plot_reach_slices` draws [m]: ``slices`` of the map's
+    layers at or above ``floor`` (every layer with ``None``, or when none is above it), spread
+    evenly between its lowest and highest and leaving both ends out."""
+    layers = np.unique(np.round(reach_map.centres[:, 2], 9))
+    above = layers if floor is None or not np.any(layers >= floor) else layers[layers >= floor]
+    return above[np.linspace(0, above.size - 1, min(slices, above.size) + 2).round().astype(int)[1:-1]]
+
+
+def plot_reach_slices(reach_map: Any, path: str | Path, slices: int = 3, floor: float | None = 0.0) -> Path:
     """Draw horizontal slices of a reachability map (:class:`~feedback_ik.reach.ReachabilityMap`):
-    each voxel of ``slices`` layers through the reach ball, coloured by its reachability index.
+    each voxel of ``slices`` layers through the reach ball, coloured by its reachability index,
+    as one image per layer (the voxels tile it, with no gap between them).
 
     Args:
         reach_map: The map.
         path: The image file to write; its suffix picks the format.
-        slices: Layers drawn, spread over the map's height.
+        slices: Layers drawn, spread over the map's height above ``floor``.
+        floor: The height below which no layer is drawn [m], by default the base's plane; the
+            map knows no floor (it tried those voxels), a picture of them would show poses a
+            robot on the floor cannot take. ``None`` draws every layer.
 
     Returns:
         The path written.
     """
     pyplot = _pyplot()
     centres, index = reach_map.centres, reach_map.reachability_index
-    layers = np.unique(np.round(centres[:, 2], 9))
-    chosen = layers[np.linspace(0, layers.size - 1, min(slices, layers.size) + 2).round().astype(int)[1:-1]]
+    resolution = float(reach_map.settings.resolution)
+    chosen = reach_slice_heights(reach_map, slices, floor)
     figure, axes = pyplot.subplots(
         1, len(chosen), figsize=(4.6 * len(chosen), 4.2), squeeze=False, layout="constrained"
     )
+    origin = centres[:, :2].min(axis=0)
+    cells = np.round((centres[:, :2] - origin) / resolution).astype(int)
+    columns, rows = cells.max(axis=0) + 1
+    extent = (
+        origin[0] - resolution / 2,
+        origin[0] + (columns - 0.5) * resolution,
+        origin[1] - resolution / 2,
+        origin[1] + (rows - 0.5) * resolution,
+    )
     for axis, height in zip(axes[0], chosen, strict=True):
         layer = np.isclose(centres[:, 2], height)
-        cells = (np.ptp(centres[:, 0]) + reach_map.settings.resolution) / reach_map.settings.resolution
-        side = 0.7 * 4.6 * 72.0 / cells  # a voxel's edge in points, so that the squares meet
-        drawn = axis.scatter(
-            centres[layer, 0],
-            centres[layer, 1],
-            c=index[layer],
+        image = np.full((rows, columns), np.nan)
+        image[cells[layer, 1], cells[layer, 0]] = index[layer]
+        drawn = axis.imshow(
+            np.ma.masked_invalid(image),
+            origin="lower",
+            extent=extent,
             cmap="viridis",
             vmin=0.0,
             vmax=1.0,
-            marker="s",
-            s=side * side,
-            linewidths=0.0,
+            interpolation="nearest",
         )
         axis.set_title(f"z = {height:.2f} m")
         axis.set_xlabel("x [m]")
         axis.set_ylabel("y [m]")
-        axis.set_aspect("equal")
+        axis.locator_params(nbins=5)
     figure.colorbar(drawn, ax=axes[0].tolist(), label="reachability index (share of orientations solved)")
     figure.suptitle(
         f"{reach_map.robot}: {reach_map.settings.resolution:g} m voxels, {reach_map.settings.orientations} orientations"

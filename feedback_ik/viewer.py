@@ -106,8 +106,9 @@ class Viewer:
         self.robot = robot
         self._server: subprocess.Popen[bytes] | None = None
         self.visualizer = None
-        #: Where :meth:`set_camera` put the camera, in the world frame [m].
+        #: Where :meth:`set_camera` put the camera, and the point it looks at, in the world frame [m].
         self.camera_position_in_world: FloatArray | None = None
+        self.camera_target_in_world: FloatArray = np.zeros(3)
         if zmq_url is None:
             self._server, zmq_url = _start_server()
         try:
@@ -132,17 +133,35 @@ class Viewer:
         self._data = robot.model.createData()
         self.display(robot.home)
         pin.framesForwardKinematics(robot.model, self._data, robot.home)
-        self._extent = max(0.2, max(float(np.linalg.norm(frame.translation)) for frame in self._data.oMf))
+        self._framed = np.array([frame.translation for frame in self._data.oMf], dtype=float)
+        #: The floor's height: the world's z = 0, or the robot's lowest frame at home below it [m].
+        self.floor_height = min(0.0, float(self._framed[:, 2].min()))
         self.frame_camera()
 
     def frame_camera(self, points: FloatArray | None = None) -> None:
-        """Aim the default camera so that the robot at home, and ``points`` (a path, ``(N, 3)``
-        [m]) if given, fill the view: its distance from the world origin, where meshcat's camera
-        looks, is 1.8 times the farthest of them (at least 0.2 m): a sphere of that radius fills
-        meshcat's 75-degree field of view, :data:`CAMERA_FIELD_OF_VIEW` (1 / sin 37.5 deg = 1.64)."""
+        """Aim the default camera at the middle of the robot at home and of everything framed so
+        far (``points``: a path, ``(N, 3)`` [m]; a scene's obstacles), from above the floor, so
+        that they fill the view.
+
+        The target ``c`` is the middle of their bounding box, and the camera's distance from it
+        1.8 times the farthest of them from ``c`` (at least 0.2 m): a sphere of that radius fills
+        meshcat's 75-degree field of view, :data:`CAMERA_FIELD_OF_VIEW` (1 / sin 37.5 deg = 1.64).
+        meshcat's camera orbits the origin of its scene, so the drawing (the robot, the paths,
+        the floor grid and the world axes) is shifted by ``-c`` there; the world's coordinates
+        of everything drawn are unchanged.
+        """
         if points is not None and len(points):
-            self._extent = max(self._extent, float(np.linalg.norm(np.asarray(points, dtype=float), axis=1).max()))
-        self.set_camera(distance=1.8 * self._extent)
+            self._framed = np.vstack([self._framed, np.asarray(points, dtype=float).reshape(-1, 3)])
+        target = 0.5 * (self._framed.min(axis=0) + self._framed.max(axis=0))
+        radius = max(0.2, float(np.linalg.norm(self._framed - target, axis=1).max()))
+        self.camera_target_in_world = target
+        shift = pin.SE3(np.eye(3), -target).homogeneous
+        self.visualizer.set_transform(shift)  # the drawing, under /meshcat
+        self.visualizer["/Axes"].set_transform(shift)
+        floor = shift.copy()
+        floor[2, 3] += self.floor_height
+        self.visualizer["/Grid"].set_transform(floor)
+        self.set_camera(distance=1.8 * radius)
 
     @property
     def server_process(self) -> subprocess.Popen[bytes] | None:
@@ -193,18 +212,19 @@ class Viewer:
                     socket.close(linger=0)
 
     def set_camera(self, distance: float, azimuth: float = 0.6, elevation: float = 0.5) -> None:
-        """Place the default camera ``distance`` [m] from the world origin (the robot's base),
-        at ``azimuth`` about world z from +x and ``elevation`` above the ground [rad]. It looks at
-        the origin, world z up, with a vertical field of view of :data:`CAMERA_FIELD_OF_VIEW`;
+        """Place the default camera ``distance`` [m] from :attr:`camera_target_in_world`, at
+        ``azimuth`` about world z from +x and ``elevation`` above the horizontal [rad]. It looks
+        at the target, world z up, with a vertical field of view of :data:`CAMERA_FIELD_OF_VIEW`;
         :attr:`camera_position_in_world` keeps where it is [m]."""
         if not np.isfinite(distance) or distance <= 0.0:
             raise InvalidParameterError(f"camera distance must be positive, got {distance}")
         direction = np.array(
             [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
         )
-        self.camera_position_in_world = distance * direction
-        x, y, z = self.camera_position_in_world.tolist()
-        # meshcat's camera sits in a y-up frame, "rotated" under /Cameras/default.
+        offset = distance * direction
+        self.camera_position_in_world = self.camera_target_in_world + offset
+        x, y, z = offset.tolist()
+        # meshcat's camera sits in a y-up frame, "rotated" under /Cameras/default, around the scene's origin.
         self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
 
     def _placements(self, q: FloatArray) -> list[tuple[str, FloatArray]]:
@@ -237,12 +257,15 @@ class Viewer:
     def draw_scene(self, scene: Scene, t: float = 0.0) -> None:
         """Draw a scene's obstacles under ``scene/``, see-through, where they are at time ``t`` [s]."""
         for obstacle in scene:
+            if obstacle.shape != "halfspace":  # a plane has no middle to frame
+                self._framed = np.vstack([self._framed, obstacle.transform_obstacle_to_world(t).translation])
             node = self.visualizer["scene"][obstacle.name]
             material = geometry.MeshLambertMaterial(color=obstacle.color, opacity=OBSTACLE_OPACITY, transparent=True)
             for part, (shape, offset) in enumerate(_obstacle_parts(obstacle)):
                 node[f"part{part}"].set_object(shape, material)
                 node[f"part{part}"].set_transform(offset)
             node.set_transform(_obstacle_transform(obstacle, t))
+        self.frame_camera()
 
     def draw_reach_map(self, reach_map: Any, minimum: float = 1e-9) -> None:
         """Draw a reachability map (:class:`~feedback_ik.reach.ReachabilityMap`) under

@@ -37,16 +37,17 @@ def wait_for_ticks(session: LiveSession, ticks: int, timeout_s: float = 120.0) -
         session.wait(0.05)
 
 
-def wait_for_a_still_camera(page, timeout_s: float = 60.0) -> None:
-    """Until the viewer's camera, which the scene sets after the page loads, stops moving."""
-    deadline, last = time.monotonic() + timeout_s, None
+def wait_for_the_viewers_camera(page, session: LiveSession, timeout_s: float = 120.0) -> None:
+    """Until the page's camera is where the viewer put it (the scene's commands, relayed after
+    the page loads, may still be arriving)."""
+    expected = session.viewer.camera_position_in_world
+    deadline = time.monotonic() + timeout_s
     while True:
-        now = page.evaluate("cameraToWorld().toArray()")
-        if now == last:
+        to_world = np.array(page.evaluate("cameraToWorld().toArray()")).reshape(4, 4).T  # three.js: column-major
+        if np.allclose(to_world[:3, 3], expected, atol=1e-6):
             return
-        assert time.monotonic() < deadline, "the page's camera never settled"
-        last = now
-        time.sleep(0.5)
+        assert time.monotonic() < deadline, f"the page's camera is at {to_world[:3, 3]}, the viewer's at {expected}"
+        time.sleep(0.2)
 
 
 def first_tick_with(session: LiveSession, point: np.ndarray) -> int:
@@ -65,7 +66,7 @@ def test_a_target_dragged_10_cm_in_chromium_is_followed_to_1e_4_within_half_a_se
         page.wait_for("window.feedbackIK && window.feedbackIK.ready")
         # The robot came through the scene relay: meshcat's tree holds it.
         page.wait_for(f"viewer.scene.getObjectByName('{robot.name}') !== undefined")
-        wait_for_a_still_camera(page)
+        wait_for_the_viewers_camera(page, session)
         start = session.target_point
         home = robot.transform_frame_to_world(robot.home, "tool0")
         np.testing.assert_allclose(page.evaluate("window.feedbackIK.handle()"), start, atol=1e-12)

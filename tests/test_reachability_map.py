@@ -482,3 +482,30 @@ def test_a_dask_address_that_does_not_answer_is_one_line(address: str, monkeypat
     error = capsys.readouterr().err
     assert f"no Dask scheduler answered at {address!r} within 2 s" in error
     assert len(error.strip().splitlines()) == 1 and "Traceback" not in error
+
+
+def test_the_slices_picture_tiles_its_voxels_with_no_gap_and_nothing_under_the_floor(reference, tmp_path: Path) -> None:
+    """The slices were scattered squares that left white lines between voxels, and a layer
+    under the base was drawn as reachable: now each layer is one image, every voxel of it a
+    block of colour that meets its neighbours, and only layers at or above z = 0 are drawn."""
+    pytest.importorskip("matplotlib", reason="the plot extra (matplotlib) draws the figure")
+    import matplotlib.image
+
+    from feedback_ik.plots import plot_reach_slices, reach_slice_heights
+
+    assert reach_slice_heights(reference, 3, floor=None).min() < 0.0  # the map has layers under the base
+    assert reach_slice_heights(reference, 3).min() >= 0.0 and len(reach_slice_heights(reference, 3)) == 3
+    path = plot_reach_slices(reference, tmp_path / "slices.png", slices=3)
+    picture = matplotlib.image.imread(path)[..., :3]
+    # Inside the first slice's disk of voxels (the middle 40 % of the box its colours span, well
+    # inside the disk), no white pixel: the voxels meet.
+    white = np.all(picture > 0.97, axis=2)
+    first_panel = picture[:, : picture.shape[1] // 4]
+    coloured = first_panel.max(axis=2) - first_panel.min(axis=2) > 0.15
+    rows, columns = np.nonzero(coloured)
+    top, bottom, left, right = rows.min(), rows.max(), columns.min(), columns.max()
+    inside = white[
+        int(top + 0.3 * (bottom - top)) : int(top + 0.7 * (bottom - top)),
+        int(left + 0.3 * (right - left)) : int(left + 0.7 * (right - left)),
+    ]
+    assert inside.size > 1000 and inside.mean() == 0.0, f"{inside.mean():.1%} white inside the first slice"

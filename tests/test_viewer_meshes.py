@@ -31,10 +31,12 @@ needs_chromium = pytest.mark.skipif(
 WIDTH, HEIGHT = 800, 600  # tests/browser.py's window
 
 
-def project(point_in_world: np.ndarray, camera_in_world: np.ndarray) -> tuple[float, float]:
+def project(
+    point_in_world: np.ndarray, camera_in_world: np.ndarray, target_in_world: np.ndarray
+) -> tuple[float, float]:
     """Pixel (column, row) of a world point through meshcat's camera: at ``camera_in_world``,
-    looking at the origin, world z up, vertical field of view CAMERA_FIELD_OF_VIEW."""
-    forward = -camera_in_world / np.linalg.norm(camera_in_world)
+    looking at ``target_in_world``, world z up, vertical field of view CAMERA_FIELD_OF_VIEW."""
+    forward = (target_in_world - camera_in_world) / np.linalg.norm(target_in_world - camera_in_world)
     right = np.cross(forward, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
@@ -90,6 +92,7 @@ def test_the_hand_is_drawn_attached_to_the_arm(name: str, tmp_path: Path) -> Non
     with Viewer(robot) as viewer:
         page = viewer.save_html(run, tmp_path / f"{name}.html")
         camera = viewer.camera_position_in_world
+        target = viewer.camera_target_in_world
     image = screenshot_file(page)
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.home)
@@ -101,7 +104,7 @@ def test_the_hand_is_drawn_attached_to_the_arm(name: str, tmp_path: Path) -> Non
         points[f"flange {share}"] = (1.0 - share) * flange_pose.translation + share * hand_pose.translation
     missing = []
     for label, point in points.items():
-        column, row = project(point, camera)
+        column, row = project(point, camera, target)
         assert 3 <= column < WIDTH - 3 and 3 <= row < HEIGHT - 3, f"{label} projects off the picture"
         if not is_robot(image, column, row):
             missing.append(f"{label} at pixel ({column:.0f}, {row:.0f})")
@@ -119,6 +122,7 @@ def test_every_mesh_is_drawn_where_pinocchio_places_it(name: str, tmp_path: Path
     with Viewer(robot) as viewer:
         page = viewer.save_html(standing_run(robot, robot.end_effector), tmp_path / f"{name}.html")
         camera = viewer.camera_position_in_world
+        target = viewer.camera_target_in_world
         visual_model, visual_data, data = viewer.visual_model, viewer.visual_data, viewer._data
         pin.forwardKinematics(robot.model, data, robot.home)
         pin.updateGeometryPlacements(robot.model, data, visual_model, visual_data)
@@ -131,14 +135,14 @@ def test_every_mesh_is_drawn_where_pinocchio_places_it(name: str, tmp_path: Path
         }
     image = screenshot_file(page)
     assert len(centres) >= 7
-    missing = [label for label, centre in centres.items() if not is_robot(image, *project(centre, camera))]
+    missing = [label for label, centre in centres.items() if not is_robot(image, *project(centre, camera, target))]
     assert not missing, f"no robot where these meshes should be: {missing}"
 
 
-def test_the_world_origin_projects_to_the_middle_of_the_picture() -> None:
-    """meshcat's camera looks at the origin, whatever its distance and direction."""
-    for camera in (np.array([1.0, 0.5, 0.8]), np.array([-2.0, 3.0, 1.0])):
-        assert project(np.zeros(3), camera) == pytest.approx((WIDTH / 2, HEIGHT / 2))
+def test_the_cameras_target_projects_to_the_middle_of_the_picture() -> None:
+    """The camera looks at its target, whatever its distance and direction."""
+    for camera, target in ((np.array([1.0, 0.5, 0.8]), np.zeros(3)), (np.array([-2.0, 3.0, 1.0]), np.ones(3))):
+        assert project(target, camera, target) == pytest.approx((WIDTH / 2, HEIGHT / 2))
 
 
 OBJ_MIXED = textwrap.dedent(
@@ -188,8 +192,9 @@ def test_obstacles_of_a_collision_run_are_drawn_where_they_are(tmp_path: Path) -
     with Viewer(robot) as viewer:
         page = viewer.save_html(run, tmp_path / "ball.html")
         camera = viewer.camera_position_in_world
+        target = viewer.camera_target_in_world
     image = screenshot_file(page)
-    column, row = project(centre, camera)
+    column, row = project(centre, camera, target)
     c, r = round(column), round(row)
     patch = image[r - 3 : r + 4, c - 3 : c + 4].astype(int)
     green = (patch[..., 1] > patch[..., 0] + 40) & (patch[..., 1] > patch[..., 2] + 20)  # see-through green
