@@ -17,6 +17,7 @@ geodesics between the samples.
 from __future__ import annotations
 
 import csv
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -71,6 +72,7 @@ def robot_from_argument(
     mimic: bool = True,
     flag: str = "--robot",
     floating_base: bool = False,
+    xacro_args: Sequence[str] = (),
 ) -> Robot:
     """A stock robot by name, or any URDF by path, with its end effector and home as asked.
 
@@ -87,6 +89,7 @@ def robot_from_argument(
         flag: How the command line spells the argument, for messages (``--robot``, or
             ``inspect``'s positional argument).
         floating_base: For a URDF, a free-flyer root joint (``--floating-base``).
+        xacro_args: For a xacro file, its arguments as ``name:=value`` (``--xacro-arg``).
 
     Raises:
         RobotNotFoundError: for a name that is neither a stock robot nor an existing file.
@@ -100,11 +103,16 @@ def robot_from_argument(
                 f"--no-mimic applies to a URDF path; the stock robot {value!r} builds its mimic joints as its "
                 "descriptor says"
             )
+        if xacro_args:
+            raise InvalidParameterError(f"--xacro-arg applies to a .xacro path, not to {value!r}")
         robot = load_robot(value)
     else:
         if not path.is_file():
             raise FeedbackIKError(f"{flag} {value}: no such URDF file")
-        robot = load_urdf(path, end_effector=frame, mimic=mimic, floating_base=floating_base)
+        arguments = _xacro_arguments(xacro_args) if xacro_args else None
+        if arguments is not None and path.suffix.lower() != ".xacro":
+            raise InvalidParameterError(f"--xacro-arg applies to a .xacro path, not to {str(path)!r}")
+        robot = load_urdf(path, end_effector=frame, mimic=mimic, floating_base=floating_base, xacro_args=arguments)
     if frame is not None and frame != robot.end_effector:
         robot.frame_id(frame)
         # The descriptor's reach model is its own end effector's: another frame gets its own.
@@ -113,6 +121,19 @@ def robot_from_argument(
         q = parse_numbers(home, "--home", robot.nq)
         robot = replace(robot, home=robot.check_configuration(q, what="--home"))
     return robot
+
+
+def _xacro_arguments(values: Sequence[str]) -> dict[str, str]:
+    """``--xacro-arg name:=value`` flags as a mapping, as ``xacro`` itself reads them."""
+    arguments = {}
+    for value in values:
+        name, separator, text = value.partition(":=")
+        if not separator or not name.strip():
+            raise InvalidParameterError(
+                f"--xacro-arg {value!r}: expected NAME:=VALUE, such as --xacro-arg prefix:=left_"
+            )
+        arguments[name.strip()] = text
+    return arguments
 
 
 def read_waypoints(path: str | Path) -> tuple[str, Trajectory]:

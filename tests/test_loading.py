@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 import warnings
 from pathlib import Path
@@ -254,6 +255,18 @@ def test_a_xacro_file_loads_with_its_includes_and_arguments(tmp_path, capsys) ->
     longer = load_urdf(path, xacro_args={"length": "0.5"})
     assert longer.transform_frame_to_world(np.zeros(3)).translation[2] == pytest.approx(1.1)
     assert main(["inspect", str(path)]) == 0 and "tool" in capsys.readouterr().out
+    # On the command line, --xacro-arg NAME:=VALUE sets them, as xacro's own NAME:=VALUE does.
+    saved = tmp_path / "run.npz"
+    argv = ["track", "--robot", str(path), "--xacro-arg", "length:=0.5", "--duration", "0.2", "--save", str(saved)]
+    assert main([*argv, "--json"]) == 0 and json.loads(capsys.readouterr().out)["frame"] == "tool"
+    run = np.load(saved)
+    reached = longer.transform_frame_to_world(run["q"][0], "tool").translation
+    assert np.linalg.norm(run["x"][0][:3] - reached) <= 1e-6  # the 0.5 m links, not the default 0.3 m
+    assert np.linalg.norm(robot.transform_frame_to_world(run["q"][0], "tool").translation - reached) > 0.1
+    assert main(["inspect", str(path), "--xacro-arg", "length=0.5"]) == 2
+    assert "expected NAME:=VALUE" in capsys.readouterr().err
+    assert main(["inspect", "ur5", "--xacro-arg", "length:=0.5"]) == 2
+    assert "--xacro-arg applies to a .xacro path" in capsys.readouterr().err
     (tmp_path / "broken.xacro").write_text(_ARM_XACRO.replace("${L}", "${nothing}"))
     with pytest.raises(URDFError, match=r"broken.xacro: xacro could not expand it: name 'nothing' is not"):
         load_urdf(tmp_path / "broken.xacro")

@@ -88,6 +88,18 @@ def robot_flags(command: argparse.ArgumentParser) -> None:
         "a well-conditioned one within the limits",
     )
     mimic_flag(command)
+    xacro_flag(command)
+
+
+def xacro_flag(command: argparse.ArgumentParser) -> None:
+    """Add ``--xacro-arg NAME:=VALUE``: a xacro file's arguments (repeatable)."""
+    command.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="for a .xacro path: the value of one of its <xacro:arg> (repeat for more), as xacro NAME:=VALUE",
+    )
 
 
 def mimic_flag(command: argparse.ArgumentParser) -> None:

@@ -10,7 +10,7 @@ import pinocchio as pin
 from ..inputs import robot_from_argument
 from ..stance import find_feet
 from ..standard_paths import stack_toml, starter_stack
-from ._common import mimic_flag, strict_json
+from ._common import mimic_flag, strict_json, xacro_flag
 
 
 def add_parser(commands: Any) -> None:
@@ -28,11 +28,14 @@ def add_parser(commands: Any) -> None:
         help="for a URDF path: a free-flyer root joint; a robot with feet then gets a starter stack to run",
     )
     mimic_flag(inspect)
+    xacro_flag(inspect)
 
 
 def run_inspect(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik inspect``: the robot's joints, limits, frames and suggested end effector."""
-    robot = robot_from_argument(args.robot, mimic=not args.no_mimic, flag="inspect", floating_base=args.floating_base)
+    robot = robot_from_argument(
+        args.robot, xacro_args=args.xacro_arg, mimic=not args.no_mimic, flag="inspect", floating_base=args.floating_base
+    )
     model = robot.model
     joints = []
     for index in range(1, model.njoints):

@@ -76,7 +76,12 @@ def run(args: argparse.Namespace) -> int:
             f"--floating-base applies to a URDF path; the stock robot {args.robot!r} has its descriptor's base"
         )
     robot = robot_from_argument(
-        args.robot, args.frame, args.home, mimic=not args.no_mimic, floating_base=args.floating_base
+        args.robot,
+        args.frame,
+        args.home,
+        xacro_args=args.xacro_arg,
+        mimic=not args.no_mimic,
+        floating_base=args.floating_base,
     )
     tasks = _tasks(args, robot)
     if args.drag is None and not draggable_tasks(tasks):

@@ -39,7 +39,7 @@ def run_place(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik place`` and return its JSON summary."""
     from ..reach import ReachSettings, place_base, reachability_map, read_map_header
 
-    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
+    robot = robot_from_argument(args.robot, args.frame, args.home, xacro_args=args.xacro_arg, mimic=not args.no_mimic)
     rows = read_targets(args.tasks)
     poses = []
     for index, row in enumerate(rows):

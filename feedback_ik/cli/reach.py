@@ -65,7 +65,7 @@ def run_reach(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik reach`` and return its JSON summary."""
     from ..reach import ReachSettings, reachability_map
 
-    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
+    robot = robot_from_argument(args.robot, args.frame, args.home, xacro_args=args.xacro_arg, mimic=not args.no_mimic)
     if args.resume and args.out is None:
         raise FeedbackIKError("--resume goes on from a map stored with --out: give --out DIR")
     check_outputs(  # before the map: its hours are not lost to a path that cannot be written

@@ -45,7 +45,7 @@ def add_parser(commands: Any) -> None:
 
 def run_solve(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik solve`` and return its JSON summary."""
-    robot = robot_from_argument(args.robot, args.frame, args.home, mimic=not args.no_mimic)
+    robot = robot_from_argument(args.robot, args.frame, args.home, xacro_args=args.xacro_arg, mimic=not args.no_mimic)
     rows = np.array([args.target], dtype=float) if args.target is not None else read_targets(args.target_file)
     solutions = []
     for index, row in enumerate(rows):

@@ -216,7 +216,12 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
             f"--floating-base applies to a URDF path; the stock robot {args.robot!r} has its descriptor's base"
         )
     robot = robot_from_argument(
-        args.robot, args.frame, args.home, mimic=not args.no_mimic, floating_base=args.floating_base
+        args.robot,
+        args.frame,
+        args.home,
+        xacro_args=args.xacro_arg,
+        mimic=not args.no_mimic,
+        floating_base=args.floating_base,
     )
     if args.stack is not None:
         return _run_stack(
