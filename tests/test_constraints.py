@@ -180,3 +180,53 @@ def test_bad_joint_velocity_limits_are_refused_by_name(ur5: fik.Robot, tmp_path)
     with pytest.raises(InvalidParameterError, match=r"gives none for elbow_joint \(0\).*JointVelocityLimits\(limits="):
         fik.FeedbackIK(robot, fik.PoseTask(ur5.end_effector), velocity_limits=True)
     fik.FeedbackIK(robot, fik.PoseTask(ur5.end_effector), constraints=[fik.JointVelocityLimits(3.0)])
+
+
+def test_joint_half_spaces_hold_along_a_run_online_and_in_solve(ur5: fik.Robot) -> None:
+    """``JointHalfSpaces``: ``q_lift + q_elbow <= c``, which the free run breaks by 10 mrad,
+    holds to round-off in ``track``, in the controller (the same steps) and in ``solve``."""
+    from feedback_ik.constraints import JointHalfSpaces
+    from feedback_ik.standard_paths import se3_test_path
+
+    path = se3_test_path(ur5, duration=2.0)
+    task = fik.PoseTask("tool0")
+    free = fik.FeedbackIK(ur5, task).track(path, progress=False)
+    coupled = free.q[:, 1] + free.q[:, 2]
+    bound = coupled.max() - 0.01
+    wedge = JointHalfSpaces([[1.0, 1.0]], [bound], joints=["shoulder_lift_joint", "elbow_joint"])
+    solver = fik.FeedbackIK(ur5, task, constraints=[wedge])
+    run = solver.track(path, progress=False)
+    assert (run.q[:, 1] + run.q[:, 2] - bound).max() <= 1e-12
+    assert run.position_iae.max() > 100 * free.position_iae.max()  # the task gave way, as it must
+    controller = fik.FeedbackController(solver)
+    poses = path.poses(path.sample_times(DT))
+    ticks = np.array([controller.q] + [controller.step(a, b) for a, b in itertools.pairwise(poses)])
+    np.testing.assert_allclose(ticks, run.q, atol=1e-12)
+    target = path.poses(np.array([path.duration / 4]))[0]
+    held = fik.solve(ur5, target, constraints=[wedge], max_seeds=3)
+    assert held.q[1] + held.q[2] <= bound + 1e-9
+
+
+def test_joint_half_spaces_refuse_what_they_cannot_hold_by_name(ur5: fik.Robot) -> None:
+    from feedback_ik.constraints import JointHalfSpaces
+
+    with pytest.raises(ShapeMismatchError, match=r"A is \(1, 2\) and b is \(2,\)"):
+        JointHalfSpaces([[1.0, 1.0]], [0.1, 0.2])
+    with pytest.raises(InvalidParameterError, match="row 1 of A is all zeros"):
+        JointHalfSpaces([[1.0, 0.0], [0.0, 0.0]], [0.1, 0.2], joints=["elbow_joint", "wrist_1_joint"])
+    with pytest.raises(InvalidParameterError, match="JointHalfSpaces matrix A"):
+        JointHalfSpaces([[np.nan, 1.0]], [0.1], joints=["elbow_joint", "wrist_1_joint"])
+    with pytest.raises(ShapeMismatchError, match="A has 2 columns for 1 joints"):
+        JointHalfSpaces([[1.0, 1.0]], [0.1], joints=["elbow_joint"])
+    task = fik.PoseTask("tool0")
+    with pytest.raises(InvalidParameterError, match="has no joint 'knee'; its joints: shoulder_pan_joint"):
+        fik.FeedbackIK(ur5, task, constraints=[JointHalfSpaces([[1.0]], [0.1], joints=["knee"])])
+    with pytest.raises(ShapeMismatchError, match="A has 2 columns; 'ur5' has 6 joints"):
+        fik.FeedbackIK(ur5, task, constraints=[JointHalfSpaces([[1.0, 1.0]], [0.1])])
+    wheel = fik.load_urdf(
+        '<robot name="w"><link name="a"/><link name="b"/><joint name="spin" type="continuous">'
+        '<parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>',
+        end_effector="b",
+    )
+    with pytest.raises(InvalidParameterError, match="joint 'spin' has 2 coordinates"):
+        fik.FeedbackIK(wheel, fik.PositionTask("b"), constraints=[JointHalfSpaces([[1.0]], [0.1], joints=["spin"])])

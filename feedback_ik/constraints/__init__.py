@@ -2,6 +2,7 @@
 
 from .acceleration import JointAccelerationLimits
 from .base import BoundConstraint, Constraint
+from .half_spaces import JointHalfSpaces
 from .velocity import JointVelocityLimits
 
-__all__ = ["BoundConstraint", "Constraint", "JointAccelerationLimits", "JointVelocityLimits"]
+__all__ = ["BoundConstraint", "Constraint", "JointAccelerationLimits", "JointHalfSpaces", "JointVelocityLimits"]
