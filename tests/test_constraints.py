@@ -230,3 +230,54 @@ def test_joint_half_spaces_refuse_what_they_cannot_hold_by_name(ur5: fik.Robot) 
     )
     with pytest.raises(InvalidParameterError, match="joint 'spin' has 2 coordinates"):
         fik.FeedbackIK(wheel, fik.PositionTask("b"), constraints=[JointHalfSpaces([[1.0]], [0.1], joints=["spin"])])
+
+
+def _tool_to_base(robot: fik.Robot, q: np.ndarray) -> float:
+    apart = (
+        robot.transform_frame_to_world(q, "tool0").translation
+        - robot.transform_frame_to_world(q, "base_link").translation
+    )
+    return float(np.linalg.norm(apart))
+
+
+def test_a_frame_distance_is_kept_within_its_bounds_online_and_in_solve(ur5: fik.Robot) -> None:
+    """``FrameDistance``: the tool kept at least 1 cm farther from the base than the free
+    circle comes (the bound holds to 1e-6 m, the tracking loop's second order), and at most
+    1 cm nearer than home, which starts outside and is brought in at the first step."""
+    from feedback_ik.constraints import FrameDistance
+    from feedback_ik.standard_paths import se3_test_path
+
+    path = se3_test_path(ur5, duration=2.0)
+    task = fik.PoseTask("tool0")
+    free = np.array([_tool_to_base(ur5, q) for q in fik.FeedbackIK(ur5, task).track(path, progress=False).q])
+    nearest = free.min() + 0.01
+    kept = fik.FeedbackIK(ur5, task, constraints=[FrameDistance("tool0", "base_link", minimum=nearest)])
+    run = kept.track(path, progress=False)
+    assert min(_tool_to_base(ur5, q) for q in run.q) >= nearest - 1e-6
+    controller = fik.FeedbackController(kept)
+    poses = path.poses(path.sample_times(DT))
+    ticks = np.array([controller.q] + [controller.step(a, b) for a, b in itertools.pairwise(poses)])
+    np.testing.assert_allclose(ticks, run.q, atol=1e-12)
+    farthest = _tool_to_base(ur5, ur5.home) - 0.01
+    pulled = fik.FeedbackIK(ur5, task, constraints=[FrameDistance("tool0", "base_link", maximum=farthest)])
+    distances = [_tool_to_base(ur5, q) for q in pulled.track(path, progress=False).q]
+    assert distances[0] > farthest + 0.009 and max(distances[1:]) <= farthest + 1e-6
+    target = path.poses(np.array([0.0]))[0]  # home's pose: beyond the maximum
+    held = fik.solve(ur5, target, constraints=[FrameDistance("tool0", "base_link", maximum=farthest)], max_seeds=2)
+    assert not held.success and _tool_to_base(ur5, held.q) <= farthest + 1e-4
+
+
+def test_a_frame_distance_refuses_what_it_cannot_hold_by_name(ur5: fik.Robot) -> None:
+    from feedback_ik.constraints import FrameDistance
+    from feedback_ik.exceptions import FrameNotFoundError
+
+    with pytest.raises(InvalidParameterError, match="needs minimum=, maximum= or both"):
+        FrameDistance("tool0", "base_link")
+    with pytest.raises(InvalidParameterError, match=r"minimum 0\.5 m is above its maximum 0\.2 m"):
+        FrameDistance("tool0", "base_link", 0.5, 0.2)
+    with pytest.raises(InvalidParameterError, match="FrameDistance minimum"):
+        FrameDistance("tool0", "base_link", minimum=-0.1)
+    with pytest.raises(InvalidParameterError, match="'tool0' and itself"):
+        FrameDistance("tool0", "tool0", maximum=0.1)
+    with pytest.raises(FrameNotFoundError, match="hand"):
+        fik.FeedbackIK(ur5, fik.PoseTask("tool0"), constraints=[FrameDistance("tool0", "hand", maximum=0.1)])

@@ -2,7 +2,15 @@
 
 from .acceleration import JointAccelerationLimits
 from .base import BoundConstraint, Constraint
+from .distance import FrameDistance
 from .half_spaces import JointHalfSpaces
 from .velocity import JointVelocityLimits
 
-__all__ = ["BoundConstraint", "Constraint", "JointAccelerationLimits", "JointHalfSpaces", "JointVelocityLimits"]
+__all__ = [
+    "BoundConstraint",
+    "Constraint",
+    "FrameDistance",
+    "JointAccelerationLimits",
+    "JointHalfSpaces",
+    "JointVelocityLimits",
+]
