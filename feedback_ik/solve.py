@@ -227,6 +227,8 @@ def solve(
         stepper = _solve_stepper(robot, task, damping, compiled, custom=custom, constraints=constraints)
     task = stepper.tasks[0]
     q = nominal_configuration(robot) if q0 is None else robot.check_configuration(q0, what="seed q0")
+    if q0 is None and stepper.constraints and not _keeps(stepper.constraints, q):
+        q = robot.home if _keeps(stepper.constraints, robot.home) else q  # a first seed inside, where there is one
     deadline = None if timeout is None else time.perf_counter() + timeout
     tolerance_squared = tolerance * tolerance
     start = time.perf_counter()
@@ -267,8 +269,10 @@ def solve(
             if error_squared < best_error_squared:
                 best_q, best_error_squared = q, error_squared
             if error_squared <= tolerance_squared:
-                if constraint is None:
+                if constraint is None and _keeps(stepper.constraints, q):
                     return SolveResult(q, math.sqrt(error_squared), iterations, seed, True, time.perf_counter() - start)
+                if constraint is None:
+                    break  # converged where a constraint's row is broken (a seed from outside): restart
                 clearance = constraint.clearance(q)[1]
                 if clearance >= -CLEARANCE_ROUND_OFF:
                     seconds = time.perf_counter() - start
@@ -284,11 +288,25 @@ def solve(
         if deadline is not None and time.perf_counter() > deadline:
             break
         rng = np.random.default_rng(0) if rng is None else rng  # made only for a restart
-        q = robot.random_configuration(rng) if constraint is None else _free_configuration(robot, constraint, rng)
+        if constraint is not None:
+            q = _free_configuration(robot, constraint, rng)
+        elif stepper.constraints:
+            q = _kept_configuration(robot, stepper.constraints, rng)
+        else:
+            q = robot.random_configuration(rng)
     seconds = time.perf_counter() - start
     if not custom:  # say why, when the reason is that no configuration reaches the target
         _warn_if_out_of_reach(robot, task.frame, target)
     if constraint is None:
+        if stepper.constraints and not _keeps(stepper.constraints, best_q):
+            warnings.warn(
+                FeedbackIKWarning(
+                    f"no configuration that keeps the constraints ({', '.join(map(repr, constraints))}) was found for "
+                    f"the target in {seed} seeds and {iterations} iterations; the best attempt, which breaks one, is "
+                    "returned with success=False"
+                ),
+                stacklevel=2,
+            )
         return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, seconds)
     warnings.warn(
         FeedbackIKWarning(
@@ -300,6 +318,20 @@ def solve(
     return SolveResult(
         best_q, math.sqrt(best_error_squared), iterations, seed, False, seconds, constraint.clearance(best_q)[1]
     )
+
+
+#: A configuration keeps a constraint when no row of it asks for more than this of a step.
+CONSTRAINT_ROUND_OFF = 1e-6
+
+
+def _keeps(constraints: Sequence[Any], q: FloatArray) -> bool:
+    """Whether ``q`` keeps every bound constraint: at ``q``, no row ``A dq >= b`` needs a step
+    (``b <= 0``, to :data:`CONSTRAINT_ROUND_OFF`)."""
+    for bound in constraints:
+        rows = bound.rows(q, 0.0) if bound.has_rows and bound.bounds_configurations else None
+        if rows is not None and rows[1].size and float(np.max(rows[1])) > CONSTRAINT_ROUND_OFF:
+            return False
+    return True
 
 
 #: ``iterations_per_seed`` beyond this is this: a seed then runs until it converges or stalls
@@ -473,6 +505,17 @@ def _free_configuration(robot: Robot, constraint: CollisionConstraint, rng: np.r
     q = robot.random_configuration(rng)
     for _ in range(FREE_SEED_DRAWS - 1):
         if constraint.clearance(q)[1] >= 0.0:
+            return q
+        q = robot.random_configuration(rng)
+    return q
+
+
+def _kept_configuration(robot: Robot, constraints: Sequence[Any], rng: np.random.Generator) -> FloatArray:
+    """A random configuration within the limits that keeps the constraints (:func:`_keeps`),
+    or the last one drawn after :data:`FREE_SEED_DRAWS` tries (the iterations may still bring it in)."""
+    q = robot.random_configuration(rng)
+    for _ in range(FREE_SEED_DRAWS - 1):
+        if _keeps(constraints, q):
             return q
         q = robot.random_configuration(rng)
     return q

@@ -281,3 +281,51 @@ def test_a_frame_distance_refuses_what_it_cannot_hold_by_name(ur5: fik.Robot) ->
         FrameDistance("tool0", "tool0", maximum=0.1)
     with pytest.raises(FrameNotFoundError, match="hand"):
         fik.FeedbackIK(ur5, fik.PoseTask("tool0"), constraints=[FrameDistance("tool0", "hand", maximum=0.1)])
+
+
+def test_an_axis_kept_in_a_cone_online_and_in_solve(ur5: fik.Robot) -> None:
+    """``AxisInCone``: the circle's orientation wobble tilts the tool's z axis 0.125 rad from
+    home's; kept within a 0.05 rad cone, the axis stays within it to 1e-5 rad along the run
+    and in the controller (the same steps), and a solve to a tilted pose stops at the cone."""
+    from feedback_ik.constraints import AxisInCone
+    from feedback_ik.standard_paths import se3_test_path
+
+    path = se3_test_path(ur5, duration=5.0)
+    task = fik.PoseTask("tool0")
+    down = ur5.transform_frame_to_world(ur5.home).rotation[:, 2]
+
+    def tilt(q: np.ndarray) -> float:
+        return float(np.arccos(np.clip(ur5.transform_frame_to_world(q).rotation[:, 2] @ down, -1.0, 1.0)))
+
+    free = fik.FeedbackIK(ur5, task).track(path, progress=False)
+    assert max(tilt(q) for q in free.q) > 0.12
+    cone = AxisInCone("tool0", "z", down, half_angle=0.05)
+    kept = fik.FeedbackIK(ur5, task, constraints=[cone])
+    run = kept.track(path, progress=False)
+    assert max(tilt(q) for q in run.q) <= 0.05 + 1e-5
+    controller = fik.FeedbackController(kept)
+    poses = path.poses(path.sample_times(DT))[:1001]
+    ticks = np.array([controller.q] + [controller.step(a, b) for a, b in itertools.pairwise(poses)])
+    np.testing.assert_allclose(ticks, run.q[:1001], atol=1e-12)
+    home = ur5.transform_frame_to_world(ur5.home)
+    inside = home * pin.SE3(pin.exp3(np.array([0.03, 0.0, 0.0])), np.array([0.02, 0.0, 0.0]))
+    solved = fik.solve(ur5, inside, constraints=[cone], max_seeds=4)
+    assert solved.success and tilt(solved.q) <= 0.05 + 1e-6
+    outside = home * pin.SE3(pin.exp3(np.array([0.3, 0.0, 0.0])), np.zeros(3))
+    with pytest.warns(fik.FeedbackIKWarning, match=r"no configuration that keeps the constraints \(AxisInCone"):
+        held = fik.solve(ur5, outside, constraints=[cone], max_seeds=2)
+    assert not held.success  # a converged pose that breaks the cone is no solution
+
+
+def test_an_axis_in_cone_refuses_what_it_cannot_hold_by_name(ur5: fik.Robot) -> None:
+    from feedback_ik.constraints import AxisInCone
+    from feedback_ik.exceptions import FrameNotFoundError
+
+    with pytest.raises(InvalidParameterError, match="axis 'w'; expected one of x, y, z"):
+        AxisInCone("tool0", "w")
+    with pytest.raises(InvalidParameterError, match="has no length"):
+        AxisInCone("tool0", "z", (0.0, 0.0, 0.0))
+    with pytest.raises(InvalidParameterError, match=r"half_angle 3\.5 rad; expected an angle in \[0, pi\)"):
+        AxisInCone("tool0", "z", half_angle=3.5)
+    with pytest.raises(FrameNotFoundError, match="camera"):
+        fik.FeedbackIK(ur5, fik.PoseTask("tool0"), constraints=[AxisInCone("camera")])

@@ -2,11 +2,13 @@
 
 from .acceleration import JointAccelerationLimits
 from .base import BoundConstraint, Constraint
+from .cone import AxisInCone
 from .distance import FrameDistance
 from .half_spaces import JointHalfSpaces
 from .velocity import JointVelocityLimits
 
 __all__ = [
+    "AxisInCone",
     "BoundConstraint",
     "Constraint",
     "FrameDistance",

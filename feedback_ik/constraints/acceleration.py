@@ -52,6 +52,8 @@ class JointAccelerationLimits(Constraint):
 class _BoundAccelerationLimits(BoundConstraint):
     """:class:`JointAccelerationLimits` with the previous step's increment."""
 
+    bounds_configurations = False  # rows on the motion, not on where the robot is
+
     def __init__(self, change: FloatArray) -> None:
         self.change = change  # a_max dt^2 per joint: the most an increment may differ from the last
         nv = change.shape[0]

@@ -42,10 +42,14 @@ class BoundConstraint(ABC):
             stepper with such a constraint takes the numpy step).
         velocity_limit: A bound per joint on the step's speed [rad/s or m/s] (``nv``), that
             every stage carries (the step scaled down as a whole), or ``None``.
+        bounds_configurations: Whether the rows bound where the robot may be: at an allowed
+            ``q`` no row needs a step (``b <= 0``), so :func:`~feedback_ik.solve` can check a
+            solution by them. ``False`` for rows on the motion itself (acceleration limits).
     """
 
     has_rows: bool = True
     velocity_limit: FloatArray | None = None
+    bounds_configurations: bool = True
 
     def start_run(self) -> None:  # noqa: B027 - a constraint with no state has nothing to do
         """A run (or a controller) starts, at rest."""
