@@ -329,3 +329,53 @@ def test_an_axis_in_cone_refuses_what_it_cannot_hold_by_name(ur5: fik.Robot) -> 
         AxisInCone("tool0", "z", half_angle=3.5)
     with pytest.raises(FrameNotFoundError, match="camera"):
         fik.FeedbackIK(ur5, fik.PoseTask("tool0"), constraints=[AxisInCone("camera")])
+
+
+def test_the_centre_of_mass_stays_over_the_support_polygon_while_a_hand_reaches() -> None:
+    """``CenterOfMassInSupport``: Talos's feet held, its left hand sent 50 cm forward and 30 cm
+    down. Free, the loop leans the body over and the centre of mass leaves the feet's polygon
+    by 28 cm; held 2 cm inside it, the centre of mass stays (to 1e-6 m) and the hand still
+    reaches its target."""
+    from feedback_ik.constraints import CenterOfMassInSupport
+
+    talos = fik.load_robot("talos")
+    feet = [fik.PoseTask("left_sole_link"), fik.PoseTask("right_sole_link")]
+    hand = fik.PoseTask("gripper_left_base_link", priority=1)
+    support = CenterOfMassInSupport(["left_sole_link", "right_sole_link"], margin=0.02, sole=(0.2, 0.1))
+    start = talos.transform_frame_to_world(talos.home, hand.frame)
+    goal = start.translation + np.array([0.5, 0.0, -0.3])
+    check = support.bind(talos, DT)
+    outcomes = []
+    for constraints in ([], [support]):
+        controller = fik.FeedbackController(fik.FeedbackIK(talos, [*feet, hand], constraints=constraints))
+        outside = -np.inf
+        for k in range(1300):
+            share = min(1.0, k / 1000)
+            target = pin.SE3(start.rotation, (1.0 - share) * start.translation + share * goal)
+            q = controller.step(targets={hand.name: target})
+            outside = max(outside, float(check.rows(q, 0.0)[1].max()))  # > 0: beyond the margin
+        reached = np.linalg.norm(talos.transform_frame_to_world(q, hand.frame).translation - goal)
+        outcomes.append((outside, reached))
+    (free_outside, _), (held_outside, held_reached) = outcomes
+    assert free_outside > 0.1 and held_outside <= 1e-6 and held_reached <= 1e-6
+
+
+def test_a_support_polygon_is_the_convex_hull_of_the_contacts() -> None:
+    from feedback_ik.constraints.support import convex_hull
+
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5], [0.5, 0.0]], dtype=float)
+    np.testing.assert_array_equal(convex_hull(square), [[0, 0], [1, 0], [1, 1], [0, 1]])
+    assert len(convex_hull(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]))) == 2  # collinear: no polygon
+
+
+def test_a_support_polygon_refuses_what_it_cannot_hold_by_name() -> None:
+    from feedback_ik.constraints import CenterOfMassInSupport
+
+    with pytest.raises(InvalidParameterError, match="contacts are foot frames"):
+        CenterOfMassInSupport("left_sole_link")
+    with pytest.raises(InvalidParameterError, match="CenterOfMassInSupport margin"):
+        CenterOfMassInSupport(["a", "b"], margin=-0.01)
+    with pytest.raises(InvalidParameterError, match="CenterOfMassInSupport sole"):
+        CenterOfMassInSupport(["a", "b"], sole=(0.2, 0.0))
+    with pytest.raises(InvalidParameterError, match="contact points of 'a'"):
+        CenterOfMassInSupport({"a": [[0.0, np.nan, 0.0]]})

@@ -5,11 +5,13 @@ from .base import BoundConstraint, Constraint
 from .cone import AxisInCone
 from .distance import FrameDistance
 from .half_spaces import JointHalfSpaces
+from .support import CenterOfMassInSupport
 from .velocity import JointVelocityLimits
 
 __all__ = [
     "AxisInCone",
     "BoundConstraint",
+    "CenterOfMassInSupport",
     "Constraint",
     "FrameDistance",
     "JointAccelerationLimits",
