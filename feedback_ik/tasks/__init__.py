@@ -14,6 +14,7 @@ from ..kinematics import FRAME_JACOBIAN_REFERENCE
 from .axis import AxisTask
 from .base import Task, wrap_angle, wrap_angles, yaw_of
 from .center_of_mass import CenterOfMassTask
+from .gear import GearTask
 from .joint import JointTask
 from .orientation import OrientationTask
 from .pose import PoseTask
@@ -33,6 +34,7 @@ TASKS: dict[str, type[Task]] = {
         RelativePoseTask,
         CenterOfMassTask,
         JointTask,
+        GearTask,
     )
 }
 
@@ -45,7 +47,7 @@ def make_task(kind: str, frame: str | None = None, **options: Any) -> Task:
 
     Args:
         kind: ``"position"``, ``"position_yaw"``, ``"pose"``, ``"orientation"``, ``"axis"``,
-            ``"relative_pose"``, ``"center_of_mass"`` or ``"joint"``.
+            ``"relative_pose"``, ``"center_of_mass"``, ``"joint"`` or ``"gear"``.
         frame: The frame, for the frame tasks (and ``relative_pose``).
         **options: The task's other arguments (``priority``, ``weight``, ``reference_frame``, ...).
     """
@@ -66,6 +68,7 @@ __all__ = [
     "TASKS",
     "AxisTask",
     "CenterOfMassTask",
+    "GearTask",
     "JointTask",
     "OrientationTask",
     "PoseTask",
