@@ -127,7 +127,9 @@ def stack_from_entries(
     (its two largest singular vectors): where a short chain such as a finger moves best.
 
     A ``"joint"`` entry is the null-space posture toward home (the rate-free P law with
-    ``kp = 1`` and the Jacobian transpose, as :class:`~feedback_ik.posture.Posture`).
+    ``kp = 1`` and the Jacobian transpose, as :class:`~feedback_ik.posture.Posture`). A
+    ``"gear"`` entry names its ``primary`` and ``follower`` joints, and optionally its
+    ``ratio`` and ``offset`` (:class:`~feedback_ik.tasks.GearTask`).
 
     Args:
         robot: The robot.
@@ -148,6 +150,11 @@ def stack_from_entries(
         if kind == "joint":
             options["law"] = ProportionalLaw(kp=1.0, feedforward=False, midpoint=False)
             task = make_task(kind, configuration=robot.home, name="posture", **options)
+        elif kind == "gear":
+            gear = {key: entry[key] for key in ("primary", "follower", "ratio", "offset") if key in entry}
+            if "primary" not in gear or "follower" not in gear:
+                raise FeedbackIKError(f"{origin}: a gear entry needs primary = and follower = (joint names)")
+            task = make_task(kind, **gear, **options)
         else:
             task = make_task(kind, entry.get("frame"), **options)
         tasks.append(task)

@@ -51,3 +51,23 @@ def test_a_gear_refuses_what_it_cannot_couple_by_name(panda: fik.Robot) -> None:
     with pytest.raises(FeedbackIKError, match="knee"):
         fik.FeedbackIK(panda, [GearTask("panda_joint1", "knee")])
     assert isinstance(make_task("gear", primary="panda_joint1", follower="panda_joint2"), GearTask)
+
+
+def test_a_gear_runs_from_a_stack_file(tmp_path, capsys) -> None:
+    import json
+
+    from feedback_ik.cli import main
+
+    stack = tmp_path / "stack.toml"
+    stack.write_text(
+        '[[stack]]\nkind = "position"\nframe = "panda_hand_tcp"\npriority = 0\npath = "circle"\n\n'
+        '[[stack]]\nkind = "gear"\nprimary = "panda_joint1"\nfollower = "panda_joint3"\nratio = -1.0\n'
+        "offset = 0.2\npriority = 1\n",
+        encoding="utf-8",
+    )
+    assert main(["track", "--robot", "panda", "--stack", str(stack), "--duration", "1", "--json"]) == 0
+    tasks = json.loads(capsys.readouterr().out)["tasks"]
+    assert tasks["gear:panda_joint3"]["residual"] <= 1e-6 and tasks["position:panda_hand_tcp"]["max"] <= 1e-4
+    stack.write_text('[[stack]]\nkind = "gear"\npriority = 1\n', encoding="utf-8")
+    assert main(["track", "--robot", "panda", "--stack", str(stack), "--duration", "1"]) == 2
+    assert "a gear entry needs primary = and follower =" in capsys.readouterr().err
