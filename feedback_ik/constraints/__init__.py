@@ -2,6 +2,7 @@
 
 from .acceleration import JointAccelerationLimits
 from .base import BoundConstraint, Constraint
+from .closure import LoopClosure
 from .cone import AxisInCone
 from .distance import FrameDistance
 from .half_spaces import JointHalfSpaces
@@ -17,4 +18,5 @@ __all__ = [
     "JointAccelerationLimits",
     "JointHalfSpaces",
     "JointVelocityLimits",
+    "LoopClosure",
 ]
