@@ -13,6 +13,7 @@ from pathlib import Path
 
 from numpy.typing import ArrayLike
 
+from .assembly import assembled_configuration
 from .conditioning import task_for_rank, well_conditioned_configuration
 from .end_effector import suggest_end_effector
 from .exceptions import InvalidParameterError
@@ -34,6 +35,7 @@ def load_urdf(
     mimic: bool = True,
     collision_srdf: str | Path | None = None,
     xacro_args: Mapping[str, str] | None = None,
+    loops: Sequence[tuple[str, str] | tuple[str, str, str]] = (),
 ) -> Robot:
     """Load any URDF (or MuJoCo MJCF), from a file path or an XML string, as a
     :class:`~feedback_ik.robot.Robot`.
@@ -71,6 +73,11 @@ def load_urdf(
             leaves out (:class:`~feedback_ik.collision.CollisionModel`); without one, the check
             leaves out adjacent links and the pairs in contact at home, and says so.
         xacro_args: The values of a xacro file's ``<xacro:arg>`` directives, by name.
+        loops: The closures of a closed chain, ``(frame_a, frame_b)`` or ``(frame_a, frame_b,
+            kind)`` with ``kind`` ``"ball"`` (the default) or ``"weld"``: the URDF is its
+            spanning tree, and every run holds ``frame_a`` on ``frame_b``
+            (:class:`~feedback_ik.constraints.LoopClosure`). The default home is then assembled:
+            the conditioned draw with its loops closed (:mod:`feedback_ik.assembly`).
 
     Returns:
         The robot.
@@ -96,6 +103,8 @@ def load_urdf(
         locked_configuration=locked_configuration,
         mimic=mimic,
     )
+    if loops:
+        robot = replace(robot, loops=_loops(loops))
     if collision_srdf is not None:
         srdf = Path(collision_srdf).expanduser()
         if not srdf.is_file():
@@ -106,7 +115,21 @@ def load_urdf(
         robot = replace(robot, end_effector=suggest_end_effector(robot))
     if home is None and not robot.locked_joints:
         robot = replace(robot, home=well_conditioned_configuration(robot))
+        if robot.loops:  # a closed chain's home: the draw, assembled
+            robot = replace(robot, home=assembled_configuration(robot, robot.home))
         feet = find_feet(robot) if robot.floating_base == "free-flyer" else ()
         if feet:  # a humanoid or a quadruped on a floating base: stand it on its feet
             robot = replace(robot, home=stance_configuration(robot, robot.home, feet))
     return replace(robot, default_task=task_for_rank(robot))  # what the CLI runs: a task the frame can do
+
+
+def _loops(loops: Sequence[tuple[str, ...]]) -> tuple[tuple[str, str, str], ...]:
+    """``loops=`` as ``(frame_a, frame_b, kind)`` triples."""
+    if isinstance(loops, str) or not isinstance(loops, Sequence):
+        raise InvalidParameterError(f"loops must be a sequence of (frame_a, frame_b[, kind]), got {loops!r:.80}")
+    triples = []
+    for loop in loops:
+        if not isinstance(loop, tuple | list) or len(loop) not in (2, 3) or not all(isinstance(x, str) for x in loop):
+            raise InvalidParameterError(f"loop {loop!r:.80}: expected (frame_a, frame_b) or (frame_a, frame_b, kind)")
+        triples.append((loop[0], loop[1], loop[2] if len(loop) == 3 else "ball"))
+    return tuple(triples)

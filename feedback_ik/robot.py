@@ -190,6 +190,9 @@ class Robot:
             their own, so the rule holds by construction) rather than as independent joints.
         collision_srdf: An SRDF whose ``<disable_collisions>`` pairs the self-collision
             check leaves out (:mod:`feedback_ik.collision`), or ``None``.
+        loops: The closures that make the tree a closed chain, ``(frame_a, frame_b, kind)``
+            with ``kind`` ``"ball"`` or ``"weld"``: every stepper of the robot holds them
+            (:class:`~feedback_ik.constraints.LoopClosure`) above every task.
     """
 
     model: pin.Model
@@ -208,6 +211,7 @@ class Robot:
     mimic_joints: tuple[MimicJoint, ...] = ()
     mimic: bool = False
     collision_srdf: Path | None = None
+    loops: tuple[tuple[str, str, str], ...] = ()
     _frame_names: tuple[str, ...] = field(init=False, repr=False)
     _frame_ids: dict[str, int] = field(init=False, repr=False, compare=False)
     _thread_local: threading.local = field(init=False, repr=False, compare=False)
@@ -226,6 +230,13 @@ class Robot:
                 self._frame_ids[frame.name] = index
         self._units = _UnitParts.of(self.model)
         self.frame_id(self.end_effector)
+        for loop in self.loops:
+            if not (isinstance(loop, tuple) and len(loop) == 3 and loop[2] in ("ball", "weld")):
+                raise InvalidParameterError(
+                    f"loop {loop!r:.80}: expected (frame_a, frame_b, kind) with kind 'ball' or 'weld'"
+                )
+            self.frame_id(loop[0])
+            self.frame_id(loop[1])
         # Loading a robot runs no compiled code: numba starts with the first run, not with every load.
         self.home = _check_configuration(self.model, self._units, self.home, "home configuration", self.name)
 

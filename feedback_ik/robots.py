@@ -30,6 +30,10 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     plane_axes = [0, 1]             # tool-frame axes spanning the circle's plane
     feasible = false                # true: keep the orientation the arm can reach
 
+    [[loop]]                        # optional, one per closure of a closed chain (the URDF its tree)
+    frames = ["coupler_tip", "rocker_tip"]
+    kind = "ball"                   # or "weld"
+
     [[stack]]                       # optional: the robot's default task stack, stored raw
     kind = "pose"                   # a non-empty string: pose, position, center_of_mass, joint...
     frame = "tool0"                 # optional: a frame of the model
@@ -105,6 +109,7 @@ class RobotDescriptor:
     reference_posture: dict[str, str] | None = field(default=None, hash=False, compare=False)
     stack: tuple[dict[str, Any], ...] = field(default=(), hash=False, compare=False)
     collision_srdf: str | None = None
+    loops: tuple[tuple[str, str, str], ...] = ()
 
     @property
     def urdf_path(self) -> Path:
@@ -145,6 +150,17 @@ def stack_entry(entry: object, index: int, file: Path) -> dict[str, Any]:
     return dict(entry)
 
 
+def _loop_entry(entry: Any, index: int, file: Path) -> tuple[str, str, str]:
+    """Check one ``[[loop]]`` table: ``frames = [a, b]`` and an optional ``kind``."""
+    frames = entry.get("frames") if isinstance(entry, dict) else None
+    kind = entry.get("kind", "ball") if isinstance(entry, dict) else None
+    if not (isinstance(frames, list) and len(frames) == 2 and all(isinstance(f, str) for f in frames)):
+        raise FeedbackIKError(f"{file}: loop entry {index} is {entry!r:.80}; expected frames = [frame_a, frame_b]")
+    if kind not in ("ball", "weld"):
+        raise FeedbackIKError(f"{file}: loop entry {index} has kind {kind!r}; expected 'ball' or 'weld'")
+    return frames[0], frames[1], kind
+
+
 def _parse_descriptor(file: Path) -> RobotDescriptor:
     try:
         raw = tomllib.loads(file.read_text(encoding="utf-8"))
@@ -176,6 +192,7 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             reference_posture=reference,
             stack=tuple(stack_entry(entry, i, file) for i, entry in enumerate(stack)),
             collision_srdf=None if raw.get("collision_srdf") is None else str(raw["collision_srdf"]),
+            loops=tuple(_loop_entry(entry, i, file) for i, entry in enumerate(raw.get("loop", []))),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise FeedbackIKError(f"robot descriptor {file} is missing or mistypes {error}") from error
@@ -280,6 +297,7 @@ def load_robot(name: str) -> Robot:
         collision_srdf=(
             None if descriptor.collision_srdf is None else example_robot_data_dir() / descriptor.collision_srdf
         ),
+        loops=descriptor.loops,
     )
     for index, entry in enumerate(descriptor.stack):
         if "frame" in entry and entry["frame"] not in robot.frame_names:

@@ -210,9 +210,10 @@ def solve(
     elif not isinstance(task, Task):
         raise InvalidParameterError(f"solve's task must be a feedback_ik Task, got {type(task).__name__}")
     else:
-        target = task.check_target(target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
         task = copy.copy(task)  # the solve's own law and map: one Levenberg-Marquardt step per iteration
         task.law = task.joint_map = None
+        task.bind(robot)  # a task's size may be the robot's (a joint task): known before its target is checked
+        target = task.check_target(target_pose(target) if isinstance(task, PoseTask) else target, "solve target")
     constraint = None
     if avoid_collisions is not None:
         _check_static_collisions(avoid_collisions)

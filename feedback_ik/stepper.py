@@ -53,6 +53,7 @@ from . import _compiled, _compiled_kinematics, _compiled_run, _compiled_stack
 from .checks import LARGEST, RIGID_TOLERANCE, check_instance, check_real
 from .collision import CollisionAvoidance
 from .constraints.base import Constraint
+from .constraints.closure import LoopClosure
 from .constraints.velocity import JointVelocityLimits
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacobian_calls
@@ -196,6 +197,8 @@ class Stepper:
                     f"constraints must be feedback_ik Constraint objects, got {type(constraint).__name__}: "
                     f"{constraint!r:.80}"
                 )
+        # A closed chain's loops come first, above everything the user gives.
+        constraints = [*(LoopClosure(a, b, kind) for a, b, kind in robot.loops), *constraints]
         if velocity_limits:  # the shorthand of JointVelocityLimits()
             constraints = [*constraints, JointVelocityLimits()]
         if collisions is not None:  # the shorthand of constraints=[collisions]

@@ -95,3 +95,54 @@ def test_a_closure_refuses_what_it_cannot_close_by_name(four_bar: fik.Robot) -> 
         LoopClosure("coupler_tip", "coupler_tip")
     with pytest.raises(FrameNotFoundError, match="no_tip"):
         fik.FeedbackIK(four_bar, [fik.JointTask()], constraints=[LoopClosure("coupler_tip", "no_tip")])
+
+
+def test_a_robot_loaded_with_its_loops_holds_them_in_every_run_and_starts_assembled() -> None:
+    """``load_urdf(..., loops=[...])``: the default home, drawn open, is assembled (1e-10), and
+    ``track`` and ``solve`` hold the closure with no constraint given."""
+    from feedback_ik.assembly import loop_residual
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FeedbackIKWarning)
+        robot = fik.load_urdf(FOUR_BAR, end_effector="coupler_tip", loops=[("coupler_tip", "rocker_tip")])
+    assert robot.loops == (("coupler_tip", "rocker_tip", "ball"),)
+    assert loop_residual(robot, robot.home) <= 1e-10
+    crank = fik.JointTask(joints=["crank_joint"])
+    start = robot.home[0]
+    times = np.linspace(0.0, 1.0, 11)
+    # Whichever branch the assembly found, the crank turns and the loop stays closed.
+    path = WaypointTrajectory(times, np.array([robot.home + np.array([0.5 * t, 0.0, 0.0]) for t in times]))
+    run = fik.FeedbackIK(robot, [crank], posture=None).track({crank: path}, progress=False)
+    assert max(loop_residual(robot, q) for q in run.q) <= 1e-7 and abs(run.q[-1, 0] - (start + 0.5)) <= 1e-5
+    target = robot.home + np.array([0.3, 0.0, 0.0])
+    solved = fik.solve(robot, target, task=fik.JointTask(joints=["crank_joint"]), tolerance=1e-9)
+    assert solved.success and loop_residual(robot, solved.q) <= 1e-9 and abs(solved.q[0] - target[0]) <= 1e-8
+
+
+def test_bad_loops_are_refused_by_name() -> None:
+    with pytest.raises(InvalidParameterError, match=r"loop \('coupler_tip',\): expected \(frame_a, frame_b\)"):
+        fik.load_urdf(FOUR_BAR, end_effector="coupler_tip", loops=[("coupler_tip",)])
+    with pytest.raises(FrameNotFoundError, match="nowhere"):
+        fik.load_urdf(FOUR_BAR, end_effector="coupler_tip", loops=[("coupler_tip", "nowhere")])
+    with pytest.raises(InvalidParameterError, match=r"'hinge'\): expected .* with kind 'ball' or 'weld'"):
+        fik.load_urdf(FOUR_BAR, end_effector="coupler_tip", loops=[("coupler_tip", "rocker_tip", "hinge")])
+
+
+def test_a_descriptor_names_its_loops_as_data(tmp_path: Path) -> None:
+    """A robot descriptor's ``[[loop]]`` tables: the closures of a stock closed chain, checked."""
+    from feedback_ik.exceptions import FeedbackIKError
+    from feedback_ik.robots import _parse_descriptor
+
+    head = (
+        'name = "probe"\nend_effector = "coupler_tip"\nhome = [0.0, 0.0, 0.0]\n'
+        '[urdf]\nsource = "project"\npath = "scara.urdf"\n'
+    )
+    file = tmp_path / "probe.toml"
+    file.write_text(head + '[[loop]]\nframes = ["coupler_tip", "rocker_tip"]\n', encoding="utf-8")
+    assert _parse_descriptor(file).loops == (("coupler_tip", "rocker_tip", "ball"),)
+    file.write_text(head + '[[loop]]\nframes = ["coupler_tip"]\n', encoding="utf-8")
+    with pytest.raises(FeedbackIKError, match=r"loop entry 0 .* expected frames = \[frame_a, frame_b\]"):
+        _parse_descriptor(file)
+    file.write_text(head + '[[loop]]\nframes = ["a", "b"]\nkind = "hinge"\n', encoding="utf-8")
+    with pytest.raises(FeedbackIKError, match="loop entry 0 has kind 'hinge'"):
+        _parse_descriptor(file)
