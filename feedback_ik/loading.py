@@ -17,7 +17,7 @@ from .assembly import assembled_configuration
 from .conditioning import task_for_rank, well_conditioned_configuration
 from .end_effector import suggest_end_effector
 from .exceptions import InvalidParameterError
-from .mjcf import keyframe_home
+from .mjcf import keyframe_home, mjcf_loops
 from .robot import Robot, build_robot
 from .stance import find_feet, stance_configuration
 from .urdf import UrdfSource, default_package_dirs, read_urdf, warn_missing_meshes
@@ -103,6 +103,8 @@ def load_urdf(
         locked_configuration=locked_configuration,
         mimic=mimic,
     )
+    if not loops and document.is_mjcf:  # the file's connect and weld constraints
+        loops = mjcf_loops(document)
     if loops:
         robot = replace(robot, loops=_loops(loops))
     if collision_srdf is not None:

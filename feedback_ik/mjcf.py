@@ -1,12 +1,14 @@
 """MuJoCo MJCF models (the MuJoCo Menagerie's format), read through Pinocchio's MJCF parser.
 
 :func:`~feedback_ik.loading.load_urdf` takes an MJCF file (or its text) wherever it takes a
-URDF: the document's root element decides. Pinocchio builds the kinematic tree of the first
-body under ``<worldbody>`` (hinge and slide joints, ``range`` in the compiler's angle unit,
-``euler``/``quat``/``axisangle`` frames, sites as operational frames), and its visual and
-collision geometries. What the parser leaves out is said, never dropped silently: the other
-top-level bodies, and ``<equality>`` constraints (loop closures, joint couplings), which the
-model does not enforce.
+URDF: the document's root element decides. Pinocchio builds the bodies under ``<worldbody>``
+(hinge and slide joints, ``range`` in the compiler's angle unit, ``euler``/``quat``/``axisangle``
+frames, sites as operational frames) and their visual and collision geometries. Its parser
+builds the first top-level body only, so every top-level body is put under one fixed body
+first (:data:`WORLD_BODY`): the whole file is in the model, both branches of a closed chain
+too. The ``connect`` and ``weld`` equality constraints become the robot's loop closures
+(:func:`mjcf_loops`, :attr:`feedback_ik.robot.Robot.loops`); the others (joint couplings,
+tendons) are named in a warning, never dropped silently.
 
 A floating base is added here, as :func:`~feedback_ik.urdf.build_model` adds it to a URDF
 (a root joint named ``root_joint``), since Pinocchio 4.1's MJCF parser ignores the root
@@ -62,16 +64,54 @@ def is_mjcf(xml: str) -> bool:
         start = close + len(opening[1])
 
 
+#: The body that :func:`_prepared_text` puts every top-level body under.
+WORLD_BODY = "feedback_ik_world"
+#: The compiler's folder attributes, and the elements whose ``file`` is a path.
+_FOLDERS = ("meshdir", "texturedir", "assetdir")
+
+
+def _prepared_text(document: UrdfDocument) -> str | None:
+    """The MJCF text to build, where the file's own would lose something; ``None`` to build
+    the file as it is.
+
+    Pinocchio's parser builds the first body under ``<worldbody>`` only; every top-level body
+    is put under one fixed body (:data:`WORLD_BODY`), so that each branch of a closed chain,
+    and each object of a scene, is in the model. The text is then built from a temporary
+    folder, so the compiler's folders and the ``<include>`` paths are made absolute.
+    """
+    root = _root(document)
+    world = root.find("worldbody")
+    bodies = [] if world is None else world.findall("body")
+    if len(bodies) < 2:
+        return None
+    wrapper = ET.Element("body", {"name": WORLD_BODY})
+    for body in bodies:
+        world.remove(body)  # type: ignore[union-attr]
+        wrapper.append(body)
+    world.append(wrapper)  # type: ignore[union-attr]
+    if document.path is not None:
+        base = document.path.parent
+        compilers = root.findall("compiler") or [ET.SubElement(root, "compiler")]
+        for compiler in compilers:
+            for folder in _FOLDERS:
+                compiler.set(folder, str((base / compiler.get(folder, "")).resolve()))
+        for include in root.iter("include"):
+            if include.get("file"):
+                include.set("file", str((base / include.get("file", "")).resolve()))
+    return ET.tostring(root, encoding="unicode")
+
+
 @contextmanager
 def _mjcf_file(document: UrdfDocument) -> Iterator[str]:
-    """A path Pinocchio's parser can open: the document's file, or its text in a temporary one
-    (a string's relative ``<include>`` and mesh paths then resolve from nowhere)."""
-    if document.path is not None:
+    """A path Pinocchio's parser can open: the document's file, or its text (as
+    :func:`_prepared_text` prepares it) in a temporary one."""
+    text = _prepared_text(document)
+    if text is None and document.path is not None:
         yield str(document.path)
         return
     with tempfile.TemporaryDirectory(prefix="feedback-ik-mjcf-") as folder:
         path = Path(folder) / "model.xml"
-        path.write_text(document.xml, encoding="utf-8")
+        path.write_text(document.xml if text is None else text, encoding="utf-8")
         yield str(path)
 
 
@@ -119,6 +159,10 @@ def build_mjcf_model(document: UrdfDocument, floating_base: str | None = None) -
                 f"free joint ({model.names[1]!r}) already, so its base moves already; load it without floating_base"
             )
         model = _with_root_joint(model, floating_base)
+    for _, _, _, frame_a, frame_b in _closure_frames(root, model):
+        if frame_a is not None and frame_b is not None:
+            model.addFrame(frame_a, False)
+            model.addFrame(frame_b, False)
     _warn_left_out(root, model, document.origin)
     return model
 
@@ -133,34 +177,75 @@ def _with_root_joint(model: pin.Model, kind: str) -> pin.Model:
 
 
 def _warn_left_out(root: ET.Element, model: pin.Model, origin: str) -> None:
-    """Say what of the file the model does not hold."""
-    world = root.find("worldbody")
-    built = {frame.name for frame in model.frames}
-    if world is not None:
-        left = [body.get("name", "(unnamed)") for body in world.findall("body") if body.get("name") not in built]
-        if left:
-            warnings.warn(
-                FeedbackIKWarning(
-                    f"{origin}: Pinocchio's MJCF parser builds the first body tree of <worldbody> only; the "
-                    f"top-level {'bodies' if len(left) > 1 else 'body'} {', '.join(map(repr, left))} and "
-                    "what they carry are not in the model"
-                ),
-                stacklevel=4,
-            )
-    constraints = [
+    """Say what of the file the model does not hold: the equality constraints that are not
+    closures (:func:`mjcf_loops` makes closures of ``connect`` and ``weld``)."""
+    left = [
         f"{element.tag} {element.get('name') or '/'.join(filter(None, _ends(element)))}"
         for equality in root.iter("equality")
         for element in equality
-        if element.tag in _EQUALITY_KINDS
+        if element.tag in _EQUALITY_KINDS and element.tag not in ("connect", "weld")
     ]
-    if constraints:
+    if left:
         warnings.warn(
             FeedbackIKWarning(
-                f"{origin}: its <equality> constraints ({', '.join(constraints)}) are not enforced: the model is "
-                "the kinematic tree without them, so a closed loop or a coupling may open"
+                f"{origin}: its <equality> constraints ({', '.join(left)}) are not enforced: the model holds only its "
+                "connect and weld constraints, as loop closures"
             ),
             stacklevel=4,
         )
+
+
+def _closure_frames(
+    root: ET.Element, model: pin.Model
+) -> list[tuple[str, str, str, pin.Frame | None, pin.Frame | None]]:
+    """For each ``connect`` and ``weld`` of the file: the two frames the closure holds together
+    and, where the file names bodies, the frames to add for them (at the configuration of
+    zeros, MuJoCo's ``qpos0``, the two coincide)."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    found = []
+    for index, element in enumerate(element for equality in root.iter("equality") for element in equality):
+        if element.tag not in ("connect", "weld"):
+            continue
+        kind = "ball" if element.tag == "connect" else "weld"
+        site1, site2 = element.get("site1"), element.get("site2")
+        if site1 and site2:
+            found.append((site1, site2, kind, None, None))
+            continue
+        body1, body2 = element.get("body1"), element.get("body2") or WORLD_BODY
+        if not body1 or not model.existFrame(body1) or not model.existFrame(body2):
+            raise URDFError(f"<{element.tag}> {element.get('name') or index}: no body {body1 or body2!r} in the model")
+        first, second = model.getFrameId(body1), model.getFrameId(body2)
+        if kind == "ball":
+            anchor = np.array([float(v) for v in element.get("anchor", "0 0 0").split()])
+            on_first = pin.SE3(np.eye(3), anchor)
+        else:
+            on_first = pin.SE3.Identity()
+        world = data.oMf[first] * on_first
+        on_second = data.oMf[second].actInv(world)
+        name = f"feedback_ik_{element.tag}{index}"
+        frame_a = pin.Frame(
+            f"{name}_a", model.frames[first].parentJoint, first, model.frames[first].placement * on_first,
+            pin.FrameType.OP_FRAME,
+        )  # fmt: skip
+        frame_b = pin.Frame(
+            f"{name}_b", model.frames[second].parentJoint, second, model.frames[second].placement * on_second,
+            pin.FrameType.OP_FRAME,
+        )  # fmt: skip
+        found.append((frame_a.name, frame_b.name, kind, frame_a, frame_b))
+    return found
+
+
+def mjcf_loops(document: UrdfDocument) -> tuple[tuple[str, str, str], ...]:
+    """The loop closures of an MJCF's ``connect`` and ``weld`` equality constraints, as
+    :attr:`feedback_ik.robot.Robot.loops`: ``(frame_a, frame_b, kind)``, on the frames that
+    :func:`build_mjcf_model` adds (``feedback_ik_connect<i>_a`` on ``body1`` at ``anchor``,
+    ``..._b`` on ``body2`` where that point is at the configuration of zeros), or on the
+    file's sites."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FeedbackIKWarning)
+        model = build_mjcf_model(document)
+    return tuple((a, b, kind) for a, b, kind, _, _ in _closure_frames(_root(document), model))
 
 
 def keyframe_home(document: UrdfDocument) -> np.ndarray | None:

@@ -72,16 +72,46 @@ def test_an_mjcf_path_runs_from_the_command_line(capsys) -> None:
     assert max(summary["position_iae"].values()) <= 1e-5
 
 
-def test_a_third_party_mjcf_arm_loads_tracks_and_names_what_the_parser_left_out() -> None:
-    """The gym pusher's 7-DOF arm: Pinocchio's parser builds the first body tree only, so the
-    object and target bodies (with their slide joints) are not in the model, and a warning says so."""
-    with pytest.warns(FeedbackIKWarning, match=r"first body tree .* bodies 'object', 'target'"):
+def test_a_third_party_mjcf_arm_loads_with_every_body_of_its_file_and_tracks() -> None:
+    """The gym pusher's 7-DOF arm, and the object and target its file places beside it:
+    Pinocchio's parser builds the first body under <worldbody> only, so every top-level body
+    is put under one fixed body and the whole file is in the model (their slide joints as
+    Pinocchio's composite joints)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FeedbackIKWarning)  # nothing left out to warn about
         pusher = fik.load_urdf(PUSHER)
-    assert pusher.nq == 7 and "object_x" not in pusher.joint_names
+    assert pusher.nq == 11 and {"object", "target", "shoulder_pan_link"} <= set(pusher.frame_names)
     run = fik.FeedbackIK(pusher, fik.PoseTask(pusher.end_effector)).track(
         se3_test_path(pusher, duration=2.0), progress=False
     )
     assert run.position_iae.max() <= 1e-5
+
+
+def test_an_mjcf_closed_chain_keeps_its_connect_as_a_loop_closure() -> None:
+    """A four-bar written as MJCF, its two branches top-level bodies and its loop an equality
+    <connect>: the model holds both branches, the connect is a loop closure of the robot, and
+    with the crank turned 60 degrees the rocker is where the linkage's closed form puts it."""
+    import math
+
+    from test_loop_closure import closed_configuration
+
+    from feedback_ik.assembly import loop_residual
+    from feedback_ik.trajectories import WaypointTrajectory
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FeedbackIKWarning)
+        robot = fik.load_urdf(
+            Path(__file__).resolve().parent / "data" / "four_bar_mjcf.xml", end_effector="coupler_tip"
+        )
+    assert robot.loops == (("feedback_ik_connect0_a", "feedback_ik_connect0_b", "ball"),)
+    assert loop_residual(robot, robot.home) <= 1e-12
+    crank = fik.JointTask(joints=["crank_joint"])
+    times = np.linspace(0.0, 1.0, 11)
+    path = WaypointTrajectory(times, np.array([[math.radians(60) * t, 0.0, 0.0] for t in times]))
+    run = fik.FeedbackIK(robot, [crank], posture=None).track({crank: path}, progress=False)
+    zero = closed_configuration(math.pi / 2)
+    rocker = np.array([closed_configuration(math.pi / 2 + q[0])[2] - zero[2] for q in run.q])
+    assert np.abs(run.q[:, 2] - rocker).max() <= 1e-6 and max(loop_residual(robot, q) for q in run.q) <= 1e-7
 
 
 def test_mjcf_text_loads_as_a_file_does() -> None:
@@ -89,12 +119,10 @@ def test_mjcf_text_loads_as_a_file_does() -> None:
     assert from_text.joint_names == fik.load_urdf(UR5_MJCF).joint_names and from_text.end_effector == "tool0"
 
 
-def test_mjcf_equality_constraints_are_named_as_not_enforced() -> None:
-    text = UR5_MJCF.read_text(encoding="utf-8").replace(
-        "<actuator>",
-        '<equality><connect name="loop" body1="base_link" body2="wrist_3_link" anchor="0 0 0"/></equality><actuator>',
-    )
-    with pytest.warns(FeedbackIKWarning, match=r"<equality> constraints \(connect loop\) are not enforced"):
+def test_mjcf_equality_constraints_that_are_not_closures_are_named_as_not_enforced() -> None:
+    coupling = '<joint name="couple" joint1="elbow_joint" joint2="wrist_1_joint"/>'
+    text = UR5_MJCF.read_text(encoding="utf-8").replace("<actuator>", f"<equality>{coupling}</equality><actuator>")
+    with pytest.warns(FeedbackIKWarning, match=r"<equality> constraints \(joint couple\) are not enforced"):
         fik.load_urdf(text)
 
 
