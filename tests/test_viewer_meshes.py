@@ -206,3 +206,27 @@ def test_obstacles_of_a_collision_run_are_drawn_where_they_are(tmp_path: Path) -
     distance = figure.axes[-1]
     assert len(figure.axes) == 4 and distance.get_title() == "collision margin"
     assert any(np.allclose(line.get_ydata(), 20.0) for line in distance.get_lines())
+
+
+@needs_chromium
+def test_the_default_camera_frames_the_robot_in_the_middle_of_the_picture_from_above(tmp_path: Path) -> None:
+    """The exported page looked at the Panda's base from its floor: the robot filled the top
+    half and the bottom half was empty. The camera now aims at the middle of the robot from
+    above the floor: the robot's pixels centre on the picture, and the camera is above z = 0."""
+    robot = fik.load_robot("panda")
+    with Viewer(robot) as viewer:
+        page = viewer.save_html(standing_run(robot, robot.end_effector), tmp_path / "panda.html")
+        camera = viewer.camera_position_in_world
+    assert camera[2] > viewer.floor_height + 0.2
+    image = screenshot_file(page).astype(float)
+    # The Panda's grey body, without thin lines (the axes, the floor grid): grey pixels whose
+    # 5 x 5 neighbourhood is all grey.
+    grey = (image.max(axis=2) - image.min(axis=2) < 30.0) & (image.mean(axis=2) > 110.0)
+    body = grey.copy()
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            body &= np.roll(np.roll(grey, dy, axis=0), dx, axis=1)
+    ys, xs = np.nonzero(body)
+    assert body.mean() > 0.03, "hardly any robot drawn"
+    middle_x, middle_y = (xs.min() + xs.max()) / 2 / WIDTH, (ys.min() + ys.max()) / 2 / HEIGHT
+    assert abs(middle_x - 0.5) < 0.12 and abs(middle_y - 0.5) < 0.12, (middle_x, middle_y)
