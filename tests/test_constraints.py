@@ -379,3 +379,82 @@ def test_a_support_polygon_refuses_what_it_cannot_hold_by_name() -> None:
         CenterOfMassInSupport(["a", "b"], sole=(0.2, 0.0))
     with pytest.raises(InvalidParameterError, match="contact points of 'a'"):
         CenterOfMassInSupport({"a": [[0.0, np.nan, 0.0]]})
+
+
+def test_a_tool_kept_within_10_degrees_of_vertical_through_a_path_that_tilts_it_30(ur5: fik.Robot) -> None:
+    """Issue 27's cone: the UR5's tool, pointing down at home, asked to tilt 30 degrees; kept
+    within 10 degrees of vertical at every step (to 1e-4 degree, second order in the step),
+    the orientation gives way and the position holds."""
+    from feedback_ik.constraints import AxisInCone
+    from feedback_ik.trajectories import PoseFunctionTrajectory
+
+    start = ur5.transform_frame_to_world(ur5.home, "tool0")
+    down = np.array([0.0, 0.0, -1.0])
+    assert start.rotation[:, 2] @ down > 1.0 - 1e-12
+
+    def pose(t: float) -> pin.SE3:
+        return start * pin.SE3(pin.exp3(np.array([np.radians(30.0) * min(t / 2.0, 1.0), 0.0, 0.0])), np.zeros(3))
+
+    def tilt(q: np.ndarray) -> float:  # [deg]
+        return float(
+            np.degrees(np.arccos(np.clip(ur5.transform_frame_to_world(q, "tool0").rotation[:, 2] @ down, -1, 1)))
+        )
+
+    path = PoseFunctionTrajectory(pose, duration=3.0)
+    task = fik.PoseTask("tool0")
+    assert max(tilt(q) for q in fik.FeedbackIK(ur5, task).track(path, progress=False).q) > 29.9
+    cone = AxisInCone("tool0", "z", down, np.radians(10.0))
+    held = fik.FeedbackIK(ur5, task, constraints=[cone]).track(path, progress=False)
+    assert max(tilt(q) for q in held.q) <= 10.0 + 1e-4
+    assert held.position_iae.max() <= 1e-5
+
+
+def test_talos_on_one_foot_keeps_its_centre_of_mass_over_it_while_the_other_foot_and_a_hand_move() -> None:
+    """Issue 27's balance: the centre of mass first moved over the left foot; then the right
+    foot lifted 10 cm and the left hand sent 50 cm forward and 20 cm down. Free, the centre of
+    mass leaves the left sole's polygon by 23 cm; held 2 cm inside it, it stays there at every
+    step (to 1e-7 m, checked on each tick's q) while the foot and the hand reach their targets
+    and the left sole holds."""
+    from feedback_ik.constraints import CenterOfMassInSupport
+    from feedback_ik.kinematics import KinematicsContext
+
+    talos = fik.load_robot("talos")
+    left, com = fik.PoseTask("left_sole_link"), fik.CenterOfMassTask()
+    sole = talos.transform_frame_to_world(talos.home, "left_sole_link")
+    context = KinematicsContext(talos, (), center_of_mass=True)
+    context.update(talos.home)
+    start_com = com.coordinates(context)
+    over_left = np.array([sole.translation[0], sole.translation[1], start_com[2]])
+    shift = fik.FeedbackController(fik.FeedbackIK(talos, [left, fik.PoseTask("right_sole_link"), com]))
+    for k in range(3000):
+        share = min(1.0, k / 2000)
+        q = shift.step(targets={"center_of_mass": (1.0 - share) * start_com + share * over_left})
+    support = CenterOfMassInSupport(["left_sole_link"], margin=0.02, sole=(0.2, 0.1))
+    check = support.bind(talos, DT)
+    right, hand = fik.PoseTask("right_sole_link", priority=1), fik.PoseTask("gripper_left_base_link", priority=1)
+    foot_start, hand_start = (talos.transform_frame_to_world(q, task.frame) for task in (right, hand))
+    lift, reach = np.array([0.0, 0.0, 0.1]), np.array([0.5, 0.0, -0.2])
+    outcomes = []
+    for constraints in ([], [support]):
+        controller = fik.FeedbackController(fik.FeedbackIK(talos, [left, right, hand], constraints=constraints), q)
+        outside = -np.inf
+        for k in range(2000):
+            share = min(1.0, k / 1500)
+            targets = {
+                right.name: pin.SE3(foot_start.rotation, foot_start.translation + share * lift),
+                hand.name: pin.SE3(hand_start.rotation, hand_start.translation + share * reach),
+            }
+            q_k = controller.step(targets=targets)
+            outside = max(outside, float(check.rows(q_k, 0.0)[1].max()))
+        outcomes.append((outside, q_k))
+    (free_outside, _), (held_outside, q_end) = outcomes
+    assert free_outside > 0.1 and held_outside <= 1e-7
+    foot = talos.transform_frame_to_world(q_end, "right_sole_link").translation
+    assert np.linalg.norm(foot - (foot_start.translation + lift)) <= 1e-6
+    assert (
+        np.linalg.norm(talos.transform_frame_to_world(q_end, hand.frame).translation - (hand_start.translation + reach))
+        <= 1e-6
+    )
+    np.testing.assert_allclose(
+        talos.transform_frame_to_world(q_end, "left_sole_link").homogeneous, sole.homogeneous, atol=1e-9
+    )
