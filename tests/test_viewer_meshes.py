@@ -93,7 +93,10 @@ def test_the_hand_is_drawn_attached_to_the_arm(name: str, tmp_path: Path) -> Non
         page = viewer.save_html(run, tmp_path / f"{name}.html")
         camera = viewer.camera_position_in_world
         target = viewer.camera_target_in_world
+        assert camera[2] > viewer.floor_height + 0.2  # from above the floor
     image = screenshot_file(page)
+    if name == "stock_panda":
+        assert_framed_in_the_middle(image)
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.home)
     hand_pose = data.oMf[robot.model.getFrameId(hand)]
@@ -208,19 +211,12 @@ def test_obstacles_of_a_collision_run_are_drawn_where_they_are(tmp_path: Path) -
     assert any(np.allclose(line.get_ydata(), 20.0) for line in distance.get_lines())
 
 
-@needs_chromium
-def test_the_default_camera_frames_the_robot_in_the_middle_of_the_picture_from_above(tmp_path: Path) -> None:
+def assert_framed_in_the_middle(image: np.ndarray) -> None:
     """The exported page looked at the Panda's base from its floor: the robot filled the top
-    half and the bottom half was empty. The camera now aims at the middle of the robot from
-    above the floor: the robot's pixels centre on the picture, and the camera is above z = 0."""
-    robot = fik.load_robot("panda")
-    with Viewer(robot) as viewer:
-        page = viewer.save_html(standing_run(robot, robot.end_effector), tmp_path / "panda.html")
-        camera = viewer.camera_position_in_world
-    assert camera[2] > viewer.floor_height + 0.2
-    image = screenshot_file(page).astype(float)
-    # The Panda's grey body, without thin lines (the axes, the floor grid): grey pixels whose
-    # 5 x 5 neighbourhood is all grey.
+    half and the bottom half was empty. The camera aims at the middle of the robot: the middle
+    of its grey body (grey pixels whose 5 x 5 neighbourhood is all grey, without the thin axes
+    and grid lines) is within 12 % of the picture's middle."""
+    image = image.astype(float)
     grey = (image.max(axis=2) - image.min(axis=2) < 30.0) & (image.mean(axis=2) > 110.0)
     body = grey.copy()
     for dy in range(-2, 3):
