@@ -96,9 +96,13 @@ def robot_from_argument(
         URDFError, FrameNotFoundError, JointLimitError, InvalidParameterError: as the loaders do.
     """
     path = Path(value).expanduser()
-    stock = {descriptor.name for descriptor in list_robots()}
-    if value in stock or not (path.suffix.lower() in (".urdf", ".xacro") or path.is_file()):
-        if not mimic and value in stock:
+    stock = is_stock_robot(value)
+    if stock or not (path.suffix.lower() in (".urdf", ".xacro") or path.is_file()):
+        if floating_base and stock:
+            raise FeedbackIKError(
+                f"--floating-base applies to a URDF path; the stock robot {value!r} has its descriptor's base"
+            )
+        if not mimic and stock:
             raise InvalidParameterError(
                 f"--no-mimic applies to a URDF path; the stock robot {value!r} builds its mimic joints as its "
                 "descriptor says"
@@ -121,6 +125,11 @@ def robot_from_argument(
         q = parse_numbers(home, "--home", robot.nq)
         robot = replace(robot, home=robot.check_configuration(q, what="--home"))
     return robot
+
+
+def is_stock_robot(name: str) -> bool:
+    """Whether ``name`` is a stock robot's (``feedback-ik robots``)."""
+    return name in {descriptor.name for descriptor in list_robots()}
 
 
 def _xacro_arguments(values: Sequence[str]) -> dict[str, str]:

@@ -256,8 +256,10 @@ def test_a_bad_stack_file_is_refused_in_one_line(text: str, flags: list[str], me
     assert code == 2 and re.search(message, err) and len(err.strip().splitlines()) == 1, err
 
 
-def test_floating_base_is_for_a_urdf_path(capsys) -> None:
-    code, _, err = run(["track", "--robot", "talos", "--floating-base"], capsys)
+@pytest.mark.parametrize("argv", [["track", "--robot", "talos"], ["live", "--robot", "talos"], ["inspect", "talos"]])
+def test_floating_base_is_for_a_urdf_path(argv: list[str], capsys) -> None:
+    """Every command that loads a robot refuses it for a stock one (inspect ignored it)."""
+    code, _, err = run([*argv, "--floating-base"], capsys)
     assert code == 2 and "--floating-base applies to a URDF path" in err
 
 

@@ -11,12 +11,12 @@ import argparse
 from typing import Any
 
 from ..exceptions import FeedbackIKError
-from ..inputs import robot_from_argument
+from ..inputs import is_stock_robot, robot_from_argument
 from ..integrator import FeedbackIK
 from ..laws import LAWS
 from ..live import LiveSession, draggable_tasks
 from ..maps import MAPS
-from ..robots import list_robots, robot_descriptor
+from ..robots import robot_descriptor
 from ..standard_paths import default_stack, read_stack_file, stack_from_entries
 from ..tasks import FRAME_TASKS, Task, make_task
 from ._common import robot_flags, strict_json
@@ -61,7 +61,7 @@ def add_parser(commands: Any) -> None:
 def _tasks(args: argparse.Namespace, robot: Any) -> list[Task]:
     if args.stack is not None:
         return stack_from_entries(robot, read_stack_file(args.stack), args.stack, 10.0)[0]
-    stock = args.robot in {descriptor.name for descriptor in list_robots()}
+    stock = is_stock_robot(args.robot)
     if stock and args.task is None and args.frame is None and robot_descriptor(robot.name).stack:
         return default_stack(robot)[0]
     return [make_task(args.task or robot.default_task, robot.end_effector)]
@@ -71,10 +71,6 @@ def run(args: argparse.Namespace) -> int:
     """Run ``feedback-ik live``; returns the exit code."""
     if args.duration is not None and not args.duration > 0.0:
         raise FeedbackIKError(f"--duration must be a positive number of seconds, got {args.duration}")
-    if args.floating_base and args.robot in {descriptor.name for descriptor in list_robots()}:
-        raise FeedbackIKError(
-            f"--floating-base applies to a URDF path; the stock robot {args.robot!r} has its descriptor's base"
-        )
     robot = robot_from_argument(
         args.robot,
         args.frame,

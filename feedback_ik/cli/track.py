@@ -17,13 +17,13 @@ import numpy as np
 
 from ..collision import CollisionAvoidance
 from ..exceptions import FeedbackIKError
-from ..inputs import read_waypoints, robot_from_argument
+from ..inputs import is_stock_robot, read_waypoints, robot_from_argument
 from ..integrator import FeedbackIK
 from ..laws import LAWS, FeedbackLaw
 from ..maps import MAPS, JointMap
 from ..results import TrackingResult
 from ..robot import Robot
-from ..robots import list_robots, robot_descriptor
+from ..robots import robot_descriptor
 from ..scene import load_scene
 from ..standard_paths import default_stack, read_stack_file, se3_test_path, stack_from_entries
 from ..tasks import FRAME_TASKS, Task, make_task
@@ -204,17 +204,9 @@ def check_track_flags(args: argparse.Namespace) -> None:
     )
 
 
-def _is_stock(name: str) -> bool:
-    return name in {descriptor.name for descriptor in list_robots()}
-
-
 def run_track(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``feedback-ik track`` and return its JSON summary."""
     check_track_flags(args)
-    if args.floating_base and _is_stock(args.robot):
-        raise FeedbackIKError(
-            f"--floating-base applies to a URDF path; the stock robot {args.robot!r} has its descriptor's base"
-        )
     robot = robot_from_argument(
         args.robot,
         args.frame,
@@ -227,7 +219,7 @@ def run_track(args: argparse.Namespace) -> dict[str, Any]:
         return _run_stack(
             args, robot, stack_from_entries(robot, read_stack_file(args.stack), args.stack, args.duration or 10.0)
         )
-    stock = _is_stock(args.robot)
+    stock = is_stock_robot(args.robot)
     chosen = args.task is not None or args.trajectory is not None or args.frame is not None
     if stock and not chosen and robot_descriptor(robot.name).stack:
         return _run_stack(args, robot)
