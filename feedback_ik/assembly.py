@@ -9,6 +9,8 @@ falls quadratically, and the joints move as little as the closure needs.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -30,12 +32,16 @@ _MOST_TICKS = 200
 
 def loop_residual(robot: Robot, q: ArrayLike) -> float:
     """The largest error of the robot's loops at ``q`` (the closures' ``delta`` and ``r``)."""
-    q = np.asarray(q, dtype=float)
-    worst = 0.0
-    for a, b, kind in robot.loops:
-        bound = LoopClosure(a, b, kind).bind(robot, 1.0)
-        worst = max(worst, float(np.abs(bound.residual(q)).max()))  # type: ignore[attr-defined]
-    return worst
+    return _residual(_closures(robot), np.asarray(q, dtype=float))
+
+
+def _closures(robot: Robot) -> list[Any]:
+    """The robot's loop closures, bound (each with its own Pinocchio data)."""
+    return [LoopClosure(a, b, kind).bind(robot, 1.0) for a, b, kind in robot.loops]
+
+
+def _residual(closures: list[Any], q: FloatArray) -> float:
+    return max((float(np.abs(bound.residual(q)).max()) for bound in closures), default=0.0)
 
 
 def assembled_configuration(robot: Robot, guess: ArrayLike) -> FloatArray:
@@ -47,14 +53,15 @@ def assembled_configuration(robot: Robot, guess: ArrayLike) -> FloatArray:
             limit); the message gives the error left.
     """
     guess = robot.check_configuration(guess, what="assembly guess")
-    if not robot.loops or loop_residual(robot, guess) <= ASSEMBLY_TOLERANCE:
+    closures = _closures(robot)
+    if _residual(closures, guess) <= ASSEMBLY_TOLERANCE:
         return np.array(guess)
     controller = FeedbackController(FeedbackIK(robot, [JointTask(configuration=guess)], posture=None), guess)
     for _ in range(_MOST_TICKS):
         q = controller.step(guess)
-        if loop_residual(robot, q) <= ASSEMBLY_TOLERANCE:
+        if _residual(closures, q) <= ASSEMBLY_TOLERANCE:
             return q
     raise FeedbackIKError(
-        f"{robot.name}: its loops did not close from the guess within the joint limits ({loop_residual(robot, q):.3g} "
+        f"{robot.name}: its loops did not close from the guess within the joint limits ({_residual(closures, q):.3g} "
         "left after 200 ticks); give a home near a closed configuration"
     )

@@ -17,7 +17,7 @@ from .assembly import assembled_configuration
 from .conditioning import task_for_rank, well_conditioned_configuration
 from .end_effector import suggest_end_effector
 from .exceptions import InvalidParameterError
-from .mjcf import keyframe_home, mjcf_loops
+from .mjcf import mjcf_defaults
 from .robot import Robot, build_robot
 from .stance import find_feet, stance_configuration
 from .urdf import UrdfSource, default_package_dirs, read_urdf, warn_missing_meshes
@@ -91,8 +91,10 @@ def load_urdf(
         FrameNotFoundError: if ``end_effector`` is not a frame of the model.
     """
     document = read_urdf(source, xacro_args)
-    if home is None and document.is_mjcf and not floating_base:
-        home = keyframe_home(document)  # the file's own home, as a stock robot's SRDF posture
+    if document.is_mjcf:  # the file's own home (as a stock robot's SRDF posture) and loops
+        file_home, file_loops = mjcf_defaults(document)
+        home = file_home if home is None and not floating_base else home
+        loops = loops or file_loops
     robot = build_robot(
         document,
         end_effector=end_effector,
@@ -103,8 +105,6 @@ def load_urdf(
         locked_configuration=locked_configuration,
         mimic=mimic,
     )
-    if not loops and document.is_mjcf:  # the file's connect and weld constraints
-        loops = mjcf_loops(document)
     if loops:
         robot = replace(robot, loops=_loops(loops))
     if collision_srdf is not None:

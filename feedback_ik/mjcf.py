@@ -7,7 +7,7 @@ frames, sites as operational frames) and their visual and collision geometries. 
 builds the first top-level body only, so every top-level body is put under one fixed body
 first (:data:`WORLD_BODY`): the whole file is in the model, both branches of a closed chain
 too. The ``connect`` and ``weld`` equality constraints become the robot's loop closures
-(:func:`mjcf_loops`, :attr:`feedback_ik.robot.Robot.loops`); the others (joint couplings,
+(:func:`mjcf_defaults`, :attr:`feedback_ik.robot.Robot.loops`); the others (joint couplings,
 tendons) are named in a warning, never dropped silently.
 
 A floating base is added here, as :func:`~feedback_ik.urdf.build_model` adds it to a URDF
@@ -178,7 +178,7 @@ def _with_root_joint(model: pin.Model, kind: str) -> pin.Model:
 
 def _warn_left_out(root: ET.Element, model: pin.Model, origin: str) -> None:
     """Say what of the file the model does not hold: the equality constraints that are not
-    closures (:func:`mjcf_loops` makes closures of ``connect`` and ``weld``)."""
+    closures (:func:`mjcf_defaults` makes closures of ``connect`` and ``weld``)."""
     left = [
         f"{element.tag} {element.get('name') or '/'.join(filter(None, _ends(element)))}"
         for equality in root.iter("equality")
@@ -236,21 +236,17 @@ def _closure_frames(
     return found
 
 
-def mjcf_loops(document: UrdfDocument) -> tuple[tuple[str, str, str], ...]:
-    """The loop closures of an MJCF's ``connect`` and ``weld`` equality constraints, as
-    :attr:`feedback_ik.robot.Robot.loops`: ``(frame_a, frame_b, kind)``, on the frames that
-    :func:`build_mjcf_model` adds (``feedback_ik_connect<i>_a`` on ``body1`` at ``anchor``,
-    ``..._b`` on ``body2`` where that point is at the configuration of zeros), or on the
-    file's sites."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FeedbackIKWarning)
-        model = build_mjcf_model(document)
-    return tuple((a, b, kind) for a, b, kind, _, _ in _closure_frames(_root(document), model))
+def mjcf_defaults(document: UrdfDocument) -> tuple[np.ndarray | None, tuple[tuple[str, str, str], ...]]:
+    """What an MJCF file says of its robot beyond the tree, from one build of its model.
 
-
-def keyframe_home(document: UrdfDocument) -> np.ndarray | None:
-    """The configuration of the MJCF's ``<key name="home">`` (Pinocchio reads keyframes into
-    ``model.referenceConfigurations``, free joints' quaternions in its own order), or ``None``.
+    Returns:
+        The configuration of its ``<key name="home">`` (Pinocchio reads keyframes into
+        ``model.referenceConfigurations``, free joints' quaternions in its own order), or
+        ``None``; and the loop closures of its ``connect`` and ``weld`` equality constraints, as
+        :attr:`feedback_ik.robot.Robot.loops`: ``(frame_a, frame_b, kind)``, on the frames that
+        :func:`build_mjcf_model` adds (``feedback_ik_connect<i>_a`` on ``body1`` at ``anchor``,
+        ``..._b`` on ``body2`` where that point is at the configuration of zeros), or on the
+        file's sites.
 
     Raises:
         URDFError: if the model cannot be built (Pinocchio checks each key's size).
@@ -258,9 +254,10 @@ def keyframe_home(document: UrdfDocument) -> np.ndarray | None:
     with warnings.catch_warnings():  # build_mjcf_model says what the model leaves out, once
         warnings.simplefilter("ignore", FeedbackIKWarning)
         model = build_mjcf_model(document)
-    if "home" not in model.referenceConfigurations:
-        return None
-    return np.array(model.referenceConfigurations["home"], dtype=float)
+    references = model.referenceConfigurations
+    home = np.array(references["home"], dtype=float) if "home" in references else None
+    loops = tuple((a, b, kind) for a, b, kind, _, _ in _closure_frames(_root(document), model))
+    return home, loops
 
 
 def _ends(element: ET.Element) -> tuple[str | None, ...]:
