@@ -72,31 +72,60 @@ _DECLINED, _TAKEN = _compiled.DECLINED, _compiled.TAKEN
 
 #: A collision row broken by less than this [m] per step is met (round-off).
 CONSTRAINT_TOLERANCE = 1e-12
+#: The run projects a step's end onto the equality constraints until they hold to this [m, rad] ...
+PROJECTION_TOLERANCE = 1e-13
+#: ... in at most this many Gauss-Newton iterations ...
+PROJECTION_ITERATIONS = 4
+#: ... where they are broken by at most this [m, rad] (beyond it, the step's rows close them).
+PROJECTION_REACH = 1e-4
 
 
 class _RunState:
     """What a stepper carries from step to step of a run (reset by :meth:`Stepper.reset`), and
-    the one place where a step ends: integrate, clamp to the position limits, count.
+    the one place where a step ends: integrate, clamp to the position limits, project onto the
+    equality constraints, count.
 
     Attributes:
         held_tasks: The tasks (by index) whose targets stay constant (for the compiled stages).
         step: Steps taken since the reset (a controller's ticks count as a run's steps).
         held_at: The step whose held joints the stepper's ``_held_joints`` records.
         event_at: The last step at which a joint newly stopped on a limit.
+        equalities: The bound constraints that are equalities ``h(q) = 0`` (loop closures).
     """
 
-    __slots__ = ("event_at", "held_at", "held_tasks", "lower", "model", "step", "upper")
+    __slots__ = ("equalities", "event_at", "held_at", "held_tasks", "lower", "model", "step", "upper")
 
-    def __init__(self, model: pin.Model, lower: FloatArray, upper: FloatArray) -> None:
-        self.model, self.lower, self.upper = model, lower, upper
+    def __init__(
+        self, model: pin.Model, lower: FloatArray, upper: FloatArray, equalities: tuple[Any, ...] = ()
+    ) -> None:
+        self.model, self.lower, self.upper, self.equalities = model, lower, upper, equalities
         self.held_tasks: frozenset[int] = frozenset()
         self.step, self.held_at, self.event_at = 0, -2, -2
 
     def integrate(self, q: FloatArray, dq: FloatArray) -> FloatArray:
         """End a step: ``q_{k+1} = integrate(q_k, dq)`` on the configuration manifold, clamped
-        to the joint position limits, and one more step counted."""
+        to the joint position limits, projected onto the equalities (:meth:`project`), and one
+        more step counted."""
         self.step += 1
-        return np.minimum(np.maximum(pin.integrate(self.model, q, dq), self.lower), self.upper)
+        q_next = np.minimum(np.maximum(pin.integrate(self.model, q, dq), self.lower), self.upper)
+        return self.project(q_next) if self.equalities else q_next
+
+    def project(self, q: FloatArray) -> FloatArray:
+        """``q`` moved onto the equalities ``h(q) = 0`` by Gauss-Newton with the least joint
+        motion, ``q <- q (-) H^+ h``, which converges quadratically from the second-order error
+        that a step leaves. Where ``h`` is larger than :data:`PROJECTION_REACH` (an open chain
+        that the step's rows are still closing), ``q`` is left to the rows."""
+        model, lower, upper = self.model, self.lower, self.upper
+        for _ in range(PROJECTION_ITERATIONS):
+            parts = [bound.equality(q) for bound in self.equalities]
+            value = np.concatenate([h for _, h in parts])
+            worst = float(np.abs(value).max())
+            if worst <= PROJECTION_TOLERANCE or worst > PROJECTION_REACH:
+                break
+            derivative = np.vstack([jacobian for jacobian, _ in parts])
+            correction = np.linalg.lstsq(derivative, value, rcond=1e-10)[0]
+            q = np.minimum(np.maximum(pin.integrate(model, q, -correction), lower), upper)
+        return q
 
     def after_limit_event(self) -> bool:
         """Whether a joint stopped on a limit in the step before this one (whose successor
@@ -238,7 +267,8 @@ class Stepper:
         set_(self, "_held_joints", np.zeros(model.nv, dtype=bool))  # held on a limit in the last step
         set_(self, "_demanded", np.zeros(model.nv))  # what the active collision rows demand of the step
         set_(self, "_escape", np.zeros(1, dtype=bool))  # whether one of them demands an escape (b > 0)
-        set_(self, "_run", _RunState(model, self.lower, self.upper))
+        equalities = tuple(constraint for constraint in bound if getattr(constraint, "is_equality", False))
+        set_(self, "_run", _RunState(model, self.lower, self.upper, equalities))
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None
         if compiled and _compiled.AVAILABLE and not self.constraints:  # the compiled stages have no rows of theirs
@@ -492,25 +522,32 @@ class Stepper:
             bound.step_taken(q, step)
         return step
 
-    def _constraint_rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray] | None:
-        """The collision rows and every constraint's rows at ``q`` and ``t``, stacked as
-        ``(A, b)`` with ``A dq >= b dt`` (the collision rows' form), or ``None`` for none."""
-        parts = []
+    def _constraint_rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray, int] | None:
+        """The equality constraints' rows, the collision rows and every other constraint's rows
+        at ``q`` and ``t``, stacked as ``(A, b, equalities)`` with ``A dq >= b dt`` (the
+        collision rows' form), the first ``equalities`` rows held as ``A dq = b dt`` (an
+        equality's ``H dq = -h``), or ``None`` for none."""
+        dt = self.dt
+        equal, parts = 0, []
+        for bound in self.constraints:
+            if bound.is_equality:
+                derivative, value = bound.equality(q)
+                parts.append((np.asarray(derivative, dtype=float), -np.asarray(value, dtype=float) / dt))
+                equal += len(value)
         if self.collisions is not None:
             rows = self.collisions.rows(q, t)
             if rows is not None:
                 parts.append(rows)
-        dt = self.dt
         for bound in self.constraints:
-            rows = bound.rows(q, t)
+            rows = None if bound.is_equality else bound.rows(q, t)
             if rows is not None:
                 matrix, lower = rows
                 parts.append((np.asarray(matrix, dtype=float), np.asarray(lower, dtype=float) / dt))
         if not parts:
             return None
         if len(parts) == 1:
-            return parts[0]
-        return np.vstack([rows for rows, _ in parts]), np.concatenate([lower for _, lower in parts])
+            return parts[0][0], parts[0][1], equal
+        return np.vstack([rows for rows, _ in parts]), np.concatenate([lower for _, lower in parts]), equal
 
     def _limited_velocity(
         self,
@@ -518,7 +555,7 @@ class Stepper:
         jacobians: list[FloatArray],
         errors: list[FloatArray],
         level_rates: list[FloatArray],
-        constraint: tuple[FloatArray, FloatArray] | None = None,
+        constraint: tuple[FloatArray, FloatArray, int] | None = None,
     ) -> tuple[FloatArray, NDArray[np.bool_] | None]:
         """The stack's step ``dq dt`` within the joint limits and the collision rows, and which
         joints it holds on a limit (``None`` for none).
@@ -529,7 +566,8 @@ class Stepper:
         held joints' motion ``f`` and the active rows ``A`` (their held joints' columns ``A_F``
         zeroed), the step is ``dq = f + A_F^+ (b dt - A f) + P_0 (stack)``, where
         ``P_0 = F - A_F^+ A_F`` is what the active rows leave free; every level's rate sees
-        the fixed part, so the tasks give way exactly (see :mod:`feedback_ik.stack`)."""
+        the fixed part, so the tasks give way exactly (see :mod:`feedback_ik.stack`). The
+        equality rows (loop closures) are active from the start."""
         dt = self.dt
         self._demanded[:] = 0.0
         self._escape[0] = False
@@ -541,7 +579,8 @@ class Stepper:
         fixed = np.zeros(nv)
         velocity_index, configuration_index = limited.velocity_index, limited.configuration_index
         rows, bounds = (None, None) if constraint is None else (constraint[0], constraint[1] * dt)
-        active: list[int] = []
+        equal = 0 if constraint is None else constraint[2]
+        active: list[int] = list(range(equal))
         while True:
             base, top = fixed, None
             if active:
@@ -559,7 +598,7 @@ class Stepper:
                 step = step * free
             step = step + base
             self._demanded[:] = base - fixed
-            self._escape[0] = bool(active) and bool((bounds[active] > 0.0).any())
+            self._escape[0] = len(active) > equal and bool((bounds[active[equal:]] > 0.0).any())
             if self.hold_limits:
                 reached = q[configuration_index] + step[velocity_index]
                 below, above = reached < limited.lower, reached > limited.upper

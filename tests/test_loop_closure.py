@@ -41,8 +41,9 @@ def four_bar() -> fik.Robot:
 
 
 def test_a_four_bar_stays_closed_and_its_rocker_moves_as_the_linkage_does(four_bar: fik.Robot) -> None:
-    """The crank turned 60 degrees in 1 s: the loop stays closed to 1e-7 m (second order in
-    the 1 ms step) and the rocker, which no task drives, is where the closed form puts it, to 1e-6 rad."""
+    """The crank turned 60 degrees in 1 s: the loop stays closed to 1e-10 m at every step (the
+    run projects each step's end onto the closure) and the rocker, which no task drives, is
+    where the closed form puts it, to 1e-6 rad."""
     closure = LoopClosure("coupler_tip", "rocker_tip")
     times = np.linspace(0.0, 1.0, 11)
     crank = fik.JointTask(joints=["crank_joint"])
@@ -51,7 +52,7 @@ def test_a_four_bar_stays_closed_and_its_rocker_moves_as_the_linkage_does(four_b
     )
     run = fik.FeedbackIK(four_bar, [crank], constraints=[closure], posture=None).track({crank: path}, progress=False)
     bound = closure.bind(four_bar, 1e-3)
-    assert max(float(np.linalg.norm(bound.residual(q))) for q in run.q) <= 1e-7
+    assert max(float(np.linalg.norm(bound.residual(q))) for q in run.q) <= 1e-10
     rocker = np.array([closed_configuration(q[0])[2] for q in run.q])
     assert np.abs(run.q[:, 2] - rocker).max() <= 1e-6
     assert abs(run.q[-1, 0] - (math.pi / 2 + math.radians(60))) <= 1e-5
@@ -72,7 +73,7 @@ def test_an_open_guess_is_assembled_in_a_few_ticks(four_bar: fik.Robot) -> None:
 
 def test_a_weld_makes_one_branch_follow_the_other() -> None:
     """Two one-link arms on one pivot, their tips welded: turning the first turns the second
-    with it, position and orientation, to 1e-7."""
+    with it, position and orientation, to 1e-10."""
     link = (
         '<link name="{0}"/><joint name="{0}_joint" type="revolute"><parent link="base"/><child link="{0}"/>'
         '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="5"/></joint>'
@@ -85,7 +86,7 @@ def test_a_weld_makes_one_branch_follow_the_other() -> None:
     turn = fik.JointTask(joints=["a_joint"])
     path = WaypointTrajectory(np.array([0.0, 1.0]), np.array([[0.0, 0.0], [1.0, 0.0]]))
     run = fik.FeedbackIK(robot, [turn], constraints=[weld], posture=None).track({turn: path}, progress=False)
-    assert np.abs(run.q[:, 1] - run.q[:, 0]).max() <= 1e-7 and abs(run.q[-1, 0] - 1.0) <= 1e-5
+    assert np.abs(run.q[:, 1] - run.q[:, 0]).max() <= 1e-10 and abs(run.q[-1, 0] - 1.0) <= 1e-5
 
 
 def test_a_closure_refuses_what_it_cannot_close_by_name(four_bar: fik.Robot) -> None:
@@ -113,7 +114,7 @@ def test_a_robot_loaded_with_its_loops_holds_them_in_every_run_and_starts_assemb
     # Whichever branch the assembly found, the crank turns and the loop stays closed.
     path = WaypointTrajectory(times, np.array([robot.home + np.array([0.5 * t, 0.0, 0.0]) for t in times]))
     run = fik.FeedbackIK(robot, [crank], posture=None).track({crank: path}, progress=False)
-    assert max(loop_residual(robot, q) for q in run.q) <= 1e-7 and abs(run.q[-1, 0] - (start + 0.5)) <= 1e-5
+    assert max(loop_residual(robot, q) for q in run.q) <= 1e-10 and abs(run.q[-1, 0] - (start + 0.5)) <= 1e-5
     target = robot.home + np.array([0.3, 0.0, 0.0])
     solved = fik.solve(robot, target, task=fik.JointTask(joints=["crank_joint"]), tolerance=1e-9)
     assert solved.success and loop_residual(robot, solved.q) <= 1e-9 and abs(solved.q[0] - target[0]) <= 1e-8

@@ -45,11 +45,15 @@ class BoundConstraint(ABC):
         bounds_configurations: Whether the rows bound where the robot may be: at an allowed
             ``q`` no row needs a step (``b <= 0``), so :func:`~feedback_ik.solve` can check a
             solution by them. ``False`` for rows on the motion itself (acceleration limits).
+        is_equality: Whether the constraint is an equality ``h(q) = 0`` (:meth:`equality`)
+            that the run projects each step's ``q_{k+1}`` back onto, so that it holds to
+            round-off rather than to the second order of the step.
     """
 
     has_rows: bool = True
     velocity_limit: FloatArray | None = None
     bounds_configurations: bool = True
+    is_equality: bool = False
 
     def start_run(self) -> None:  # noqa: B027 - a constraint with no state has nothing to do
         """A run (or a controller) starts, at rest."""
@@ -62,6 +66,12 @@ class BoundConstraint(ABC):
             ``A`` of shape ``(r, nv)`` and ``b`` of shape ``(r,)``, on the step's joint
             increment ``dq`` (not its rate).
         """
+
+    def equality(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Where :attr:`is_equality`: ``(H, h)`` at ``q``, the equality's value ``h(q)`` and its
+        derivative ``H = dh/dq`` in the tangent space (``nv`` columns), so that
+        ``h(q (+) dq) = h + H dq`` to first order."""
+        raise NotImplementedError(f"{type(self).__name__} is not an equality")
 
     def step_taken(self, q: FloatArray, dq: FloatArray) -> None:  # noqa: B027 - as start_run
         """The step from ``q`` took the increment ``dq``: a constraint with memory keeps it."""

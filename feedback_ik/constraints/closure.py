@@ -27,8 +27,10 @@ class LoopClosure(Constraint):
     ``r + (J_w,b - J_w,a) dq = 0`` to first order; each is held as two rows,
     ``(J_a - J_b) dq >= -delta`` and ``-(J_a - J_b) dq >= delta``, which the step's active set
     holds as an equality. The rows include the closure's error, so a tree that starts open is
-    closed at the first step (assembly), and round-off does not accumulate; between steps the
-    loop stays closed to second order in the step (1e-9 m on a planar four-bar at 1 ms).
+    closed at the first step (assembly). A step leaves an error of second order in the step
+    (1e-9 to 1e-7 m at 1 ms), so the closure is also an equality (:attr:`is_equality`) that the
+    run projects each ``q_{k+1}`` back onto by Gauss-Newton, ``q <- q (-) H^+ h``: the loop
+    stays closed to round-off (1e-13 m) while the tasks track.
 
     Args:
         frame_a: The frame at one side of the cut.
@@ -59,6 +61,8 @@ class LoopClosure(Constraint):
 class _BoundClosure(BoundConstraint):
     """:class:`LoopClosure` with its own Pinocchio data."""
 
+    is_equality = True
+
     def __init__(self, robot: Robot, frame_a: int, frame_b: int, rows: int) -> None:
         self.model, self.data = robot.model, robot.model.createData()
         self.frames, self.count = (frame_a, frame_b), rows
@@ -82,6 +86,9 @@ class _BoundClosure(BoundConstraint):
             error = np.concatenate([error, rotation])
             jacobian = np.vstack([jacobian, jacobian_b[3:] - jacobian_a[3:]])
         return jacobian, error
+
+    def equality(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return self._linearised(q)
 
     def rows(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
         jacobian, error = self._linearised(q)
