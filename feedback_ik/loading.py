@@ -36,6 +36,7 @@ def load_urdf(
     collision_srdf: str | Path | None = None,
     xacro_args: Mapping[str, str] | None = None,
     loops: Sequence[tuple[str, str] | tuple[str, str, str]] = (),
+    actuated_joints: Sequence[str] = (),
 ) -> Robot:
     """Load any URDF (or MuJoCo MJCF), from a file path or an XML string, as a
     :class:`~feedback_ik.robot.Robot`.
@@ -78,6 +79,8 @@ def load_urdf(
             spanning tree, and every run holds ``frame_a`` on ``frame_b``
             (:class:`~feedback_ik.constraints.LoopClosure`). The default home is then assembled:
             the conditioned draw with its loops closed (:mod:`feedback_ik.assembly`).
+        actuated_joints: The joints that motors drive (a closed chain's; the others are passive),
+            by name; runs report their trajectory. By default every joint.
 
     Returns:
         The robot.
@@ -107,6 +110,12 @@ def load_urdf(
     )
     if loops:
         robot = replace(robot, loops=_loops(loops))
+    if actuated_joints:
+        if isinstance(actuated_joints, str) or not isinstance(actuated_joints, Sequence):
+            raise InvalidParameterError(
+                f"actuated_joints must be a sequence of joint names, got {actuated_joints!r:.80}"
+            )
+        robot = replace(robot, actuated_joints=tuple(actuated_joints))
     if collision_srdf is not None:
         srdf = Path(collision_srdf).expanduser()
         if not srdf.is_file():

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .checks import check_output_path
+from .constraints.closure import LoopClosure
 from .exceptions import InvalidParameterError
 from .files import write_atomically
 from .workspace import Workspace, out_of_reach_intervals
@@ -120,6 +121,26 @@ class TrackingResult:
         """With collision avoidance, the witness points of the closest pair at each sample,
         ``(N, 2, 3)`` [m, world], measured when first read; else ``None``."""
         return None if self.distance_record is None else self.distance_record.closest_points
+
+    @property
+    def actuated_q(self) -> FloatArray:
+        """The actuated joints' positions, ``(N, n_actuated)`` [rad or m], in the order of
+        :attr:`~feedback_ik.robot.Robot.actuated_joints`: what a closed chain's motors are
+        sent. For a robot that declares none, every coordinate (``q``)."""
+        if self.source_robot is None:
+            return self.q
+        return self.q[:, self.source_robot.actuated_indices()]
+
+    @property
+    def closure_error(self) -> FloatArray | None:
+        """The largest error of the robot's loop closures at each sample [m, rad], ``(N,)``,
+        by forward kinematics of both sides of each closure on the logged ``q``; ``None`` for
+        a robot without loops."""
+        robot = self.source_robot
+        if robot is None or not robot.loops:
+            return None
+        closures = [LoopClosure(a, b, kind).bind(robot, self.dt) for a, b, kind in robot.loops]
+        return np.array([max(float(np.abs(bound.residual(q)).max()) for bound in closures) for q in self.q])
 
     @property
     def steps(self) -> int:
@@ -249,6 +270,18 @@ class TrackingResult:
             "wall_us_per_step": self.wall_us_per_step,
             "solver_iterations_per_step": self.solver_iterations / self._loop_steps,
             "tasks": self.task_report() if len(self.task_errors) > 1 else None,
+            **self._closed_chain_summary(),
+        }
+
+    def _closed_chain_summary(self) -> dict[str, Any]:
+        """A closed chain's figures: its actuated joints and its closures' worst error."""
+        robot = self.source_robot
+        if robot is None or not robot.loops:
+            return {}
+        closure = self.closure_error
+        return {
+            "actuated_joints": list(robot.actuated_joints) or list(robot.joint_names),
+            "max_closure_error": None if closure is None else float(closure.max()),
         }
 
     def save(self, path: str | Path) -> Path:

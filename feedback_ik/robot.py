@@ -193,6 +193,10 @@ class Robot:
         loops: The closures that make the tree a closed chain, ``(frame_a, frame_b, kind)``
             with ``kind`` ``"ball"`` or ``"weld"``: every stepper of the robot holds them
             (:class:`~feedback_ik.constraints.LoopClosure`) above every task.
+        actuated_joints: The joints driven by motors, by name (each with one coordinate); the
+            others are passive, moved by the closures. Empty: every joint is actuated (a tree).
+            A run reports their trajectory (:attr:`~feedback_ik.results.TrackingResult.actuated_q`),
+            which is what a closed chain's motors are sent.
     """
 
     model: pin.Model
@@ -212,6 +216,7 @@ class Robot:
     mimic: bool = False
     collision_srdf: Path | None = None
     loops: tuple[tuple[str, str, str], ...] = ()
+    actuated_joints: tuple[str, ...] = ()
     _frame_names: tuple[str, ...] = field(init=False, repr=False)
     _frame_ids: dict[str, int] = field(init=False, repr=False, compare=False)
     _thread_local: threading.local = field(init=False, repr=False, compare=False)
@@ -237,6 +242,8 @@ class Robot:
                 )
             self.frame_id(loop[0])
             self.frame_id(loop[1])
+        self.actuated_joints = tuple(self.actuated_joints)
+        self.actuated_indices()  # the names checked
         # Loading a robot runs no compiled code: numba starts with the first run, not with every load.
         self.home = _check_configuration(self.model, self._units, self.home, "home configuration", self.name)
 
@@ -281,6 +288,42 @@ class Robot:
         floating base included, Pinocchio mimic joints left out: they follow their primary)."""
         model = self.model
         return tuple(model.names[i] for i in range(1, model.njoints) if model.joints[i].shortname() != _MIMIC)
+
+    @property
+    def passive_joints(self) -> tuple[str, ...]:
+        """The joints that are not actuated (moved by the loop closures; a floating base is
+        neither); empty for a tree."""
+        actuated = set(self.actuated_joints)
+        if not actuated:
+            return ()
+        root = self.model.names[1] if self.floating_base is not None else None  # the root joint
+        return tuple(name for name in self.joint_names if name not in actuated and name != root)
+
+    def actuated_indices(self) -> NDArray[np.intp]:
+        """Where the actuated joints sit in a configuration (``q[indices]``), in the order of
+        :attr:`actuated_joints`; every coordinate when none is declared.
+
+        Raises:
+            InvalidParameterError: for a name that is not a joint with one coordinate.
+        """
+        model = self.model
+        if not self.actuated_joints:
+            return np.arange(model.nq)
+        indices = []
+        for name in self.actuated_joints:
+            if name not in self.joint_names:
+                raise InvalidParameterError(
+                    unknown_name_message("joint", str(name), self.joint_names) + " (in actuated_joints)"
+                )
+            joint = model.joints[model.getJointId(name)]
+            if joint.nq != 1:
+                raise InvalidParameterError(
+                    f"actuated joint {name!r} has {joint.nq} coordinates; expected a revolute or prismatic joint (one)"
+                )
+            indices.append(joint.idx_q)
+        if len(set(indices)) != len(indices):
+            raise InvalidParameterError(f"actuated_joints {list(self.actuated_joints)} name a joint twice")
+        return np.array(indices, dtype=np.intp)
 
     @property
     def lower_limits(self) -> FloatArray:

@@ -30,6 +30,8 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     plane_axes = [0, 1]             # tool-frame axes spanning the circle's plane
     feasible = false                # true: keep the orientation the arm can reach
 
+    actuated_joints = ["crank_joint"]   # optional: a closed chain's motors (the others are passive)
+
     [[loop]]                        # optional, one per closure of a closed chain (the URDF its tree)
     frames = ["coupler_tip", "rocker_tip"]
     kind = "ball"                   # or "weld"
@@ -110,6 +112,7 @@ class RobotDescriptor:
     stack: tuple[dict[str, Any], ...] = field(default=(), hash=False, compare=False)
     collision_srdf: str | None = None
     loops: tuple[tuple[str, str, str], ...] = ()
+    actuated_joints: tuple[str, ...] = ()
 
     @property
     def urdf_path(self) -> Path:
@@ -193,6 +196,7 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             stack=tuple(stack_entry(entry, i, file) for i, entry in enumerate(stack)),
             collision_srdf=None if raw.get("collision_srdf") is None else str(raw["collision_srdf"]),
             loops=tuple(_loop_entry(entry, i, file) for i, entry in enumerate(raw.get("loop", []))),
+            actuated_joints=tuple(str(j) for j in raw.get("actuated_joints", ())),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise FeedbackIKError(f"robot descriptor {file} is missing or mistypes {error}") from error
@@ -298,6 +302,7 @@ def load_robot(name: str) -> Robot:
             None if descriptor.collision_srdf is None else example_robot_data_dir() / descriptor.collision_srdf
         ),
         loops=descriptor.loops,
+        actuated_joints=descriptor.actuated_joints,
     )
     for index, entry in enumerate(descriptor.stack):
         if "frame" in entry and entry["frame"] not in robot.frame_names:

@@ -294,7 +294,7 @@ def _run_stack(
     summary = result.summary()
     _collision_summary(result, summary)
     summary["tasks"] = result.task_report()
-    summary["priorities"] = {task.name: task.priority for task in tasks}
+    summary["priorities"] = {task.name: task.priority for task in solver.stepper.tasks}  # the posture too
     _outputs(args, result, summary)
     return summary
 
@@ -389,10 +389,11 @@ def format_track(summary: dict[str, Any]) -> str:
             f"{reachable['wall_us_per_step']:.1f} us per step (the loop alone {reachable['us_per_step']:.1f} us).",
         ]
     elif summary.get("priorities"):
-        lines.append(f"{'task':34}{'priority':>9}{'max |e|':>12}{'final |e|':>12}{'off target [s]':>16}")
+        width = max(34, *(len(name) + 2 for name in summary["tasks"]))
+        lines.append(f"{'task':{width}}{'priority':>9}{'max |e|':>12}{'final |e|':>12}{'off target [s]':>16}")
         for name, report in summary["tasks"].items():
             lines.append(
-                f"{name:34}{summary['priorities'][name]:>9}{report['max']:>12.2e}{report['residual']:>12.2e}"
+                f"{name:{width}}{summary['priorities'][name]:>9}{report['max']:>12.2e}{report['residual']:>12.2e}"
                 f"{report['out_of_reach_seconds']:>16.3f}"
             )
     else:
@@ -406,6 +407,11 @@ def format_track(summary: dict[str, Any]) -> str:
         elif summary["out_of_reach"]:
             intervals = ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in summary["out_of_reach"])
             lines.append(f"Out of reach for t in {intervals} s; reach lower bound {summary['reach_lower_bound']:.4g}.")
+    if summary.get("max_closure_error") is not None:
+        lines.append(
+            f"Loop closures: worst error {summary['max_closure_error']:.2e} over the run (both sides' forward "
+            f"kinematics on the logged q); actuated joints: {', '.join(summary['actuated_joints'])}."
+        )
     lines.append(
         f"Speed: {summary['wall_us_per_step']:.1f} us per step by the wall clock around track() (the loop alone "
         f"{summary['us_per_step']:.1f} us); {summary['solver_iterations_per_step']:.3f} loop-solve iterations per step."
