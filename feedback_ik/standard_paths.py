@@ -22,9 +22,10 @@ from .laws import ProportionalLaw
 from .robot import Robot
 from .robots import stack_entry, stock_descriptor
 from .stance import find_feet
-from .tasks import PoseTask, PositionTask, Task, make_task
+from .tasks import DistanceTask, PoseTask, PositionTask, Task, make_task
 from .trajectories import (
     CirclePoseTrajectory,
+    FunctionTrajectory,
     PoseCoordinatesTrajectory,
     PoseTrajectory,
     SampledPoseTrajectory,
@@ -68,7 +69,11 @@ def se3_test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:
 
 
 #: The paths a ``[[stack]]`` entry can name, and the keys each reads.
-STACK_PATHS = {"circle": ("radius", "period", "wobble", "plane"), "body-wobble": ("amplitude", "angle", "period")}
+STACK_PATHS = {
+    "circle": ("radius", "period", "wobble", "plane"),
+    "body-wobble": ("amplitude", "angle", "period"),
+    "sine": ("amplitude", "period"),
+}
 
 
 def default_stack(robot: Robot, duration: float = 10.0) -> tuple[list[Task], dict[Task, Trajectory]]:
@@ -129,7 +134,10 @@ def stack_from_entries(
     A ``"joint"`` entry is the null-space posture toward home (the rate-free P law with
     ``kp = 1`` and the Jacobian transpose, as :class:`~feedback_ik.posture.Posture`). A
     ``"gear"`` entry names its ``primary`` and ``follower`` joints, and optionally its
-    ``ratio`` and ``offset`` (:class:`~feedback_ik.tasks.GearTask`).
+    ``ratio`` and ``offset`` (:class:`~feedback_ik.tasks.GearTask`). A ``"distance"`` entry
+    names its ``frame`` and ``other_frame`` (:class:`~feedback_ik.tasks.DistanceTask`), and
+    with ``path = "sine"`` its distance swings by ``amplitude`` [m] (0.02 by default) about
+    the home's, one swing per ``period`` [s] (a gripper opening and closing).
 
     Args:
         robot: The robot.
@@ -155,16 +163,25 @@ def stack_from_entries(
             if "primary" not in gear or "follower" not in gear:
                 raise FeedbackIKError(f"{origin}: a gear entry needs primary = and follower = (joint names)")
             task = make_task(kind, **gear, **options)
+        elif kind == "distance":
+            if not isinstance(entry.get("other_frame"), str):
+                raise FeedbackIKError(f"{origin}: a distance entry needs frame = and other_frame = (frame names)")
+            task = make_task(kind, entry.get("frame"), other_frame=entry["other_frame"], **options)
         else:
             task = make_task(kind, entry.get("frame"), **options)
         tasks.append(task)
         path = entry.get("path")
         if path is None:
             continue
-        if path not in STACK_PATHS or not isinstance(task, PoseTask | PositionTask):
+        if isinstance(task, DistanceTask) and path == "sine":
+            paths[task] = _swing(
+                robot, task, float(entry.get("amplitude", 0.02)), float(entry.get("period", 2.0)), duration
+            )
+            continue
+        if path not in STACK_PATHS or path == "sine" or not isinstance(task, PoseTask | PositionTask):
             raise FeedbackIKError(
                 f"{origin}: path {path!r} of a {kind} task; expected one of "
-                f"{', '.join(STACK_PATHS)} on a pose or position task"
+                "circle or body-wobble on a pose or position task, or sine on a distance task"
             )
         start = robot.transform_frame_to_world(robot.home, task.frame)
         if entry.get("plane") == "strongest":
@@ -184,6 +201,25 @@ def stack_from_entries(
         )
         paths[task] = circle if isinstance(task, PoseTask) else PoseCoordinatesTrajectory(circle)
     return tasks, paths
+
+
+def _swing(robot: Robot, task: DistanceTask, amplitude: float, period: float, duration: float) -> Trajectory:
+    """The distance of ``task`` at home, swung by ``amplitude`` [m] once per ``period`` [s]:
+    ``d(t) = d_home + amplitude sin(2 pi t / period)``."""
+    if not (amplitude > 0.0 and period > 0.0 and np.isfinite(amplitude + period)):
+        raise FeedbackIKError(
+            f"a sine path needs amplitude > 0 [m] and period > 0 [s], got {amplitude!r} and {period!r}"
+        )
+    context = KinematicsContext(robot, task.frames)
+    context.update(robot.home)
+    start = float(task.coordinates(context)[0])
+    omega = 2.0 * np.pi / period
+    return FunctionTrajectory(
+        lambda t: np.array([start + amplitude * np.sin(omega * t)]),
+        duration,
+        velocity=lambda t: np.array([amplitude * omega * np.cos(omega * t)]),
+        name="sine",
+    )
 
 
 #: Word pairs a frame's name swaps to name the same frame on the robot's other side.

@@ -14,6 +14,7 @@ from ..kinematics import FRAME_JACOBIAN_REFERENCE
 from .axis import AxisTask
 from .base import Task, wrap_angle, wrap_angles, yaw_of
 from .center_of_mass import CenterOfMassTask
+from .distance import DistanceTask
 from .gear import GearTask
 from .joint import JointTask
 from .orientation import OrientationTask
@@ -33,6 +34,7 @@ TASKS: dict[str, type[Task]] = {
         AxisTask,
         RelativePoseTask,
         CenterOfMassTask,
+        DistanceTask,
         JointTask,
         GearTask,
     )
@@ -47,14 +49,15 @@ def make_task(kind: str, frame: str | None = None, **options: Any) -> Task:
 
     Args:
         kind: ``"position"``, ``"position_yaw"``, ``"pose"``, ``"orientation"``, ``"axis"``,
-            ``"relative_pose"``, ``"center_of_mass"``, ``"joint"`` or ``"gear"``.
-        frame: The frame, for the frame tasks (and ``relative_pose``).
-        **options: The task's other arguments (``priority``, ``weight``, ``reference_frame``, ...).
+            ``"relative_pose"``, ``"distance"``, ``"center_of_mass"``, ``"joint"`` or ``"gear"``.
+        frame: The frame, for the frame tasks (and ``relative_pose`` and ``distance``).
+        **options: The task's other arguments (``priority``, ``weight``, ``reference_frame``,
+            ``other_frame``, ...).
     """
     if kind not in TASKS:
         raise InvalidParameterError(f"unknown task kind {kind!r}; expected one of {', '.join(TASKS)}")
     cls: Any = TASKS[kind]
-    if kind in FRAME_TASKS or kind == "relative_pose":
+    if kind in FRAME_TASKS or kind in ("relative_pose", "distance"):
         if frame is None:
             raise InvalidParameterError(f"a {kind} task needs a frame")
         return cls(frame, **options)
@@ -68,6 +71,7 @@ __all__ = [
     "TASKS",
     "AxisTask",
     "CenterOfMassTask",
+    "DistanceTask",
     "GearTask",
     "JointTask",
     "OrientationTask",
