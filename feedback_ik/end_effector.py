@@ -60,7 +60,8 @@ def _tool_rank(words: str) -> int:
 
 def suggest_end_effector(robot: Robot) -> str:
     """The tip of the arm: among the body frames (and MJCF sites) that are not a sensor (:data:`SENSOR_NAMES`)
-    nor a gripper's finger (by structure, or :data:`FINGER_NAMES`), the one with
+    nor a gripper's finger (by structure, or :data:`FINGER_NAMES`), and moved by a joint (a
+    gripper alone: its fingertip, not its palm), the one with
     the most revolute joints between it and the root, then the most tool-like name
     (:data:`TOOL_NAMES`), then the most joints, then the farthest
     from the last joint that moves it (a tool centre point beyond the flange).
@@ -85,7 +86,7 @@ def suggest_end_effector(robot: Robot) -> str:
         depth[model.parents[joint]] = max(depth[model.parents[joint]], depth[joint] + 1)
     # A hand: three or more branches, none of them more than HAND_BRANCH_JOINTS deep.
     hand = [children[joint] >= 3 and depth[joint] - 1 <= HAND_BRANCH_JOINTS for joint in range(model.njoints)]
-    best, best_key = robot.end_effector, (-1, -1, -1, -1, -1, -1.0)
+    best, best_key = robot.end_effector, (-1, -1, -1, -1, -1, -1, -1.0)
     for frame in model.frames:
         if frame.type not in (pin.FrameType.BODY, pin.FrameType.OP_FRAME):  # links, and MJCF's sites
             continue
@@ -101,7 +102,16 @@ def suggest_end_effector(robot: Robot) -> str:
         sensor = SENSOR_NAMES.search(words) is not None
         finger = finger or FINGER_NAMES.search(words) is not None or (bool(chain) and mimicked[chain[-1]])
         actuated = sum(revolute[joint] for joint in chain)
-        key = (0 if sensor else 1, 0 if finger else 1, actuated, _tool_rank(words), len(chain), reach)
+        # A frame that no joint moves (a gripper's palm) is never the tip where something moves.
+        key = (
+            0 if sensor else 1,
+            1 if chain else 0,
+            0 if finger else 1,
+            actuated,
+            _tool_rank(words),
+            len(chain),
+            reach,
+        )
         if key > best_key:
             best, best_key = frame.name, key
     return best
