@@ -122,8 +122,9 @@ def home_pose_trajectory(robot: fik.Robot, offset: np.ndarray, duration: float) 
 
 
 def test_every_stock_arm_is_covered() -> None:
-    # The robots with a default stack (several limbs) are covered by tests/test_stack.py.
-    assert {d.name for d in fik.list_robots() if not d.stack} - {"scara"} == set(EXPECTED_SIZES)
+    # The robots with a default stack (several limbs) are covered by tests/test_stack.py, the
+    # closed chains by tests/test_closed_chains.py.
+    assert {d.name for d in fik.list_robots() if not d.stack and not d.loops} - {"scara"} == set(EXPECTED_SIZES)
 
 
 def test_arm_dof_matches_descriptor(arm: fik.Robot) -> None:
