@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .constraints.base import bind_constraints
 from .constraints.closure import LoopClosure
 from .exceptions import FeedbackIKError
 from .integrator import FeedbackIK
@@ -37,7 +38,7 @@ def loop_residual(robot: Robot, q: ArrayLike) -> float:
 
 def _closures(robot: Robot) -> list[Any]:
     """The robot's loop closures, bound (each with its own Pinocchio data)."""
-    return [LoopClosure(a, b, kind).bind(robot, 1.0) for a, b, kind in robot.loops]
+    return list(bind_constraints([LoopClosure(a, b, kind) for a, b, kind in robot.loops], robot, 1.0))
 
 
 def _residual(closures: list[Any], q: FloatArray) -> float:

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .checks import check_output_path
+from .constraints.base import bind_constraints
 from .constraints.closure import LoopClosure
 from .exceptions import InvalidParameterError
 from .files import write_atomically
@@ -139,7 +140,7 @@ class TrackingResult:
         robot = self.source_robot
         if robot is None or not robot.loops:
             return None
-        closures = [LoopClosure(a, b, kind).bind(robot, self.dt) for a, b, kind in robot.loops]
+        closures = bind_constraints([LoopClosure(a, b, kind) for a, b, kind in robot.loops], robot, self.dt)
         return np.array([max(float(np.abs(bound.residual(q)).max()) for bound in closures) for q in self.q])
 
     @property

@@ -395,6 +395,23 @@ class Robot:
             data = local.data = self.model.createData()
         return data
 
+    def thread_jacobians(self, q: FloatArray) -> pin.Data:
+        """A Pinocchio data buffer of this robot for the calling thread alone, holding the joint
+        Jacobians and frame placements at ``q`` (``computeJointJacobians`` and
+        ``updateFramePlacements``), computed again only when ``q`` changes: the loop closures of
+        one step share one evaluation. Read it before the next call with another ``q``."""
+        local = self._thread_local
+        cache = getattr(local, "jacobians", None)
+        if cache is None:
+            cache = local.jacobians = [self.model.createData(), b""]
+        data, at = cache
+        key = np.asarray(q, dtype=float).tobytes()
+        if key != at:
+            pin.computeJointJacobians(self.model, data, q)
+            pin.updateFramePlacements(self.model, data)
+            cache[1] = key
+        return data
+
     def random_configuration(self, rng: np.random.Generator | None = None) -> FloatArray:
         """A configuration drawn within the joint limits, from ``rng`` alone.
 

@@ -52,7 +52,7 @@ from numpy.typing import NDArray
 from . import _compiled, _compiled_kinematics, _compiled_run, _compiled_stack
 from .checks import LARGEST, RIGID_TOLERANCE, check_instance, check_real
 from .collision import CollisionAvoidance
-from .constraints.base import Constraint
+from .constraints.base import Constraint, bind_constraints
 from .constraints.closure import LoopClosure
 from .constraints.velocity import JointVelocityLimits
 from .exceptions import InvalidParameterError
@@ -78,6 +78,8 @@ PROJECTION_TOLERANCE = 1e-13
 PROJECTION_ITERATIONS = 4
 #: ... where they are broken by at most this [m, rad] (beyond it, the step's rows close them).
 PROJECTION_REACH = 1e-4
+#: The projection's damping, relative to the trace of ``H H^T`` (a rank-deficient ``H``).
+PROJECTION_DAMPING = 1e-14
 
 
 class _RunState:
@@ -118,12 +120,16 @@ class _RunState:
         model, lower, upper = self.model, self.lower, self.upper
         for _ in range(PROJECTION_ITERATIONS):
             parts = [bound.equality(q) for bound in self.equalities]
-            value = np.concatenate([h for _, h in parts])
+            value = parts[0][1] if len(parts) == 1 else np.concatenate([h for _, h in parts])
             worst = float(np.abs(value).max())
             if worst <= PROJECTION_TOLERANCE or worst > PROJECTION_REACH:
                 break
-            derivative = np.vstack([jacobian for jacobian, _ in parts])
-            correction = np.linalg.lstsq(derivative, value, rcond=1e-10)[0]
+            derivative = parts[0][0] if len(parts) == 1 else np.vstack([jacobian for jacobian, _ in parts])
+            # the least-norm correction H^T (H H^T + eps I)^-1 h: eps leaves rows that vanish
+            # (a planar mechanism's out-of-plane ones) at zero
+            normal = derivative @ derivative.T
+            normal[np.diag_indices_from(normal)] += PROJECTION_DAMPING * (1.0 + float(np.trace(normal)))
+            correction = derivative.T @ np.linalg.solve(normal, value)
             q = np.minimum(np.maximum(pin.integrate(model, q, -correction), lower), upper)
         return q
 
@@ -232,7 +238,7 @@ class Stepper:
             constraints = [*constraints, JointVelocityLimits()]
         if collisions is not None:  # the shorthand of constraints=[collisions]
             constraints = [*constraints, collisions]
-        bound = tuple(constraint.bind(robot, float(dt)) for constraint in constraints)
+        bound = bind_constraints(constraints, robot, float(dt))
         guards = [constraint for constraint in bound if getattr(constraint, "guards_collisions", False)]
         if len(guards) > 1:
             raise InvalidParameterError(

@@ -20,6 +20,7 @@ the numpy step, with the same results. A constraint that bounds each joint's spe
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -91,6 +92,34 @@ class Constraint(ABC):
             FeedbackIKError: if the constraint does not fit the robot (a frame it lacks, a
                 limit per joint of another length).
         """
+
+    @classmethod
+    def bind_together(cls, constraints: Sequence[Constraint], robot: Robot, dt: float) -> BoundConstraint | None:
+        """Several constraints of this class bound as one (a class that evaluates them in one
+        kinematics pass says how), or ``None``: each binds alone (:func:`bind_constraints`)."""
+        return None
+
+
+def bind_constraints(constraints: Sequence[Constraint], robot: Robot, dt: float) -> tuple[BoundConstraint, ...]:
+    """Every constraint bound for ``robot`` at ``dt`` [s]: those of a class that binds several
+    together (:meth:`Constraint.bind_together`) as one, in the place of the first of them, and
+    the others one by one, in order."""
+    classes: dict[type, list[Constraint]] = {}
+    for constraint in constraints:
+        classes.setdefault(type(constraint), []).append(constraint)
+    together = {}
+    for cls, members in classes.items():
+        joined = cls.bind_together(members, robot, dt) if len(members) > 1 else None
+        if joined is not None:
+            together[cls] = joined
+    bound: list[BoundConstraint] = []
+    for constraint in constraints:
+        joined = together.get(type(constraint))
+        if joined is None:
+            bound.append(constraint.bind(robot, dt))
+        elif classes[type(constraint)][0] is constraint:
+            bound.append(joined)
+    return tuple(bound)
 
 
 def joint_limits(limits: float | ArrayLike, what: str, units: str) -> FloatArray:

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -55,36 +56,47 @@ class LoopClosure(Constraint):
         return f"LoopClosure({self.frame_a!r}, {self.frame_b!r}, kind={self.kind!r})"
 
     def bind(self, robot: Robot, dt: float) -> BoundConstraint:
-        return _BoundClosure(robot, robot.frame_id(self.frame_a), robot.frame_id(self.frame_b), KINDS[self.kind])
+        return _BoundClosures(robot, [self])
+
+    @classmethod
+    def bind_together(cls, constraints: Sequence[Constraint], robot: Robot, dt: float) -> BoundConstraint:
+        """Several closures of one robot as one bound equality: one kinematics pass and one
+        stack of rows for all of them (a Delta's five)."""
+        return _BoundClosures(robot, constraints)
 
 
-class _BoundClosure(BoundConstraint):
-    """:class:`LoopClosure` with its own Pinocchio data."""
+class _BoundClosures(BoundConstraint):
+    """:class:`LoopClosure` objects on their robot's thread-local Jacobians
+    (:meth:`~feedback_ik.robot.Robot.thread_jacobians`), their rows stacked in order."""
 
     is_equality = True
 
-    def __init__(self, robot: Robot, frame_a: int, frame_b: int, rows: int) -> None:
-        self.model, self.data = robot.model, robot.model.createData()
-        self.frames, self.count = (frame_a, frame_b), rows
+    def __init__(self, robot: Robot, closures: Sequence[Any]) -> None:
+        self.robot, self.model = robot, robot.model
+        self.closures = [
+            (robot.frame_id(closure.frame_a), robot.frame_id(closure.frame_b), KINDS[closure.kind] == 6)
+            for closure in closures
+        ]
+        self.count = sum(KINDS[closure.kind] for closure in closures)
 
     def residual(self, q: FloatArray) -> FloatArray:
-        """The closure's error at ``q``: ``delta`` [m], and with a weld ``r`` [rad]."""
+        """The closures' errors at ``q``: each ``delta`` [m], and with a weld ``r`` [rad]."""
         return self._linearised(q)[1]
 
     def _linearised(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        a, b = self.frames
-        placement_a, placement_b = data.oMf[a], data.oMf[b]
-        jacobian_a = pin.getFrameJacobian(model, data, a, pin.LOCAL_WORLD_ALIGNED)
-        jacobian_b = pin.getFrameJacobian(model, data, b, pin.LOCAL_WORLD_ALIGNED)
-        error = placement_a.translation - placement_b.translation
-        jacobian = jacobian_a[:3] - jacobian_b[:3]
-        if self.count == 6:
-            rotation = placement_a.rotation @ pin.log3(placement_a.rotation.T @ placement_b.rotation)
-            error = np.concatenate([error, rotation])
-            jacobian = np.vstack([jacobian, jacobian_b[3:] - jacobian_a[3:]])
+        model, data = self.model, self.robot.thread_jacobians(q)
+        jacobian, error, row = np.empty((self.count, model.nv)), np.empty(self.count), 0
+        placements, frame_jacobian, world = data.oMf, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+        for a, b, weld in self.closures:
+            placement_a, placement_b = placements[a], placements[b]
+            jacobian_a, jacobian_b = frame_jacobian(model, data, a, world), frame_jacobian(model, data, b, world)
+            error[row : row + 3] = placement_a.translation - placement_b.translation
+            jacobian[row : row + 3] = jacobian_a[:3] - jacobian_b[:3]
+            if weld:
+                rotation_a = placement_a.rotation
+                error[row + 3 : row + 6] = rotation_a @ pin.log3(rotation_a.T @ placement_b.rotation)
+                jacobian[row + 3 : row + 6] = jacobian_b[3:] - jacobian_a[3:]
+            row += 6 if weld else 3
         return jacobian, error
 
     def equality(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
