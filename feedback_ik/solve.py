@@ -260,6 +260,7 @@ def solve(
     bound = stepper.bind(targets, rates, q_log, e_log)
     dot = np.dot
     best_q, best_error_squared = q, math.inf
+    kept_q, kept_error_squared = q, math.inf
     for seed in range(1, max_seeds + 1):
         history = [math.inf] * _STALL_WINDOW
         for iteration in range(iterations_per_seed):
@@ -269,9 +270,14 @@ def solve(
             iterations += 1
             if error_squared < best_error_squared:
                 best_q, best_error_squared = q, error_squared
+            if error_squared < kept_error_squared and stepper.constraints and _keeps(stepper.constraints, q):
+                kept_q, kept_error_squared = q, error_squared  # the best attempt that keeps them
             if error_squared <= tolerance_squared:
                 if constraint is None and _keeps(stepper.constraints, q):
                     return SolveResult(q, math.sqrt(error_squared), iterations, seed, True, time.perf_counter() - start)
+                if constraint is None and _closing(stepper.constraints, q):
+                    q = q_next  # on target with a loop still open: the next iterations close it
+                    continue
                 if constraint is None:
                     break  # converged where a constraint's row is broken (a seed from outside): restart
                 clearance = constraint.clearance(q)[1]
@@ -299,15 +305,26 @@ def solve(
     if not custom:  # say why, when the reason is that no configuration reaches the target
         _warn_if_out_of_reach(robot, task.frame, target)
     if constraint is None:
-        if stepper.constraints and not _keeps(stepper.constraints, best_q):
+        if stepper.constraints:
+            named = [repr(item) for item in constraints]
+            if robot.loops:
+                named.insert(0, f"the robot's {len(robot.loops)} loop closures")
+            kept = kept_error_squared < math.inf  # then the closest attempt that keeps them, not one that breaks them
             warnings.warn(
                 FeedbackIKWarning(
-                    f"no configuration that keeps the constraints ({', '.join(map(repr, constraints))}) was found for "
-                    f"the target in {seed} seeds and {iterations} iterations; the best attempt, which breaks one, is "
-                    "returned with success=False"
+                    f"no configuration that keeps the constraints ({', '.join(named)}) was found for the target in "
+                    f"{seed} seeds and {iterations} iterations; the best attempt, "
+                    + (
+                        f"which keeps them (error {math.sqrt(kept_error_squared):.3g}), "
+                        if kept
+                        else "which breaks one, "
+                    )
+                    + "is returned with success=False"
                 ),
                 stacklevel=2,
             )
+            if kept:
+                return SolveResult(kept_q, math.sqrt(kept_error_squared), iterations, seed, False, seconds)
         return SolveResult(best_q, math.sqrt(best_error_squared), iterations, seed, False, seconds)
     warnings.warn(
         FeedbackIKWarning(
@@ -325,14 +342,30 @@ def solve(
 CONSTRAINT_ROUND_OFF = 1e-6
 
 
+#: A configuration keeps an equality constraint (a loop closure) when it holds to this [m, rad].
+EQUALITY_ROUND_OFF = 1e-10
+
+
 def _keeps(constraints: Sequence[Any], q: FloatArray) -> bool:
     """Whether ``q`` keeps every bound constraint: at ``q``, no row ``A dq >= b`` needs a step
-    (``b <= 0``, to :data:`CONSTRAINT_ROUND_OFF`)."""
+    (``b <= 0``, to :data:`CONSTRAINT_ROUND_OFF`), and every equality holds to
+    :data:`EQUALITY_ROUND_OFF`."""
     for bound in constraints:
+        if bound.is_equality:
+            if float(np.abs(bound.equality(q)[1]).max()) > EQUALITY_ROUND_OFF:
+                return False
+            continue
         rows = bound.rows(q, 0.0) if bound.has_rows and bound.bounds_configurations else None
         if rows is not None and rows[1].size and float(np.max(rows[1])) > CONSTRAINT_ROUND_OFF:
             return False
     return True
+
+
+def _closing(constraints: Sequence[Any], q: FloatArray) -> bool:
+    """Whether the constraints that ``q`` breaks are all equalities (loop closures): each
+    iteration's rows carry their error, so more iterations close them, where a restart would
+    start open again."""
+    return all(bound.is_equality or _keeps([bound], q) for bound in constraints)
 
 
 #: ``iterations_per_seed`` beyond this is this: a seed then runs until it converges or stalls
@@ -513,12 +546,24 @@ def _free_configuration(robot: Robot, constraint: CollisionConstraint, rng: np.r
 
 def _kept_configuration(robot: Robot, constraints: Sequence[Any], rng: np.random.Generator) -> FloatArray:
     """A random configuration within the limits that keeps the constraints (:func:`_keeps`),
-    or the last one drawn after :data:`FREE_SEED_DRAWS` tries (the iterations may still bring it in)."""
-    q = robot.random_configuration(rng)
-    for _ in range(FREE_SEED_DRAWS - 1):
-        if _keeps(constraints, q):
+    or the last one drawn after :data:`FREE_SEED_DRAWS` tries (the iterations may still bring it in).
+
+    A closed chain's draw moves only its actuated joints, from home: a configuration drawn
+    whole is almost never closed, nor near enough for the iterations to close it."""
+    draw = robot.random_configuration
+    if robot.loops and robot.actuated_joints:
+        actuated = robot.actuated_indices()
+
+        def draw(rng: np.random.Generator) -> FloatArray:
+            q = robot.home.copy()
+            q[actuated] = robot.random_configuration(rng)[actuated]
             return q
-        q = robot.random_configuration(rng)
+
+    q = draw(rng)
+    for _ in range(FREE_SEED_DRAWS - 1):
+        if _keeps(constraints, q) or _closing(constraints, q):
+            return q
+        q = draw(rng)
     return q
 
 
