@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
 import numpy as np
@@ -69,3 +70,21 @@ def test_bench_quick_prints_one_table(capsys: pytest.CaptureFixture[str]) -> Non
         assert all(np.isfinite(v) for v in row["iae_position"].values())
     assert bench_main(["--quick", "--markdown", "--no-nn", "--no-pink"]) == 0
     assert capsys.readouterr().out.startswith("| robot |")
+
+
+def test_the_closed_chain_peer_runs_on_the_same_targets_and_is_judged_by_our_fk(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """`feedback-ik-bench --closed-chains`: toolbox-parallel-robots (the 'peers' extra) and our
+    solve on the same Delta targets; both judged by our FK (position and loops). Ours solves
+    every target to 1e-8 m with its loops within 1e-10 m; the toolbox's SLSQP defaults stop
+    short of that (its answers reach about 1e-3 m)."""
+    if importlib.util.find_spec("toolbox_parallel_robots") is None:  # its package __init__ needs pinocchio.casadi
+        pytest.skip("toolbox-parallel-robots is the optional 'peers' extra")
+    assert bench_main(["--closed-chains", "--samples", "6", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    ours = figures["rows"]["feedback-ik (tolerance 1e-9)"]
+    peer = figures["rows"]["toolbox-parallel-robots (SciPy SLSQP)"]
+    assert ours["success_strict"] == 100.0 and ours["max_error"] <= 1e-8 and ours["max_loop_residual"] <= 1e-10
+    assert np.isfinite(peer["max_error"]) and peer["max_error"] > ours["max_error"]
+    assert peer["success_strict"] <= ours["success_strict"]

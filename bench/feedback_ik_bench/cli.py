@@ -84,6 +84,11 @@ def parser() -> argparse.ArgumentParser:
         help="a reachability map's throughput on one and two local workers and a Dask cluster of two (--robot)",
     )
     mode.add_argument(
+        "--closed-chains",
+        action="store_true",
+        help="closed-loop solve (--robot, default delta; --samples, default 1000) against toolbox-parallel-robots",
+    )
+    mode.add_argument(
         "--collisions",
         action="store_true",
         help="what collision avoidance costs: free space, k pairs within reach, and pink's SelfCollisionBarrier",
@@ -159,6 +164,11 @@ def run(args: argparse.Namespace) -> None:
     elif args.urdf_scale:
         figures = bench_urdf_scale(repeats=args.repeats or 3)
         print(strict_json(figures) if args.json else format_urdf_scale(figures))
+    elif args.closed_chains:
+        from .baselines.closed_chain_peer import bench_closed_chains, format_closed_chains
+
+        figures = bench_closed_chains(args.robot[0] if args.robot else "delta", samples=args.samples or 1000)
+        print(strict_json(figures) if args.json else format_closed_chains(figures))
     elif args.collisions:
         figures = bench_collisions(repeats=args.repeats or 3, with_pink=not args.no_pink, samples=args.samples or 300)
         print(strict_json(figures) if args.json else format_collisions(figures))
