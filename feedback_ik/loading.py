@@ -98,6 +98,7 @@ def load_urdf(
         file_home, file_loops = mjcf_defaults(document)
         home = file_home if home is None and not floating_base else home
         loops = loops or file_loops
+    loops = loops or document.loops  # an SDF model's cut joints
     robot = build_robot(
         document,
         end_effector=end_effector,

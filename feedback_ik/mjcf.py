@@ -17,7 +17,6 @@ joint it is given.
 
 from __future__ import annotations
 
-import re
 import tempfile
 import warnings
 import xml.etree.ElementTree as ET
@@ -43,7 +42,6 @@ class UrdfDocument(Protocol):
     def origin(self) -> str: ...
 
 
-_MJCF_ROOT = re.compile(r"<mujoco[\s/>]")
 #: What may come before the root element: a declaration, comments, a DOCTYPE (start, end).
 _PROLOG = (("<?", "?>"), ("<!--", "-->"), ("<!", ">"))
 #: MJCF's equality constraints, which a Pinocchio model does not enforce.
@@ -52,12 +50,27 @@ _EQUALITY_KINDS = ("connect", "weld", "joint", "tendon", "flex", "distance")
 
 def is_mjcf(xml: str) -> bool:
     """Whether this XML text is an MJCF model (its root element is ``<mujoco>``)."""
+    return root_element_is(xml, "mujoco")
+
+
+def root_element_is(xml: str, tag: str) -> bool:
+    """Whether this XML text's root element is ``<tag>``: after any declaration, comments and
+    DOCTYPE, read without a regular expression over the prolog (no backtracking on large or
+    hostile text)."""
     start = 0
     while True:
         start = len(xml) - len(xml[start:].lstrip()) if start < len(xml) else start
         opening = next(((begin, end) for begin, end in _PROLOG if xml.startswith(begin, start)), None)
         if opening is None:
-            return _MJCF_ROOT.match(xml, start) is not None
+            root = f"<{tag}"
+            return xml.startswith(root, start) and xml[start + len(root) : start + len(root) + 1] in (
+                " ",
+                "\t",
+                "\r",
+                "\n",
+                "/",
+                ">",
+            )
         close = xml.find(opening[1], start + len(opening[0]))
         if close < 0:
             return False

@@ -285,8 +285,9 @@ def load_robot(name: str) -> Robot:
     descriptor = robot_descriptor(name)
     reference = descriptor.reference_posture
     posture = None if reference is None else (example_robot_data_dir() / reference["srdf"], reference["name"])
+    document = read_urdf(descriptor.urdf_path)
     robot = build_robot(
-        read_urdf(descriptor.urdf_path),
+        document,
         end_effector=descriptor.end_effector,
         home=descriptor.home or None,
         name=descriptor.name,
@@ -301,7 +302,7 @@ def load_robot(name: str) -> Robot:
         collision_srdf=(
             None if descriptor.collision_srdf is None else example_robot_data_dir() / descriptor.collision_srdf
         ),
-        loops=descriptor.loops,
+        loops=descriptor.loops or document.loops,
         actuated_joints=descriptor.actuated_joints,
     )
     for index, entry in enumerate(descriptor.stack):

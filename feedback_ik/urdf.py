@@ -18,6 +18,7 @@ from ._resources import mesh_package_dirs
 from .exceptions import FeedbackIKWarning, InvalidParameterError, URDFError, unknown_name_message
 from .mjcf import build_mjcf_geometry, build_mjcf_model, is_mjcf
 from .native import NativeOutput, captured_stderr, one_line
+from .sdf import is_sdf, sdf_to_urdf
 from .validation import validate_urdf
 
 UrdfSource = str | os.PathLike[str]
@@ -28,12 +29,15 @@ class UrdfDocument:
     """A URDF's text and, when it came from a file, where that file is.
 
     Attributes:
-        xml: The URDF text.
+        xml: The URDF text (an SDF document's: the URDF of its spanning tree, :mod:`feedback_ik.sdf`).
         path: The file it was read from, or ``None`` for a string.
+        loops: The loop closures the document itself declares, ``(frame_a, frame_b, kind)``
+            (an SDF model's cut joints); empty for a URDF.
     """
 
     xml: str
     path: Path | None
+    loops: tuple[tuple[str, str, str], ...] = ()
 
     @property
     def origin(self) -> str:
@@ -53,7 +57,8 @@ def read_urdf(source: UrdfSource, xacro_args: Mapping[str, str] | None = None) -
     space are dropped); anything else is a file path. A ``.xacro`` file (or any source given
     ``xacro_args``) is expanded first, through ROS's ``xacro``
     package from PyPI (the ``xacro`` extra; no ROS needed), with ``xacro_args`` as its
-    ``<xacro:arg>`` values.
+    ``<xacro:arg>`` values. An SDF document (root ``<sdf>``) becomes the URDF of its spanning
+    tree, with its loops (:mod:`feedback_ik.sdf`).
 
     Args:
         source: A path to a ``.urdf`` or ``.xacro`` file, or the URDF's XML text.
@@ -68,6 +73,9 @@ def read_urdf(source: UrdfSource, xacro_args: Mapping[str, str] | None = None) -
             file cannot be expanded (or ``xacro`` is not installed).
     """
     document = _read_source(source)
+    if is_sdf(document.xml):  # Gazebo's SDFormat: its spanning tree as a URDF, and its loops
+        xml, loops = sdf_to_urdf(document.xml, document.origin)
+        return UrdfDocument(xml=xml, path=document.path, loops=loops)
     suffix = document.path.suffix.lower() if document.path is not None else ""
     if xacro_args is not None or suffix == ".xacro":
         return _expand_xacro(document, dict(xacro_args or {}))
@@ -124,7 +132,7 @@ def _read_source(source: UrdfSource) -> UrdfDocument:
     except (OSError, ValueError) as error:  # a name too long, a NUL byte...
         raise URDFError(f"{str(source)[:80]!r} is neither a readable file path nor XML text: {error}") from error
     if not is_file:
-        raise URDFError(f"URDF file not found: {path} (expected a path to a .urdf, .xacro or MJCF .xml file)")
+        raise URDFError(f"URDF file not found: {path} (expected a path to a .urdf, .xacro, MJCF .xml or .sdf file)")
     try:
         xml = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
