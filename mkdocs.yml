@@ -23,6 +23,7 @@ nav:
       - The online controller: guide/controller.md
       - The pose solve: guide/solve.md
       - Constraints: guide/constraints.md
+      - Closed chains: guide/closed_chains.md
       - Collisions: guide/collisions.md
       - Reach maps and base placement: guide/reach.md
       - Seeing a run: guide/viewer.md

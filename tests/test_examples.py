@@ -63,3 +63,9 @@ def test_self_collision_baxter() -> None:
 def test_live_ur5() -> None:
     figures = example("live_ur5")(duration=1.0, hop=0.25)
     assert figures["moves"] >= 2 and figures["worst_error_after_500_ticks_m"] <= 1e-4
+
+
+def test_closed_chain_delta() -> None:
+    figures = example("closed_chain_delta")(duration=1.0)
+    assert figures["position_iae_m_s"] < 1e-5 and figures["worst_closure_m"] <= 1e-10
+    assert figures["motor_range_rad"] > 0.05  # the motors move: the platform is driven through them
