@@ -458,3 +458,45 @@ def test_talos_on_one_foot_keeps_its_centre_of_mass_over_it_while_the_other_foot
     np.testing.assert_allclose(
         talos.transform_frame_to_world(q_end, "left_sole_link").homogeneous, sole.homogeneous, atol=1e-9
     )
+
+
+def test_a_rolling_base_never_slides_sideways_while_the_hand_reaches_to_the_side() -> None:
+    """TIAGo's tool sent 30 cm to its left over 2 s. Free, the planar base slides sideways;
+    with ``RollingBase`` every step's base motion is an arc along the base's heading (its
+    sideways part, against the heading half-way through the step, within 1e-12 m, by the
+    logged q), and the tool still gets there (1e-4 m) by turning and driving the base."""
+    from feedback_ik.constraints import RollingBase
+
+    robot = fik.load_robot("tiago")
+    start = robot.transform_frame_to_world(robot.home)
+    goal = pin.SE3(start.rotation, start.translation + np.array([0.0, 0.3, 0.0]))
+
+    def pose(t: float) -> pin.SE3:
+        share = min(t / 2.0, 1.0)
+        share = share * share * (3.0 - 2.0 * share)  # smooth from rest to rest
+        return pin.SE3(start.rotation, (1.0 - share) * start.translation + share * goal.translation)
+
+    path = fik.PoseFunctionTrajectory(pose, duration=3.0, name="to the left")
+    task = fik.PoseTask("arm_tool_link")
+
+    def sideways(run: fik.TrackingResult) -> float:
+        x, y, cos, sin = run.q[:, 0], run.q[:, 1], run.q[:, 2], run.q[:, 3]
+        heading = np.unwrap(np.arctan2(sin, cos))
+        middle = 0.5 * (heading[1:] + heading[:-1])
+        return float(np.abs(-np.sin(middle) * np.diff(x) + np.cos(middle) * np.diff(y)).max())
+
+    free = fik.FeedbackIK(robot, task).track(path)
+    held = fik.FeedbackIK(robot, task, constraints=[RollingBase()]).track(path)
+    assert sideways(free) > 1e-5
+    assert sideways(held) <= 1e-12
+    reached = robot.transform_frame_to_world(held.q[-1])
+    assert np.linalg.norm(reached.translation - goal.translation) <= 1e-4
+
+
+def test_a_rolling_base_needs_a_planar_base_and_says_so() -> None:
+    from feedback_ik.constraints import RollingBase
+
+    with pytest.raises(InvalidParameterError, match=r"needs a planar joint .* 'ur5' has a fixed base"):
+        fik.FeedbackIK(fik.load_robot("ur5"), fik.PoseTask("tool0"), constraints=[RollingBase()])
+    with pytest.raises(InvalidParameterError, match="RollingBase joint is a joint name"):
+        RollingBase(3)  # type: ignore[arg-type]

@@ -6,6 +6,7 @@ from .closure import LoopClosure
 from .cone import AxisInCone
 from .distance import FrameDistance
 from .half_spaces import JointHalfSpaces
+from .rolling_base import RollingBase
 from .support import CenterOfMassInSupport
 from .velocity import JointVelocityLimits
 
@@ -19,4 +20,5 @@ __all__ = [
     "JointHalfSpaces",
     "JointVelocityLimits",
     "LoopClosure",
+    "RollingBase",
 ]
