@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .constraints.base import bind_constraints
-from .constraints.closure import LoopClosure
+from .constraints.closure import robot_closures
 from .exceptions import FeedbackIKError
 from .integrator import FeedbackIK
 from .online import FeedbackController
@@ -38,7 +38,7 @@ def loop_residual(robot: Robot, q: ArrayLike) -> float:
 
 def _closures(robot: Robot) -> list[Any]:
     """The robot's loop closures, bound (each with its own Pinocchio data)."""
-    return list(bind_constraints([LoopClosure(a, b, kind) for a, b, kind in robot.loops], robot, 1.0))
+    return list(bind_constraints(robot_closures(robot), robot, 1.0))
 
 
 def _residual(closures: list[Any], q: FloatArray) -> float:

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from .checks import check_output_path
 from .constraints.base import bind_constraints
-from .constraints.closure import LoopClosure
+from .constraints.closure import robot_closures
 from .exceptions import InvalidParameterError
 from .files import write_atomically
 from .workspace import Workspace, out_of_reach_intervals
@@ -140,7 +140,7 @@ class TrackingResult:
         robot = self.source_robot
         if robot is None or not robot.loops:
             return None
-        closures = bind_constraints([LoopClosure(a, b, kind) for a, b, kind in robot.loops], robot, self.dt)
+        closures = bind_constraints(robot_closures(robot), robot, self.dt)
         return np.array([max(float(np.abs(bound.residual(q)).max()) for bound in closures) for q in self.q])
 
     @property

@@ -53,7 +53,7 @@ from . import _compiled, _compiled_kinematics, _compiled_run, _compiled_stack
 from .checks import LARGEST, RIGID_TOLERANCE, check_instance, check_real
 from .collision import CollisionAvoidance
 from .constraints.base import Constraint, bind_constraints
-from .constraints.closure import LoopClosure
+from .constraints.closure import robot_closures
 from .constraints.velocity import JointVelocityLimits
 from .exceptions import InvalidParameterError
 from .kinematics import FRAME_JACOBIAN_REFERENCE, KinematicsContext, frame_jacobian_calls
@@ -233,7 +233,7 @@ class Stepper:
                     f"{constraint!r:.80}"
                 )
         # A closed chain's loops come first, above everything the user gives.
-        constraints = [*(LoopClosure(a, b, kind) for a, b, kind in robot.loops), *constraints]
+        constraints = [*robot_closures(robot), *constraints]
         if velocity_limits:  # the shorthand of JointVelocityLimits()
             constraints = [*constraints, JointVelocityLimits()]
         if collisions is not None:  # the shorthand of constraints=[collisions]

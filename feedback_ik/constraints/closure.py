@@ -65,6 +65,12 @@ class LoopClosure(Constraint):
         return _BoundClosures(robot, constraints)
 
 
+def robot_closures(robot: Robot) -> list[LoopClosure]:
+    """The closures of a robot's loops (:attr:`~feedback_ik.robot.Robot.loops`), one
+    :class:`LoopClosure` each: what every stepper of the robot holds above its tasks."""
+    return [LoopClosure(frame_a, frame_b, kind) for frame_a, frame_b, kind in robot.loops]
+
+
 class _BoundClosures(BoundConstraint):
     """:class:`LoopClosure` objects on their robot's thread-local Jacobians
     (:meth:`~feedback_ik.robot.Robot.thread_jacobians`), their rows stacked in order."""
