@@ -36,7 +36,10 @@ def test_the_reference_urdf_is_valid() -> None:
         ("", "empty URDF"),
         ("   \n", "empty URDF"),
         ("<robot name='r'><link name='a'>", "is not valid XML"),
-        ("<sdf><link name='a'/></sdf>", r"expected an <sdf> document with one <model>, got 0 models"),  # SDF: feedback_ik.sdf
+        (
+            "<sdf><link name='a'/></sdf>",
+            r"expected an <sdf> document with one <model>, got 0 models",
+        ),  # SDF: feedback_ik.sdf
         ("<robot name='r'/>", r"<robot> has no <link>"),
         (robot('<link name="a"/><link/>'), r"<link> number 2 has no name"),
         (robot('<link name="a"/><link name="a"/>'), r"two links are named 'a'"),
