@@ -7,6 +7,7 @@ robot: this module sits above both.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -16,7 +17,7 @@ from numpy.typing import ArrayLike
 from .assembly import assembled_configuration
 from .conditioning import task_for_rank, well_conditioned_configuration
 from .end_effector import suggest_end_effector
-from .exceptions import InvalidParameterError
+from .exceptions import FeedbackIKError, FeedbackIKWarning, InvalidParameterError
 from .mjcf import mjcf_defaults
 from .robot import Robot, build_robot
 from .stance import find_feet, stance_configuration
@@ -37,6 +38,7 @@ def load_urdf(
     xacro_args: Mapping[str, str] | None = None,
     loops: Sequence[tuple[str, str] | tuple[str, str, str]] = (),
     actuated_joints: Sequence[str] = (),
+    joint_limits: Mapping[str, Sequence[float]] | None = None,
 ) -> Robot:
     """Load any URDF (or MuJoCo MJCF), from a file path or an XML string, as a
     :class:`~feedback_ik.robot.Robot`.
@@ -81,6 +83,9 @@ def load_urdf(
             the conditioned draw with its loops closed (:mod:`feedback_ik.assembly`).
         actuated_joints: The joints that motors drive (a closed chain's; the others are passive),
             by name; runs report their trajectory. By default every joint.
+        joint_limits: Position limits that replace the file's, ``{joint: (lower, upper)}`` [rad
+            or m], for joints with one coordinate: a file whose limits are wrong, fixed without
+            editing it.
 
     Returns:
         The robot.
@@ -108,6 +113,7 @@ def load_urdf(
         locked_joints=locked_joints,
         locked_configuration=locked_configuration,
         mimic=mimic,
+        joint_limits=joint_limits,
     )
     if loops:
         robot = replace(robot, loops=_loops(loops))
@@ -127,9 +133,17 @@ def load_urdf(
         robot = replace(robot, end_effector=suggest_end_effector(robot))
     if home is None and not robot.locked_joints:
         robot = replace(robot, home=well_conditioned_configuration(robot))
+        closed = True
         if robot.loops:  # a closed chain's home: the draw, assembled
-            robot = replace(robot, home=assembled_configuration(robot, robot.home))
-        feet = find_feet(robot) if robot.floating_base == "free-flyer" else ()
+            try:
+                robot = replace(robot, home=assembled_configuration(robot, robot.home))
+            except FeedbackIKError as error:  # a robot still, its first ticks close what they can
+                closed = False
+                warnings.warn(
+                    FeedbackIKWarning(f"{error}; the default home is left open: give home= a closed configuration"),
+                    stacklevel=2,
+                )
+        feet = find_feet(robot) if robot.floating_base == "free-flyer" and closed else ()
         if feet:  # a humanoid or a quadruped on a floating base: stand it on its feet
             robot = replace(robot, home=stance_configuration(robot, robot.home, feet))
     return replace(robot, default_task=task_for_rank(robot))  # what the CLI runs: a task the frame can do

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import threading
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
@@ -965,6 +965,28 @@ def _joints_to_lock(
     return tuple(locked)
 
 
+def _replace_limits(model: pin.Model, limits: Mapping[str, Sequence[float]], where: str) -> None:
+    """Set the position limits of the named one-coordinate joints of ``model``, checked."""
+    if not isinstance(limits, Mapping):
+        raise InvalidParameterError(f"{where}: joint_limits is {limits!r:.80}; expected {{joint: (lower, upper)}}")
+    known = [model.names[i] for i in range(1, model.njoints)]
+    lower, upper = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+    for name, bounds in limits.items():
+        if not isinstance(name, str) or not model.existJointName(name) or name == "universe":
+            raise InvalidParameterError(
+                unknown_name_message("joint", str(name), known) + f" (in joint_limits, {where})"
+            )
+        joint = model.joints[model.getJointId(name)]
+        values = real_array(bounds, f"{where}: joint_limits of {name!r}")
+        if joint.nq != 1 or values.shape != (2,) or not values[0] < values[1]:
+            raise InvalidParameterError(
+                f"{where}: joint_limits of {name!r} is {bounds!r:.60}; expected (lower, upper) with lower < upper, for "
+                "a joint with one coordinate"
+            )
+        lower[joint.idx_q], upper[joint.idx_q] = values
+    model.lowerPositionLimit, model.upperPositionLimit = lower, upper
+
+
 def build_robot(
     document: UrdfDocument,
     *,
@@ -977,6 +999,7 @@ def build_robot(
     mimic: bool = True,
     reference_posture: tuple[Path, str] | None = None,
     where: str = "load_urdf",
+    joint_limits: Mapping[str, Sequence[float]] | None = None,
     **fields: object,
 ) -> Robot:
     """Build a :class:`Robot` from a URDF document: the one path of :func:`load_urdf` and
@@ -1007,6 +1030,8 @@ def build_robot(
         reference_posture: ``(SRDF file, group state name)`` to take the home from, when
             ``home`` is ``None``.
         where: Who asked, for error messages (such as the descriptor's file).
+        joint_limits: Position limits that replace the file's, ``{joint: (lower, upper)}`` [rad
+            or m], for joints with one coordinate (a file whose limits are wrong, left as it is).
         **fields: Further :class:`Robot` fields (``workspace_model``, ``default_task``, ``description``).
 
     Returns:
@@ -1029,6 +1054,8 @@ def build_robot(
         if value is not None and not isinstance(value, str):
             raise InvalidParameterError(f"{where}: {label} must be a string or None, got {value!r:.80}")
     full_model = build_model(document, kind, mimic)
+    if joint_limits:
+        _replace_limits(full_model, joint_limits, where)
     mimic_joints = read_mimic_joints(document)
     if mimic_joints and not mimic:
         listed = ", ".join(f"{joint} (mimics {primary})" for joint, primary, _, _ in mimic_joints)

@@ -31,6 +31,7 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
     feasible = false                # true: keep the orientation the arm can reach
 
     actuated_joints = ["crank_joint"]   # optional: a closed chain's motors (the others are passive)
+    joint_limits = { crank_joint = [-1.0, 1.0] }  # optional: limits that replace the file's [rad or m]
 
     [[loop]]                        # optional, one per closure of a closed chain (the URDF its tree)
     frames = ["coupler_tip", "rocker_tip"]
@@ -113,6 +114,7 @@ class RobotDescriptor:
     collision_srdf: str | None = None
     loops: tuple[tuple[str, str, str], ...] = ()
     actuated_joints: tuple[str, ...] = ()
+    joint_limits: dict[str, list[float]] | None = field(default=None, hash=False, compare=False)
 
     @property
     def urdf_path(self) -> Path:
@@ -197,6 +199,7 @@ def _parse_descriptor(file: Path) -> RobotDescriptor:
             collision_srdf=None if raw.get("collision_srdf") is None else str(raw["collision_srdf"]),
             loops=tuple(_loop_entry(entry, i, file) for i, entry in enumerate(raw.get("loop", []))),
             actuated_joints=tuple(str(j) for j in raw.get("actuated_joints", ())),
+            joint_limits=None if raw.get("joint_limits") is None else dict(raw["joint_limits"]),
         )
     except (KeyError, TypeError, ValueError) as error:
         raise FeedbackIKError(f"robot descriptor {file} is missing or mistypes {error}") from error
@@ -304,6 +307,7 @@ def load_robot(name: str) -> Robot:
         ),
         loops=descriptor.loops or document.loops,
         actuated_joints=descriptor.actuated_joints,
+        joint_limits=descriptor.joint_limits,
     )
     for index, entry in enumerate(descriptor.stack):
         if "frame" in entry and entry["frame"] not in robot.frame_names:

@@ -171,6 +171,16 @@ def sdf_to_urdf(xml: str, origin: str) -> tuple[str, tuple[tuple[str, str, str],
         raise URDFError(f"{origin}: its model has no <link>")
     placements = {name: _pose(link, f"{origin}: SDF link {name!r}") for name, link in links.items()}
     joints = model.findall("joint")
+    to_world = [joint for joint in joints if joint.findtext("parent", "").strip() == "world"]
+    if to_world:  # a simulator's fixture (Gazebo's world link): the model's root is its child
+        joints = [joint for joint in joints if joint not in to_world]
+        warnings.warn(
+            FeedbackIKWarning(
+                f"{origin}: joints {[joint.get('name') for joint in to_world]} attach the model to the world; they "
+                "are left out, and the model's root link is their child (give floating_base= for a moving base)"
+            ),
+            stacklevel=3,
+        )
     for joint in joints:
         name, kind = joint.get("name", ""), joint.get("type", "")
         ends = (joint.findtext("parent", "").strip(), joint.findtext("child", "").strip())

@@ -70,7 +70,7 @@ def se3_test_path(robot: Robot, duration: float = 10.0) -> PoseTrajectory:
 
 #: The paths a ``[[stack]]`` entry can name, and the keys each reads.
 STACK_PATHS = {
-    "circle": ("radius", "period", "wobble", "plane"),
+    "circle": ("radius", "period", "wobble", "plane", "plane_axes"),
     "body-wobble": ("amplitude", "angle", "period"),
     "sine": ("amplitude", "period"),
 }
@@ -127,7 +127,8 @@ def stack_from_entries(
       ``period`` [s], with the orientation wobbling by ``wobble`` [rad] (0.1 by default);
     * ``"body-wobble"``: the same circle of ``amplitude`` [m] with a wobble of ``angle`` [rad].
 
-    A circle lies in the plane of the frame's x and y axes (the test circle's), or with ``plane = "strongest"``
+    A circle lies in the plane of the frame's x and y axes (the test circle's), of two other axes
+    with ``plane_axes = [0, 2]`` (x and z: a biped's pelvis in its sagittal plane), or with ``plane = "strongest"``
     in the plane of the two strongest directions of the frame's position Jacobian at home
     (its two largest singular vectors): where a short chain such as a finger moves best.
 
@@ -196,8 +197,17 @@ def stack_from_entries(
             radius, wobble = float(entry.get("radius", 0.05)), float(entry.get("wobble", 0.1))
         else:
             radius, wobble = float(entry.get("amplitude", 0.03)), float(entry.get("angle", 0.1))
+        axes = entry.get("plane_axes", [0, 1])
+        if not (isinstance(axes, list) and len(axes) == 2 and all(isinstance(a, int) and 0 <= a <= 2 for a in axes)):
+            raise FeedbackIKError(f"{origin}: plane_axes {axes!r}; expected two of the frame's axes 0, 1, 2 (x, y, z)")
         circle = CirclePoseTrajectory(
-            start, radius=radius, period=float(entry.get("period", 5.0)), wobble=wobble, duration=duration, name=path
+            start,
+            radius=radius,
+            period=float(entry.get("period", 5.0)),
+            wobble=wobble,
+            duration=duration,
+            name=path,
+            plane_axes=(axes[0], axes[1]),
         )
         paths[task] = circle if isinstance(task, PoseTask) else PoseCoordinatesTrajectory(circle)
     return tasks, paths

@@ -186,3 +186,64 @@ def test_bad_actuated_joints_are_refused_by_name() -> None:
         with pytest.raises(InvalidParameterError, match="root_joint' has 7 coordinates"):
             fik.load_urdf(path, floating_base=True, actuated_joints=["root_joint"])
     assert robot.passive_joints == ("left_elbow", "right_motor", "right_elbow")  # the floating base is neither
+
+
+@pytest.fixture(scope="module")
+def cassie() -> fik.Robot:
+    return fik.load_robot("cassie")
+
+
+def test_cassie_loads_with_its_leg_closures_closed_and_its_motors_named(cassie: fik.Robot) -> None:
+    """example-robot-data's SDF: four closures (each leg's achilles and plantar rods), the
+    home closed to round-off, ten motors, and the right foot crank's mirrored limits."""
+    assert len(cassie.loops) == 4 and cassie.floating_base == "free-flyer"
+    assert loop_residual(cassie, cassie.home) <= 1e-12
+    assert len(cassie.actuated_joints) == 10 and "left-knee-op" in cassie.actuated_joints
+    crank = cassie.model.joints[cassie.model.getJointId("right-tarsus-crank-joint")].idx_q
+    assert (cassie.lower_limits[crank], cassie.upper_limits[crank]) == (0.6109, 2.4435)
+
+
+def test_cassie_holds_both_feet_while_its_pelvis_follows_a_sagittal_pose_path(cassie: fik.Robot) -> None:
+    """Issue 27's Done-when: both feet held (1e-6) while the pelvis follows a 3 cm circle in its
+    sagittal plane with a 0.1 rad pitch wobble, the closures within 1e-10 m at every step by
+    our FK. (With both feet held and no ankle roll, a Cassie leg leaves the pelvis no sideways
+    motion: the path stays in the plane the legs can move it in.)"""
+    import pinocchio as pin
+
+    feet = [fik.PoseTask("left-foot"), fik.PoseTask("right-foot")]
+    pelvis = fik.PoseTask("pelvis", priority=1)
+    start = cassie.transform_frame_to_world(cassie.home, "pelvis")
+    period = 4.0
+
+    def pose(t: float) -> pin.SE3:
+        phase = 2.0 * math.pi * t / period
+        tilt = pin.rpy.rpyToMatrix(0.0, 0.1 * math.sin(phase), 0.0)
+        move = 0.03 * np.array([math.cos(phase) - 1.0, 0.0, math.sin(phase)])
+        return pin.SE3(tilt @ start.rotation, start.translation + move)
+
+    run = fik.FeedbackIK(cassie, [*feet, pelvis]).track({pelvis: fik.PoseFunctionTrajectory(pose, period)})
+    report = run.task_report()
+    assert report["pose:left-foot"]["max"] <= 1e-6 and report["pose:right-foot"]["max"] <= 1e-6
+    assert report["pose:pelvis"]["max"] <= 1e-5
+    assert run.closure_error is not None and float(run.closure_error.max()) <= 1e-10
+    for name in ("left-foot", "right-foot"):  # held, by our FK on the logged q
+        held = cassie.transform_frame_to_world(cassie.home, name)
+        drift = max(
+            np.linalg.norm(pin.log6(held.inverse() * cassie.transform_frame_to_world(q, name)).vector)
+            for q in run.q[::200]
+        )
+        assert drift <= 1e-6
+
+
+def test_joint_limits_that_replace_a_files_are_checked_by_name() -> None:
+    path = robot_descriptor("five_bar").urdf_path
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fik.FeedbackIKWarning)
+        robot = fik.load_urdf(path, joint_limits={"left_motor": (-1.0, 3.0)})
+        with pytest.raises(InvalidParameterError, match=r"no_joint.*\(in joint_limits"):
+            fik.load_urdf(path, joint_limits={"no_joint": (-1.0, 1.0)})
+        with pytest.raises(InvalidParameterError, match="expected \\(lower, upper\\) with lower < upper"):
+            fik.load_urdf(path, joint_limits={"left_motor": (1.0, -1.0)})
+        with pytest.raises(InvalidParameterError, match="expected \\{joint: \\(lower, upper\\)\\}"):
+            fik.load_urdf(path, joint_limits=[("left_motor", 1.0)])  # type: ignore[arg-type]
+    assert (robot.lower_limits[0], robot.upper_limits[0]) == (-1.0, 3.0)

@@ -13,7 +13,7 @@ import pytest
 import feedback_ik as fik
 from feedback_ik._resources import example_robot_data_dir
 from feedback_ik.constraints import LoopClosure
-from feedback_ik.exceptions import FeedbackIKError, URDFError
+from feedback_ik.exceptions import URDFError
 from feedback_ik.sdf import is_sdf
 from feedback_ik.trajectories import WaypointTrajectory
 from feedback_ik.urdf import read_urdf
@@ -87,14 +87,13 @@ def test_cassies_foot_turns_its_crank_through_the_plantar_rod_with_the_loop_clos
     assert run.closure_error is not None and float(run.closure_error.max()) <= 1e-10
 
 
-def test_cassie_by_path_names_why_no_home_closes_within_its_limits() -> None:
+def test_cassie_by_path_says_why_its_default_home_is_open() -> None:
     """cassie_v2.sdf's right foot and crank turn opposite ways in its plantar linkage while both
-    their limits are negative: no default home closes within the limits, and the error says so
-    (it names the loops and what to give), never a silently open home."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", fik.FeedbackIKWarning)
-        with pytest.raises(FeedbackIKError, match="loops did not close from the guess within the joint limits"):
-            fik.load_urdf(CASSIE, floating_base=True)
+    their limits are negative: no default home closes within the limits. The robot loads, and
+    a warning says the home is open and what to give (never a silently open home)."""
+    with pytest.warns(fik.FeedbackIKWarning, match="loops did not close .* the default home is left open: give home="):
+        robot = fik.load_urdf(CASSIE, floating_base=True)
+    assert len(robot.loops) == 4
 
 
 def test_a_small_sdf_closes_its_four_bar_and_bad_sdf_is_refused_by_name() -> None:

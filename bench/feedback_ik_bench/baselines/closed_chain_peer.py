@@ -34,9 +34,10 @@ import pinocchio as pin
 from feedback_ik.assembly import loop_residual
 from feedback_ik.exceptions import FeedbackIKError
 from feedback_ik.integrator import FeedbackIK
+from feedback_ik.loading import load_urdf
 from feedback_ik.online import FeedbackController
 from feedback_ik.robot import Robot
-from feedback_ik.robots import load_robot
+from feedback_ik.robots import load_robot, robot_descriptor
 from feedback_ik.solve import solve
 from feedback_ik.tasks import JointTask, PositionTask
 
@@ -138,10 +139,29 @@ def _figures(
     }
 
 
+def bench_robot(name: str) -> Robot:
+    """The stock robot ``name``; for ``"cassie"``, Cassie's legs on a fixed pelvis (its
+    descriptor's SDF, loops, locked springs, limits and home, without the free-flyer), so that
+    the solve is the leg's, not the floating base's."""
+    robot = load_robot(name)
+    if name != "cassie":
+        return robot
+    descriptor = robot_descriptor(name)
+    return load_urdf(
+        descriptor.urdf_path,
+        end_effector="left-foot",
+        home=robot.home[7:],
+        locked_joints=descriptor.locked_joints,
+        joint_limits=descriptor.joint_limits,
+        actuated_joints=descriptor.actuated_joints,
+        name="cassie-legs",
+    )
+
+
 def bench_closed_chains(name: str = "delta", samples: int = 1000, seed: int = 0) -> dict[str, Any]:
     """feedback-ik's :func:`~feedback_ik.solve` and the toolbox on the same ``samples``
     targets of the robot's end effector (position), one after the other in one process."""
-    robot = load_robot(name)
+    robot = bench_robot(name)
     frame = robot.end_effector
     targets = closed_targets(robot, frame, samples, seed)
     task = PositionTask(frame)
