@@ -49,6 +49,7 @@ A descriptor is a small TOML file, ``robots/<name>.toml``::
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -288,7 +289,9 @@ def load_robot(name: str) -> Robot:
     descriptor = robot_descriptor(name)
     reference = descriptor.reference_posture
     posture = None if reference is None else (example_robot_data_dir() / reference["srdf"], reference["name"])
-    document = read_urdf(descriptor.urdf_path)
+    with warnings.catch_warnings():  # what an SDF reader tells of a file, the descriptor has judged
+        warnings.filterwarnings("ignore", message=".*(attach the model to the world|are held as ball closures)")
+        document = read_urdf(descriptor.urdf_path)
     robot = build_robot(
         document,
         end_effector=descriptor.end_effector,

@@ -247,3 +247,42 @@ def test_joint_limits_that_replace_a_files_are_checked_by_name() -> None:
         with pytest.raises(InvalidParameterError, match="expected \\{joint: \\(lower, upper\\)\\}"):
             fik.load_urdf(path, joint_limits=[("left_motor", 1.0)])  # type: ignore[arg-type]
     assert (robot.lower_limits[0], robot.upper_limits[0]) == (-1.0, 3.0)
+
+
+def test_solve_closes_cassies_legs_on_1000_targets_from_closed_configurations(cassie: fik.Robot) -> None:
+    """Issue 27's closed-chain solve on Cassie's legs (the pelvis fixed): 1,000 left-foot
+    targets from a random walk of the ten motors with the loops held closed; >= 99 % solved,
+    each answer checked by our FK (1e-8 m) with its loops within 1e-10 m."""
+    descriptor = robot_descriptor("cassie")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", fik.FeedbackIKWarning)  # the SDF reader's notes on the file
+        legs = fik.load_urdf(
+            descriptor.urdf_path,
+            end_effector="left-foot",
+            home=cassie.home[7:],
+            locked_joints=descriptor.locked_joints,
+            joint_limits=descriptor.joint_limits,
+            actuated_joints=descriptor.actuated_joints,
+        )
+    motors = legs.actuated_indices()
+    walk = fik.FeedbackController(
+        fik.FeedbackIK(legs, [fik.JointTask(joints=list(legs.actuated_joints))], posture=None)
+    )
+    rng = np.random.default_rng(27)
+    goal, targets = legs.home.copy(), []
+    lower, upper = legs.lower_limits[motors] + 0.05, legs.upper_limits[motors] - 0.05
+    while len(targets) < 1000:
+        goal[motors] = np.clip(goal[motors] + rng.uniform(-0.3, 0.3, motors.size), lower, upper)
+        for _ in range(5):
+            q = walk.step(goal)
+        if loop_residual(legs, q) <= 1e-10:
+            targets.append(legs.transform_frame_to_world(q, "left-foot").translation.copy())
+    task = fik.PositionTask("left-foot")
+    solved = 0
+    for target in targets:
+        result = fik.solve(legs, target, task=task, tolerance=1e-9)
+        reached = legs.transform_frame_to_world(result.q, "left-foot").translation
+        solved += bool(
+            result.success and np.linalg.norm(reached - target) <= 1e-8 and loop_residual(legs, result.q) <= 1e-10
+        )
+    assert solved >= 990, solved
