@@ -69,3 +69,9 @@ def test_closed_chain_delta() -> None:
     figures = example("closed_chain_delta")(duration=1.0)
     assert figures["position_iae_m_s"] < 1e-5 and figures["worst_closure_m"] <= 1e-10
     assert figures["motor_range_rad"] > 0.05  # the motors move: the platform is driven through them
+
+
+def test_closed_chain_cassie() -> None:
+    figures = example("closed_chain_cassie")(duration=2.0)
+    assert figures["feet_max_error"] <= 1e-6 and figures["worst_closure_m"] <= 1e-10
+    assert figures["pelvis_max_error"] <= 1e-4 and figures["knee_range_rad"] > 0.01
