@@ -310,7 +310,7 @@ def _with_volume(points: FloatArray, what: str) -> FloatArray:
     """``points`` themselves where they span a volume, else with copies moved by
     :data:`FLAT_THICKNESS` along each flat direction (principal axes of the points)."""
     spread = points - points.mean(axis=0)
-    axes = np.linalg.svd(spread, full_matrices=True)[2]  # rows: the principal directions
+    axes = np.linalg.svd(spread.T @ spread)[2]  # rows: the principal directions, three whatever the points
     extents = np.ptp(spread @ axes.T, axis=0)
     flat = extents <= FLAT_SHARE * float(extents.max())
     if not flat.any() and points.shape[0] >= 4:

@@ -669,3 +669,34 @@ def test_a_lowered_margin_is_a_warning_that_names_the_pairs() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error", fik.FeedbackIKWarning)
         fik.FeedbackIK(z1, fik.PoseTask(z1.end_effector), collisions=fik.CollisionAvoidance(safety_distance=0.005))
+
+
+def test_a_flat_meshs_hull_is_grown_along_its_flat_direction_alone() -> None:
+    """A square's hull is the square moved 1 mm both ways along its normal (8 points, its
+    thickness 2 mm, its extent in the plane 1 m), with a warning that names it; a cube's hull is
+    its own 8 corners, with no warning."""
+    import coal
+
+    from feedback_ik.scene import FLAT_THICKNESS, convex_hull
+
+    def mesh(points: list[list[float]], triangles: list[list[int]]) -> coal.BVHModelOBBRSS:
+        model = coal.BVHModelOBBRSS()
+        model.beginModel(len(triangles), len(points))
+        model.addVertices(np.array(points, dtype=float))
+        model.addTriangles(np.array(triangles))
+        model.endModel()
+        return model
+
+    square = mesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]])
+    with pytest.warns(fik.FeedbackIKWarning, match="a square is flat .*lie on a plane"):
+        hull = convex_hull(square, "a square")
+    points = (
+        np.array([hull.points(i) for i in range(hull.num_points)]) if callable(getattr(hull, "points", None)) else None
+    )
+    assert hull.num_points == 8
+    if points is not None:
+        assert np.ptp(points[:, 2]) == pytest.approx(2 * FLAT_THICKNESS) and np.ptp(points[:, 0]) == pytest.approx(1.0)
+    cube = mesh([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], [[0, 1, 2], [1, 2, 3]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fik.FeedbackIKWarning)
+        assert convex_hull(cube, "a cube").num_points == 8
