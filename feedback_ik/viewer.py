@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import itertools
 import os
 import subprocess
 import sys
@@ -136,7 +137,27 @@ class Viewer:
         self._framed = np.array([frame.translation for frame in self._data.oMf], dtype=float)
         #: The floor's height: the world's z = 0, or the robot's lowest frame at home below it [m].
         self.floor_height = min(0.0, float(self._framed[:, 2].min()))
+        self._framed = np.vstack([self._framed, self._visual_corners(robot)])  # what is drawn, not only its frames
         self.frame_camera()
+
+    def _visual_corners(self, robot: Robot) -> FloatArray:
+        """The corners of every visual geometry's bounding box at home, in the world [m]."""
+        geometry_data = self.visual_model.createData()
+        pin.updateGeometryPlacements(robot.model, self._data, self.visual_model, geometry_data, robot.home)
+        corners = [np.zeros((0, 3))]
+        signs = np.array(list(itertools.product((0, 1), repeat=3)), dtype=float)
+        for item, placement in zip(self.visual_model.geometryObjects, geometry_data.oMg, strict=True):
+            try:
+                item.geometry.computeLocalAABB()
+                box = item.geometry.aabb_local
+            except (AttributeError, RuntimeError):  # a shape coal gives no box
+                continue
+            low, high = np.asarray(box.min_) * item.meshScale, np.asarray(box.max_) * item.meshScale
+            if not (np.isfinite(low).all() and np.isfinite(high).all()):
+                continue
+            local = low + signs * (high - low)
+            corners.append(local @ placement.rotation.T + placement.translation)
+        return np.vstack(corners)
 
     def frame_camera(self, points: FloatArray | None = None) -> None:
         """Aim the default camera at the middle of the robot at home and of everything framed so
