@@ -75,3 +75,15 @@ def test_closed_chain_cassie() -> None:
     figures = example("closed_chain_cassie")(duration=2.0)
     assert figures["feet_max_error"] <= 1e-6 and figures["worst_closure_m"] <= 1e-10
     assert figures["pelvis_max_error"] <= 1e-4 and figures["knee_range_rad"] > 0.01
+
+
+def test_opening_four_bar_gripper() -> None:
+    figures = example("opening_four_bar_gripper")(duration=1.0)
+    assert figures["opening_max_error_m"] <= 1e-4 and figures["worst_closure_m"] <= 1e-10
+    assert figures["motor_range_rad"] > 0.1
+
+
+def test_wheels_tiago() -> None:
+    figures = example("wheels_tiago")(side=0.2, duration=2.0)
+    assert figures["tool_error_m"] <= 1e-4 and figures["largest_side_slip_m"] <= 1e-12
+    assert abs(figures["base_turn_deg"]) > 5.0
