@@ -273,7 +273,7 @@ class Stepper:
         set_(self, "_held_joints", np.zeros(model.nv, dtype=bool))  # held on a limit in the last step
         set_(self, "_demanded", np.zeros(model.nv))  # what the active collision rows demand of the step
         set_(self, "_escape", np.zeros(1, dtype=bool))  # whether one of them demands an escape (b > 0)
-        equalities = tuple(constraint for constraint in bound if getattr(constraint, "is_equality", False))
+        equalities = tuple(constraint for constraint in self.constraints if constraint.is_equality)
         set_(self, "_run", _RunState(model, self.lower, self.upper, equalities))
         set_(self, "_previous", [np.full((task.dim, model.nv), np.nan) for task in tasks])
         stage: _CompiledStage | _CompiledStack | None = None

@@ -84,12 +84,20 @@ class _BoundClosures(BoundConstraint):
             for closure in closures
         ]
         self.count = sum(KINDS[closure.kind] for closure in closures)
+        # the last two configurations' (H, h): a step reads them at q_k and projects at q_{k+1},
+        # and the next step (or the solve's check) reads q_{k+1} again
+        self._recent: dict[bytes, tuple[FloatArray, FloatArray]] = {}
 
     def residual(self, q: FloatArray) -> FloatArray:
         """The closures' errors at ``q``: each ``delta`` [m], and with a weld ``r`` [rad]."""
         return self._linearised(q)[1]
 
     def _linearised(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(H, h)`` at ``q``, read-only (kept for the next call at the same ``q``)."""
+        key = np.asarray(q, dtype=float).tobytes()
+        known = self._recent.get(key)
+        if known is not None:
+            return known
         model, data = self.model, self.robot.thread_jacobians(q)
         jacobian, error, row = np.empty((self.count, model.nv)), np.empty(self.count), 0
         placements, frame_jacobian, world = data.oMf, pin.getFrameJacobian, pin.LOCAL_WORLD_ALIGNED
@@ -103,6 +111,10 @@ class _BoundClosures(BoundConstraint):
                 error[row + 3 : row + 6] = rotation_a @ pin.log3(rotation_a.T @ placement_b.rotation)
                 jacobian[row + 3 : row + 6] = jacobian_b[3:] - jacobian_a[3:]
             row += 6 if weld else 3
+        jacobian.flags.writeable = error.flags.writeable = False
+        if len(self._recent) >= 2:
+            del self._recent[next(iter(self._recent))]
+        self._recent[key] = (jacobian, error)
         return jacobian, error
 
     def equality(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
