@@ -6,6 +6,7 @@ import csv
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -132,11 +133,11 @@ class TrackingResult:
             return self.q
         return self.q[:, self.source_robot.actuated_indices()]
 
-    @property
+    @cached_property
     def closure_error(self) -> FloatArray | None:
         """The largest error of the robot's loop closures at each sample [m, rad], ``(N,)``,
-        by forward kinematics of both sides of each closure on the logged ``q``; ``None`` for
-        a robot without loops."""
+        by forward kinematics of both sides of each closure on the logged ``q`` (computed once,
+        on first use); ``None`` for a robot without loops."""
         robot = self.source_robot
         if robot is None or not robot.loops:
             return None
